@@ -1,0 +1,122 @@
+"""Environments and scripted experts, behind one name-based entry point.
+
+``make_env(name)`` builds any environment easrl knows by its short name; ``make_expert``
+builds the scripted expert that demonstrates it.
+
+Names:
+    ``FetchReach``, ``FetchPush``, ``FetchPickAndPlace`` (gymnasium-robotics ``-v4``, MuJoCo),
+    ``ContinuousWorld-DownAndUp``, ``ContinuousWorld-DownOnly``,
+    ``ContinuousWorld-PushedDownAndUp``, ``ContinuousWorld-PushedDownOnly``,
+    ``ContinuousWorld-WallGap`` (the extensive-search variant).
+
+Examples:
+    >>> from easrl.envs import make_env
+    >>> env = make_env("ContinuousWorld-DownOnly", num_envs=8, seed=0)
+    >>> env.batch_size
+    torch.Size([8])
+"""
+
+from __future__ import annotations
+
+import difflib
+from typing import Any
+
+from torchrl.envs import EnvBase
+
+from easrl.errors import UnknownEnvError
+
+FETCH_IDS = {
+    "FetchReach": "FetchReach-v4",
+    "FetchPush": "FetchPush-v4",
+    "FetchPickAndPlace": "FetchPickAndPlace-v4",
+}
+CONTINUOUS_WORLD_VARIANTS = ("DownAndUp", "DownOnly", "PushedDownAndUp", "PushedDownOnly", "WallGap")
+ENV_NAMES = tuple(FETCH_IDS) + tuple(f"ContinuousWorld-{v}" for v in CONTINUOUS_WORLD_VARIANTS)
+
+
+def _check_name(name: str) -> None:
+    if name in ENV_NAMES:
+        return
+    close = difflib.get_close_matches(name, ENV_NAMES, n=1)
+    hint = f" Did you mean {close[0]!r}?" if close else ""
+    raise UnknownEnvError(
+        f"unknown environment {name!r}.{hint} Known environments: {', '.join(ENV_NAMES)}"
+    )
+
+
+def is_fetch(name: str) -> bool:
+    """Whether ``name`` is a (goal-conditioned, MuJoCo) Fetch task."""
+    _check_name(name)
+    return name in FETCH_IDS
+
+
+def make_env(
+    name: str,
+    num_envs: int = 1,
+    seed: int | None = None,
+    device: str = "cpu",
+    max_episode_steps: int | None = None,
+    sparse: bool | None = None,
+    parallel: bool = False,
+    **kwargs: Any,
+) -> EnvBase:
+    """Build an environment by name.
+
+    Args:
+        name: one of :data:`ENV_NAMES`.
+        num_envs: number of worlds. ContinuousWorld batches them natively
+            (``batch_size=[num_envs]``); Fetch uses one ``GymWrapper`` for 1, else a
+            ``SerialEnv`` (or ``ParallelEnv`` with ``parallel=True``).
+        seed: seeds the env (identical seeds give identical rollouts).
+        device: the env's device.
+        max_episode_steps: episode limit (truncation); ``None`` keeps the task default
+            (ContinuousWorld 400, Fetch 50).
+        sparse: ContinuousWorld: drop the per-step ``-|p - g|`` term; Fetch: sparse
+            (``True``, the default) or dense reward.
+        **kwargs: passed to the underlying builder.
+    """
+    _check_name(name)
+    if name in FETCH_IDS:
+        from easrl.envs.fetch import make_fetch_env
+
+        return make_fetch_env(
+            FETCH_IDS[name],
+            num_envs=num_envs,
+            seed=seed,
+            device=device,
+            max_episode_steps=max_episode_steps,
+            reward_type="dense" if sparse is False else "sparse",
+            parallel=parallel,
+            **kwargs,
+        )
+    from easrl.envs.continuous_world import ContinuousWorldEnv
+
+    variant = name.split("-", 1)[1]
+    env = ContinuousWorldEnv(
+        variant=variant,
+        batch_size=[num_envs],
+        max_episode_steps=400 if max_episode_steps is None else max_episode_steps,
+        sparse=bool(sparse),
+        device=device,
+        **kwargs,
+    )
+    if seed is not None:
+        env.set_seed(seed)
+    return env
+
+
+def make_expert(name: str, env: EnvBase | None = None, **kwargs: Any):
+    """Build the scripted expert policy for environment ``name``.
+
+    The expert is a TensorDict-in/TensorDict-out module: it reads the observation keys
+    and writes ``"action"`` and ``"expert_phase"`` (int64, the ground truth that
+    segmentation is scored against). It runs through ``env.rollout`` and collectors.
+    """
+    _check_name(name)
+    if name in FETCH_IDS:
+        from easrl.envs.fetch_experts import make_fetch_expert
+
+        return make_fetch_expert(FETCH_IDS[name], env=env, **kwargs)
+    from easrl.envs.cw_experts import make_continuous_world_expert
+
+    return make_continuous_world_expert(name.split("-", 1)[1], env=env, **kwargs)
