@@ -70,7 +70,9 @@ def safe_load(
             "(relative paths are resolved from the current directory)"
         )
     if path.stat().st_size == 0:
-        raise CheckpointError(f"checkpoint {str(path)!r} is empty (0 bytes); it is corrupt, rebuild it")
+        raise CheckpointError(
+            f"checkpoint {str(path)!r} is empty (0 bytes); it is corrupt, rebuild it"
+        )
     try:
         obj = torch.load(path, map_location=map_location, weights_only=True)
     except Exception as err:  # noqa: BLE001 - re-raised with context
@@ -82,13 +84,15 @@ def safe_load(
         ) from err
     if not isinstance(obj, dict):
         raise CheckpointError(
-            f"checkpoint {str(path)!r} holds a {type(obj).__name__}, expected a dict written by easrl"
+            f"checkpoint {str(path)!r} holds a {type(obj).__name__}, "
+            "expected a dict written by easrl"
         )
     if expected_format is not None:
         fmt = obj.get("format")
         if not isinstance(fmt, str) or not fmt.startswith(expected_format):
             raise CheckpointError(
                 f"checkpoint {str(path)!r} has format {fmt!r}, expected {expected_format!r}; "
-                "pass a file of the right kind (e.g. a decoder checkpoint from scripts/fit_decoder.py)"
+                "pass a file of the right kind "
+                "(e.g. a decoder checkpoint from scripts/fit_decoder.py)"
             )
     return obj

@@ -180,7 +180,9 @@ def save_decoder(
     dataset, losses...). It loads with ``torch.load(..., weights_only=True)``.
     """
     if not decoder.kind or decoder.kind not in _DECODER_REGISTRY:
-        raise TypeError(f"{type(decoder).__name__} is not a registered decoder; use @register_decoder")
+        raise TypeError(
+            f"{type(decoder).__name__} is not a registered decoder; use @register_decoder"
+        )
     state = {k: v.detach().cpu() for k, v in decoder.state_dict().items()}
     atomic_save(
         {
@@ -210,7 +212,9 @@ def load_decoder(
     ckpt = safe_load(path, map_location="cpu", expected_format="easrl.decoder")
     for key in ("kind", "config", "state_dict", "action_spec"):
         if key not in ckpt:
-            raise CheckpointError(f"decoder checkpoint {str(path)!r} lacks the entry {key!r}; rebuild it")
+            raise CheckpointError(
+                f"decoder checkpoint {str(path)!r} lacks the entry {key!r}; rebuild it"
+            )
     kind = ckpt["kind"]
     if kind not in _DECODER_REGISTRY:
         for module in _DECODER_MODULES:
@@ -269,7 +273,9 @@ class RawChunkDecoder(ActionSequenceDecoder):
         action_low: float | list[float] = -1.0,
         action_high: float | list[float] = 1.0,
     ) -> None:
-        super().__init__(action_dim * chunk_length, action_dim, chunk_length, action_low, action_high)
+        super().__init__(
+            action_dim * chunk_length, action_dim, chunk_length, action_low, action_high
+        )
 
     def decode(self, z: Tensor) -> tuple[Tensor, Tensor]:
         self.check_latent(z)

@@ -30,7 +30,13 @@ FETCH_IDS = {
     "FetchPush": "FetchPush-v4",
     "FetchPickAndPlace": "FetchPickAndPlace-v4",
 }
-CONTINUOUS_WORLD_VARIANTS = ("DownAndUp", "DownOnly", "PushedDownAndUp", "PushedDownOnly", "WallGap")
+CONTINUOUS_WORLD_VARIANTS = (
+    "DownAndUp",
+    "DownOnly",
+    "PushedDownAndUp",
+    "PushedDownOnly",
+    "WallGap",
+)
 ENV_NAMES = tuple(FETCH_IDS) + tuple(f"ContinuousWorld-{v}" for v in CONTINUOUS_WORLD_VARIANTS)
 
 
