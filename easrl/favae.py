@@ -113,9 +113,13 @@ class FAVAEConfig:
         if self.units is not None:
             self.units = [int(u) for u in self.units]
             if not self.units or min(self.units) < 1:
-                raise ValueError(f"FAVAEConfig.units must be a non-empty list of ints >= 1, got {self.units}")
+                raise ValueError(
+                    f"FAVAEConfig.units must be a non-empty list of ints >= 1, got {self.units}"
+                )
         if isinstance(self.capacity, str) and self.capacity != "auto":
-            raise ValueError(f"FAVAEConfig.capacity must be a list, None or 'auto', got {self.capacity!r}")
+            raise ValueError(
+                f"FAVAEConfig.capacity must be a list, None or 'auto', got {self.capacity!r}"
+            )
         if self.capacity is not None and not isinstance(self.capacity, str):
             self.capacity = [float(c) for c in self.capacity]
             if self.units is not None and len(self.capacity) != len(self.units):
@@ -134,7 +138,10 @@ class FAVAEConfig:
         d = dict(d or {})
         unknown = set(d) - set(cls.__dataclass_fields__)
         if unknown:
-            raise ValueError(f"unknown FAVAE settings {sorted(unknown)}; known: {sorted(cls.__dataclass_fields__)}")
+            raise ValueError(
+                f"unknown FAVAE settings {sorted(unknown)}; "
+                f"known: {sorted(cls.__dataclass_fields__)}"
+            )
         if d.get("units") is not None:
             d["units"] = list(d["units"])
         if d.get("capacity") is not None and not isinstance(d["capacity"], str):
@@ -217,7 +224,9 @@ class FAVAE(nn.Module):
     def forward(self, x: Tensor, sample: bool = True) -> tuple[Tensor, list[Tensor], list[Tensor]]:
         mus, logvars = self.encode(x)
         if sample:
-            z = torch.cat([m + torch.randn_like(m) * (0.5 * lv).exp() for m, lv in zip(mus, logvars)], -1)
+            z = torch.cat(
+                [m + torch.randn_like(m) * (0.5 * lv).exp() for m, lv in zip(mus, logvars)], -1
+            )
         else:
             z = torch.cat(mus, -1)
         return self.decode(z), mus, logvars
@@ -247,7 +256,11 @@ def favae_loss(
     mask = x[..., A : A + 1]
     sq = (out[..., :A] - x[..., :A]).pow(2) * mask
     recon_actions = 0.5 * sq.sum((1, 2)).mean()
-    recon_onoff = F.binary_cross_entropy_with_logits(out[..., A:], x[..., A:], reduction="none").sum((1, 2)).mean()
+    recon_onoff = (
+        F.binary_cross_entropy_with_logits(out[..., A:], x[..., A:], reduction="none")
+        .sum((1, 2))
+        .mean()
+    )
     kls = [0.5 * (mu.pow(2) + lv.exp() - 1.0 - lv).sum(-1).mean() for mu, lv in zip(mus, logvars)]
     caps = capacity if capacity is not None else [0.0] * len(kls)
     cap_term = sum((kl - float(c)).abs() for kl, c in zip(kls, caps))
@@ -307,7 +320,12 @@ class FAVAEDecoder(ActionSequenceDecoder):
         units = [int(u) for u in units]
         super().__init__(sum(units), action_dim, max_length, action_low, action_high)
         self.model = FAVAE(action_dim, max_length, units, channels, kernel_size, hidden)
-        self._arch = {"units": units, "channels": int(channels), "kernel_size": int(kernel_size), "hidden": int(hidden)}
+        self._arch = {
+            "units": units,
+            "channels": int(channels),
+            "kernel_size": int(kernel_size),
+            "hidden": int(hidden),
+        }
         mean_t = torch.as_tensor(mean, dtype=torch.float32).flatten().expand(action_dim).clone()
         std_t = torch.as_tensor(std, dtype=torch.float32).flatten().expand(action_dim).clone()
         self.register_buffer("action_mean", mean_t)
@@ -339,7 +357,11 @@ class FAVAEDecoder(ActionSequenceDecoder):
                 "check the policy's outputs"
             )
         batch = z.shape[:-1]
-        z = z.reshape(-1, self.latent_dim).to(self.action_mean.dtype).clamp(-self.z_clip, self.z_clip)
+        z = (
+            z.reshape(-1, self.latent_dim)
+            .to(self.action_mean.dtype)
+            .clamp(-self.z_clip, self.z_clip)
+        )
         out = self.model.decode(z)
         return out.reshape(*batch, self.max_length, self.action_dim + 2)
 
@@ -365,7 +387,9 @@ class FAVAEDecoder(ActionSequenceDecoder):
         return torch.cat(mus, dim=-1)
 
     @classmethod
-    def for_dataset(cls, dataset: MacroActionDataset, cfg: FAVAEConfig, units: Sequence[int]) -> FAVAEDecoder:
+    def for_dataset(
+        cls, dataset: MacroActionDataset, cfg: FAVAEConfig, units: Sequence[int]
+    ) -> FAVAEDecoder:
         """A fresh (untrained) decoder sized for ``dataset``."""
         return cls(
             dataset.action_dim,
@@ -383,11 +407,16 @@ class FAVAEDecoder(ActionSequenceDecoder):
 
 def _check_dataset(dataset: MacroActionDataset) -> None:
     if not isinstance(dataset, MacroActionDataset):
-        raise DatasetError(f"expected a MacroActionDataset, got {type(dataset).__name__}; build one with build_macro_dataset")
+        raise DatasetError(
+            f"expected a MacroActionDataset, got {type(dataset).__name__}; "
+            "build one with build_macro_dataset"
+        )
     if len(dataset) == 0:
         raise DatasetError("the macro-action dataset is empty; segment some demos first")
     if not bool(torch.isfinite(dataset.sequences).all()):
-        raise DatasetError("the macro-action dataset holds NaN or inf values; rebuild it from clean demos")
+        raise DatasetError(
+            "the macro-action dataset holds NaN or inf values; rebuild it from clean demos"
+        )
 
 
 def _fit(
@@ -433,13 +462,18 @@ def _fit(
             if log_fn is not None:
                 log_fn(row)
         if progress:
-            it.set_postfix(loss=f"{stats['loss']:.2f}", kl="/".join(f"{stats[f'kl_{l}']:.1f}" for l in range(len(model.units))))  # noqa: E741
+            it.set_postfix(
+                loss=f"{stats['loss']:.2f}",
+                kl="/".join(f"{stats[f'kl_{i}']:.1f}" for i in range(len(model.units))),
+            )
     model.eval()
     return history
 
 
 @torch.no_grad()
-def evaluate_decoder(decoder: ActionSequenceDecoder, dataset: MacroActionDataset) -> dict[str, float]:
+def evaluate_decoder(
+    decoder: ActionSequenceDecoder, dataset: MacroActionDataset
+) -> dict[str, float]:
     """Reconstruction quality of a trained decoder on macro actions (e.g. held-out ones).
 
     Encodes each sequence (posterior mean), decodes it, and reports ``mse`` (env units, on
@@ -469,7 +503,9 @@ def evaluate_decoder(decoder: ActionSequenceDecoder, dataset: MacroActionDataset
         if seq.shape[1] != decoder.max_length:
             pad = decoder.max_length - seq.shape[1]
             if pad < 0:
-                raise SpecMismatchError(f"dataset L_max {seq.shape[1]} > decoder max_length {decoder.max_length}")
+                raise SpecMismatchError(
+                    f"dataset L_max {seq.shape[1]} > decoder max_length {decoder.max_length}"
+                )
             fill = torch.zeros(seq.shape[0], pad, A + 2)
             fill[..., A + 1] = 1.0
             seq = torch.cat([seq, fill], 1)
@@ -537,14 +573,36 @@ def train_favae(
         with torch.random.fork_rng(devices=[]):
             torch.manual_seed(cfg.seed)
             probe = decoder_cls.for_dataset(dataset, cfg, units)
-            hist = _fit(probe, data, cfg, cfg.probe_beta, None, probe_epochs, progress, None, "FAVAE probe (C=auto)")
+            hist = _fit(
+                probe,
+                data,
+                cfg,
+                cfg.probe_beta,
+                None,
+                probe_epochs,
+                progress,
+                None,
+                "FAVAE probe (C=auto)",
+            )
         history += [{**h, "phase": 0.0} for h in hist]
-        probe_kl = [float(v) for k, v in evaluate_decoder(probe, dataset).items() if k.startswith("kl_")]
+        probe_kl = [
+            float(v) for k, v in evaluate_decoder(probe, dataset).items() if k.startswith("kl_")
+        ]
         capacity = probe_kl
     with torch.random.fork_rng(devices=[]):
         torch.manual_seed(cfg.seed)
         decoder = decoder_cls.for_dataset(dataset, cfg, units)
-        hist = _fit(decoder, data, cfg, cfg.beta, capacity, cfg.epochs, progress, log_fn, f"fit {decoder_cls.kind}")
+        hist = _fit(
+            decoder,
+            data,
+            cfg,
+            cfg.beta,
+            capacity,
+            cfg.epochs,
+            progress,
+            log_fn,
+            f"fit {decoder_cls.kind}",
+        )
     history += [{**h, "phase": 1.0} for h in hist]
     seconds = time.perf_counter() - start
     report: dict[str, Any] = {
@@ -555,12 +613,12 @@ def train_favae(
         "probe_kl": probe_kl,
         "final": {k: v for k, v in hist[-1].items() if k != "epoch"},
         "train": evaluate_decoder(decoder, dataset),
-        "val": evaluate_decoder(decoder, val_dataset) if val_dataset is not None and len(val_dataset) else None,
+        "val": evaluate_decoder(decoder, val_dataset)
+        if val_dataset is not None and len(val_dataset)
+        else None,
         "train_seconds": seconds,
         "n_train": len(dataset),
         "n_val": len(val_dataset) if val_dataset is not None else 0,
         "history": history,
     }
     return decoder, report
-
-

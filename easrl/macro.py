@@ -118,7 +118,9 @@ class MacroActionDataset:
             dict(self.meta),
         )
 
-    def split(self, val_fraction: float = 0.1, seed: int = 0) -> tuple[MacroActionDataset, MacroActionDataset]:
+    def split(
+        self, val_fraction: float = 0.1, seed: int = 0
+    ) -> tuple[MacroActionDataset, MacroActionDataset]:
         """Split by *episode* (held-out segments come from held-out demos).
 
         Returns ``(train, val)``; ``val`` is empty if ``val_fraction`` is 0 or there is one
@@ -127,7 +129,9 @@ class MacroActionDataset:
         episodes = torch.unique(self.episode)
         n_val = int(round(val_fraction * len(episodes)))
         n_val = min(n_val, len(episodes) - 1)
-        perm = episodes[torch.randperm(len(episodes), generator=torch.Generator().manual_seed(seed))]
+        perm = episodes[
+            torch.randperm(len(episodes), generator=torch.Generator().manual_seed(seed))
+        ]
         val_eps = perm[:n_val]
         is_val = torch.isin(self.episode, val_eps)
         return self.subset(~is_val), self.subset(is_val)
@@ -188,14 +192,31 @@ class MacroActionDataset:
             DatasetError: entries missing or of inconsistent shapes.
         """
         d = safe_load(path, expected_format="easrl.macro")
-        keys = ("sequences", "lengths", "mean", "std", "action_low", "action_high", "episode", "start")
+        keys = (
+            "sequences",
+            "lengths",
+            "mean",
+            "std",
+            "action_low",
+            "action_high",
+            "episode",
+            "start",
+        )
         missing = [k for k in keys if k not in d]
         if missing:
-            raise DatasetError(f"macro-action file {str(path)!r} lacks {missing}; rebuild it (scripts/segment.py)")
+            raise DatasetError(
+                f"macro-action file {str(path)!r} lacks {missing}; rebuild it (scripts/segment.py)"
+            )
         ds = cls(*(d[k] for k in keys), meta=dict(d.get("meta", {})))
         a = ds.action_dim
-        if ds.sequences.ndim != 3 or ds.lengths.shape != ds.sequences.shape[:1] or ds.mean.shape != (a,):
-            raise DatasetError(f"macro-action file {str(path)!r} has inconsistent shapes; rebuild it")
+        if (
+            ds.sequences.ndim != 3
+            or ds.lengths.shape != ds.sequences.shape[:1]
+            or ds.mean.shape != (a,)
+        ):
+            raise DatasetError(
+                f"macro-action file {str(path)!r} has inconsistent shapes; rebuild it"
+            )
         return ds
 
 

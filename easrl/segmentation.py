@@ -98,9 +98,13 @@ class SegmentationConfig:
     def __post_init__(self) -> None:
         for name in ("window", "n_features", "hidden", "epochs", "batch_size", "min_distance"):
             if int(getattr(self, name)) < 1:
-                raise ValueError(f"SegmentationConfig.{name} must be >= 1, got {getattr(self, name)}")
+                raise ValueError(
+                    f"SegmentationConfig.{name} must be >= 1, got {getattr(self, name)}"
+                )
         if self.max_updates is not None and self.max_updates < 1:
-            raise ValueError(f"SegmentationConfig.max_updates must be >= 1 or None, got {self.max_updates}")
+            raise ValueError(
+                f"SegmentationConfig.max_updates must be >= 1 or None, got {self.max_updates}"
+            )
         if not 0.0 <= self.peak_height <= 1.0 or self.min_peak_height < 0.0:
             raise ValueError(
                 "SegmentationConfig.peak_height must be in [0, 1] and min_peak_height >= 0, got "
@@ -114,7 +118,8 @@ class SegmentationConfig:
         unknown = set(d) - set(cls.__dataclass_fields__)
         if unknown:
             raise ValueError(
-                f"unknown segmentation settings {sorted(unknown)}; known: {sorted(cls.__dataclass_fields__)}"
+                f"unknown segmentation settings {sorted(unknown)}; "
+                f"known: {sorted(cls.__dataclass_fields__)}"
             )
         return cls(**d)
 
@@ -179,7 +184,9 @@ class WindowAutoencoder(nn.Module):
         return self.decoder(self.encoder(x))
 
 
-def check_episodes(episodes: Sequence[Tensor], min_length: int = 1, what: str = "episodes") -> list[Tensor]:
+def check_episodes(
+    episodes: Sequence[Tensor], min_length: int = 1, what: str = "episodes"
+) -> list[Tensor]:
     """Validate a list of ``[T_i, A]`` action episodes; return them as float32 tensors.
 
     Raises:
@@ -230,9 +237,7 @@ def _windows(ep: Tensor, w: int) -> Tensor:
     return ep.unfold(0, w, 1).transpose(1, 2).reshape(ep.shape[0] - w + 1, -1)
 
 
-def pick_peaks(
-    distance: Tensor, height: float, min_distance: int
-) -> list[int]:
+def pick_peaks(distance: Tensor, height: float, min_distance: int) -> list[int]:
     """Cut points of one distance curve: peaks ``>= height``, at least ``min_distance`` apart.
 
     Examples:
@@ -356,14 +361,21 @@ def cut_point_scores(
     """
     if len(pred) != len(true):
         raise ValueError(f"pred has {len(pred)} episodes but true has {len(true)}")
-    if len(pred) and not isinstance(pred[0], (list, tuple)) and not isinstance(true[0], (list, tuple)):
+    if (
+        len(pred)
+        and not isinstance(pred[0], (list, tuple))
+        and not isinstance(true[0], (list, tuple))
+    ):
         pred, true = [list(pred)], [list(true)]
     tp = n_pred = n_true = 0
     for p, t in zip(pred, true):
         n_pred += len(p)
         n_true += len(t)
         pairs = sorted(
-            (abs(a - b), i, j) for i, a in enumerate(p) for j, b in enumerate(t) if abs(a - b) <= tolerance
+            (abs(a - b), i, j)
+            for i, a in enumerate(p)
+            for j, b in enumerate(t)
+            if abs(a - b) <= tolerance
         )
         used_p: set[int] = set()
         used_t: set[int] = set()
