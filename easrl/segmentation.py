@@ -58,6 +58,7 @@ __all__ = [
     "switch_points",
     "cut_point_scores",
     "plot_segmentation",
+    "load_demos",
 ]
 
 
@@ -404,3 +405,31 @@ def plot_segmentation(*args: Any, **kwargs: Any):
     from easrl.plots import plot_segmentation as _plot
 
     return _plot(*args, **kwargs)
+
+
+def load_demos(
+    path: str, min_length: int = 1
+) -> tuple[list[Tensor], list[Tensor] | None, list[float] | float, list[float] | float]:
+    """Read demos for segmentation: ``(episodes, phases or None, action_low, action_high)``.
+
+    ``path`` is a demo folder written by :meth:`easrl.data.DemoDataset.save` (phases and the
+    action bounds come from it) or a user's ``.npz`` / ``.pt`` file of ``(T, A)`` episodes
+    (no phases; bounds default to ``-1, 1``). Loading and validation are
+    :func:`easrl.data.load_action_episodes`'s.
+    """
+    import os
+
+    from easrl.data import load_action_episodes
+
+    episodes = load_action_episodes(path, min_length=min_length)
+    phases, low, high = None, -1.0, 1.0
+    if os.path.isdir(path):
+        from easrl.data import DemoDataset
+
+        ds = DemoDataset.load(path)
+        phases = ds.phase_episodes()
+        meta = dict(getattr(ds, "meta", {}) or {})
+        spec = meta.get("action_spec") or {}
+        low = meta.get("action_low", spec.get("low", low))
+        high = meta.get("action_high", spec.get("high", high))
+    return episodes, phases, low, high

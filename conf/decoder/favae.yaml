@@ -1,0 +1,34 @@
+# FAVAE decoder (EASRL): segmentation (Algorithm 1) -> macro actions -> ladder VAE.
+# Keys are the keyword arguments of easrl.baseline_decoders.build_decoder_from_demos.
+kind: favae
+segmentation:          # easrl.segmentation.SegmentationConfig (paper's supplement values)
+  window: 4
+  n_features: 4
+  hidden: 32
+  lr: 1.0e-3
+  epochs: 500
+  batch_size: 32
+  max_updates: 4000    # cap on AE steps: the batch grows so 500 epochs fit (null: exact paper schedule)
+  seed: 190312
+  peak_height: 0.3     # a cut's distance >= 0.3 x its episode's max distance ...
+  min_peak_height: 0.1 # ... and >= 0.1 x the dataset's 95th-percentile episode max
+  min_distance: 5      # steps between two cuts
+model:                 # easrl.favae.FAVAEConfig
+  units: null          # null: [4, 2, 1] for 2-D actions (ContinuousWorld), [12, 8, 4] otherwise (Fetch)
+  channels: 32
+  kernel_size: 5
+  hidden: 128
+  lr: 1.0e-3
+  batch_size: 128
+  epochs: 300          # paper: 10000 (too slow on CPU); 300 has converged on our demos
+  beta: 0.1
+  capacity: auto       # C per ladder: a list (e.g. DownOnly [12.0, 5.5, 3.1]), null (C = 0) or auto
+  probe_beta: 0.1      # auto: probe run with this beta and C = 0; its final KLs become C
+  probe_epochs: null   # null: same as epochs
+  seed: 0
+  log_every: 10
+max_length: null       # L_max: null = the longest segment (longer ones are split)
+window: 10             # fixed_vae only
+stride: null
+max_segments: 64       # segment_library only
+val_fraction: 0.1      # share of demos held out for the reported scores
