@@ -1,0 +1,761 @@
+"""LatentActionTransform: a TorchRL transform that turns latent actions into action chunks.
+
+The policy outputs a latent action ``z``; the transform decodes it once (batched over all
+envs) into a macro action -- a chunk of primitive actions and its length -- and executes the
+chunk open-loop on the parent env. One outer step is one macro transition of a semi-MDP:
+
+* ``("next", "reward")``: the reward accumulated over the executed steps
+  (``sum_i r_i``, or ``sum_i gamma**i r_i`` with ``reward_mode="discounted"``);
+* ``("next", "chunk_length")`` ``[*B, 1]`` int64: the number ``k`` of executed steps;
+* ``("next", "chunk_discount")`` ``[*B, 1]`` float32: ``gamma**k``, the bootstrap discount
+  of a semi-MDP value target ``R + gamma**k * V(s')``;
+* done / terminated / truncated and the observations as the parent gave them at the
+  chunk's last executed step. An env's chunk stops early at its first done.
+* with ``stack_steps=True``: per-step stacks ``("next", "chunk", "reward")`` ``[*B, L, 1]``,
+  ``("next", "chunk", key)`` ``[*B, L, ...]`` for each stacked observation key (e.g.
+  ``"achieved_goal"`` for hindsight relabelling) and ``("next", "chunk", "mask")``
+  ``[*B, L]`` (True for executed steps; the stacks hold zeros after the stop).
+
+The transform needs only a decoder (:class:`easrl.decoder.ActionSequenceDecoder`) and the
+parent env's specs. It imports neither Hydra nor any easrl training code.
+"""
+
+from __future__ import annotations
+
+import os
+import warnings
+from collections.abc import Sequence
+from typing import Any, Literal
+
+import torch
+from tensordict import TensorDict, TensorDictBase
+from tensordict.utils import NestedKey
+from torch import Tensor
+from torchrl.data.tensor_specs import Bounded, Composite, TensorSpec, Unbounded
+from torchrl.envs.transforms import Transform
+
+from easrl.decoder import ActionSequenceDecoder, load_decoder
+from easrl.errors import LatentActionError, SpecMismatchError
+
+__all__ = ["LatentActionTransform"]
+
+# Private entries that carry the decoded chunk from ``_inv_call`` to ``_step`` on the
+# inner tensordict; they never reach the tensordict the user holds.
+_CHUNK_ACTIONS = "_latent_action_chunk"
+_CHUNK_LENGTHS = "_latent_action_chunk_length"
+
+_PATHS = ("auto", "generic", "step_chunk", "gym")
+
+
+class LatentActionTransform(Transform):
+    """Execute decoded macro actions: the env's action becomes a latent ``z``.
+
+    The parent's action spec is replaced by a continuous box of the decoder's latent size
+    (``[latent_low, latent_high]``, default ``+-3``: three standard deviations of the
+    N(0, I) prior a VAE decoder is trained against). On each step the latent is checked
+    (NaN/inf raise :class:`~easrl.errors.LatentActionError` naming the env; out-of-bound
+    values are clipped or rejected), decoded *once* for the whole batch, and env ``i``
+    executes ``actions[i, :length[i]]``, stopping at its first done without being stepped
+    again. The outputs are listed in the module docstring; their specs are declared, so
+    :func:`torchrl.envs.utils.check_env_specs` passes.
+
+    Execution paths (``path="auto"`` picks the fastest that applies; results are
+    identical, see tests/test_transform.py):
+
+    * ``"step_chunk"``: the parent is an env with a native ``step_chunk`` method (such as
+      :class:`easrl.envs.continuous_world.ContinuousWorldEnv`) and no transform sits
+      before this one: the chunk's remainder runs inside the env, one tensor op per step.
+    * ``"gym"``: the parent is a bare TorchRL ``GymWrapper``/``GymEnv`` of one gymnasium
+      env (no frame skip, no pixels): the raw gymnasium ``step`` is called in a loop and
+      TensorDicts are built only at the chunk's ends.
+    * ``"generic"``: everything else (transforms before this one, ``SerialEnv``,
+      ``ParallelEnv``, other envs): ``parent.step`` + ``parent.step_mdp`` per primitive
+      step with a ``"_step"`` mask for the envs still running, as
+      :class:`~torchrl.envs.transforms.MultiAction` does. Pass ``path="generic"`` to force
+      it.
+
+    Why not a :class:`~torchrl.envs.transforms.MultiAction` subclass: MultiAction runs a
+    chunk's first ``L-1`` actions inside ``_inv_call`` and lets the *last* one go through
+    the normal ``TransformedEnv._step``. With per-env lengths and early stops that last
+    step may be skipped for every env, and a fully skipped step bypasses all transforms'
+    ``_step`` (so nothing after the chunk would see it), and its stacks become ragged lazy
+    stacks. This transform inverts the order: the chunk's *first* action (always
+    executed: lengths are >= 1) goes through the normal path, and ``_step`` runs the
+    remainder, so every outer step is a regular step and the stacks are dense
+    ``[*B, L_max]`` tensors with a mask. Its spec handling and ``"_step"`` masking follow
+    MultiAction's. As with MultiAction, transforms placed *before* it run once per
+    primitive step, those after it once per macro step.
+
+    Args:
+        decoder: the :class:`~easrl.decoder.ActionSequenceDecoder` (any device; latents
+            are moved to it and the actions back to the env's device).
+
+    Keyword Args:
+        latent_low, latent_high: bounds of the latent box (scalars or one per unit).
+            Default ``-3.0``, ``3.0``.
+        reward_mode: ``"sum"`` (``sum_i r_i``, default) or ``"discounted"``
+            (``sum_i gamma**i r_i``).
+        gamma: the discount of ``"discounted"`` rewards and of ``chunk_discount``
+            (``gamma**k``). Default ``0.99``.
+        out_of_bounds: ``"clip"`` (default) clips latents to the box before decoding;
+            ``"raise"`` raises :class:`~easrl.errors.LatentActionError`.
+        stack_steps: also write the per-step stacks under ``("next", "chunk")``.
+        stack_keys: observation keys to stack (default: all of the parent's).
+        latent_key: the policy-facing latent action key (default ``"action"``).
+        action_key: the parent's primitive action key (default: the parent's only one).
+        path: ``"auto"``, ``"generic"``, ``"step_chunk"`` or ``"gym"`` (see above;
+            forcing a fast path that does not apply raises).
+        check_bounds: raise :class:`~easrl.errors.SpecMismatchError` (instead of warning)
+            when the decoder's action bounds differ from the parent's action spec.
+
+    Examples:
+        >>> import torch
+        >>> from torchrl.envs import GymEnv, TransformedEnv
+        >>> from easrl.decoder import ConstantChunkDecoder
+        >>> from easrl.transform import LatentActionTransform
+        >>> decoder = ConstantChunkDecoder(torch.full((5, 1), 0.5), length=5,
+        ...                                latent_dim=3, action_low=-2.0, action_high=2.0)
+        >>> env = TransformedEnv(GymEnv("Pendulum-v1"), LatentActionTransform(decoder))
+        >>> env.action_spec.shape
+        torch.Size([3])
+        >>> _ = env.set_seed(0)
+        >>> data = env.rollout(4)
+        >>> data["action"].shape, data["next", "chunk_length"].squeeze(-1).tolist()
+        (torch.Size([4, 3]), [5, 5, 5, 5])
+    """
+
+    def __init__(
+        self,
+        decoder: ActionSequenceDecoder,
+        *,
+        latent_low: float | Sequence[float] | Tensor = -3.0,
+        latent_high: float | Sequence[float] | Tensor = 3.0,
+        reward_mode: Literal["sum", "discounted"] = "sum",
+        gamma: float = 0.99,
+        out_of_bounds: Literal["clip", "raise"] = "clip",
+        stack_steps: bool = False,
+        stack_keys: Sequence[NestedKey] | None = None,
+        latent_key: NestedKey = "action",
+        action_key: NestedKey | None = None,
+        path: Literal["auto", "generic", "step_chunk", "gym"] = "auto",
+        check_bounds: bool = False,
+    ) -> None:
+        if not isinstance(decoder, ActionSequenceDecoder):
+            raise TypeError(
+                f"decoder must be an easrl.decoder.ActionSequenceDecoder, got "
+                f"{type(decoder).__name__}; wrap your module in a subclass implementing decode()"
+            )
+        if reward_mode not in ("sum", "discounted"):
+            raise ValueError(f"reward_mode must be 'sum' or 'discounted', got {reward_mode!r}")
+        if out_of_bounds not in ("clip", "raise"):
+            raise ValueError(f"out_of_bounds must be 'clip' or 'raise', got {out_of_bounds!r}")
+        if path not in _PATHS:
+            raise ValueError(f"path must be one of {_PATHS}, got {path!r}")
+        if not 0.0 < float(gamma) <= 1.0:
+            raise ValueError(f"gamma must be in (0, 1], got {gamma}")
+        super().__init__(
+            in_keys_inv=None if action_key is None else [action_key], out_keys_inv=[latent_key]
+        )
+        self.decoder = decoder
+        low = torch.as_tensor(latent_low, dtype=torch.float32).flatten()
+        high = torch.as_tensor(latent_high, dtype=torch.float32).flatten()
+        n = decoder.latent_dim
+        if low.numel() == 1:
+            low = low.expand(n).clone()
+        if high.numel() == 1:
+            high = high.expand(n).clone()
+        if low.numel() != n or high.numel() != n:
+            raise ValueError(
+                f"latent_low/latent_high need 1 or {n} (= decoder.latent_dim) entries, got "
+                f"{low.numel()} and {high.numel()}"
+            )
+        if not bool((low < high).all()):
+            raise ValueError(f"latent_low {low.tolist()} must be < latent_high {high.tolist()}")
+        self.register_buffer("latent_low", low)
+        self.register_buffer("latent_high", high)
+        self.reward_mode = reward_mode
+        self.gamma = float(gamma)
+        self.out_of_bounds = out_of_bounds
+        self.stack_steps = bool(stack_steps)
+        self._stack_keys_arg = None if stack_keys is None else list(stack_keys)
+        self.stack_keys: list[NestedKey] = []
+        self.latent_key = latent_key
+        self.path = path
+        self.check_bounds = bool(check_bounds)
+        self._path_cache: tuple[int, str] | None = None
+
+    # -- construction from a checkpoint ------------------------------------------------
+    @classmethod
+    def from_checkpoint(
+        cls,
+        path: str | os.PathLike,
+        env: Any | None = None,
+        *,
+        decoder_device: str | torch.device = "cpu",
+        action_key: NestedKey | None = None,
+        **kwargs: Any,
+    ) -> LatentActionTransform:
+        """Build the transform from a decoder checkpoint (:func:`easrl.decoder.save_decoder`).
+
+        Args:
+            path: the decoder checkpoint file.
+            env: optional env the transform is meant for; its action spec (size and
+                bounds) is checked against the checkpoint's now. Without it the check
+                runs when the transform is appended to an env.
+            decoder_device: where the decoder lives.
+            action_key: the env's action key (default: its only one).
+            **kwargs: the other :class:`LatentActionTransform` keyword arguments.
+
+        Raises:
+            CheckpointError: the file is missing, corrupt or not a decoder.
+            SpecMismatchError: the checkpoint's action size or bounds differ from ``env``'s,
+                naming each difference.
+
+        Examples:
+            >>> import tempfile, torch
+            >>> from easrl.decoder import RawChunkDecoder, save_decoder
+            >>> path = tempfile.mkdtemp() + "/decoder.pt"
+            >>> save_decoder(RawChunkDecoder(action_dim=4, chunk_length=3), path)
+            >>> t = LatentActionTransform.from_checkpoint(path, latent_low=-1.0, latent_high=1.0)
+            >>> t.decoder.latent_dim
+            12
+        """
+        decoder = load_decoder(path, map_location=decoder_device)
+        kwargs.setdefault("check_bounds", True)
+        transform = cls(decoder, action_key=action_key, **kwargs)
+        transform._source = str(path)
+        if env is not None:
+            spec = env.full_action_spec
+            key = action_key if action_key is not None else env.action_keys[0]
+            transform._check_action_spec(spec[key], strict=transform.check_bounds)
+        return transform
+
+    # -- spec checks ---------------------------------------------------------------------
+    def _check_action_spec(self, spec: TensorSpec, strict: bool) -> None:
+        dec = self.decoder
+        source = getattr(self, "_source", None)
+        what = f"decoder checkpoint {source!r}" if source else f"decoder {type(dec).__name__}"
+        size = spec.shape[-1] if len(spec.shape) else 1
+        if size != dec.action_dim:
+            raise SpecMismatchError(
+                f"{what} decodes actions of size {dec.action_dim}, but the environment's "
+                f"action spec has size {size} (shape {tuple(spec.shape)}); fit a decoder on "
+                "demos of this environment (scripts/fit_decoder.py) or pick the matching env"
+            )
+        space = getattr(spec, "space", None)
+        if space is None or not hasattr(space, "low"):
+            return
+        env_low = space.low.reshape(-1, size).to("cpu", torch.float32)
+        env_high = space.high.reshape(-1, size).to("cpu", torch.float32)
+        diffs = []
+        for name, env_b, dec_b in (
+            ("low", env_low, dec.action_low.cpu()),
+            ("high", env_high, dec.action_high.cpu()),
+        ):
+            if not torch.allclose(env_b, dec_b.expand_as(env_b), atol=1e-5):
+                diffs.append(f"action {name}: env {env_b[0].tolist()} vs decoder {dec_b.tolist()}")
+        if diffs:
+            msg = (
+                f"{what} was fit for other action bounds than the environment's: "
+                + "; ".join(diffs)
+                + ". Fit the decoder on demos of this environment, or rescale the env's "
+                "actions (torchrl ActionScaling) before this transform"
+            )
+            if strict:
+                raise SpecMismatchError(msg)
+            warnings.warn(msg, stacklevel=3)
+
+    # -- specs ---------------------------------------------------------------------------
+    @property
+    def _action_key(self) -> NestedKey:
+        if self.in_keys_inv:
+            return self.in_keys_inv[0]
+        return self.parent.action_keys[0]
+
+    def transform_input_spec(self, input_spec: Composite) -> Composite:
+        try:
+            action_spec = input_spec["full_action_spec"]
+        except KeyError as err:
+            raise KeyError(f"{type(self).__name__} requires an action spec") from err
+        keys = list(action_spec.keys(True, True))
+        if self.in_keys_inv:
+            action_key = self.in_keys_inv[0]
+        elif len(keys) == 1:
+            action_key = keys[0]
+        else:
+            raise SpecMismatchError(
+                f"the environment has several action keys {keys}; pass action_key= to "
+                f"{type(self).__name__} to say which one the decoded chunks drive"
+            )
+        leaf = action_spec[action_key]
+        self._check_action_spec(leaf, strict=self.check_bounds)
+        self._action_dtype = leaf.dtype
+        batch = input_spec.shape
+        n = self.decoder.latent_dim
+        latent = Bounded(
+            low=self.latent_low.to(leaf.device).expand(*batch, n).clone(),
+            high=self.latent_high.to(leaf.device).expand(*batch, n).clone(),
+            shape=(*batch, n),
+            dtype=torch.float32,
+            device=leaf.device,
+        )
+        if action_key != self.latent_key:
+            del action_spec[action_key]
+        action_spec[self.latent_key] = latent
+        input_spec["full_action_spec"] = action_spec
+        return input_spec
+
+    def transform_observation_spec(self, observation_spec: Composite) -> Composite:
+        batch = observation_spec.shape
+        device = observation_spec.device
+        L = self.decoder.max_length
+        parent_keys = [
+            k
+            for k in observation_spec.keys(True, True)
+            if k not in ("chunk_length", "chunk_discount")
+            and not (isinstance(k, tuple) and k[0] == "chunk")
+        ]
+        observation_spec["chunk_length"] = Bounded(
+            low=0, high=L, shape=(*batch, 1), dtype=torch.int64, device=device
+        )
+        observation_spec["chunk_discount"] = Bounded(
+            low=0.0, high=1.0, shape=(*batch, 1), dtype=torch.float32, device=device
+        )
+        if self.stack_steps:
+            self.stack_keys = (
+                list(self._stack_keys_arg) if self._stack_keys_arg is not None else parent_keys
+            )
+            for key in self.stack_keys:
+                if key not in parent_keys:
+                    raise KeyError(
+                        f"stack_keys entry {key!r} is not an observation of the parent env; "
+                        f"its observations are {parent_keys}"
+                    )
+            chunk = Composite(shape=(*batch, L), device=device)
+            for key in self.stack_keys:
+                leaf = observation_spec[key]
+                chunk[key] = Unbounded(
+                    shape=(*batch, L, *leaf.shape[len(batch) :]), dtype=leaf.dtype, device=device
+                )
+            chunk["mask"] = Bounded(
+                low=0, high=1, shape=(*batch, L), dtype=torch.bool, device=device
+            )
+            observation_spec["chunk"] = chunk
+        return observation_spec
+
+    def transform_output_spec(self, output_spec: Composite) -> Composite:
+        output_spec = super().transform_output_spec(output_spec)
+        if self.stack_steps:
+            reward_spec = output_spec["full_reward_spec"]
+            reward_keys = list(reward_spec.keys(True, True))
+            if len(reward_keys) != 1:
+                raise SpecMismatchError(
+                    f"{type(self).__name__} supports one reward key, the env has {reward_keys}"
+                )
+            batch = output_spec.shape
+            r = reward_spec[reward_keys[0]]
+            obs = output_spec["full_observation_spec"]
+            obs["chunk", "reward"] = Unbounded(
+                shape=(*batch, self.decoder.max_length, *r.shape[len(batch) :]),
+                dtype=r.dtype,
+                device=r.device,
+            )
+            output_spec["full_observation_spec"] = obs
+        return output_spec
+
+    # -- reset ---------------------------------------------------------------------------
+    def _reset(
+        self, tensordict: TensorDictBase, tensordict_reset: TensorDictBase
+    ) -> TensorDictBase:
+        batch = tensordict_reset.batch_size
+        parent = self.parent
+        device = parent.output_spec["full_reward_spec"][parent.reward_keys[0]].device
+        tensordict_reset.set(
+            "chunk_length", torch.zeros((*batch, 1), dtype=torch.int64, device=device)
+        )
+        tensordict_reset.set(
+            "chunk_discount", torch.ones((*batch, 1), dtype=torch.float32, device=device)
+        )
+        if self.stack_steps:
+            spec = self.parent.output_spec["full_observation_spec"]
+            chunk = self._zero_chunk(batch, spec, device, tensordict_reset.device)
+            tensordict_reset.set("chunk", chunk)
+        return tensordict_reset
+
+    def _zero_chunk(
+        self, batch: torch.Size, spec: Composite, device: Any, td_device: Any
+    ) -> TensorDictBase:
+        L = self.decoder.max_length
+        parent = self.parent
+        chunk = TensorDict({}, batch_size=(*batch, L), device=td_device)
+        for key in self.stack_keys:
+            leaf = spec[key]
+            chunk.set(
+                key,
+                torch.zeros(
+                    (*batch, L, *leaf.shape[len(batch) :]), dtype=leaf.dtype, device=device
+                ),
+            )
+        r = parent.output_spec["full_reward_spec"][parent.reward_keys[0]]
+        chunk.set(
+            "reward",
+            torch.zeros((*batch, L, *r.shape[len(batch) :]), dtype=r.dtype, device=device),
+        )
+        chunk.set("mask", torch.zeros((*batch, L), dtype=torch.bool, device=device))
+        return chunk
+
+    # -- decoding ------------------------------------------------------------------------
+    def _check_latent(self, z: Tensor) -> Tensor:
+        n = self.decoder.latent_dim
+        if z.shape[-1:] != (n,):
+            raise LatentActionError(
+                f"latent actions must end with the decoder's latent size {n}, got shape "
+                f"{tuple(z.shape)}; the policy's output layer must have {n} units"
+            )
+        finite = torch.isfinite(z)
+        if not bool(finite.all()):
+            bad = (~finite).any(-1)
+            where = (
+                "the env" if bad.ndim == 0 else f"env index {bad.nonzero().squeeze(-1).tolist()}"
+            )
+            raise LatentActionError(
+                f"the latent action of {where} is NaN or inf ({z[bad].tolist()[:3]}...); the "
+                "policy diverged or its inputs are not finite: check the learning rate, the "
+                "observations and the loss"
+            )
+        low = self.latent_low.to(z.device)
+        high = self.latent_high.to(z.device)
+        if self.out_of_bounds == "raise":
+            out = (z < low) | (z > high)
+            if bool(out.any()):
+                bad = out.any(-1)
+                where = (
+                    "the env"
+                    if bad.ndim == 0
+                    else f"env index {bad.nonzero().squeeze(-1).tolist()}"
+                )
+                raise LatentActionError(
+                    f"the latent action of {where} leaves the box [{low.tolist()}, "
+                    f"{high.tolist()}]: {z[bad].tolist()[:3]}; squash the policy's output "
+                    "(e.g. TanhNormal with these bounds) or use out_of_bounds='clip'"
+                )
+            return z
+        return torch.maximum(torch.minimum(z, high), low)
+
+    def decode(self, z: Tensor) -> tuple[Tensor, Tensor]:
+        """Check, bound and decode latents ``[*B, latent_dim]`` into ``(actions, lengths)``.
+
+        Returns ``actions [*B, L, A]`` and ``lengths [*B]`` (int64, in ``[1, L]``) on
+        ``z``'s device.
+        """
+        z = self._check_latent(z)
+        dec = self.decoder
+        dec_device = dec.action_low.device
+        with torch.no_grad():
+            actions, lengths = dec.decode(z.to(dec_device, torch.float32))
+        actions = actions.to(z.device, getattr(self, "_action_dtype", actions.dtype))
+        lengths = lengths.to(z.device, torch.int64).clamp(1, actions.shape[-2])
+        return actions, lengths
+
+    def _inv_call(self, tensordict: TensorDictBase) -> TensorDictBase:
+        z = tensordict.get(self.latent_key, None)
+        if z is None:
+            raise KeyError(
+                f"{type(self).__name__} expected a latent action at {self.latent_key!r}; "
+                f"the tensordict holds {list(tensordict.keys(True, True))}"
+            )
+        actions, lengths = self.decode(z)
+        if self.latent_key != self._action_key:
+            del tensordict[self.latent_key]
+        tensordict.set(self._action_key, actions[..., 0, :])
+        # ride along to _step (batch-indexed with the tensordict on partial steps)
+        tensordict.set(_CHUNK_ACTIONS, actions)
+        tensordict.set(_CHUNK_LENGTHS, lengths)
+        return tensordict
+
+    # -- execution -----------------------------------------------------------------------
+    def _select_path(self) -> str:
+        parent = self.parent
+        cached = self._path_cache
+        if cached is not None and cached[0] == id(parent):
+            return cached[1]
+        base = parent.base_env
+        bare = len(parent.transform) == 0 if hasattr(parent, "transform") else True
+        can_chunk = bare and callable(getattr(base, "step_chunk", None)) and parent.batch_dims == 1
+        can_gym = bare and _is_single_gym(base)
+        if self.path == "generic":
+            chosen = "generic"
+        elif self.path == "step_chunk":
+            if not can_chunk:
+                raise ValueError(
+                    "path='step_chunk' needs the parent to be an env with a step_chunk method "
+                    "(e.g. ContinuousWorldEnv) with no transform before this one"
+                )
+            chosen = "step_chunk"
+        elif self.path == "gym":
+            if not can_gym:
+                raise ValueError(
+                    "path='gym' needs the parent to be a bare torchrl GymWrapper/GymEnv of one "
+                    "gymnasium env (no frame skip, no pixels, no transform before this one)"
+                )
+            chosen = "gym"
+        else:
+            chosen = "step_chunk" if can_chunk else "gym" if can_gym else "generic"
+        self._path_cache = (id(parent), chosen)
+        return chosen
+
+    def _step(self, tensordict: TensorDictBase, next_tensordict: TensorDictBase) -> TensorDictBase:
+        actions = tensordict.pop(_CHUNK_ACTIONS, None)
+        lengths = tensordict.pop(_CHUNK_LENGTHS, None)
+        if actions is None:
+            raise RuntimeError(
+                f"{type(self).__name__}._step found no decoded chunk: step the env through "
+                "env.step / env.rollout / a collector, not by calling the transform directly"
+            )
+        parent = self.parent
+        reward_key = parent.reward_keys[0]
+        L = actions.shape[-2]
+        batch = next_tensordict.batch_size
+        outer = tensordict.get("_step", None)
+        started = (
+            torch.ones(batch, dtype=torch.bool, device=lengths.device)
+            if outer is None
+            else outer.reshape(batch).to(lengths.device)
+        )
+        reward0 = next_tensordict.get(reward_key)
+        rewards = reward0.new_zeros((*batch, L, *reward0.shape[len(batch) :]))
+        rewards[..., 0, :] = reward0
+        stacks = None
+        if self.stack_steps:
+            stacks = {k: None for k in self.stack_keys}
+            for key in self.stack_keys:
+                v = next_tensordict.get(key)
+                s = v.new_zeros((*batch, L, *v.shape[len(batch) :]))
+                s[..., 0, :] = v if v.ndim > len(batch) else v.unsqueeze(-1)
+                stacks[key] = s
+        done0 = _any_done(parent, next_tensordict, batch)
+        active = started & (lengths > 1) & ~done0
+        executed = started.long()
+        if L > 1 and bool(active.any()):
+            path = self._select_path()
+            if path == "step_chunk":
+                final, executed = self._run_step_chunk(
+                    tensordict, next_tensordict, actions, lengths, active, executed, rewards, stacks
+                )
+            elif path == "gym":
+                final, executed = self._run_gym(
+                    next_tensordict, actions, lengths, executed, rewards, stacks
+                )
+            else:
+                final, executed = self._run_generic(
+                    tensordict, next_tensordict, actions, lengths, active, executed, rewards, stacks
+                )
+            next_tensordict.update(final)
+        self._write_outputs(next_tensordict, reward_key, rewards, executed, stacks, batch, L)
+        return next_tensordict
+
+    def _write_outputs(self, next_td, reward_key, rewards, executed, stacks, batch, L) -> None:
+        if self.reward_mode == "discounted":
+            w = self.gamma ** torch.arange(L, dtype=torch.float64, device=rewards.device)
+            w = w.to(rewards.dtype).view(L, *[1] * (rewards.ndim - len(batch) - 1))
+            total = (rewards * w).sum(len(batch))
+        else:
+            total = rewards.sum(len(batch))
+        next_td.set(reward_key, total)
+        k = executed.reshape(*batch, 1)
+        next_td.set("chunk_length", k)
+        next_td.set("chunk_discount", torch.pow(self.gamma, k.to(torch.float64)).to(torch.float32))
+        if stacks is not None:
+            mask = torch.arange(L, device=k.device) < k
+            chunk = TensorDict(
+                {key: v for key, v in stacks.items()}, batch_size=(*batch, L), device=next_td.device
+            )
+            chunk.set("reward", rewards)
+            chunk.set("mask", mask)
+            next_td.set("chunk", chunk)
+
+    def _run_generic(
+        self, tensordict, next_tensordict, actions, lengths, active, executed, rewards, stacks
+    ):
+        parent = self.parent
+        action_key = self._action_key
+        reward_key = parent.reward_keys[0]
+        batch = next_tensordict.batch_size
+        final = next_tensordict.copy()
+        cur = parent.step_mdp(tensordict.copy().set("next", next_tensordict.copy()))
+        cur.pop("_step", None)
+        for t in range(1, actions.shape[-2]):
+            cur.set(action_key, actions[..., t, :])
+            partial = not bool(active.all())
+            if partial:
+                cur.set("_step", active)
+            out = parent.step(cur)
+            nxt = out.get("next")
+            r = nxt.get(reward_key)
+            m = _expand_mask(active, r.ndim)
+            rewards[..., t, :] = torch.where(m, r, torch.zeros_like(r))
+            if stacks is not None:
+                for key, s in stacks.items():
+                    v = nxt.get(key)
+                    v = v if v.ndim > len(batch) else v.unsqueeze(-1)
+                    s[..., t, :] = torch.where(_expand_mask(active, v.ndim), v, torch.zeros_like(v))
+            _masked_update(final, nxt, active)
+            executed = executed + active.long()
+            done = _any_done(parent, nxt, batch)
+            active = active & (lengths > t + 1) & ~done
+            if not bool(active.any()):
+                break
+            cur = parent.step_mdp(out)
+            cur.pop("_step", None)
+        return final, executed
+
+    def _run_step_chunk(
+        self, tensordict, next_tensordict, actions, lengths, active, executed, rewards, stacks
+    ):
+        parent = self.parent
+        base = parent.base_env
+        cur = parent.step_mdp(tensordict.copy().set("next", next_tensordict.copy()))
+        cur.set("_step", active)
+        rest = torch.where(active, lengths - 1, torch.zeros_like(lengths))
+        out = base.step_chunk(cur, actions[:, 1:], rest, return_stacks=stacks is not None)
+        n_rest = out.get("chunk_length").reshape(active.shape)
+        chunk_rewards = out.get("chunk_rewards")
+        rewards[:, 1:] = chunk_rewards.reshape(rewards[:, 1:].shape).to(rewards.dtype)
+        if stacks is not None:
+            for key, s in stacks.items():
+                v = out.get(("chunk", key))
+                s[:, 1:] = v.reshape(s[:, 1:].shape)
+        moved = n_rest > 0
+        final = next_tensordict.copy()
+        keys = [k for k in final.keys(True, True) if k in out.keys(True, True)]
+        _masked_update(final, out.select(*keys), moved)
+        return final, executed + n_rest
+
+    def _run_gym(self, next_tensordict, actions, lengths, executed, rewards, stacks):
+        base = self.parent.base_env
+        env = base._env
+        n = int(lengths)
+        chunk = base.read_action(actions[1:n])
+        step_rewards: list[float] = []
+        obs_dicts = []
+        result = None
+        for t in range(n - 1):
+            result = env.step(chunk[t])
+            if len(result) == 5:  # gymnasium: obs, reward, terminated, truncated, info
+                step_rewards.append(result[1])
+                stop = bool(result[2]) or bool(result[3])
+            else:  # older gym APIs: let the wrapper read them
+                out = base._output_transform(result)
+                step_rewards.append(out[1])
+                stop = bool(base.read_done(terminated=out[2], truncated=out[3], done=out[4])[3])
+            if stacks is not None:
+                obs_dicts.append(base.read_obs(result[0]))
+            if stop:
+                break
+        k = len(step_rewards)
+        r_shape = rewards.shape[1:]
+        rewards[1 : 1 + k] = (
+            torch.as_tensor(step_rewards, dtype=torch.float64)
+            .to(rewards.dtype)
+            .reshape(k, *r_shape)
+        )
+        if stacks is not None:
+            for key, s in stacks.items():
+                s[1 : 1 + k] = torch.stack([_as_obs(d, key) for d in obs_dicts]).reshape(
+                    s[1 : 1 + k].shape
+                )
+        obs, r, terminated, truncated, done, info = base._output_transform(result)
+        terminated, truncated, done, _ = base.read_done(
+            terminated=terminated, truncated=truncated, done=done
+        )
+        final = _gym_result_to_td(base, obs, r, terminated, truncated, done, info)
+        return final, executed + k
+
+
+# -- helpers -----------------------------------------------------------------------------
+def _is_single_gym(env: Any) -> bool:
+    try:
+        from torchrl.envs.libs.gym import GymWrapper
+    except ImportError:  # pragma: no cover - gym backends are optional in torchrl
+        return False
+    return (
+        isinstance(env, GymWrapper)
+        and env.batch_size == torch.Size([])
+        and getattr(env, "wrapper_frame_skip", 1) == 1
+        and not getattr(env, "from_pixels", False)
+        and not getattr(env, "_is_batched", False)
+        and len(env.action_keys) == 1
+        and len(env.reward_keys) == 1
+    )
+
+
+def _as_obs(obs_dict: dict, key: NestedKey) -> Tensor:
+    if isinstance(key, tuple):
+        v: Any = obs_dict
+        for k in key:
+            v = v[k]
+        return torch.as_tensor(v)
+    return torch.as_tensor(obs_dict[key])
+
+
+def _gym_result_to_td(base, obs, reward, terminated, truncated, done, info) -> TensorDictBase:
+    """Build the TensorDict ``GymLikeEnv._step`` would, from one raw step's outputs.
+
+    Uses the wrapper's own readers (``read_reward``, ``read_obs``, ``info_dict_reader``)
+    so the result equals the generic path's; tests check it does.
+    """
+    obs_dict = base.read_obs(obs)
+    obs_dict[base.reward_key] = base.read_reward(reward)
+    if terminated is None:
+        terminated = done.clone()
+    if truncated is not None:
+        obs_dict["truncated"] = truncated
+    obs_dict["done"] = done
+    obs_dict["terminated"] = terminated
+    td = TensorDict(obs_dict, batch_size=base.batch_size)
+    if base.device is not None:
+        td = td.to(base.device)
+    if base.info_dict_reader and isinstance(info, dict):
+        for reader in base.info_dict_reader:
+            out = reader(info, td)
+            if out is not None:
+                td = out
+    base._complete_done(base.full_done_spec, td)
+    return td
+
+
+def _any_done(parent, td: TensorDictBase, batch: torch.Size) -> Tensor:
+    done = None
+    for key in parent.done_keys:
+        if isinstance(key, tuple) and len(key) > 1:
+            continue
+        name = key[-1] if isinstance(key, tuple) else key
+        if name not in ("done", "terminated", "truncated"):
+            continue
+        v = td.get(key, None)
+        if v is None:
+            continue
+        v = v.reshape(*batch, -1).any(-1)
+        done = v if done is None else done | v
+    if done is None:
+        return torch.zeros(batch, dtype=torch.bool)
+    return done
+
+
+def _expand_mask(mask: Tensor, ndim: int) -> Tensor:
+    return mask.reshape(*mask.shape, *[1] * (ndim - mask.ndim))
+
+
+def _masked_update(final: TensorDictBase, new: TensorDictBase, mask: Tensor) -> None:
+    """``final[key] = where(mask, new[key], final[key])`` for every tensor leaf of both."""
+    if bool(mask.all()):
+        for key in new.keys(True, True):
+            if key in final.keys(True, True):
+                final.set(key, new.get(key))
+        return
+    for key in list(final.keys(True, True)):
+        old = final.get(key)
+        v = new.get(key, None)
+        if not isinstance(old, Tensor) or not isinstance(v, Tensor):
+            continue
+        final.set(key, torch.where(_expand_mask(mask.to(v.device), v.ndim), v, old))

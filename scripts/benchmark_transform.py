@@ -1,0 +1,209 @@
+"""Benchmark LatentActionTransform: primitive env steps per second, against references.
+
+Prints one table with, for each env: the raw gymnasium env stepped by hand (Fetch only),
+TorchRL's per-step ``rollout``, TorchRL ``MultiAction`` replaying the same chunks, and
+``LatentActionTransform`` (auto path = fast path where one applies, and the forced
+generic path), with the ratio of each to the raw rate (Fetch) or to the per-step rollout
+(ContinuousWorld, which has no gymnasium counterpart). All methods execute the same fixed
+chunk (``ConstantChunkDecoder``), so they do the same physics.
+
+Usage:
+    python scripts/benchmark_transform.py            # full run (a few minutes)
+    python scripts/benchmark_transform.py --quick    # smoke run (seconds)
+"""
+
+from __future__ import annotations
+
+import argparse
+import os
+import time
+from collections.abc import Callable
+
+os.environ.setdefault("MUJOCO_GL", "egl")
+
+import torch  # noqa: E402
+
+
+def _chunk(action_dim: int, length: int, seed: int = 0) -> torch.Tensor:
+    g = torch.Generator().manual_seed(seed)
+    return torch.rand(length, action_dim, generator=g) * 2 - 1
+
+
+def _rate(fn: Callable[[], int], repeats: int) -> float:
+    fn()  # warm-up
+    best = 0.0
+    for _ in range(repeats):
+        t0 = time.perf_counter()
+        steps = fn()
+        best = max(best, steps / (time.perf_counter() - t0))
+    return best
+
+
+def _rollout_fn(env, policy, n_outer: int, count_key=None) -> Callable[[], int]:
+    def run() -> int:
+        data = env.rollout(n_outer, policy, break_when_any_done=False)
+        if count_key is None:
+            return data.numel()
+        return int(data["next", count_key].sum())
+
+    return run
+
+
+def _const_policy(key: str, value: torch.Tensor):
+    def policy(td):
+        return td.set(key, value.expand(*td.batch_size, *value.shape).clone())
+
+    return policy
+
+
+def _cycle_policy(chunk: torch.Tensor):
+    state = {"t": 0}
+
+    def policy(td):
+        a = chunk[state["t"] % chunk.shape[0]]
+        state["t"] += 1
+        return td.set("action", a.expand(*td.batch_size, *a.shape).clone())
+
+    return policy
+
+
+def bench_fetch(num_envs: int, chunk_len: int, n_steps: int, repeats: int) -> list[tuple]:
+    import gymnasium as gym
+    import gymnasium_robotics  # noqa: F401  (registers Fetch)
+    from torchrl.envs import GymEnv, MultiAction, ParallelEnv, TransformedEnv
+
+    from easrl.decoder import ConstantChunkDecoder
+    from easrl.transform import LatentActionTransform
+
+    chunk = _chunk(4, chunk_len)
+    rows = []
+
+    def raw() -> int:
+        env = gym.make("FetchReach-v4")
+        env.reset(seed=0)
+        acts = chunk.numpy()
+        for t in range(n_steps):
+            _, _, term, trunc, _ = env.step(acts[t % chunk_len])
+            if term or trunc:
+                env.reset()
+        env.close()
+        return n_steps
+
+    raw_rate = _rate(raw, repeats)
+    if num_envs == 1:
+        rows.append(("raw gymnasium (by hand)", raw_rate, 1.0))
+
+    def make():
+        return GymEnv("FetchReach-v4")
+
+    def base():
+        if num_envs == 1:
+            return make()
+        return ParallelEnv(num_envs, make, mp_start_method="fork")
+
+    env = base()
+    env.set_seed(0)
+    r = _rate(_rollout_fn(env, _cycle_policy(chunk), n_steps // num_envs), repeats)
+    rows.append(("TorchRL GymEnv per-step rollout", r, r / raw_rate))
+    env.close()
+
+    env = TransformedEnv(base(), MultiAction(stack_rewards=False))
+    env.set_seed(0)
+    n_outer = max(1, n_steps // (chunk_len * num_envs))
+    r = _rate(_rollout_fn(env, _const_policy("action", chunk), n_outer, None), repeats)
+    r *= chunk_len  # MultiAction always executes the whole chunk (no done inside: L | 50)
+    rows.append((f"TorchRL MultiAction (chunks of {chunk_len})", r, r / raw_rate))
+    env.close()
+
+    dec = ConstantChunkDecoder(chunk, latent_dim=8)
+    for path in ("auto", "generic"):
+        env = TransformedEnv(base(), LatentActionTransform(dec, path=path))
+        env.set_seed(0)
+        z = torch.zeros(8)
+        r = _rate(_rollout_fn(env, _const_policy("action", z), n_outer, "chunk_length"), repeats)
+        name = env.transform._select_path() if path == "auto" else "generic"
+        rows.append((f"LatentActionTransform ({name} path)", r, r / raw_rate))
+        env.close()
+    return rows
+
+
+def bench_cw(num_envs: int, chunk_len: int, n_outer: int, repeats: int) -> list[tuple]:
+    from torchrl.envs import MultiAction, TransformedEnv
+
+    from easrl.decoder import ConstantChunkDecoder
+    from easrl.envs import make_env
+    from easrl.transform import LatentActionTransform
+
+    chunk = _chunk(2, chunk_len)
+
+    def base():
+        return make_env("ContinuousWorld-DownOnly", num_envs=num_envs, seed=0)
+
+    rows = []
+    env = base()
+    per_step = _rate(_rollout_fn(env, _cycle_policy(chunk), n_outer * chunk_len), repeats)
+    rows.append(("TorchRL per-step rollout", per_step, 1.0))
+    env = TransformedEnv(base(), MultiAction(stack_rewards=False))
+    r = _rate(_rollout_fn(env, _const_policy("action", chunk), n_outer), repeats) * chunk_len
+    rows.append((f"TorchRL MultiAction (chunks of {chunk_len})", r, r / per_step))
+    dec = ConstantChunkDecoder(chunk, latent_dim=8)
+    for path in ("auto", "generic"):
+        env = TransformedEnv(base(), LatentActionTransform(dec, path=path))
+        z = torch.zeros(8)
+        r = _rate(_rollout_fn(env, _const_policy("action", z), n_outer, "chunk_length"), repeats)
+        name = env.transform._select_path() if path == "auto" else "generic"
+        rows.append((f"LatentActionTransform ({name} path)", r, r / per_step))
+    return rows
+
+
+def main(argv: list[str] | None = None) -> None:
+    parser = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
+    parser.add_argument("--quick", action="store_true", help="a short smoke run")
+    parser.add_argument("--chunk", type=int, default=10, help="chunk length (default 10)")
+    parser.add_argument("--fetch-steps", type=int, default=3000, help="primitive steps per timing")
+    parser.add_argument("--cw-outer", type=int, default=40, help="macro steps per timing (CW)")
+    parser.add_argument("--repeats", type=int, default=3, help="timings per entry (best kept)")
+    parser.add_argument("--skip-parallel", action="store_true", help="skip ParallelEnv of 2")
+    parser.add_argument("--skip-cw", action="store_true", help="skip ContinuousWorld")
+    args = parser.parse_args(argv)
+    torch.set_num_threads(1)
+    if args.quick:
+        args.fetch_steps, args.cw_outer, args.repeats = 200, 4, 1
+
+    sections = [
+        ("FetchReach-v4, 1 env", lambda: bench_fetch(1, args.chunk, args.fetch_steps, args.repeats))
+    ]
+    if not args.skip_parallel:
+        sections.append(
+            (
+                "FetchReach-v4, ParallelEnv of 2",
+                lambda: bench_fetch(2, args.chunk, args.fetch_steps, args.repeats),
+            )
+        )
+    if not args.skip_cw:
+        for n in (64, 1024):
+            sections.append(
+                (
+                    f"ContinuousWorld-DownOnly, N={n}",
+                    lambda n=n: bench_cw(n, args.chunk, args.cw_outer, args.repeats),
+                )
+            )
+    print(
+        f"chunk length {args.chunk}; rates are primitive env steps per second (best of {args.repeats})"
+    )
+    for title, fn in sections:
+        try:
+            rows = fn()
+        except ImportError as err:
+            print(f"\n## {title}: skipped ({err})")
+            continue
+        ref = "raw gymnasium" if "Fetch" in title else "per-step rollout"
+        print(f"\n## {title}  (ratio to {ref})")
+        print(f"| {'method':44s} | {'steps/s':>12s} | {'ratio':>6s} |")
+        print(f"|{'-' * 46}|{'-' * 14}|{'-' * 8}|")
+        for name, rate, ratio in rows:
+            print(f"| {name:44s} | {rate:12,.0f} | {ratio:5.2f}x |")
+
+
+if __name__ == "__main__":
+    main()
