@@ -17,7 +17,7 @@ Phases:
       grasp (close), lift, carry (to the goal, holding; an in-the-air goal is held to the
       end), release (open, when the object lies at a goal on the table).
     * ``FetchPush-v4``: approach (above a point behind the object, away from the goal),
-      descend, push (towards the goal).
+      descend, push (towards the goal), hold (still, once the block is within 2 cm).
     * ``FetchReach-v4``: reach, hold (within 2 cm of the goal).
 
 Examples:
@@ -184,14 +184,18 @@ class FetchPushExpert(FetchExpert):
     Args:
         behind: distance (m) behind the object's centre where pushing starts.
         hover: height (m) above the object at which the gripper travels.
+        push_gain: pushing speed = clip(push_gain * (distance to goal - stop_radius), 0, 1)
+            (the block slides on after contact, so the push slows down near the goal).
+        stop_radius: distance (m) to the goal at which pushing stops.
+        hold_radius: once the block is this close to the goal the expert stays still.
 
     Examples:
         >>> expert = FetchPushExpert()
         >>> expert.phase_names
-        ['approach', 'descend', 'push']
+        ['approach', 'descend', 'push', 'hold']
     """
 
-    phase_names = ["approach", "descend", "push"]
+    phase_names = ["approach", "descend", "push", "hold"]
 
     def __init__(
         self,
@@ -200,10 +204,16 @@ class FetchPushExpert(FetchExpert):
         seed: int | None = None,
         behind: float = 0.06,
         hover: float = 0.05,
+        push_gain: float = 8.0,
+        stop_radius: float = 0.01,
+        hold_radius: float = 0.02,
     ) -> None:
         super().__init__(env_id, noise, seed)
         self.behind = float(behind)
         self.hover = float(hover)
+        self.push_gain = float(push_gain)
+        self.stop_radius = float(stop_radius)
+        self.hold_radius = float(hold_radius)
 
     def act(self, obs: torch.Tensor, goal: torch.Tensor) -> tuple[torch.Tensor, torch.Tensor]:
         grip = self.part(obs, "grip_pos")
@@ -223,24 +233,27 @@ class FetchPushExpert(FetchExpert):
         push = behind_ok & (lateral < 0.02) & low
         descend = (~push) & (torch.linalg.vector_norm(grip[..., :2] - start_xy, dim=-1) < 0.015)
 
-        # push: drive the gripper to the point behind the goal, correcting sideways drift
-        target = goal[..., :2] - (self.behind - 0.015) * direction
-        push_xy = _sat(target - grip[..., :2]) - _sat(lateral_vec, GAIN / 2)
+        # push: move along the line object -> goal, slowing down near the goal (the block
+        # slides on after contact), correcting sideways drift
+        speed = (self.push_gain * (dist_goal - self.stop_radius)).clamp(0.0, 1.0)
+        push_xy = (direction * speed - _sat(lateral_vec, GAIN / 2)).clamp(-1.0, 1.0)
         push_z = _sat(obj[..., 2:3] - grip[..., 2:3])
-        a_push = _cat(torch.cat([push_xy.clamp(-1, 1), push_z], -1), -1.0)
+        a_push = _cat(torch.cat([push_xy, push_z], -1), -1.0)
         # descend onto the start point, at the object's height
         a_desc = _cat(
             torch.cat([_sat(start_xy - grip[..., :2]), _sat(obj[..., 2:3] - grip[..., 2:3])], -1),
             -1.0,
         )
         # approach: travel above the start point; rise first when low next to the object
-        near_low = (height < self.hover - 0.02) & (torch.linalg.vector_norm(d, dim=-1) < 0.1)
+        near_low = (height < self.hover - 0.01) & (torch.linalg.vector_norm(d, dim=-1) < 0.1)
         app_xy = torch.where(
             near_low.unsqueeze(-1), torch.zeros_like(start_xy), _sat(start_xy - grip[..., :2])
         )
         app_z = _sat(obj[..., 2:3] + self.hover - grip[..., 2:3])
         a_app = _cat(torch.cat([app_xy, app_z], -1), -1.0)
-        return _select([(push, a_push, 2), (descend, a_desc, 1)], a_app, 0)
+        hold = dist_goal.squeeze(-1) < self.hold_radius
+        a_hold = _cat(torch.zeros_like(grip), -1.0)
+        return _select([(hold, a_hold, 3), (push, a_push, 2), (descend, a_desc, 1)], a_app, 0)
 
 
 class FetchPickAndPlaceExpert(FetchExpert):
@@ -356,7 +369,7 @@ def make_fetch_expert(
 
     Examples:
         >>> make_fetch_expert("FetchPush").phase_names
-        ['approach', 'descend', 'push']
+        ['approach', 'descend', 'push', 'hold']
     """
     env_id = canonical_fetch_id(env_id)
     expert = _EXPERTS[env_id](env_id, noise=noise, seed=seed, **kwargs)
