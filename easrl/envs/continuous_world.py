@@ -1,0 +1,604 @@
+"""ContinuousWorld: a batched point mass in a 2-D box, native to TorchRL.
+
+The environment of the EASRL paper's first experiments, rebuilt as a torch
+:class:`~torchrl.envs.EnvBase`: ``N`` worlds live in ``[N, 2]`` tensors and one step moves
+all of them with a handful of tensor ops (no Python loop over worlds).
+
+Physics (per step, all worlds at once; ``a`` is the action clipped to ``[-1, 1]^2``)::
+
+    v' = clamp(v * (1 - damping * dt) + accel * dt * a, -max_speed, max_speed)   # per axis
+    p' = p + v' * dt, clipped to the box [-box_size, box_size]^2 (velocity zeroed on a hit)
+
+plus, in ``WallGap``, a thin vertical wall at ``x = 0`` with a gap at the bottom.
+The defaults (``dt=0.1``, ``accel=0.5``, ``damping=0.5``, ``max_speed=0.5``, a box of half
+width 1, goal radius 0.15) give a cruise speed of 0.05 per step, 14 steps to reach it and
+about 7 steps to brake: a scripted expert crosses the box in 60-130 steps and its macro
+actions (accelerate, brake, ...) last 5-40 steps.
+
+Reward: ``-|p' - g|`` per step plus ``+200`` on reaching the goal disc (``|p' - g| <=
+goal_radius``), which terminates the episode; ``sparse=True`` drops the per-step term.
+``max_episode_steps`` truncates (``truncated`` is set only when not terminated).
+
+Variants (start ``s`` and goal ``g``; every position gets a small uniform jitter):
+
+* ``DownAndUp`` / ``PushedDownAndUp``: ``s`` at a random corner, ``g`` at the opposite
+  corner (so half the episodes go down, half go up).
+* ``DownOnly`` / ``PushedDownOnly``: ``s`` at a top corner, ``g`` at the opposite bottom
+  corner. (The "Pushed" variants share their start/goal distribution with the plain ones:
+  "pushed" names the demonstrator's action pattern, see :mod:`easrl.envs.cw_experts`.)
+* ``WallGap``: the search-heavy task. ``s`` at a top corner, ``g`` at the other top
+  corner, a wall at ``x = 0`` whose only gap is at the bottom (``y in [-1, -0.6]``):
+  the agent must move *away* from the goal (down), cross, and come back up. Greedy
+  primitive-action exploration of the dense reward gets stuck against the wall.
+
+Goals sit close to the top/bottom wall (0.1 from it, inside the goal radius), so an agent
+pressed against that wall can reach them.
+
+Keys: ``"observation"`` ``[N, 6]`` = ``(pos_x, pos_y, vel_x, vel_y, goal_x, goal_y)``,
+``"achieved_goal"`` ``[N, 2]`` (= position), ``"desired_goal"`` ``[N, 2]`` (= goal),
+``"reward"`` ``[N, 1]`` float32, ``"done"``/``"terminated"``/``"truncated"`` ``[N, 1]``
+bool; action ``"action"`` ``[N, 2]`` in ``[-1, 1]``.
+
+Randomness is counter-based: world ``i``'s ``k``-th episode start is a hash of
+``(seed, world_offset + i, k)``. So resets do not depend on the order in which worlds are
+reset, and world ``i`` of a batched env equals a single env built with
+``world_offset=i`` and the same seed.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import difflib
+from collections.abc import Sequence
+from typing import Any
+
+import numpy as np
+import torch
+from tensordict import TensorDict, TensorDictBase
+from torchrl.data import Bounded, Categorical, Composite, Unbounded
+from torchrl.envs import EnvBase
+
+VARIANTS: tuple[str, ...] = (
+    "DownAndUp",
+    "DownOnly",
+    "PushedDownAndUp",
+    "PushedDownOnly",
+    "WallGap",
+)
+OBSERVATION_KEYS: tuple[str, ...] = ("observation", "achieved_goal", "desired_goal")
+_M32 = 0xFFFFFFFF
+
+
+@dataclasses.dataclass(frozen=True)
+class ContinuousWorldPhysics:
+    """Physical constants of ContinuousWorld (all keyword arguments of the env).
+
+    Attributes:
+        dt: time step (s).
+        accel: acceleration at ``|action| = 1`` (units/s^2).
+        damping: linear damping (1/s); velocity is multiplied by ``1 - damping * dt``.
+        max_speed: per-axis speed limit (units/s).
+        box_size: half width of the square box ``[-box_size, box_size]^2``.
+        goal_radius: the goal is reached when ``|p - g| <= goal_radius``.
+        corner_inset: distance of starts (both axes) and goals (x) from the walls.
+        goal_wall_gap: distance of goals from the top/bottom wall.
+        start_jitter: half width of the uniform jitter on start positions.
+        goal_jitter_x: half width of the uniform jitter on goal x.
+        goal_jitter_y: half width of the uniform jitter on goal y.
+        wall_half_thickness: WallGap only: the wall spans ``|x| < wall_half_thickness``.
+        gap_low: WallGap only: lower end of the gap in the wall.
+        gap_high: WallGap only: upper end of the gap in the wall.
+
+    Examples:
+        >>> ContinuousWorldPhysics().cruise_step
+        0.05
+    """
+
+    dt: float = 0.1
+    accel: float = 0.5
+    damping: float = 0.5
+    max_speed: float = 0.5
+    box_size: float = 1.0
+    goal_radius: float = 0.15
+    corner_inset: float = 0.2
+    goal_wall_gap: float = 0.1
+    start_jitter: float = 0.05
+    goal_jitter_x: float = 0.05
+    goal_jitter_y: float = 0.02
+    wall_half_thickness: float = 0.05
+    gap_low: float = -1.0
+    gap_high: float = -0.6
+
+    def __post_init__(self) -> None:
+        positive = ("dt", "accel", "max_speed", "box_size", "goal_radius")
+        for name in positive:
+            if not getattr(self, name) > 0:
+                raise ValueError(f"physics {name} must be > 0, got {getattr(self, name)}")
+        if not 0 <= self.damping * self.dt < 1:
+            raise ValueError(
+                f"physics damping * dt must lie in [0, 1), got {self.damping * self.dt}; "
+                "lower damping or dt"
+            )
+        if self.gap_low >= self.gap_high:
+            raise ValueError(
+                f"physics gap_low ({self.gap_low}) must be below gap_high ({self.gap_high})"
+            )
+
+    @property
+    def decay(self) -> float:
+        """Per-step velocity factor ``1 - damping * dt``."""
+        return 1.0 - self.damping * self.dt
+
+    @property
+    def cruise_step(self) -> float:
+        """Largest per-axis displacement in one step (``max_speed * dt``)."""
+        return round(self.max_speed * self.dt, 12)
+
+    @classmethod
+    def from_kwargs(cls, **kwargs: Any) -> ContinuousWorldPhysics:
+        """Build from keyword arguments, naming any unknown one and the valid ones."""
+        names = [f.name for f in dataclasses.fields(cls)]
+        unknown = [k for k in kwargs if k not in names]
+        if unknown:
+            raise TypeError(
+                f"unknown ContinuousWorld physics argument(s) {unknown}; valid ones: "
+                f"{', '.join(names)}"
+            )
+        return cls(**kwargs)
+
+
+def check_variant(variant: str) -> str:
+    """Return ``variant`` if it is a ContinuousWorld variant, else raise a clear error.
+
+    Examples:
+        >>> check_variant("DownOnly")
+        'DownOnly'
+    """
+    if variant in VARIANTS:
+        return variant
+    from easrl.errors import UnknownEnvError
+
+    close = difflib.get_close_matches(str(variant), VARIANTS, n=1)
+    hint = f" Did you mean {close[0]!r}?" if close else ""
+    raise UnknownEnvError(
+        f"unknown ContinuousWorld variant {variant!r}.{hint} Valid variants: "
+        f"{', '.join(VARIANTS)}"
+    )
+
+
+def _hash32(x: torch.Tensor) -> torch.Tensor:
+    """A 32-bit integer mixing hash (lowbias32) on int64 tensors holding values < 2**32."""
+    x = x ^ (x >> 16)
+    x = (x * 0x7FEB352D) & _M32
+    x = x ^ (x >> 15)
+    x = (x * 0x846CA68B) & _M32
+    return x ^ (x >> 16)
+
+
+def _seed_hash(seed: int) -> int:
+    """Fold a Python int seed into 32 bits."""
+    high = int(_hash32(torch.tensor([(seed >> 32) & _M32]))[0])
+    return int(_hash32(torch.tensor([(seed & _M32) ^ high]))[0])
+
+
+def _uniforms(seed_hash: int, world: torch.Tensor, episode: torch.Tensor, n: int) -> torch.Tensor:
+    """``[len(world), n]`` uniforms in ``[0, 1)``, a pure function of (seed, world, episode)."""
+    h = _hash32(seed_hash ^ (world & _M32))
+    h = _hash32(h ^ (episode & _M32))
+    j = torch.arange(1, n + 1, device=world.device, dtype=torch.int64) * 0x9E3779B9 & _M32
+    u = _hash32(h.unsqueeze(-1) ^ j)
+    return (u >> 8).to(torch.float32) * (1.0 / (1 << 24))
+
+
+class ContinuousWorldEnv(EnvBase):
+    """A batched 2-D point-mass world (see the module docstring for physics and variants).
+
+    Args:
+        variant: one of :data:`VARIANTS`.
+        batch_size: ``[N]``, the number of worlds (an int is accepted too).
+        max_episode_steps: truncation limit per episode.
+        sparse: drop the per-step ``-|p - g|`` reward term (keep only the +200 bonus).
+        device: torch device of all tensors.
+        world_offset: index of this env's first world in the counter-based RNG (a single
+            env with ``world_offset=i`` reproduces world ``i`` of a batched env).
+        **physics: fields of :class:`ContinuousWorldPhysics`.
+
+    Examples:
+        >>> env = ContinuousWorldEnv("DownOnly", batch_size=[4])
+        >>> _ = env.set_seed(0)
+        >>> td = env.rollout(3)
+        >>> td["next", "observation"].shape
+        torch.Size([4, 3, 6])
+        >>> out = env.step_chunk(env.reset(), torch.zeros(4, 5, 2), torch.full((4,), 5))
+        >>> out["chunk_length"].tolist()
+        [5, 5, 5, 5]
+    """
+
+    _supports_set_state = False
+
+    def __init__(
+        self,
+        variant: str = "DownOnly",
+        batch_size: Sequence[int] | int | torch.Size = (1,),
+        max_episode_steps: int = 400,
+        sparse: bool = False,
+        device: str | torch.device = "cpu",
+        world_offset: int = 0,
+        **physics: Any,
+    ) -> None:
+        self.variant = check_variant(variant)
+        if isinstance(batch_size, int):
+            batch_size = [batch_size]
+        batch_size = torch.Size(batch_size)
+        if len(batch_size) != 1 or batch_size[0] < 1:
+            raise ValueError(
+                f"ContinuousWorldEnv needs batch_size=[N] with N >= 1, got {list(batch_size)}"
+            )
+        if int(max_episode_steps) < 1:
+            raise ValueError(f"max_episode_steps must be >= 1, got {max_episode_steps}")
+        self.physics = ContinuousWorldPhysics.from_kwargs(**physics)
+        super().__init__(device=device, batch_size=batch_size)
+        self.max_episode_steps = int(max_episode_steps)
+        self.sparse = bool(sparse)
+        self.world_offset = int(world_offset)
+        self.num_worlds = n = batch_size[0]
+        dev = self.device
+        ph = self.physics
+        self._has_wall = self.variant == "WallGap"
+        self._decay = ph.decay
+        self._dv = ph.accel * ph.dt
+        self._action_shape = torch.Size([n, 2])
+
+        lim = ph.box_size
+        self.observation_spec = Composite(
+            observation=Unbounded((n, 6), dtype=torch.float32, device=dev),
+            achieved_goal=Bounded(-lim, lim, (n, 2), dtype=torch.float32, device=dev),
+            desired_goal=Bounded(-lim, lim, (n, 2), dtype=torch.float32, device=dev),
+            shape=batch_size,
+            device=dev,
+        )
+        self.action_spec = Bounded(-1.0, 1.0, (n, 2), dtype=torch.float32, device=dev)
+        self.reward_spec = Unbounded((n, 1), dtype=torch.float32, device=dev)
+        self.done_spec = Composite(
+            done=Categorical(2, (n, 1), dtype=torch.bool, device=dev),
+            terminated=Categorical(2, (n, 1), dtype=torch.bool, device=dev),
+            truncated=Categorical(2, (n, 1), dtype=torch.bool, device=dev),
+            shape=batch_size,
+            device=dev,
+        )
+
+        self._pos = torch.zeros(n, 2, device=dev)
+        self._vel = torch.zeros(n, 2, device=dev)
+        self._goal = torch.zeros(n, 2, device=dev)
+        self._steps = torch.zeros(n, device=dev, dtype=torch.int64)
+        self._episodes = torch.zeros(n, device=dev, dtype=torch.int64)
+        self._worlds = torch.arange(n, device=dev, dtype=torch.int64) + self.world_offset
+        self._false = torch.zeros(n, 1, device=dev, dtype=torch.bool)
+        self._zero_reward = torch.zeros(n, 1, device=dev)
+        self._set_seed(None)
+
+    # ------------------------------------------------------------------ seeding / state
+    def _set_seed(self, seed: int | None) -> None:
+        if seed is None:
+            seed = int(torch.randint(0, 2**31 - 1, ()).item())
+        self._seed = int(seed)
+        self._seed_h = _seed_hash(self._seed)
+        self._episodes = torch.zeros_like(self._episodes)
+
+    def _sample_starts(
+        self, idx: torch.Tensor
+    ) -> tuple[torch.Tensor, torch.Tensor]:
+        """Start positions and goals ``[len(idx), 2]`` for the worlds ``idx`` (new episodes)."""
+        ph = self.physics
+        u = _uniforms(self._seed_h, self._worlds[idx], self._episodes[idx], 6)
+        side_x = torch.where(u[:, 0] < 0.5, -1.0, 1.0)
+        if self.variant in ("DownAndUp", "PushedDownAndUp"):
+            side_y = torch.where(u[:, 1] < 0.5, -1.0, 1.0)
+        else:
+            side_y = torch.ones_like(side_x)
+        corner = ph.box_size - ph.corner_inset
+        start = torch.stack((side_x * corner, side_y * corner), -1)
+        start = start + (u[:, 2:4] * 2 - 1) * ph.start_jitter
+        goal_y = -side_y if self.variant != "WallGap" else side_y
+        goal = torch.stack(
+            (
+                -side_x * corner + (u[:, 4] * 2 - 1) * ph.goal_jitter_x,
+                goal_y * (ph.box_size - ph.goal_wall_gap) + (u[:, 5] * 2 - 1) * ph.goal_jitter_y,
+            ),
+            -1,
+        )
+        return start.to(self.device), goal.to(self.device)
+
+    def _reset(self, tensordict: TensorDictBase | None = None, **kwargs: Any) -> TensorDictBase:
+        reset = None if tensordict is None else tensordict.get("_reset", None)
+        if reset is None:
+            idx = self._worlds - self.world_offset
+        else:
+            idx = reset.reshape(self.num_worlds).nonzero().squeeze(-1)
+        if idx.numel():
+            start, goal = self._sample_starts(idx)
+            # out of place: earlier outputs alias these tensors
+            self._pos = self._pos.index_put((idx,), start)
+            self._goal = self._goal.index_put((idx,), goal)
+            self._vel = self._vel.index_put((idx,), torch.zeros_like(start))
+            self._steps = self._steps.index_put((idx,), torch.zeros_like(idx))
+            self._episodes = self._episodes.index_put((idx,), self._episodes[idx] + 1)
+        return self._output(None, None, None)
+
+    def reset_to(
+        self,
+        position: torch.Tensor,
+        goal: torch.Tensor,
+        velocity: torch.Tensor | None = None,
+    ) -> TensorDictBase:
+        """Reset every world to the given state (``[N, 2]`` each) and return the reset data.
+
+        Useful to replay a recorded start or to compare batched and single envs.
+
+        Examples:
+            >>> env = ContinuousWorldEnv("DownOnly", batch_size=[1])
+            >>> td = env.reset_to(torch.tensor([[-0.8, 0.8]]), torch.tensor([[0.8, -0.9]]))
+            >>> td["achieved_goal"].mul(10).round().tolist()
+            [[-8.0, 8.0]]
+        """
+        shape = self._action_shape
+        for name, val in (("position", position), ("goal", goal), ("velocity", velocity)):
+            if val is not None and tuple(val.shape) != tuple(shape):
+                raise ValueError(f"reset_to: {name} must have shape {list(shape)}, got "
+                                 f"{list(val.shape)}")
+        dev = self.device
+        self._pos = position.to(dev, torch.float32).clone()
+        self._goal = goal.to(dev, torch.float32).clone()
+        self._vel = (
+            torch.zeros_like(self._pos) if velocity is None
+            else velocity.to(dev, torch.float32).clone()
+        )
+        self._steps = torch.zeros_like(self._steps)
+        return self._output(None, None, None)
+
+    # ------------------------------------------------------------------ physics
+    def _physics(
+        self, action: torch.Tensor, mask: torch.Tensor | None
+    ) -> tuple[torch.Tensor, torch.Tensor, torch.Tensor]:
+        """Advance the worlds selected by ``mask`` ([N] bool or None = all) by one step.
+
+        Returns reward [N, 1], terminated [N, 1], truncated [N, 1] (zero/False where masked).
+        """
+        ph = self.physics
+        a = action.clamp(-1.0, 1.0)
+        vel = (self._vel * self._decay + a * self._dv).clamp_(-ph.max_speed, ph.max_speed)
+        pos = self._pos + vel * ph.dt
+        clipped = pos.clamp(-ph.box_size, ph.box_size)
+        vel = torch.where(clipped != pos, 0.0, vel)
+        if self._has_wall:
+            clipped, vel = self._wall(self._pos, clipped, vel)
+        if mask is not None:
+            m = mask.view(-1, 1)
+            clipped = torch.where(m, clipped, self._pos)
+            vel = torch.where(m, vel, self._vel)
+            self._steps = self._steps + mask
+        else:
+            self._steps = self._steps + 1
+        self._pos = clipped
+        self._vel = vel
+        dist = torch.linalg.vector_norm(clipped - self._goal, dim=-1, keepdim=True)
+        terminated = dist <= ph.goal_radius
+        reward = terminated * 200.0
+        if not self.sparse:
+            reward = reward - dist
+        truncated = (self._steps >= self.max_episode_steps).unsqueeze(-1) & ~terminated
+        if mask is not None:
+            m = mask.view(-1, 1)
+            reward = torch.where(m, reward, 0.0)
+            terminated = terminated & m
+            truncated = truncated & m
+        return reward, terminated, truncated
+
+    def _wall(
+        self, old: torch.Tensor, new: torch.Tensor, vel: torch.Tensor
+    ) -> tuple[torch.Tensor, torch.Tensor]:
+        """Resolve collisions with the WallGap wall (a slab ``|x| < w`` open on the gap)."""
+        ph = self.physics
+        w = ph.wall_half_thickness
+        ox, oy, nx, ny = old[:, 0], old[:, 1], new[:, 0], new[:, 1]
+        # entering the slab from the left or from the right
+        from_left = (ox <= -w) & (nx > -w)
+        from_right = (ox >= w) & (nx < w)
+        face = torch.where(from_left, -w, w)
+        t = ((face - ox) / torch.where(nx == ox, 1.0, nx - ox)).clamp(0.0, 1.0)
+        y_cross = oy + (ny - oy) * t
+        outside = (y_cross < ph.gap_low) | (y_cross > ph.gap_high)
+        blocked = (from_left | from_right) & outside
+        nx = torch.where(blocked, face, nx)
+        vx = torch.where(blocked, 0.0, vel[:, 0])
+        # inside the gap: the gap's upper/lower edges are walls too
+        inside = (ox.abs() < w) & (nx.abs() < w)
+        ny_cl = ny.clamp(ph.gap_low, ph.gap_high)
+        hit_y = inside & (ny_cl != ny)
+        vy = torch.where(hit_y, 0.0, vel[:, 1])
+        ny = torch.where(inside, ny_cl, ny)
+        return torch.stack((nx, ny), -1), torch.stack((vx, vy), -1)
+
+    def _output(
+        self,
+        reward: torch.Tensor | None,
+        terminated: torch.Tensor | None,
+        truncated: torch.Tensor | None,
+    ) -> TensorDictBase:
+        pos = self._pos
+        if terminated is None:
+            terminated = self._false.clone()
+        if truncated is None:
+            truncated = self._false.clone()
+        source = {
+            "observation": torch.cat((pos, self._vel, self._goal), -1),
+            "achieved_goal": pos,
+            "desired_goal": self._goal,
+            "terminated": terminated,
+            "truncated": truncated,
+            "done": terminated | truncated,
+        }
+        if reward is not None:
+            source["reward"] = reward
+        return TensorDict._new_unsafe(source, batch_size=self.batch_size, device=self.device)
+
+    def _check_action(self, action: torch.Tensor | None, shape: torch.Size) -> None:
+        if action is None:
+            raise KeyError("ContinuousWorldEnv.step: the input tensordict has no 'action' entry")
+        if action.shape != shape:
+            raise ValueError(
+                f"ContinuousWorldEnv: action must have shape {list(shape)} "
+                f"(batch_size + [2]: x_acc, y_acc), got {list(action.shape)}"
+            )
+
+    def _skip_tensordict(self, tensordict: TensorDictBase) -> TensorDictBase:
+        # every world masked out by "_step": nobody moves, reward 0, not done
+        return self._output(self._zero_reward.clone(), None, None)
+
+    def _step(self, tensordict: TensorDictBase) -> TensorDictBase:
+        action = tensordict.get("action", None)
+        if action is None or action.shape != self._action_shape:
+            self._check_action(action, self._action_shape)
+        mask = tensordict.get("_step", None)
+        if mask is not None:
+            mask = mask.reshape(self.num_worlds)
+        reward, terminated, truncated = self._physics(action, mask)
+        return self._output(reward, terminated, truncated)
+
+    # ------------------------------------------------------------------ chunks
+    def step_chunk(
+        self,
+        tensordict: TensorDictBase | None,
+        actions: torch.Tensor,
+        lengths: torch.Tensor,
+        return_stacks: bool = False,
+    ) -> TensorDictBase:
+        """Execute ``actions[i, :lengths[i]]`` in world ``i``, stopping at its first done.
+
+        Equivalent to that many :meth:`step` calls (same state updates, same rewards), with
+        one tensor op per step for all worlds and no TensorDict per step.
+
+        Args:
+            tensordict: may hold ``"_step"`` ``[N]`` (worlds that must not move at all);
+                ``None`` means all worlds may move.
+            actions: ``[N, L, 2]`` primitive actions.
+            lengths: ``[N]`` int64 in ``[0, L]``, the number of actions to run per world.
+            return_stacks: also return ``("chunk", key)`` ``[N, L, ...]`` per-step stacks
+                of each observation key (zeros after a world stopped).
+
+        Returns:
+            TensorDict ``[N]`` with the observation keys at each world's last executed step,
+            ``"done"``/``"terminated"``/``"truncated"`` ``[N, 1]`` at that step,
+            ``"chunk_rewards"`` ``[N, L, 1]`` (0 after the stop) and ``"chunk_length"``
+            ``[N]`` int64 (the number of executed steps).
+
+        Examples:
+            >>> env = ContinuousWorldEnv("DownAndUp", batch_size=[2])
+            >>> _ = env.reset()
+            >>> out = env.step_chunk(None, torch.ones(2, 4, 2), torch.tensor([4, 1]))
+            >>> out["chunk_length"].tolist(), out["chunk_rewards"].shape
+            ([4, 1], torch.Size([2, 4, 1]))
+        """
+        n = self.num_worlds
+        if actions.ndim != 3 or actions.shape[0] != n or actions.shape[2] != 2:
+            raise ValueError(
+                f"step_chunk: actions must have shape [N={n}, L, 2], got {list(actions.shape)}"
+            )
+        if lengths.shape != (n,):
+            raise ValueError(f"step_chunk: lengths must have shape [{n}], got "
+                             f"{list(lengths.shape)}")
+        if lengths.dtype.is_floating_point or lengths.dtype == torch.bool:
+            raise TypeError(f"step_chunk: lengths must be an integer tensor, got {lengths.dtype}")
+        big_l = actions.shape[1]
+        lengths = lengths.to(self.device, torch.int64)
+        if bool((lengths < 0).any()) or bool((lengths > big_l).any()):
+            raise ValueError(f"step_chunk: lengths must lie in [0, L={big_l}], got "
+                             f"min {int(lengths.min())}, max {int(lengths.max())}")
+        actions = actions.to(self.device, torch.float32)
+        active = lengths > 0
+        step_mask = None if tensordict is None else tensordict.get("_step", None)
+        if step_mask is not None:
+            active = active & step_mask.reshape(n).to(self.device, torch.bool)
+        dev = self.device
+        rewards = torch.zeros(n, big_l, 1, device=dev)
+        executed = torch.zeros(n, device=dev, dtype=torch.int64)
+        terminated = torch.zeros(n, 1, device=dev, dtype=torch.bool)
+        truncated = torch.zeros(n, 1, device=dev, dtype=torch.bool)
+        stacks = None
+        if return_stacks:
+            stacks = {
+                "observation": torch.zeros(n, big_l, 6, device=dev),
+                "achieved_goal": torch.zeros(n, big_l, 2, device=dev),
+                "desired_goal": torch.zeros(n, big_l, 2, device=dev),
+            }
+        for t in range(big_l):
+            if t:
+                active = active & (lengths > t) & ~(terminated | truncated).squeeze(-1)
+            if not bool(active.any()):
+                break
+            all_active = bool(active.all())
+            reward, term, trunc = self._physics(actions[:, t], None if all_active else active)
+            rewards[:, t] = reward
+            executed += active
+            terminated |= term
+            truncated |= trunc
+            if stacks is not None:
+                m = active.view(n, 1)
+                stacks["observation"][:, t] = torch.where(
+                    m, torch.cat((self._pos, self._vel, self._goal), -1), 0.0
+                )
+                stacks["achieved_goal"][:, t] = torch.where(m, self._pos, 0.0)
+                stacks["desired_goal"][:, t] = torch.where(m, self._goal, 0.0)
+        out = self._output(None, terminated, truncated)
+        out.set("chunk_rewards", rewards)
+        out.set("chunk_length", executed)
+        if stacks is not None:
+            out.set("chunk", TensorDict(stacks, batch_size=[n, big_l], device=dev))
+        return out
+
+    # ------------------------------------------------------------------ render
+    def render(
+        self, index: int | None = 0, size: int = 128, mode: str = "rgb_array"
+    ) -> np.ndarray:
+        """Draw world ``index`` (or all worlds when ``None``) as an RGB uint8 image.
+
+        Returns ``[size, size, 3]`` (or ``[N, size, size, 3]``): white box, grey wall
+        (WallGap), green goal disc, blue agent.
+
+        Examples:
+            >>> env = ContinuousWorldEnv("WallGap", batch_size=[2])
+            >>> _ = env.reset()
+            >>> env.render().shape, env.render(index=None).dtype
+            ((128, 128, 3), dtype('uint8'))
+        """
+        if mode != "rgb_array":
+            raise ValueError(f"render: only mode='rgb_array' is supported, got {mode!r}")
+        if index is None:
+            return np.stack([self.render(i, size) for i in range(self.num_worlds)])
+        if not -self.num_worlds <= index < self.num_worlds:
+            raise IndexError(f"render: index {index} out of range for {self.num_worlds} worlds")
+        ph = self.physics
+        lim = ph.box_size
+        px = (np.arange(size) + 0.5) / size * 2 * lim - lim
+        xx, yy = np.meshgrid(px, -px)  # image row 0 is the top of the box
+        img = np.full((size, size, 3), 255, np.uint8)
+        border = max(1, size // 64)
+        img[:border], img[-border:], img[:, :border], img[:, -border:] = 0, 0, 0, 0
+        if self._has_wall:
+            wall = (np.abs(xx) < ph.wall_half_thickness) & (
+                (yy < ph.gap_low) | (yy > ph.gap_high)
+            )
+            img[wall] = (110, 110, 110)
+        gx, gy = self._goal[index].tolist()
+        img[(xx - gx) ** 2 + (yy - gy) ** 2 <= ph.goal_radius**2] = (60, 190, 80)
+        ax, ay = self._pos[index].tolist()
+        agent_r = max(0.04 * lim, 1.5 * 2 * lim / size)
+        img[(xx - ax) ** 2 + (yy - ay) ** 2 <= agent_r**2] = (40, 80, 220)
+        return img
+
+    def __repr__(self) -> str:
+        return (
+            f"{type(self).__name__}(variant={self.variant!r}, batch_size={list(self.batch_size)}, "
+            f"max_episode_steps={self.max_episode_steps}, sparse={self.sparse}, "
+            f"device={self.device})"
+        )

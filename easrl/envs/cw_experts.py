@@ -1,0 +1,284 @@
+"""Scripted experts for ContinuousWorld: the demonstrators of the paper's four datasets.
+
+Each expert is a stateless function of the observation (so it needs no reset), batched
+over any leading dims, and plays piecewise-constant "bang-bang" actions whose switches are
+sharp. Per axis it predicts where the point mass would stop if it braked now (by running
+the env's own discrete dynamics a few steps ahead) and switches from "go" to "brake" when
+that stop reaches the target. It writes ``"action"`` and ``"expert_phase"`` (int64, the
+ground-truth index into :attr:`ContinuousWorldExpert.phase_names`; it changes exactly
+where the action changes).
+
+Action patterns (``sx``/``sy``: +-1, the horizontal/vertical direction of the goal):
+
+* ``DownAndUp``: ``vertical_go (0, sy)``, ``vertical_brake (0, -sy)``,
+  ``horizontal_go (sx, 0)``, ``horizontal_coast (0, 0)``, ``horizontal_brake (-sx, 0)``,
+  ``wait (0, 0)``: every demo uses both up and down accelerations (go + brake); the goal
+  is usually reached while coasting: 3 changes per demo.
+* ``DownOnly``: ``vertical_go (0, -1)``, ``vertical_coast (0, 0)``, ``horizontal_go``,
+  ``horizontal_brake``, ``wait``: never accelerates upward (``y_acc <= 0``); the vertical
+  motion is stopped by damping alone; 2-3 changes per demo.
+* ``PushedDownAndUp`` / ``PushedDownOnly``: ``push (0, sy)``, ``push_go (sx, sy)``,
+  ``push_brake (-sx, sy)``, ``push_hold (0, sy)``: ``y_acc = +-1`` at every step (``-1``
+  always in ``PushedDownOnly``), diagonal combinations; the agent ends pressed against
+  the goal's wall, which the goal disc reaches; 2 changes per demo (the vertical push
+  never stops, so there is one pattern fewer than in the plain datasets).
+* ``WallGap``: down to the gap's height, across the gap, up to the goal (go + brake per
+  leg): ``down_go``, ``down_brake``, ``across_go``, ``across_brake``, ``up_go``,
+  ``up_brake``, ``wait``.
+"""
+
+from __future__ import annotations
+
+from typing import Any
+
+import torch
+from tensordict import TensorDictBase
+from tensordict.nn import TensorDictModuleBase
+
+from easrl.envs.continuous_world import (
+    ContinuousWorldEnv,
+    ContinuousWorldPhysics,
+    check_variant,
+)
+
+_PHASES: dict[str, tuple[tuple[str, int, int], ...]] = {
+    # name, x coefficient (times sx), y coefficient (times sy)
+    "DownAndUp": (
+        ("vertical_go", 0, 1),
+        ("vertical_brake", 0, -1),
+        ("horizontal_go", 1, 0),
+        ("horizontal_coast", 0, 0),
+        ("horizontal_brake", -1, 0),
+        ("wait", 0, 0),
+    ),
+    "DownOnly": (
+        ("vertical_go", 0, 1),
+        ("vertical_coast", 0, 0),
+        ("horizontal_go", 1, 0),
+        ("horizontal_brake", -1, 0),
+        ("wait", 0, 0),
+    ),
+    "Pushed": (
+        ("push", 0, 1),
+        ("push_go", 1, 1),
+        ("push_brake", -1, 1),
+        ("push_hold", 0, 1),
+    ),
+    "WallGap": (
+        ("down_go", 0, 1),
+        ("down_brake", 0, -1),
+        ("across_go", 1, 0),
+        ("across_brake", -1, 0),
+        ("up_go", 0, -1),
+        ("up_brake", 0, 1),
+        ("wait", 0, 0),
+    ),
+}
+_PATTERN = {
+    "DownAndUp": "DownAndUp",
+    "DownOnly": "DownOnly",
+    "PushedDownAndUp": "Pushed",
+    "PushedDownOnly": "Pushed",
+    "WallGap": "WallGap",
+}
+
+
+def _sign(x: torch.Tensor) -> torch.Tensor:
+    return torch.where(x < 0, -1.0, 1.0)
+
+
+class ContinuousWorldExpert(TensorDictModuleBase):
+    """Batched scripted expert for a ContinuousWorld variant.
+
+    Args:
+        variant: one of :data:`easrl.envs.continuous_world.VARIANTS`.
+        physics: the env's :class:`ContinuousWorldPhysics` (the expert predicts with it).
+        pushed_lead: Pushed variants: vertical distance to the goal below which the
+            horizontal motion starts (before it, the expert only pushes vertically).
+        coast_margin: DownAndUp: horizontal "go" lasts until coasting would overshoot the
+            goal by this much; then the expert coasts (and brakes if still short).
+        coast_speed: DownOnly: after the downward push the expert coasts until its vertical
+            speed falls below this (default half the max speed), then moves horizontally.
+        observation_key: where the ``[*B, 6]`` observation is read.
+
+    Examples:
+        >>> from easrl.envs.continuous_world import ContinuousWorldEnv
+        >>> env = ContinuousWorldEnv("DownOnly", batch_size=[8])
+        >>> _ = env.set_seed(0)
+        >>> expert = ContinuousWorldExpert("DownOnly", env.physics)
+        >>> td = env.rollout(400, expert, break_when_all_done=True)
+        >>> bool(td["next", "terminated"].any(1).all())
+        True
+        >>> expert.phase_names
+        ['vertical_go', 'vertical_coast', 'horizontal_go', 'horizontal_brake', 'wait']
+    """
+
+    def __init__(
+        self,
+        variant: str,
+        physics: ContinuousWorldPhysics | None = None,
+        pushed_lead: float = 1.2,
+        coast_margin: float = 0.3,
+        coast_speed: float | None = None,
+        observation_key: str = "observation",
+    ) -> None:
+        super().__init__()
+        self.variant = check_variant(variant)
+        self.physics = physics if physics is not None else ContinuousWorldPhysics()
+        self.pushed_lead = float(pushed_lead)
+        self.coast_margin = float(coast_margin)
+        self.coast_speed = (
+            0.5 * self.physics.max_speed if coast_speed is None else float(coast_speed)
+        )
+        self.observation_key = observation_key
+        self.in_keys = [observation_key]
+        self.out_keys = ["action", "expert_phase"]
+        table = _PHASES[_PATTERN[self.variant]]
+        self.phase_names: list[str] = [name for name, _, _ in table]
+        self.register_buffer("_cx", torch.tensor([c for _, c, _ in table], dtype=torch.float32))
+        self.register_buffer("_cy", torch.tensor([c for _, _, c in table], dtype=torch.float32))
+        ph = self.physics
+        self._decay = ph.decay
+        self._dv = ph.accel * ph.dt
+        self._tol = ph.cruise_step / 2  # target tolerance (position)
+        self._thr = self._dv / 2  # "still moving" threshold (velocity)
+        # enough look-ahead steps to brake from max speed
+        self._brake_steps = int(ph.max_speed / max(self._dv, 1e-9)) + 3
+
+    # ----------------------------------------------------------------- predictions
+    def _coast_stop(self, p: torch.Tensor, v: torch.Tensor) -> torch.Tensor:
+        d = self._decay
+        if d <= 0:
+            return p
+        return p + v * self.physics.dt * (d / (1 - d)) if d < 1 else p + v * float("inf")
+
+    def _brake_stop(self, p: torch.Tensor, v: torch.Tensor, s: torch.Tensor) -> torch.Tensor:
+        """Where the mass stops when braking (action ``-s``) until its speed along ``s`` is
+        below the threshold, then coasting; the same float ops as the env, so the
+        prediction does not change while the expert brakes."""
+        ph = self.physics
+        for _ in range(self._brake_steps):
+            braking = s * v > self._thr
+            v_new = (v * self._decay + (-s) * self._dv).clamp(-ph.max_speed, ph.max_speed)
+            p = torch.where(braking, p + v_new * ph.dt, p)
+            v = torch.where(braking, v_new, v)
+        return self._coast_stop(p, v)
+
+    def _axis(
+        self, p: torch.Tensor, v: torch.Tensor, target: torch.Tensor, s: torch.Tensor
+    ) -> tuple[torch.Tensor, torch.Tensor]:
+        """(go, brake) masks for reaching ``target`` along direction ``s``."""
+        go = s * (self._brake_stop(p, v, s) - target) < -self._tol
+        brake = ~go & (s * v > self._thr)
+        return go, brake
+
+    def _axis_coast(
+        self, p: torch.Tensor, v: torch.Tensor, target: torch.Tensor, s: torch.Tensor
+    ) -> tuple[torch.Tensor, torch.Tensor, torch.Tensor]:
+        """(go, coast, brake) masks: accelerate until coasting would overshoot the target
+        by ``coast_margin``, coast until braking now stops at the target, then brake.
+        Each switch condition is invariant under the actions that follow it."""
+        near = s * (self._brake_stop(p, v, s) - target) >= -self._tol
+        brake = near & (s * v > self._thr)
+        go = ~near & (s * (self._coast_stop(p, v) - target) < self.coast_margin)
+        coast = ~near & ~go
+        return go, coast, brake
+
+    def _horizontal(
+        self, x: torch.Tensor, vx: torch.Tensor, gx: torch.Tensor, sx: torch.Tensor
+    ) -> torch.Tensor:
+        """0 go, 1 coast, 2 brake, 3 hold (int64)."""
+        go, coast, brake = self._axis_coast(x, vx, gx, sx)
+        return torch.where(go, 0, torch.where(coast, 1, torch.where(brake, 2, 3)))
+
+    # ----------------------------------------------------------------- policy
+    def act(self, observation: torch.Tensor) -> tuple[torch.Tensor, torch.Tensor]:
+        """Actions ``[*B, 2]`` and phases ``[*B]`` (int64) for observations ``[*B, 6]``."""
+        if observation.shape[-1] < 6:
+            raise ValueError(
+                f"ContinuousWorldExpert: observation must end with 6 entries (pos, vel, goal), "
+                f"got shape {list(observation.shape)}"
+            )
+        batch = observation.shape[:-1]
+        obs = observation.reshape(-1, observation.shape[-1]).to(torch.float32)
+        x, y, vx, vy, gx, gy = obs[:, :6].unbind(-1)
+        sx, sy = _sign(gx), _sign(gy)
+        pattern = _PATTERN[self.variant]
+        zero = torch.zeros_like(x, dtype=torch.int64)
+        if pattern == "DownAndUp":
+            v_go, v_brake = self._axis(y, vy, gy, sy)
+            h = self._horizontal(x, vx, gx, sx)
+            phase = torch.where(v_go, 0, torch.where(v_brake, 1, h + 2))
+        elif pattern == "DownOnly":
+            v_go = sy * (self._coast_stop(y, vy) - gy) < -self._tol
+            v_coast = ~v_go & (sy * vy > self.coast_speed)
+            h_go, h_brake = self._axis(x, vx, gx, sx)
+            h = torch.where(h_go, 2, torch.where(h_brake, 3, 4))
+            phase = torch.where(v_go, 0, torch.where(v_coast, 1, h))
+        elif pattern == "Pushed":
+            straight = sy * (gy - y) > self.pushed_lead
+            h_go, h_brake = self._axis(x, vx, gx, sx)
+            h = torch.where(h_go, 1, torch.where(h_brake, 2, 3))
+            phase = torch.where(straight, 0, h)
+        else:  # WallGap
+            ph = self.physics
+            gap_y = torch.full_like(y, (ph.gap_low + ph.gap_high) / 2)
+            s_down = _sign(gap_y - gy)  # first leg: from the goal's height to the gap's
+            h_go, h_brake = self._axis(x, vx, gx, sx)
+            h_done = ~h_go & ~h_brake
+            d_go, d_brake = self._axis(y, vy, gap_y, s_down)
+            u_go, u_brake = self._axis(y, vy, gy, -s_down)
+            leg1 = torch.where(d_go, 0, torch.where(d_brake, 1, torch.where(h_go, 2, 3)))
+            leg3 = torch.where(u_go, 4, torch.where(u_brake, 5, 6))
+            phase = torch.where(h_done, leg3, leg1)
+            sy = s_down
+        phase = phase + zero
+        action = torch.stack((self._cx[phase] * sx, self._cy[phase] * sy), -1)
+        return action.reshape(*batch, 2), phase.reshape(batch)
+
+    def forward(self, tensordict: TensorDictBase) -> TensorDictBase:
+        action, phase = self.act(tensordict.get(self.observation_key))
+        tensordict.set("action", action)
+        tensordict.set("expert_phase", phase)
+        return tensordict
+
+
+def _find_continuous_world(env: Any) -> ContinuousWorldEnv | None:
+    seen = 0
+    while env is not None and seen < 16:
+        if isinstance(env, ContinuousWorldEnv):
+            return env
+        env = getattr(env, "base_env", None)
+        seen += 1
+    return None
+
+
+def make_continuous_world_expert(
+    variant: str, env: Any | None = None, **kwargs: Any
+) -> ContinuousWorldExpert:
+    """Build the scripted expert of a ContinuousWorld ``variant``.
+
+    Args:
+        variant: one of :data:`easrl.envs.continuous_world.VARIANTS`.
+        env: the env it will act in (a :class:`ContinuousWorldEnv`, possibly wrapped in a
+            ``TransformedEnv``); its physics are used. ``None``: default physics.
+        **kwargs: ``physics`` (overrides the env's) and the other arguments of
+            :class:`ContinuousWorldExpert`.
+
+    Examples:
+        >>> expert = make_continuous_world_expert("PushedDownOnly")
+        >>> action, phase = expert.act(torch.tensor([[-0.8, 0.8, 0.0, 0.0, 0.8, -0.9]]))
+        >>> action.tolist(), phase.tolist()
+        ([[0.0, -1.0]], [0])
+    """
+    variant = check_variant(variant)
+    physics = kwargs.pop("physics", None)
+    if physics is None and env is not None:
+        cw = _find_continuous_world(env)
+        if cw is None:
+            raise TypeError(
+                f"make_continuous_world_expert: env must be (or wrap) a ContinuousWorldEnv, "
+                f"got {type(env).__name__}; pass env=None to use the default physics"
+            )
+        physics = cw.physics
+    return ContinuousWorldExpert(variant, physics=physics, **kwargs)
