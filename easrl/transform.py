@@ -265,6 +265,22 @@ class LatentActionTransform(Transform):
                 raise SpecMismatchError(msg)
             warnings.warn(msg, stacklevel=3)
 
+    def set_container(self, container: Any) -> None:
+        """Attach to an env or Compose; checks the decoder against the parent's action spec."""
+        super().set_container(container)
+        self._path_cache = None
+        try:
+            parent = self.parent
+        except AttributeError:  # inside a Compose that is not attached to an env yet
+            return
+        if parent is None:
+            return
+        spec = parent.full_action_spec
+        keys = self.in_keys_inv or list(spec.keys(True, True))
+        if len(keys) == 1:
+            self._check_action_spec(spec[keys[0]], strict=self.check_bounds)
+        self.empty_cache()
+
     # -- specs ---------------------------------------------------------------------------
     @property
     def _action_key(self) -> NestedKey:
@@ -481,7 +497,12 @@ class LatentActionTransform(Transform):
             return cached[1]
         base = parent.base_env
         bare = len(parent.transform) == 0 if hasattr(parent, "transform") else True
-        can_chunk = bare and callable(getattr(base, "step_chunk", None)) and parent.batch_dims == 1
+        can_chunk = (
+            bare
+            # the class, not the instance: batched envs forward attribute queries to workers
+            and callable(getattr(type(base), "step_chunk", None))
+            and parent.batch_dims == 1
+        )
         can_gym = bare and _is_single_gym(base)
         if self.path == "generic":
             chosen = "generic"
