@@ -1,0 +1,8 @@
+# SLURM through submitit: -m hydra/launcher=slurm hydra.launcher.partition=<name>
+defaults:
+  - submitit_slurm
+timeout_min: 120
+cpus_per_task: 2
+mem_gb: 8
+nodes: 1
+tasks_per_node: 1

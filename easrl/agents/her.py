@@ -1,0 +1,152 @@
+"""Hindsight experience replay at the macro-action level.
+
+A macro transition executes ``k`` primitive steps; its reward is the (discounted) sum of
+``k`` per-step rewards. Relabelling it with a new goal ``g`` therefore needs every step's
+achieved goal: the transform's per-step stacks ``("next", "chunk", "achieved_goal")``
+``[L, G]`` (valid for ``j < chunk_length``). The chunk reward is recomputed as
+``sum_j w_j r(ag_j, g)`` with ``w_j = gamma**j`` (``reward_mode="discounted"``) or 1
+(``"sum"``). Transitions without stacks (primitive actions) use ``("next", "achieved_goal")``.
+
+Strategy "future" (Andrychowicz et al. 2017): each transition of a finished episode gets
+``k`` copies whose goal is the achieved goal at the end of a uniformly drawn later (or the
+same) transition of that episode. :class:`EpisodeSplitter` cuts collector batches into
+finished episodes.
+
+Examples:
+    >>> import torch
+    >>> from tensordict import TensorDict
+    >>> from easrl.agents.her import HindsightRelabeller
+    >>> reward_fn = lambda ag, g: -(torch.linalg.vector_norm(ag - g, dim=-1) > 0.05).float()
+    >>> T, L = 3, 2
+    >>> ep = TensorDict({
+    ...     "desired_goal": torch.full((T, 3), 9.0),
+    ...     ("next", "desired_goal"): torch.full((T, 3), 9.0),
+    ...     ("next", "achieved_goal"): torch.arange(T).float()[:, None].expand(T, 3),
+    ...     ("next", "chunk", "achieved_goal"): torch.arange(T).float()[:, None, None].expand(T, L, 3),
+    ...     ("next", "chunk_length"): torch.full((T, 1), 2),
+    ...     ("next", "reward"): torch.full((T, 1), -2.0),
+    ... }, [T])
+    >>> out = HindsightRelabeller(reward_fn, k=2, reward_mode="sum").relabel_episode(ep)
+    >>> out.shape
+    torch.Size([6])
+"""
+
+from __future__ import annotations
+
+from collections.abc import Callable
+
+import torch
+from tensordict import TensorDictBase
+from torch import Tensor
+
+RewardFn = Callable[[Tensor, Tensor], Tensor]
+
+
+class HindsightRelabeller:
+    """Relabel finished episodes of macro transitions with future achieved goals.
+
+    Args:
+        reward_fn: ``(achieved [..., G], desired [..., G]) -> reward [...]`` per primitive
+            step (e.g. ``functools.partial(fetch_compute_reward, "FetchReach-v4")``).
+        k: relabelled copies per transition.
+        reward_mode: how the transform combined per-step rewards: ``"sum"`` or
+            ``"discounted"`` (``sum_j gamma**j r_j``).
+        gamma: the discount of ``"discounted"``.
+        generator: a torch generator for the goal draws (reproducible relabelling).
+
+    Examples:
+        >>> import torch
+        >>> from easrl.agents.her import HindsightRelabeller
+        >>> r = HindsightRelabeller(lambda a, g: -(a - g).norm(dim=-1), k=1)
+        >>> r.k
+        1
+    """
+
+    def __init__(
+        self,
+        reward_fn: RewardFn,
+        k: int = 4,
+        reward_mode: str = "discounted",
+        gamma: float = 0.99,
+        generator: torch.Generator | None = None,
+    ) -> None:
+        if k < 0:
+            raise ValueError(f"HER k must be >= 0, got {k}")
+        if reward_mode not in ("sum", "discounted"):
+            raise ValueError(f"reward_mode must be 'sum' or 'discounted', got {reward_mode!r}")
+        self.reward_fn = reward_fn
+        self.k = int(k)
+        self.reward_mode = reward_mode
+        self.gamma = float(gamma)
+        self.generator = generator
+
+    def chunk_reward(self, episode: TensorDictBase, goal: Tensor) -> Tensor:
+        """The reward ``[T, 1]`` each transition of ``episode`` would get for ``goal [T, G]``."""
+        stacks = episode.get(("next", "chunk", "achieved_goal"), None)
+        if stacks is None:
+            return self.reward_fn(episode.get(("next", "achieved_goal")), goal).unsqueeze(-1)
+        L = stacks.shape[-2]
+        lengths = episode.get(("next", "chunk_length")).reshape(-1, 1)
+        steps = torch.arange(L, device=stacks.device)
+        valid = (steps < lengths).to(stacks.dtype)  # [T, L]
+        per_step = self.reward_fn(stacks, goal.unsqueeze(-2).expand_as(stacks))  # [T, L]
+        weights = valid
+        if self.reward_mode == "discounted":
+            weights = valid * self.gamma ** steps.to(stacks.dtype)
+        return (per_step * weights).sum(-1, keepdim=True)
+
+    def relabel_episode(self, episode: TensorDictBase) -> TensorDictBase:
+        """``k * T`` relabelled copies of the ``T`` transitions of one finished episode."""
+        T = episode.shape[0]
+        if self.k == 0 or T == 0:
+            return episode[:0]
+        idx = torch.arange(T).repeat(self.k)
+        # future transition t' in [t, T-1]
+        u = torch.rand(idx.shape, generator=self.generator)
+        future = idx + (u * (T - idx)).long().clamp(max=T - 1 - idx)
+        out = episode[idx].clone()
+        goal = episode.get(("next", "achieved_goal"))[future]
+        out.set("desired_goal", goal.clone())
+        out.set(("next", "desired_goal"), goal.clone())
+        reward = self.chunk_reward(out, goal)
+        out.set(("next", "reward"), reward.to(out.get(("next", "reward")).dtype))
+        return out
+
+
+class EpisodeSplitter:
+    """Cut collector batches into finished episodes, keeping unfinished tails per env.
+
+    Batches are ``[T]`` (one env) or ``[N, T]`` (``N`` envs, time last), as TorchRL
+    collectors return them.
+
+    Examples:
+        >>> import torch
+        >>> from tensordict import TensorDict
+        >>> done = torch.tensor([0, 1, 0, 0, 1, 0], dtype=torch.bool)[:, None]
+        >>> td = TensorDict({("next", "done"): done, "x": torch.arange(6)}, [6])
+        >>> [ep["x"].tolist() for ep in EpisodeSplitter().add(td)]
+        [[0, 1], [2, 3, 4]]
+    """
+
+    def __init__(self) -> None:
+        self._pending: dict[int, list[TensorDictBase]] = {}
+
+    def add(self, batch: TensorDictBase) -> list[TensorDictBase]:
+        if batch.ndim == 1:
+            batch = batch.unsqueeze(0)
+        batch = batch.reshape(-1, batch.shape[-1])
+        episodes = []
+        for env in range(batch.shape[0]):
+            seq = batch[env]
+            done = seq.get(("next", "done")).reshape(-1)
+            start = 0
+            for end in torch.nonzero(done).flatten().tolist():
+                parts = self._pending.pop(env, []) + [seq[start : end + 1]]
+                episodes.append(torch.cat(parts, 0) if len(parts) > 1 else parts[0])
+                start = end + 1
+            if start < seq.shape[0]:
+                self._pending.setdefault(env, []).append(seq[start:])
+        return episodes
+
+    def reset(self) -> None:
+        self._pending.clear()

@@ -1,0 +1,109 @@
+"""Actor and critic networks from TorchRL parts (MLP, ProbabilisticActor, ValueOperator).
+
+Policies read one or more observation keys (``"observation"``, plus ``"desired_goal"`` on
+goal-conditioned tasks), concatenate them inside the module (so hindsight relabelling only
+has to rewrite ``"desired_goal"``) and act in whatever box the env's action spec is: the
+latent box of :class:`~easrl.transform.LatentActionTransform` or the primitive one.
+
+Examples:
+    >>> import torch
+    >>> from tensordict import TensorDict
+    >>> from torchrl.data import Bounded
+    >>> from easrl.agents.networks import make_actor
+    >>> spec = Bounded(-3.0, 3.0, shape=(7,))
+    >>> actor = make_actor({"observation": 6}, spec, hidden=[16])
+    >>> td = actor(TensorDict({"observation": torch.zeros(5, 6)}, [5]))
+    >>> td["action"].shape
+    torch.Size([5, 7])
+"""
+
+from __future__ import annotations
+
+from collections.abc import Mapping, Sequence
+
+import torch
+from tensordict.nn import NormalParamExtractor, TensorDictModule
+from torch import Tensor, nn
+from torchrl.data import TensorSpec
+from torchrl.modules import MLP, ProbabilisticActor, TanhNormal, ValueOperator
+
+
+class ConcatMLP(nn.Module):
+    """An MLP over the concatenation of its inputs (last dimension).
+
+    Examples:
+        >>> import torch
+        >>> net = ConcatMLP(5, 2, hidden=[8])
+        >>> net(torch.zeros(3, 2), torch.zeros(3, 3)).shape
+        torch.Size([3, 2])
+    """
+
+    def __init__(self, in_features: int, out_features: int, hidden: Sequence[int]) -> None:
+        super().__init__()
+        self.mlp = MLP(
+            in_features=in_features,
+            out_features=out_features,
+            num_cells=list(hidden),
+            activation_class=nn.ReLU,
+        )
+
+    def forward(self, *inputs: Tensor) -> Tensor:
+        x = inputs[0] if len(inputs) == 1 else torch.cat(inputs, dim=-1)
+        return self.mlp(x)
+
+
+class _GaussianHead(nn.Module):
+    """``(loc, scale)`` from an MLP's output (TorchRL's NormalParamExtractor)."""
+
+    def __init__(self, body: ConcatMLP) -> None:
+        super().__init__()
+        self.body = body
+        self.extractor = NormalParamExtractor(scale_mapping="biased_softplus_1.0", scale_lb=1e-4)
+
+    def forward(self, *inputs: Tensor) -> tuple[Tensor, Tensor]:
+        return self.extractor(self.body(*inputs))
+
+
+def observation_sizes(env, keys: Sequence[str]) -> dict[str, int]:
+    """``{key: feature size}`` for the policy's input keys, read from the env's spec."""
+    spec = env.observation_spec
+    sizes = {}
+    for key in keys:
+        if key not in spec.keys(True):
+            raise KeyError(
+                f"the policy needs observation key {key!r} but the env provides "
+                f"{sorted(map(str, spec.keys(True, True)))}; fix env.goal_conditioned"
+            )
+        sizes[key] = int(spec[key].shape[-1])
+    return sizes
+
+
+def make_actor(
+    obs_sizes: Mapping[str, int], action_spec: TensorSpec, hidden: Sequence[int] = (256, 256)
+) -> ProbabilisticActor:
+    """A TanhNormal policy over ``action_spec``'s box, reading ``obs_sizes``' keys."""
+    action_dim = int(action_spec.shape[-1])
+    net = _GaussianHead(ConcatMLP(sum(obs_sizes.values()), 2 * action_dim, hidden))
+    module = TensorDictModule(net, in_keys=list(obs_sizes), out_keys=["loc", "scale"])
+    return ProbabilisticActor(
+        module,
+        in_keys=["loc", "scale"],
+        spec=action_spec,
+        distribution_class=TanhNormal,
+        distribution_kwargs={"low": action_spec.space.low, "high": action_spec.space.high},
+        return_log_prob=True,
+        default_interaction_type="random",
+    )
+
+
+def make_qvalue(
+    obs_sizes: Mapping[str, int], action_dim: int, hidden: Sequence[int] = (256, 256)
+) -> ValueOperator:
+    """Q(s, a): an MLP over the observation keys and ``"action"``."""
+    net = ConcatMLP(sum(obs_sizes.values()) + action_dim, 1, hidden)
+    return ValueOperator(net, in_keys=[*obs_sizes, "action"])
+
+
+def make_value(obs_sizes: Mapping[str, int], hidden: Sequence[int] = (64, 64)) -> ValueOperator:
+    """V(s): an MLP over the observation keys."""
+    return ValueOperator(ConcatMLP(sum(obs_sizes.values()), 1, hidden), in_keys=list(obs_sizes))

@@ -1,0 +1,95 @@
+"""PPO from TorchRL parts: ClipPPOLoss and GAE with SMDP (``gamma**k``) discounting.
+
+Examples:
+    >>> from torchrl.data import Bounded
+    >>> from easrl.agents.ppo import make_ppo
+    >>> from easrl.config import PPOConfig
+    >>> agent = make_ppo({"observation": 6}, Bounded(-3.0, 3.0, shape=(7,)), PPOConfig(hidden=[16]))
+    >>> type(agent.loss).__name__, type(agent.advantage).__name__
+    ('ClipPPOLoss', 'GAE')
+"""
+
+from __future__ import annotations
+
+from collections.abc import Mapping
+from dataclasses import dataclass
+
+import torch
+from tensordict import TensorDictBase
+from torch import nn
+from torchrl.data import TensorSpec
+from torchrl.objectives import ClipPPOLoss
+from torchrl.objectives.value import GAE
+
+from easrl.agents.networks import make_actor, make_value
+from easrl.agents.smdp import use_smdp_discount
+from easrl.config import PPOConfig
+
+
+@dataclass
+class PPOAgent:
+    """The PPO policy, critic, loss, advantage module and optimiser."""
+
+    actor: nn.Module
+    critic: nn.Module
+    loss: ClipPPOLoss
+    advantage: GAE
+    optimizers: dict[str, torch.optim.Optimizer]
+    cfg: PPOConfig
+
+    def update(self, batch: TensorDictBase) -> dict[str, float]:
+        """GAE on the on-policy ``batch [N, T]``, then ``epochs`` passes of minibatch steps."""
+        cfg = self.cfg
+        with torch.no_grad():
+            self.advantage(batch)
+        flat = batch.reshape(-1)
+        n = flat.shape[0]
+        mb = min(cfg.minibatch_size, n)
+        stats: dict[str, float] = {}
+        opt = self.optimizers["all"]
+        params = list(self.loss.parameters())
+        for _ in range(cfg.epochs):
+            perm = torch.randperm(n)
+            for start in range(0, n - mb + 1, mb):
+                sub = flat[perm[start : start + mb]]
+                losses = self.loss(sub)
+                total = losses["loss_objective"] + losses["loss_critic"] + losses["loss_entropy"]
+                opt.zero_grad(set_to_none=True)
+                total.backward()
+                torch.nn.utils.clip_grad_norm_(params, cfg.max_grad_norm)
+                opt.step()
+                stats = {
+                    "loss_objective": float(losses["loss_objective"].detach()),
+                    "loss_critic": float(losses["loss_critic"].detach()),
+                    "entropy": float(losses["entropy"].detach()),
+                }
+        return stats
+
+    def modules(self) -> dict[str, nn.Module]:
+        return {"loss": self.loss}
+
+
+def make_ppo(
+    obs_sizes: Mapping[str, int], action_spec: TensorSpec, cfg: PPOConfig, smdp: bool = True
+) -> PPOAgent:
+    """Build PPO for policies reading ``obs_sizes``' keys and acting in ``action_spec``.
+
+    Args:
+        smdp: GAE with ``gamma ** ("next", "chunk_length")`` per transition (constant gamma
+            if False or for primitive actions).
+    """
+    actor = make_actor(obs_sizes, action_spec, cfg.hidden)
+    critic = make_value(obs_sizes, cfg.hidden)
+    advantage = GAE(gamma=cfg.gamma, lmbda=cfg.lmbda, value_network=critic, average_gae=False)
+    use_smdp_discount(advantage, smdp)
+    loss = ClipPPOLoss(
+        actor,
+        critic,
+        clip_epsilon=cfg.clip_epsilon,
+        entropy_coeff=cfg.entropy_coef,
+        critic_coeff=cfg.critic_coef,
+        loss_critic_type="l2",
+        normalize_advantage=cfg.normalize_advantage,
+    )
+    opt = torch.optim.Adam(loss.parameters(), lr=cfg.lr)
+    return PPOAgent(actor, critic, loss, advantage, {"all": opt}, cfg)

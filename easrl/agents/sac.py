@@ -1,0 +1,108 @@
+"""SAC from TorchRL parts: SACLoss, a TD(0) target with SMDP discounting, a replay buffer.
+
+Examples:
+    >>> import torch
+    >>> from torchrl.data import Bounded
+    >>> from easrl.agents.sac import make_sac
+    >>> from easrl.config import SACConfig
+    >>> agent = make_sac({"observation": 6}, Bounded(-1.0, 1.0, shape=(2,)),
+    ...                  SACConfig(hidden=[16], batch_size=4, buffer_size=32))
+    >>> sorted(agent.optimizers)
+    ['actor', 'alpha', 'critic']
+"""
+
+from __future__ import annotations
+
+from collections.abc import Mapping
+from dataclasses import dataclass
+
+import torch
+from tensordict import TensorDictBase
+from torch import nn
+from torchrl.data import LazyMemmapStorage, LazyTensorStorage, ReplayBuffer, TensorSpec
+from torchrl.data.replay_buffers.samplers import RandomSampler
+from torchrl.objectives import SACLoss, SoftUpdate, ValueEstimators
+
+from easrl.agents.networks import make_actor, make_qvalue
+from easrl.agents.smdp import use_smdp_discount
+from easrl.config import SACConfig
+
+
+@dataclass
+class SACAgent:
+    """Everything SAC trains: the policy, the loss (critics, alpha), optimisers, buffer."""
+
+    actor: nn.Module
+    loss: SACLoss
+    optimizers: dict[str, torch.optim.Optimizer]
+    target_updater: SoftUpdate
+    buffer: ReplayBuffer
+    cfg: SACConfig
+
+    def update(self, batch: TensorDictBase) -> dict[str, float]:
+        """One gradient step on each of critic, actor and alpha, then a soft target update."""
+        losses = self.loss(batch)
+        total = losses["loss_qvalue"] + losses["loss_actor"] + losses["loss_alpha"]
+        for opt in self.optimizers.values():
+            opt.zero_grad(set_to_none=True)
+        total.backward()
+        for opt in self.optimizers.values():
+            opt.step()
+        self.target_updater.step()
+        return {
+            "loss_qvalue": float(losses["loss_qvalue"].detach()),
+            "loss_actor": float(losses["loss_actor"].detach()),
+            "alpha": float(losses["alpha"].detach()),
+            "entropy": float(losses["entropy"].detach()),
+        }
+
+    def modules(self) -> dict[str, nn.Module]:
+        return {"loss": self.loss}
+
+
+def make_replay_buffer(cfg: SACConfig, scratch_dir: str | None = None) -> ReplayBuffer:
+    """A uniform replay buffer over a lazy tensor (or memmap) storage."""
+    if cfg.memmap_buffer:
+        storage = LazyMemmapStorage(cfg.buffer_size, scratch_dir=scratch_dir)
+    else:
+        storage = LazyTensorStorage(cfg.buffer_size)
+    return ReplayBuffer(storage=storage, sampler=RandomSampler(), batch_size=cfg.batch_size)
+
+
+def make_sac(
+    obs_sizes: Mapping[str, int],
+    action_spec: TensorSpec,
+    cfg: SACConfig,
+    smdp: bool = True,
+    scratch_dir: str | None = None,
+) -> SACAgent:
+    """Build SAC for policies reading ``obs_sizes``' keys and acting in ``action_spec``.
+
+    Args:
+        smdp: bootstrap with ``gamma ** ("next", "chunk_length")`` (constant gamma if False
+            or if the data has no chunk lengths, i.e. primitive actions).
+    """
+    actor = make_actor(obs_sizes, action_spec, cfg.hidden)
+    qvalue = make_qvalue(obs_sizes, int(action_spec.shape[-1]), cfg.hidden)
+    target_entropy: str | float = cfg.target_entropy
+    if target_entropy != "auto":
+        target_entropy = float(target_entropy)
+    loss = SACLoss(
+        actor,
+        qvalue,
+        num_qvalue_nets=2,
+        loss_function="l2",
+        alpha_init=cfg.alpha_init,
+        action_spec=action_spec,
+        target_entropy=target_entropy,
+        delay_qvalue=True,
+    )
+    loss.make_value_estimator(ValueEstimators.TD0, gamma=cfg.gamma)
+    use_smdp_discount(loss.value_estimator, smdp)
+    optimizers = {
+        "actor": torch.optim.Adam(loss.actor_network_params.flatten_keys().values(), lr=cfg.lr),
+        "critic": torch.optim.Adam(loss.qvalue_network_params.flatten_keys().values(), lr=cfg.lr),
+        "alpha": torch.optim.Adam([loss.log_alpha], lr=cfg.lr),
+    }
+    updater = SoftUpdate(loss, tau=cfg.tau)
+    return SACAgent(actor, loss, optimizers, updater, make_replay_buffer(cfg, scratch_dir), cfg)

@@ -1,0 +1,221 @@
+"""Structured configs for training: typed dataclasses, registered in Hydra's ConfigStore.
+
+The dataclasses are plain Python (no Hydra import at module import time): the library can
+build them directly, and :func:`register_configs` (called by ``scripts/train.py``) stores
+them as Hydra *schemas*, so a misspelt key or a wrongly typed value fails at start with
+Hydra's own message (``Key 'lrr' not in 'SACConfig'``).
+
+Schemas registered:
+    ``base_config`` (the whole run, :class:`TrainConfig`), ``env/base_env``,
+    ``algo/base_ppo``, ``algo/base_sac``, ``action_space/base_action_space``,
+    ``logger/base_logger``.
+
+Examples:
+    >>> from easrl.config import SACConfig, TrainConfig
+    >>> cfg = TrainConfig(algo=SACConfig())
+    >>> cfg.algo.name, cfg.env.name
+    ('sac', 'FetchReach')
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+from typing import Any
+
+# Action-space kinds and whether they need a learned decoder (built by easrl.pipeline).
+ACTION_SPACE_KINDS = (
+    "latent",  # EASRL: the FAVAE decoder (decoder group)
+    "primitive",  # plain RL on primitive actions, no transform
+    "action_repeat",  # FiGAR-like: easrl.decoder.ActionRepeatDecoder
+    "raw_chunk",  # fixed-length chunks of raw actions: easrl.decoder.RawChunkDecoder
+    "segment_library",  # memorised demo segments (C's baseline decoders)
+    "vae",  # plain VAE over macro actions (C)
+    "fixed_vae",  # fixed-length, SPiRL-style VAE (C)
+)
+LEARNED_KINDS = ("latent", "segment_library", "vae", "fixed_vae")
+
+
+@dataclass
+class EnvConfig:
+    """One environment (``conf/env/<name>.yaml``).
+
+    Attributes:
+        name: an easrl env name (see :data:`easrl.envs.ENV_NAMES`).
+        max_episode_steps: episode limit in primitive steps.
+        sparse: sparse reward (Fetch: -1/0; ContinuousWorld: no per-step distance term).
+        goal_conditioned: observations carry ``achieved_goal`` / ``desired_goal``.
+        demo_env: the base task whose expert demonstrations train the decoder.
+        num_envs: worlds per collector (ContinuousWorld batches them; Fetch: SerialEnv).
+    """
+
+    name: str = "FetchReach"
+    max_episode_steps: int = 50
+    sparse: bool = True
+    goal_conditioned: bool = True
+    demo_env: str = "FetchPickAndPlace"
+    num_envs: int = 1
+
+
+@dataclass
+class PPOConfig:
+    """PPO (ClipPPOLoss + GAE), the paper's choice. Lengths are in *policy* steps."""
+
+    name: str = "ppo"
+    lr: float = 3e-4
+    gamma: float = 0.99
+    lmbda: float = 0.95
+    clip_epsilon: float = 0.2
+    entropy_coef: float = 1e-3
+    critic_coef: float = 0.5
+    frames_per_batch: int = 512
+    epochs: int = 4
+    minibatch_size: int = 128
+    max_grad_norm: float = 0.5
+    hidden: list[int] = field(default_factory=lambda: [64, 64])
+    normalize_advantage: bool = True
+
+
+@dataclass
+class SACConfig:
+    """SAC (SACLoss, TD(0) target, soft target updates). Lengths are in *policy* steps."""
+
+    name: str = "sac"
+    lr: float = 1e-3
+    gamma: float = 0.95
+    tau: float = 0.05
+    batch_size: int = 256
+    buffer_size: int = 100_000
+    memmap_buffer: bool = False
+    init_random_frames: int = 100
+    frames_per_batch: int = 8
+    utd_ratio: float = 1.0
+    alpha_init: float = 1.0
+    target_entropy: str = "auto"
+    hidden: list[int] = field(default_factory=lambda: [256, 256])
+
+
+@dataclass
+class ActionSpaceConfig:
+    """What one policy step means (``conf/action_space/*.yaml``).
+
+    Attributes:
+        name: a label for logs (usually the file name).
+        kind: one of :data:`ACTION_SPACE_KINDS`.
+        latent_low, latent_high: the latent box the policy acts in (learned decoders).
+        reward_mode: ``"discounted"`` (semi-MDP: ``sum_j gamma**j r_j``) or ``"sum"``.
+        smdp: bootstrap with ``gamma**k`` (k = executed chunk length); ``False`` falls
+            back to a constant ``gamma`` per policy step.
+        chunk_length: ``raw_chunk``: the fixed chunk length.
+        max_repeat: ``action_repeat``: the longest repetition.
+        decoder_path: use this decoder checkpoint instead of building one.
+    """
+
+    name: str = "latent"
+    kind: str = "latent"
+    latent_low: float = -3.0
+    latent_high: float = 3.0
+    reward_mode: str = "discounted"
+    smdp: bool = True
+    chunk_length: int = 4
+    max_repeat: int = 8
+    decoder_path: str | None = None
+
+
+@dataclass
+class DemosConfig:
+    """The base-task demonstrations a learned decoder is fitted on (``env.demo_env``'s expert)."""
+
+    n_episodes: int = 100
+    seed: int = 0
+
+
+@dataclass
+class LoggerConfig:
+    """Loggers (torchrl.record.loggers): CSV always, plus wandb and/or TensorBoard."""
+
+    wandb: bool = True
+    mode: str = "offline"  # wandb mode: offline | online | disabled
+    project: str = "easrl"
+    tensorboard: bool = False
+    log_every: int = 1  # log training metrics every N collector batches
+
+
+@dataclass
+class TrainConfig:
+    """The whole run (``conf/config.yaml``).
+
+    Budgets count *primitive* env steps, whatever one policy step executes.
+
+    Attributes:
+        seed: seeds torch, numpy, random and the envs.
+        total_env_steps: primitive env steps to train for.
+        eval_every: primitive env steps between evaluations (0: only at the end).
+        eval_episodes: deterministic, seeded evaluation episodes.
+        checkpoint_every: primitive env steps between checkpoints (0: only at the end).
+        resume: a run folder or checkpoint file to continue; ``None`` resumes the current
+            run folder if it holds a checkpoint (``resume=false`` in YAML disables that).
+        decoder: the decoder group (``conf/decoder``, helper C's keys; not schema-checked).
+        demos: the demonstrations the decoder is fitted on.
+        her: hindsight relabelling (``None``: on for goal-conditioned envs).
+        her_k: relabelled copies per transition (the "future" strategy).
+        artifacts_dir: cache for demos, segmentations and decoders.
+        device: torch device.
+        progress: tqdm progress bars.
+        threads: torch threads (``torch.set_num_threads``).
+    """
+
+    env: EnvConfig = field(default_factory=EnvConfig)
+    algo: Any = field(default_factory=SACConfig)
+    action_space: ActionSpaceConfig = field(default_factory=ActionSpaceConfig)
+    decoder: Any = field(default_factory=dict)
+    demos: DemosConfig = field(default_factory=DemosConfig)
+    logger: LoggerConfig = field(default_factory=LoggerConfig)
+    seed: int = 0
+    total_env_steps: int = 4000
+    eval_every: int = 1000
+    eval_episodes: int = 20
+    checkpoint_every: int = 1000
+    resume: Any = None
+    her: bool | None = None
+    her_k: int = 4
+    artifacts_dir: str = "artifacts"
+    device: str = "cpu"
+    progress: bool = True
+    threads: int = 1
+    plot: bool = True
+
+
+def register_configs() -> None:
+    """Store the schemas in Hydra's ConfigStore (call before ``@hydra.main`` runs)."""
+    from hydra.core.config_store import ConfigStore
+
+    cs = ConfigStore.instance()
+    cs.store(name="base_config", node=TrainConfig)
+    cs.store(group="env", name="base_env", node=EnvConfig)
+    cs.store(group="algo", name="base_ppo", node=PPOConfig)
+    cs.store(group="algo", name="base_sac", node=SACConfig)
+    cs.store(group="action_space", name="base_action_space", node=ActionSpaceConfig)
+    cs.store(group="logger", name="base_logger", node=LoggerConfig)
+
+
+def validate(cfg: Any) -> None:
+    """Checks Hydra's types cannot express; raises ``ValueError`` naming the fix."""
+    kind = cfg.action_space.kind
+    if kind not in ACTION_SPACE_KINDS:
+        raise ValueError(
+            f"action_space.kind={kind!r} is unknown; pick one of {', '.join(ACTION_SPACE_KINDS)}"
+        )
+    if cfg.action_space.reward_mode not in ("sum", "discounted"):
+        raise ValueError(
+            f"action_space.reward_mode={cfg.action_space.reward_mode!r}; use 'sum' or 'discounted'"
+        )
+    if cfg.algo.name not in ("ppo", "sac"):
+        raise ValueError(f"algo.name={cfg.algo.name!r}; use algo=ppo or algo=sac")
+    if cfg.total_env_steps < 1:
+        raise ValueError(f"total_env_steps must be >= 1, got {cfg.total_env_steps}")
+    if cfg.logger.mode not in ("offline", "online", "disabled"):
+        raise ValueError(f"logger.mode={cfg.logger.mode!r}; use offline, online or disabled")
+    from easrl.envs import _check_name
+
+    _check_name(cfg.env.name)
+    _check_name(cfg.env.demo_env)

@@ -1,0 +1,523 @@
+"""The training loop: build env + agent, collect, update, evaluate, log, checkpoint, resume.
+
+Plain Python over a config object with the fields of :class:`easrl.config.TrainConfig`
+(a dataclass or an OmegaConf node); ``scripts/train.py`` only adds Hydra around it.
+
+Every count is kept in two units: *policy steps* (one latent action, i.e. one macro action)
+and *env steps* (primitive MuJoCo / ContinuousWorld steps, the sum of
+``("next", "chunk_length")``). Budgets, evaluation and checkpoint intervals use env steps.
+
+Examples:
+    >>> import tempfile
+    >>> from easrl.config import SACConfig, TrainConfig, EnvConfig, ActionSpaceConfig, LoggerConfig
+    >>> cfg = TrainConfig(env=EnvConfig(name="FetchReach"), algo=SACConfig(hidden=[16],
+    ...     init_random_frames=10, batch_size=16), action_space=ActionSpaceConfig(
+    ...     name="primitive", kind="primitive"), logger=LoggerConfig(wandb=False),
+    ...     total_env_steps=60, eval_every=0, eval_episodes=1, checkpoint_every=0,
+    ...     progress=False, plot=False)
+    >>> summary = Trainer(cfg, tempfile.mkdtemp()).train()
+    >>> summary["env_steps"] >= 60
+    True
+"""
+
+from __future__ import annotations
+
+import functools
+import json
+import os
+import random
+import time
+from dataclasses import asdict, is_dataclass
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+import torch
+from tensordict import TensorDictBase
+from torchrl.collectors import Collector
+from torchrl.envs import EnvBase, RewardSum, TransformedEnv
+from tqdm.auto import tqdm
+
+from easrl.agents.her import EpisodeSplitter, HindsightRelabeller
+from easrl.agents.networks import observation_sizes
+from easrl.agents.ppo import make_ppo
+from easrl.agents.sac import make_sac
+from easrl.checkpoint import atomic_save, safe_load
+from easrl.decoder import ActionSequenceDecoder
+from easrl.envs import FETCH_IDS, is_fetch, make_env
+from easrl.errors import CheckpointError
+from easrl.evaluation import evaluate, plot_learning_curve
+
+CHECKPOINT_FORMAT = "easrl.train/1"
+CHECKPOINT_NAME = "checkpoint.pt"
+
+
+def to_plain(cfg: Any) -> dict[str, Any]:
+    """A config (dataclass or OmegaConf) as plain dicts/lists (for JSON and checkpoints)."""
+    if is_dataclass(cfg):
+        return asdict(cfg)
+    try:
+        from omegaconf import OmegaConf
+
+        return OmegaConf.to_container(cfg, resolve=True)  # type: ignore[return-value]
+    except (ImportError, ValueError):
+        return dict(cfg)
+
+
+def policy_keys(cfg: Any) -> list[str]:
+    """Observation keys the policy reads: the goal too on goal-conditioned tasks."""
+    return ["observation", "desired_goal"] if cfg.env.goal_conditioned else ["observation"]
+
+
+def her_enabled(cfg: Any) -> bool:
+    """HER is on by default for goal-conditioned (Fetch) tasks, off by ``her=false``."""
+    return bool(cfg.env.goal_conditioned) if cfg.her is None else bool(cfg.her)
+
+
+def build_env(
+    cfg: Any,
+    decoder: ActionSequenceDecoder | None,
+    num_envs: int,
+    seed: int,
+    reward_mode: str | None = None,
+    stack_steps: bool = False,
+) -> EnvBase:
+    """The env the policy acts in: the task, through the latent transform unless primitive.
+
+    A :class:`~torchrl.envs.RewardSum` is appended (``"episode_reward"`` for logs).
+    """
+    base = make_env(
+        cfg.env.name,
+        num_envs=num_envs,
+        seed=seed,
+        device=cfg.device,
+        max_episode_steps=cfg.env.max_episode_steps,
+        sparse=cfg.env.sparse,
+    )
+    if cfg.action_space.kind == "primitive":
+        return TransformedEnv(base, RewardSum())
+    if decoder is None:
+        raise ValueError(f"action_space.kind={cfg.action_space.kind!r} needs a decoder")
+    from easrl.transform import LatentActionTransform
+
+    transform = LatentActionTransform(
+        decoder,
+        latent_low=cfg.action_space.latent_low,
+        latent_high=cfg.action_space.latent_high,
+        reward_mode=reward_mode or cfg.action_space.reward_mode,
+        gamma=cfg.algo.gamma,
+        stack_steps=stack_steps,
+    )
+    env = TransformedEnv(base, transform)
+    env.append_transform(RewardSum())
+    return env
+
+
+def make_loggers(cfg: Any, run_dir: Path, exp_name: str, wandb_id: str | None = None) -> list:
+    """CSV always; wandb (offline by default) and TensorBoard as configured."""
+    from torchrl.record.loggers import CSVLogger
+
+    loggers: list = [CSVLogger(exp_name, log_dir=str(run_dir / "logs"))]
+    mode = os.environ.get("WANDB_MODE") if os.environ.get("WANDB_MODE") == "disabled" else None
+    mode = mode or cfg.logger.mode
+    if cfg.logger.wandb and mode != "disabled":
+        from torchrl.record.loggers.wandb import WandbLogger
+
+        loggers.append(
+            WandbLogger(
+                exp_name,
+                offline=mode == "offline",
+                save_dir=str(run_dir),
+                project=cfg.logger.project,
+                id=wandb_id,
+                mode=mode,
+                config=to_plain(cfg),
+                log_env_packages=False,
+            )
+        )
+    if cfg.logger.tensorboard:
+        from torchrl.record.loggers.tensorboard import TensorboardLogger
+
+        loggers.append(TensorboardLogger(exp_name, log_dir=str(run_dir / "tensorboard")))
+    return loggers
+
+
+def _rng_state() -> dict[str, Any]:
+    np_state = np.random.get_state()
+    return {
+        "torch": torch.get_rng_state(),
+        "numpy": [np_state[0], torch.from_numpy(np_state[1].astype(np.int64)), *np_state[2:]],
+        "python": random.getstate(),
+    }
+
+
+def _set_rng_state(state: dict[str, Any]) -> None:
+    torch.set_rng_state(state["torch"])
+    name, keys, pos, has_gauss, cached = state["numpy"]
+    np.random.set_state((name, keys.numpy().astype(np.uint32), pos, has_gauss, cached))
+    py = state["python"]
+    random.setstate((py[0], tuple(py[1]), py[2]))
+
+
+def seed_everything(seed: int) -> None:
+    torch.manual_seed(seed)
+    np.random.seed(seed % 2**32)
+    random.seed(seed)
+
+
+class Trainer:
+    """Builds everything for one run and trains it; checkpoints make it resumable.
+
+    Args:
+        cfg: a :class:`~easrl.config.TrainConfig`-shaped config.
+        run_dir: the run's folder (logs, ``checkpoint.pt``, ``metrics.json``, plot).
+        decoder: the decoder for non-primitive action spaces.
+        decoder_info: where it came from (recorded in the summary).
+
+    Examples:
+        >>> Trainer.__name__
+        'Trainer'
+    """
+
+    def __init__(
+        self,
+        cfg: Any,
+        run_dir: str | os.PathLike,
+        decoder: ActionSequenceDecoder | None = None,
+        decoder_info: dict[str, Any] | None = None,
+    ) -> None:
+        self.cfg = cfg
+        self.run_dir = Path(run_dir)
+        self.run_dir.mkdir(parents=True, exist_ok=True)
+        self.decoder = decoder
+        self.decoder_info = decoder_info or {}
+        torch.set_num_threads(int(cfg.threads))
+        seed_everything(int(cfg.seed))
+        self.algo = cfg.algo.name
+        self.her = her_enabled(cfg) and self.algo == "sac"
+        self.num_envs = int(cfg.env.num_envs)
+        self.env = build_env(
+            cfg, decoder, self.num_envs, int(cfg.seed), stack_steps=self.her and decoder is not None
+        )
+        self.eval_env = build_env(cfg, decoder, 1 if is_fetch(cfg.env.name) else cfg.eval_episodes,
+                                  int(cfg.seed) + 10_000, reward_mode="sum")
+        sizes = observation_sizes(self.env, policy_keys(cfg))
+        action_spec = self.env.action_spec_unbatched
+        smdp = bool(cfg.action_space.smdp)
+        if self.algo == "sac":
+            self.agent = make_sac(sizes, action_spec, cfg.algo, smdp=smdp,
+                                  scratch_dir=str(self.run_dir / "buffer"))
+        else:
+            self.agent = make_ppo(sizes, action_spec, cfg.algo, smdp=smdp)
+        self.relabeller = None
+        if self.her:
+            if not is_fetch(cfg.env.name):
+                raise ValueError("her=true needs a goal-conditioned Fetch env")
+            from easrl.envs.fetch import fetch_compute_reward
+
+            reward_fn = functools.partial(
+                fetch_compute_reward, FETCH_IDS[cfg.env.name],
+                reward_type="sparse" if cfg.env.sparse else "dense",
+            )
+            self.her_generator = torch.Generator().manual_seed(int(cfg.seed) + 1)
+            self.relabeller = HindsightRelabeller(
+                reward_fn, k=int(cfg.her_k), reward_mode=cfg.action_space.reward_mode,
+                gamma=float(cfg.algo.gamma), generator=self.her_generator,
+            )
+        self.splitter = EpisodeSplitter()
+        self.state: dict[str, Any] = {
+            "env_steps": 0, "policy_steps": 0, "updates": 0, "episodes": 0, "iteration": 0,
+            "wall_time": 0.0, "resumed": 0, "update_carry": 0.0,
+        }
+        self.history: list[dict[str, float]] = []
+        self.wandb_id: str | None = None
+        self.checkpoint_path = self.run_dir / CHECKPOINT_NAME
+
+    # -- checkpoints -------------------------------------------------------------------
+    def state_dict(self) -> dict[str, Any]:
+        agent = self.agent
+        ckpt: dict[str, Any] = {
+            "format": CHECKPOINT_FORMAT,
+            "config": to_plain(self.cfg),
+            "state": dict(self.state),
+            "history": list(self.history),
+            "modules": {k: m.state_dict() for k, m in agent.modules().items()},
+            "optimizers": {k: o.state_dict() for k, o in agent.optimizers.items()},
+            "rng": _rng_state(),
+            "wandb_id": self.wandb_id,
+            "decoder": dict(self.decoder_info),
+        }
+        if self.algo == "sac":
+            ckpt["buffer"] = agent.buffer.state_dict()
+            ckpt["her_rng"] = self.her_generator.get_state() if self.her else None
+        return ckpt
+
+    def save(self, path: str | os.PathLike | None = None) -> Path:
+        """Write a checkpoint atomically (``checkpoint.pt`` in the run folder by default)."""
+        return atomic_save(self.state_dict(), path or self.checkpoint_path)
+
+    def load(self, path: str | os.PathLike) -> None:
+        """Restore everything :meth:`state_dict` saved (weights_only load)."""
+        ckpt = safe_load(path, expected_format="easrl.train")
+        try:
+            for k, m in self.agent.modules().items():
+                m.load_state_dict(ckpt["modules"][k])
+            for k, o in self.agent.optimizers.items():
+                o.load_state_dict(ckpt["optimizers"][k])
+            if self.algo == "sac":
+                self.agent.buffer.load_state_dict(ckpt["buffer"])
+                if self.her and ckpt.get("her_rng") is not None:
+                    self.her_generator.set_state(ckpt["her_rng"])
+        except (KeyError, RuntimeError, ValueError) as err:
+            raise CheckpointError(
+                f"checkpoint {str(path)!r} does not fit this run's config ({type(err).__name__}: "
+                f"{err}); resume with the config it was written with (its 'config' entry) or "
+                "start a new run folder"
+            ) from err
+        _set_rng_state(ckpt["rng"])
+        self.state.update(ckpt["state"])
+        self.state["resumed"] = int(self.state.get("resumed", 0)) + 1
+        self.history = list(ckpt["history"])
+        self.wandb_id = ckpt.get("wandb_id")
+
+    # -- the loop ----------------------------------------------------------------------
+    def _collector(self) -> Collector:
+        fpb = int(self.cfg.algo.frames_per_batch)
+        n = max(1, self.num_envs)
+        fpb = max(n, (fpb // n) * n)
+        init_random = 0
+        if self.algo == "sac":
+            init_random = max(0, int(self.cfg.algo.init_random_frames) - self.state["policy_steps"])
+            init_random = (init_random + fpb - 1) // fpb * fpb
+        # a resumed run starts fresh episodes from a seed that depends on the progress made
+        self.env.set_seed(int(self.cfg.seed) + 7919 * int(self.state["iteration"]))
+        return Collector(
+            self.env, self.agent.actor, frames_per_batch=fpb, total_frames=-1,
+            init_random_frames=init_random or None, device=self.cfg.device,
+            auto_register_policy_transforms=False,
+        )
+
+    def _log(self, metrics: dict[str, float], step: int) -> None:
+        for logger in self.loggers:
+            for k, v in metrics.items():
+                logger.log_scalar(k, float(v), step=step)
+
+    def _evaluate(self) -> dict[str, float]:
+        cfg = self.cfg
+        max_steps = int(cfg.env.max_episode_steps) + 1
+        res = evaluate(self.eval_env, self.agent.actor, int(cfg.eval_episodes), int(cfg.seed) + 10_000,
+                       max_steps, progress=False)
+        out = {f"eval/{k}": v for k, v in res.items()}
+        row = {"env_steps": self.state["env_steps"], "policy_steps": self.state["policy_steps"], **out}
+        self.history.append(row)
+        self._log(out, self.state["env_steps"])
+        return res
+
+    def _train_stats(self, batch: TensorDictBase) -> dict[str, float]:
+        done = batch.get(("next", "done")).reshape(-1)
+        out: dict[str, float] = {}
+        flat = batch.reshape(-1)
+        if done.any():
+            fin = flat[done]
+            out["train/episode_reward"] = float(fin.get(("next", "episode_reward")).mean())
+            nxt = fin.get("next")
+            if "achieved_goal" in nxt.keys():
+                from easrl.envs.fetch import fetch_is_success
+
+                ok = fetch_is_success(nxt.get("achieved_goal"), nxt.get("desired_goal"))
+                out["train/success_rate"] = float(ok.float().mean())
+        lengths = flat.get(("next", "chunk_length"), None)
+        if lengths is not None:
+            out["train/macro_length"] = float(lengths.float().mean())
+        return out
+
+    def _sac_updates(self, batch: TensorDictBase) -> dict[str, float]:
+        agent, cfg = self.agent, self.cfg.algo
+        flat = batch.reshape(-1)
+        agent.buffer.extend(flat.exclude("collector"))
+        if self.relabeller is not None:
+            for ep in self.splitter.add(batch):
+                relabelled = self.relabeller.relabel_episode(ep.exclude("collector"))
+                if relabelled.numel():
+                    agent.buffer.extend(relabelled)
+        if self.state["policy_steps"] < cfg.init_random_frames or len(agent.buffer) < cfg.batch_size:
+            return {}
+        self.state["update_carry"] += cfg.utd_ratio * flat.numel()
+        n_updates = int(self.state["update_carry"])
+        self.state["update_carry"] -= n_updates
+        stats: dict[str, float] = {}
+        for _ in range(n_updates):
+            stats = agent.update(agent.buffer.sample().to(self.cfg.device))
+            self.state["updates"] += 1
+        return {f"train/{k}": v for k, v in stats.items()}
+
+    def train(self) -> dict[str, Any]:
+        """Train to ``total_env_steps``; evaluate, checkpoint and log along the way."""
+        cfg = self.cfg
+        resume = cfg.resume
+        if resume not in (None, False, "", "false", "False"):
+            path = Path(str(resume))
+            self.load(path / CHECKPOINT_NAME if path.is_dir() else path)
+        elif resume is None and self.checkpoint_path.exists():
+            self.load(self.checkpoint_path)
+        exp_name = f"{cfg.env.name}-{cfg.algo.name}-{cfg.action_space.name}-seed{cfg.seed}"
+        self.loggers = make_loggers(cfg, self.run_dir, exp_name, self.wandb_id)
+        for lg in self.loggers:
+            if type(lg).__name__ == "WandbLogger":
+                self.wandb_id = getattr(lg.experiment, "id", None)
+        total = int(cfg.total_env_steps)
+        every_eval, every_ckpt = int(cfg.eval_every), int(cfg.checkpoint_every)
+        next_eval = (self.state["env_steps"] // every_eval + 1) * every_eval if every_eval else None
+        next_ckpt = (self.state["env_steps"] // every_ckpt + 1) * every_ckpt if every_ckpt else None
+        start, wall0 = time.perf_counter(), float(self.state["wall_time"])
+        bar = tqdm(total=total, initial=min(total, self.state["env_steps"]), desc="train (env steps)",
+                   disable=not cfg.progress, dynamic_ncols=True)
+        collector = self._collector() if self.state["env_steps"] < total else None
+        try:
+            for batch in collector if collector is not None else ():
+                lengths = batch.get(("next", "chunk_length"), None)
+                steps = int(lengths.sum()) if lengths is not None else batch.numel()
+                self.state["env_steps"] += steps
+                self.state["policy_steps"] += batch.numel()
+                self.state["iteration"] += 1
+                self.state["episodes"] += int(batch.get(("next", "done")).sum())
+                if self.algo == "sac":
+                    stats = self._sac_updates(batch)
+                else:
+                    stats = self.agent.update(batch)
+                    stats = {f"train/{k}": v for k, v in stats.items()}
+                    self.state["updates"] += 1
+                collector.update_policy_weights_()
+                stats.update(self._train_stats(batch))
+                self.state["wall_time"] = wall0 + time.perf_counter() - start
+                if self.state["iteration"] % int(cfg.logger.log_every) == 0:
+                    self._log(stats, self.state["env_steps"])
+                bar.update(min(steps, total - bar.n))
+                if "train/success_rate" in stats:
+                    bar.set_postfix(success=f"{stats['train/success_rate']:.2f}")
+                done = self.state["env_steps"] >= total
+                if next_eval is not None and (self.state["env_steps"] >= next_eval) and not done:
+                    res = self._evaluate()
+                    bar.set_postfix(eval_success=f"{res['success_rate']:.2f}")
+                    next_eval = (self.state["env_steps"] // every_eval + 1) * every_eval
+                if next_ckpt is not None and self.state["env_steps"] >= next_ckpt and not done:
+                    self.save()
+                    next_ckpt = (self.state["env_steps"] // every_ckpt + 1) * every_ckpt
+                if done:
+                    break
+        finally:
+            bar.close()
+            if collector is not None:
+                collector.shutdown()
+        final = self._evaluate()
+        self.state["wall_time"] = wall0 + time.perf_counter() - start
+        self.save()
+        plot = None
+        if cfg.plot:
+            plot = plot_learning_curve(self.history, self.run_dir / "learning_curve.png",
+                                       title=exp_name)
+        summary = {
+            "status": "ok",
+            "env": cfg.env.name,
+            "algo": cfg.algo.name,
+            "action_space": cfg.action_space.name,
+            "seed": int(cfg.seed),
+            "success_rate": final["success_rate"],
+            "return_mean": final["return_mean"],
+            "macro_length_mean": final["macro_length_mean"],
+            "env_steps": int(self.state["env_steps"]),
+            "policy_steps": int(self.state["policy_steps"]),
+            "updates": int(self.state["updates"]),
+            "resumed": int(self.state["resumed"]),
+            "train_wall_time_s": round(float(self.state["wall_time"]), 2),
+            "run_dir": str(self.run_dir),
+            "checkpoint": str(self.checkpoint_path),
+            "logs": str(self.run_dir / "logs"),
+            "learning_curve": str(plot) if plot else None,
+            "decoder": self.decoder_info,
+            "history": self.history,
+        }
+        for lg in self.loggers:
+            if type(lg).__name__ == "WandbLogger":
+                lg.experiment.finish()
+        return summary
+
+
+def write_metrics(run_dir: str | os.PathLike, metrics: dict[str, Any]) -> Path:
+    """Write ``metrics.json`` in ``run_dir`` (atomically enough: temp file + rename)."""
+    path = Path(run_dir) / "metrics.json"
+    tmp = path.with_suffix(".json.tmp")
+    tmp.write_text(json.dumps(metrics, indent=2, default=str))
+    os.replace(tmp, path)
+    return path
+
+
+def format_summary(summary: dict[str, Any]) -> str:
+    """The end-of-run summary printed by ``scripts/train.py``."""
+    dec = summary.get("decoder") or {}
+    lines = [
+        "",
+        f"== easrl: {summary['env']} / {summary['algo']} / {summary['action_space']} "
+        f"(seed {summary['seed']}) ==",
+        f"  eval success rate   {summary['success_rate']:.3f}",
+        f"  eval return         {summary['return_mean']:.2f}",
+        f"  mean macro length   {summary['macro_length_mean']:.2f} env steps per policy step",
+        f"  env steps           {summary['env_steps']} ({summary['policy_steps']} policy steps, "
+        f"{summary['updates']} updates)",
+        f"  wall time           {summary.get('total_wall_time_s', 0.0):.1f} s total, "
+        f"{summary['train_wall_time_s']:.1f} s training",
+    ]
+    if dec.get("path"):
+        how = "reused" if dec.get("cached") else f"built in {dec.get('build_seconds', 0):.1f} s"
+        lines.append(f"  decoder             {dec['path']} ({how})")
+    lines += [
+        f"  logs                {summary['logs']}",
+        f"  checkpoint          {summary['checkpoint']}",
+        f"  metrics             {summary['run_dir']}/metrics.json",
+    ]
+    if summary.get("learning_curve"):
+        lines.append(f"  learning curve      {summary['learning_curve']}")
+    if summary.get("resumed"):
+        lines.append(f"  resumed             {summary['resumed']} time(s)")
+    return "\n".join(lines)
+
+
+def run_from_config(cfg: Any, run_dir: str | os.PathLike, catch_errors: bool = False) -> dict:
+    """Validate, build the decoder (cached), train, evaluate, write ``metrics.json``.
+
+    Args:
+        catch_errors: on an exception, write ``metrics.json`` with ``status: "error"`` and
+            the traceback and return it instead of raising (one failed job of a sweep must
+            not stop the others).
+    """
+    import traceback
+
+    from easrl.config import validate
+    from easrl.pipeline import decoder_for_run
+
+    start = time.perf_counter()
+    try:
+        validate(cfg)
+        torch.set_num_threads(int(cfg.threads))
+        probe = make_env(cfg.env.name, max_episode_steps=cfg.env.max_episode_steps)
+        spec = probe.action_spec_unbatched
+        low, high = spec.space.low.tolist(), spec.space.high.tolist()
+        probe.close()
+        decoder, info = decoder_for_run(cfg, low, high, int(spec.shape[-1]), progress=cfg.progress)
+        summary = Trainer(cfg, run_dir, decoder, info).train()
+        summary["total_wall_time_s"] = round(time.perf_counter() - start, 2)
+        summary["config"] = to_plain(cfg)
+        write_metrics(run_dir, summary)
+        return summary
+    except Exception as err:
+        if not catch_errors:
+            raise
+        summary = {
+            "status": "error",
+            "error": f"{type(err).__name__}: {err}",
+            "traceback": traceback.format_exc(),
+            "total_wall_time_s": round(time.perf_counter() - start, 2),
+            "run_dir": str(run_dir),
+        }
+        write_metrics(run_dir, summary)
+        return summary
