@@ -59,7 +59,7 @@ class LatentActionTransform(Transform):
     again. The outputs are listed in the module docstring; their specs are declared, so
     :func:`torchrl.envs.utils.check_env_specs` passes.
 
-    Execution paths (``path="auto"`` picks the fastest that applies; results are
+    Execution paths (``execution="auto"`` picks the fastest that applies; results are
     identical, see tests/test_transform.py):
 
     * ``"step_chunk"``: the parent is an env with a native ``step_chunk`` method (such as
@@ -71,7 +71,7 @@ class LatentActionTransform(Transform):
     * ``"generic"``: everything else (transforms before this one, ``SerialEnv``,
       ``ParallelEnv``, other envs): ``parent.step`` + ``parent.step_mdp`` per primitive
       step with a ``"_step"`` mask for the envs still running, as
-      :class:`~torchrl.envs.transforms.MultiAction` does. Pass ``path="generic"`` to force
+      :class:`~torchrl.envs.transforms.MultiAction` does. Pass ``execution="generic"`` to force
       it.
 
     Why not a :class:`~torchrl.envs.transforms.MultiAction` subclass: MultiAction runs a
@@ -103,7 +103,7 @@ class LatentActionTransform(Transform):
         stack_keys: observation keys to stack (default: all of the parent's).
         latent_key: the policy-facing latent action key (default ``"action"``).
         action_key: the parent's primitive action key (default: the parent's only one).
-        path: ``"auto"``, ``"generic"``, ``"step_chunk"`` or ``"gym"`` (see above;
+        execution: ``"auto"``, ``"generic"``, ``"step_chunk"`` or ``"gym"`` (see above;
             forcing a fast path that does not apply raises).
         check_bounds: raise :class:`~easrl.errors.SpecMismatchError` (instead of warning)
             when the decoder's action bounds differ from the parent's action spec.
@@ -137,7 +137,7 @@ class LatentActionTransform(Transform):
         stack_keys: Sequence[NestedKey] | None = None,
         latent_key: NestedKey = "action",
         action_key: NestedKey | None = None,
-        path: Literal["auto", "generic", "step_chunk", "gym"] = "auto",
+        execution: Literal["auto", "generic", "step_chunk", "gym"] = "auto",
         check_bounds: bool = False,
     ) -> None:
         if not isinstance(decoder, ActionSequenceDecoder):
@@ -149,8 +149,8 @@ class LatentActionTransform(Transform):
             raise ValueError(f"reward_mode must be 'sum' or 'discounted', got {reward_mode!r}")
         if out_of_bounds not in ("clip", "raise"):
             raise ValueError(f"out_of_bounds must be 'clip' or 'raise', got {out_of_bounds!r}")
-        if path not in _PATHS:
-            raise ValueError(f"path must be one of {_PATHS}, got {path!r}")
+        if execution not in _PATHS:
+            raise ValueError(f"execution must be one of {_PATHS}, got {execution!r}")
         if not 0.0 < float(gamma) <= 1.0:
             raise ValueError(f"gamma must be in (0, 1], got {gamma}")
         super().__init__(
@@ -180,7 +180,7 @@ class LatentActionTransform(Transform):
         self._stack_keys_arg = None if stack_keys is None else list(stack_keys)
         self.stack_keys: list[NestedKey] = []
         self.latent_key = latent_key
-        self.path = path
+        self.execution = execution
         self.check_bounds = bool(check_bounds)
         self._path_cache: tuple[int, str] | None = None
 
@@ -504,20 +504,20 @@ class LatentActionTransform(Transform):
             and parent.batch_dims == 1
         )
         can_gym = bare and _is_single_gym(base)
-        if self.path == "generic":
+        if self.execution == "generic":
             chosen = "generic"
-        elif self.path == "step_chunk":
+        elif self.execution == "step_chunk":
             if not can_chunk:
                 raise ValueError(
-                    "path='step_chunk' needs the parent to be an env with a step_chunk method "
+                    "execution='step_chunk' needs the parent to be an env with a step_chunk method "
                     "(e.g. ContinuousWorldEnv) with no transform before this one"
                 )
             chosen = "step_chunk"
-        elif self.path == "gym":
+        elif self.execution == "gym":
             if not can_gym:
                 raise ValueError(
-                    "path='gym' needs the parent to be a bare torchrl GymWrapper/GymEnv of one "
-                    "gymnasium env (no frame skip, no pixels, no transform before this one)"
+                    "execution='gym' needs the parent to be a bare torchrl GymWrapper/GymEnv of "
+                    "one gymnasium env (no frame skip, no pixels, no transform before this one)"
                 )
             chosen = "gym"
         else:

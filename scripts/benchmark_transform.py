@@ -117,7 +117,7 @@ def bench_fetch(num_envs: int, chunk_len: int, n_steps: int, repeats: int) -> li
 
     dec = ConstantChunkDecoder(chunk, latent_dim=8)
     for path in ("auto", "generic"):
-        env = TransformedEnv(base(), LatentActionTransform(dec, path=path))
+        env = TransformedEnv(base(), LatentActionTransform(dec, execution=path))
         env.set_seed(0)
         z = torch.zeros(8)
         r = _rate(_rollout_fn(env, _const_policy("action", z), n_outer, "chunk_length"), repeats)
@@ -148,7 +148,7 @@ def bench_cw(num_envs: int, chunk_len: int, n_outer: int, repeats: int) -> list[
     rows.append((f"TorchRL MultiAction (chunks of {chunk_len})", r, r / per_step))
     dec = ConstantChunkDecoder(chunk, latent_dim=8)
     for path in ("auto", "generic"):
-        env = TransformedEnv(base(), LatentActionTransform(dec, path=path))
+        env = TransformedEnv(base(), LatentActionTransform(dec, execution=path))
         z = torch.zeros(8)
         r = _rate(_rollout_fn(env, _const_policy("action", z), n_outer, "chunk_length"), repeats)
         name = env.transform._select_path() if path == "auto" else "generic"
@@ -189,7 +189,8 @@ def main(argv: list[str] | None = None) -> None:
                 )
             )
     print(
-        f"chunk length {args.chunk}; rates are primitive env steps per second (best of {args.repeats})"
+        f"chunk length {args.chunk}; rates are primitive env steps per second "
+        f"(best of {args.repeats})"
     )
     for title, fn in sections:
         try:

@@ -15,9 +15,7 @@ from torchrl.envs import (
     DoubleToFloat,
     InitTracker,
     MultiAction,
-    ParallelEnv,
     RewardSum,
-    SerialEnv,
     StepCounter,
     TransformedEnv,
 )
@@ -74,8 +72,12 @@ def test_constant_chunk_equals_multiaction(path):
     chunk = _chunk(5)
     ref = TransformedEnv(fetch(), MultiAction(stack_rewards=True))
     ref.set_seed(3)
-    ref_data = ref.rollout(12, lambda td: td.set("action", chunk.clone()), break_when_any_done=False)
-    env = TransformedEnv(fetch(), LatentActionTransform(ConstantChunkDecoder(chunk), path=path))
+    ref_data = ref.rollout(
+        12, lambda td: td.set("action", chunk.clone()), break_when_any_done=False
+    )
+    env = TransformedEnv(
+        fetch(), LatentActionTransform(ConstantChunkDecoder(chunk), execution=path)
+    )
     env.set_seed(3)
     data = env.rollout(12, _zero_latent(1), break_when_any_done=False)
     assert env.transform._select_path() == path
@@ -125,7 +127,7 @@ def test_early_done_stops_chunk_without_extra_steps(path):
     env = TransformedEnv(
         fetch(max_episode_steps=7),
         LatentActionTransform(
-            ConstantChunkDecoder(_chunk(5)), path=path, stack_steps=True, gamma=0.9
+            ConstantChunkDecoder(_chunk(5)), execution=path, stack_steps=True, gamma=0.9
         ),
     )
     env.set_seed(0)
@@ -139,7 +141,9 @@ def test_early_done_stops_chunk_without_extra_steps(path):
     stack_r = data["next", "chunk", "reward"]
     assert (stack_r[~mask] == 0).all()
     assert torch.equal(data["next", "reward"], stack_r.sum(1))
-    assert torch.allclose(data["next", "chunk_discount"], 0.9 ** data["next", "chunk_length"].float())
+    assert torch.allclose(
+        data["next", "chunk_discount"], 0.9 ** data["next", "chunk_length"].float()
+    )
     # the last stacked observation of a chunk is the chunk's final observation
     last = data["next", "chunk", "observation"][1, 1]
     assert torch.equal(last, data["next", "observation"][1])
@@ -166,7 +170,7 @@ def test_gym_fast_path_equals_generic_with_resets_and_stacks():
     for path in ("gym", "generic"):
         env = TransformedEnv(
             fetch(max_episode_steps=13, sparse=False),
-            LatentActionTransform(dec, path=path, stack_steps=True),
+            LatentActionTransform(dec, execution=path, stack_steps=True),
         )
         env.set_seed(2)
         results.append(env.rollout(12, _random_latent(5, seed=0), break_when_any_done=False))
@@ -181,9 +185,11 @@ def test_step_chunk_fast_path_equals_generic():
     results = []
     for path in ("step_chunk", "generic"):
         base = make_env("ContinuousWorld-DownOnly", num_envs=6, seed=0, max_episode_steps=25)
-        env = TransformedEnv(base, LatentActionTransform(dec, path=path, stack_steps=True))
+        env = TransformedEnv(base, LatentActionTransform(dec, execution=path, stack_steps=True))
         env.set_seed(0)
-        results.append(env.rollout(8, _random_latent(3, seed=1, scale=3.0), break_when_any_done=False))
+        results.append(
+            env.rollout(8, _random_latent(3, seed=1, scale=3.0), break_when_any_done=False)
+        )
         assert env.transform._select_path() == path
     fast, generic = results
     assert fast["next", "done"].any()
@@ -192,7 +198,9 @@ def test_step_chunk_fast_path_equals_generic():
 
 def test_auto_path_selection():
     dec = ConstantChunkDecoder(_chunk(3, dim=2))
-    cw = TransformedEnv(make_env("ContinuousWorld-DownOnly", num_envs=2), LatentActionTransform(dec))
+    cw = TransformedEnv(
+        make_env("ContinuousWorld-DownOnly", num_envs=2), LatentActionTransform(dec)
+    )
     assert cw.transform._select_path() == "step_chunk"
     cw2 = TransformedEnv(
         make_env("ContinuousWorld-DownOnly", num_envs=2),
@@ -202,7 +210,7 @@ def test_auto_path_selection():
     dec4 = ConstantChunkDecoder(_chunk(3))
     assert TransformedEnv(fetch(), LatentActionTransform(dec4)).transform._select_path() == "gym"
     with pytest.raises(ValueError, match="step_chunk"):
-        TransformedEnv(fetch(), LatentActionTransform(dec4, path="step_chunk")).rollout(1)
+        TransformedEnv(fetch(), LatentActionTransform(dec4, execution="step_chunk")).rollout(1)
 
 
 # -- other transforms, batched envs, collectors ---------------------------------------------
@@ -225,10 +233,13 @@ def test_double_to_float_before_and_after():
 
     dec = ConstantChunkDecoder(_chunk(3))
     before = TransformedEnv(
-        GymEnv("FetchReach-v4"), Compose(DoubleToFloat(), LatentActionTransform(dec, stack_steps=True))
+        GymEnv("FetchReach-v4"),
+        Compose(DoubleToFloat(), LatentActionTransform(dec, stack_steps=True)),
     )
     check_env_specs(before)
-    after = TransformedEnv(GymEnv("FetchReach-v4"), Compose(LatentActionTransform(dec), DoubleToFloat()))
+    after = TransformedEnv(
+        GymEnv("FetchReach-v4"), Compose(LatentActionTransform(dec), DoubleToFloat())
+    )
     check_env_specs(after)
     assert after.rollout(2, _zero_latent(1))["next", "observation"].dtype == torch.float32
     assert after.transform[0]._select_path() == "gym"
@@ -300,7 +311,9 @@ def test_latent_spec_bounds():
 
 def test_nan_latent_names_env_index():
     dec = RawChunkDecoder(action_dim=2, chunk_length=3)
-    env = TransformedEnv(make_env("ContinuousWorld-DownOnly", num_envs=4), LatentActionTransform(dec))
+    env = TransformedEnv(
+        make_env("ContinuousWorld-DownOnly", num_envs=4), LatentActionTransform(dec)
+    )
     td = env.reset()
     z = torch.zeros(4, 6)
     z[2, 1] = float("nan")
@@ -339,7 +352,9 @@ def test_from_checkpoint_checks_size_and_bounds(tmp_path):
     with pytest.raises(SpecMismatchError, match="size 4.*size 2"):
         LatentActionTransform.from_checkpoint(path, env=make_env("ContinuousWorld-DownOnly"))
     wide = tmp_path / "wide.pt"
-    save_decoder(RawChunkDecoder(action_dim=4, chunk_length=3, action_low=-2.0, action_high=2.0), wide)
+    save_decoder(
+        RawChunkDecoder(action_dim=4, chunk_length=3, action_low=-2.0, action_high=2.0), wide
+    )
     with pytest.raises(SpecMismatchError, match=r"action low: env \[-1\.0.*vs decoder \[-2\.0"):
         LatentActionTransform.from_checkpoint(wide, env=fetch())
     # without an env the same check runs when the transform is attached
@@ -361,7 +376,9 @@ def test_state_dict_carries_decoder():
 @pytest.mark.skipif(not torch.cuda.is_available(), reason="needs a GPU")
 def test_decoder_on_other_device():
     dec = RawChunkDecoder(action_dim=2, chunk_length=3).cuda()
-    env = TransformedEnv(make_env("ContinuousWorld-DownOnly", num_envs=3), LatentActionTransform(dec))
+    env = TransformedEnv(
+        make_env("ContinuousWorld-DownOnly", num_envs=3), LatentActionTransform(dec)
+    )
     data = env.rollout(2)
     assert data["next", "observation"].device.type == "cpu"
 
@@ -385,4 +402,3 @@ def test_docstring_examples():
 
     result = doctest.testmod(mod, optionflags=doctest.ELLIPSIS)
     assert result.failed == 0 and result.attempted > 0
-

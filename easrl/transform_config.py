@@ -1,0 +1,116 @@
+"""Hydra registration of :class:`~easrl.transform.LatentActionTransform` for TorchRL's configs.
+
+Importing this module stores :class:`LatentActionTransformConfig` in Hydra's
+``ConfigStore`` as ``latent_action`` in group ``transform`` -- the group TorchRL's config
+system (:mod:`torchrl.trainers.algorithms.configs`) uses for its own transforms -- so a
+TorchRL Hydra project picks it up with one ``defaults:`` line::
+
+    # config.yaml
+    defaults:
+      - env@env: transformed_env
+      - env@env.base_env: gym
+      - transform@env.transform: latent_action
+      - _self_
+    env:
+      base_env: {env_name: FetchReach-v4}
+      transform: {checkpoint: artifacts/decoder.pt, stack_steps: true}
+
+and ``hydra.utils.instantiate(cfg.env)`` builds the transformed env (the checkpoint's
+action spec is checked against the env's when the transform is attached).
+
+This is the only easrl module that imports Hydra; :mod:`easrl.transform` itself does not.
+
+Examples:
+    >>> import tempfile, torch
+    >>> from hydra.utils import instantiate
+    >>> from easrl.decoder import RawChunkDecoder, save_decoder
+    >>> from easrl.transform_config import LatentActionTransformConfig
+    >>> path = tempfile.mkdtemp() + "/decoder.pt"
+    >>> save_decoder(RawChunkDecoder(action_dim=2, chunk_length=4), path)
+    >>> t = instantiate(LatentActionTransformConfig(checkpoint=path, gamma=0.9))
+    >>> type(t).__name__, t.gamma, t.decoder.max_length
+    ('LatentActionTransform', 0.9, 4)
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+from typing import Any
+
+from hydra.core.config_store import ConfigStore
+from omegaconf import MISSING
+from torchrl.trainers.algorithms.configs.transforms import TransformConfig
+
+from easrl.transform import LatentActionTransform
+
+__all__ = [
+    "LatentActionTransformConfig",
+    "make_latent_action_transform",
+    "register_configs",
+]
+
+
+def make_latent_action_transform(
+    checkpoint: str,
+    decoder_device: str = "cpu",
+    action_key: Any = None,
+    stack_keys: list[Any] | None = None,
+    **kwargs: Any,
+) -> LatentActionTransform:
+    """Builder used as the config's ``_target_``: ``LatentActionTransform.from_checkpoint``.
+
+    Hydra lists become nested keys (``[agents, action]`` -> ``("agents", "action")``).
+    """
+    from torchrl.trainers.algorithms.configs.common import _normalize_hydra_key
+
+    if action_key is not None:
+        action_key = _normalize_hydra_key(action_key)
+    if stack_keys is not None:
+        stack_keys = [_normalize_hydra_key(k) for k in stack_keys]
+    for name in ("latent_key",):
+        if name in kwargs:
+            kwargs[name] = _normalize_hydra_key(kwargs[name])
+    return LatentActionTransform.from_checkpoint(
+        str(checkpoint),
+        decoder_device=decoder_device,
+        action_key=action_key,
+        stack_keys=stack_keys,
+        **kwargs,
+    )
+
+
+@dataclass
+class LatentActionTransformConfig(TransformConfig):
+    """Configuration of :class:`~easrl.transform.LatentActionTransform` (from a checkpoint).
+
+    Fields mirror the transform's keyword arguments; ``checkpoint`` is the decoder file
+    (``easrl.decoder.save_decoder``) and ``decoder_device`` where the decoder lives.
+    """
+
+    checkpoint: str = MISSING
+    decoder_device: str = "cpu"
+    latent_low: float = -3.0
+    latent_high: float = 3.0
+    reward_mode: str = "sum"
+    gamma: float = 0.99
+    out_of_bounds: str = "clip"
+    stack_steps: bool = False
+    stack_keys: Any = None
+    latent_key: Any = "action"
+    action_key: Any = None
+    execution: str = "auto"
+    check_bounds: bool = True
+    _target_: str = "easrl.transform_config.make_latent_action_transform"
+
+    def __post_init__(self) -> None:
+        """Post-initialization hook (TorchRL's config base class requires one)."""
+        super().__post_init__()
+
+
+def register_configs(cs: ConfigStore | None = None) -> None:
+    """Store the config as ``transform/latent_action`` (done on import; idempotent)."""
+    cs = ConfigStore.instance() if cs is None else cs
+    cs.store(group="transform", name="latent_action", node=LatentActionTransformConfig)
+
+
+register_configs()

@@ -1,0 +1,83 @@
+"""LatentActionTransform through TorchRL's Hydra config system (group ``transform``)."""
+
+from __future__ import annotations
+
+import doctest
+
+import gymnasium_robotics  # noqa: F401  (registers FetchReach-v4)
+import pytest
+import torch
+from hydra import compose, initialize_config_dir
+from hydra.core.global_hydra import GlobalHydra
+from hydra.errors import InstantiationException
+from hydra.utils import instantiate
+from torchrl.envs import TransformedEnv
+from torchrl.envs.utils import check_env_specs
+from torchrl.trainers.algorithms.configs import GymEnvConfig, TransformedEnvConfig
+
+import easrl.transform_config as transform_config
+from easrl.decoder import ActionRepeatDecoder, save_decoder
+from easrl.transform import LatentActionTransform
+from easrl.transform_config import LatentActionTransformConfig
+
+YAML = """
+defaults:
+  - env@env: transformed_env
+  - env@env.base_env: gym
+  - transform@env.transform: latent_action
+  - _self_
+env:
+  base_env:
+    env_name: FetchReach-v4
+  transform:
+    checkpoint: {checkpoint}
+    stack_steps: true
+    gamma: 0.9
+"""
+
+
+@pytest.fixture()
+def checkpoint(tmp_path):
+    path = tmp_path / "decoder.pt"
+    save_decoder(ActionRepeatDecoder(action_dim=4, max_repeat=6), path)
+    return path
+
+
+def test_yaml_defaults_line_builds_transformed_env(tmp_path, checkpoint):
+    (tmp_path / "config.yaml").write_text(YAML.format(checkpoint=checkpoint))
+    GlobalHydra.instance().clear()
+    with initialize_config_dir(config_dir=str(tmp_path), version_base=None):
+        cfg = compose(config_name="config")
+    env = instantiate(cfg.env)
+    assert isinstance(env, TransformedEnv)
+    t = env.transform
+    t = t[-1] if not isinstance(t, LatentActionTransform) else t
+    assert isinstance(t, LatentActionTransform) and t.gamma == 0.9 and t.stack_steps
+    check_env_specs(env)
+    data = env.rollout(3)
+    assert data["action"].shape == (3, 5)
+    assert data["next", "chunk", "achieved_goal"].shape == (3, 6, 3)
+    assert torch.allclose(
+        data["next", "chunk_discount"], 0.9 ** data["next", "chunk_length"].float()
+    )
+
+
+def test_dataclass_configs_and_spec_check(checkpoint):
+    cfg = TransformedEnvConfig(
+        base_env=GymEnvConfig(env_name="FetchReach-v4"),
+        transform=LatentActionTransformConfig(checkpoint=str(checkpoint), reward_mode="discounted"),
+    )
+    env = instantiate(cfg)
+    assert env.action_spec.shape == (5,)
+    wrong = TransformedEnvConfig(
+        base_env=GymEnvConfig(env_name="Pendulum-v1"),
+        transform=LatentActionTransformConfig(checkpoint=str(checkpoint)),
+    )
+    # Hydra wraps the error; the message still says what differs
+    with pytest.raises(InstantiationException, match="SpecMismatchError.*size 4.*size 1"):
+        instantiate(wrong)
+
+
+def test_module_doctest():
+    result = doctest.testmod(transform_config)
+    assert result.failed == 0 and result.attempted > 0
