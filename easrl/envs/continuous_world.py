@@ -270,7 +270,7 @@ class ContinuousWorldEnv(EnvBase):
         self._pos = torch.zeros(n, 2, device=dev)
         self._vel = torch.zeros(n, 2, device=dev)
         self._goal = torch.zeros(n, 2, device=dev)
-        self._steps = torch.zeros(n, device=dev, dtype=torch.int64)
+        self._steps = torch.zeros(n, 1, device=dev, dtype=torch.int64)
         self._episodes = torch.zeros(n, device=dev, dtype=torch.int64)
         self._worlds = torch.arange(n, device=dev, dtype=torch.int64) + self.world_offset
         self._false = torch.zeros(n, 1, device=dev, dtype=torch.bool)
@@ -321,7 +321,7 @@ class ContinuousWorldEnv(EnvBase):
             self._pos = self._pos.index_put((idx,), start)
             self._goal = self._goal.index_put((idx,), goal)
             self._vel = self._vel.index_put((idx,), torch.zeros_like(start))
-            self._steps = self._steps.index_put((idx,), torch.zeros_like(idx))
+            self._steps = self._steps.index_put((idx,), torch.zeros_like(idx)[:, None])
             self._episodes = self._episodes.index_put((idx,), self._episodes[idx] + 1)
         return self._output(None, None, None)
 
@@ -363,35 +363,38 @@ class ContinuousWorldEnv(EnvBase):
         """Advance the worlds selected by ``mask`` ([N] bool or None = all) by one step.
 
         Returns reward [N, 1], terminated [N, 1], truncated [N, 1] (zero/False where masked).
+        Written with few, mostly in-place ops on fresh tensors: at small N the cost of a
+        step is the number of torch calls, not the arithmetic.
         """
         ph = self.physics
-        a = action.clamp(-1.0, 1.0)
-        vel = (self._vel * self._decay + a * self._dv).clamp_(-ph.max_speed, ph.max_speed)
-        pos = self._pos + vel * ph.dt
+        vmax = ph.max_speed
+        vel = self._vel.mul(self._decay).add_(action.clamp(-1.0, 1.0), alpha=self._dv)
+        vel.clamp_(-vmax, vmax)
+        pos = torch.add(self._pos, vel, alpha=ph.dt)
         clipped = pos.clamp(-ph.box_size, ph.box_size)
-        vel = torch.where(clipped != pos, 0.0, vel)
+        vel.masked_fill_(clipped != pos, 0.0)
         if self._has_wall:
             clipped, vel = self._wall(self._pos, clipped, vel)
         if mask is not None:
             m = mask.view(-1, 1)
             clipped = torch.where(m, clipped, self._pos)
             vel = torch.where(m, vel, self._vel)
-            self._steps = self._steps + mask
+            self._steps += m
         else:
-            self._steps = self._steps + 1
+            self._steps += 1
         self._pos = clipped
         self._vel = vel
         dist = torch.linalg.vector_norm(clipped - self._goal, dim=-1, keepdim=True)
         terminated = dist <= ph.goal_radius
-        reward = terminated * 200.0
-        if not self.sparse:
-            reward = reward - dist
-        truncated = (self._steps >= self.max_episode_steps).unsqueeze(-1) & ~terminated
+        if self.sparse:
+            reward = terminated * 200.0
+        else:
+            reward = dist.neg_().add_(terminated, alpha=200.0)
+        truncated = (self._steps >= self.max_episode_steps).logical_and_(~terminated)
         if mask is not None:
-            m = mask.view(-1, 1)
-            reward = torch.where(m, reward, 0.0)
-            terminated = terminated & m
-            truncated = truncated & m
+            reward.masked_fill_(~m, 0.0)
+            terminated &= m
+            truncated &= m
         return reward, terminated, truncated
 
     def _wall(
@@ -450,6 +453,13 @@ class ContinuousWorldEnv(EnvBase):
                 f"ContinuousWorldEnv: action must have shape {list(shape)} "
                 f"(batch_size + [2]: x_acc, y_acc), got {list(action.shape)}"
             )
+
+    def _step_proc_data(self, next_tensordict_out: TensorDictBase) -> TensorDictBase:
+        # _step already writes every done key and a [N, 1] float32 reward: skip the generic
+        # reshape / completion pass (kept when type checks are on)
+        if self.run_type_checks:
+            return super()._step_proc_data(next_tensordict_out)
+        return next_tensordict_out
 
     def _skip_tensordict(self, tensordict: TensorDictBase) -> TensorDictBase:
         # every world masked out by "_step": nobody moves, reward 0, not done
