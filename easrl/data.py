@@ -55,7 +55,8 @@ from typing import Any
 import numpy as np
 import torch
 from tensordict import TensorDict, TensorDictBase
-from torchrl.envs import EnvBase
+from torchrl.envs import EnvBase, GymLikeEnv, TransformedEnv
+from torchrl.envs.batched_envs import BatchedEnvBase
 
 import easrl
 from easrl.errors import DatasetError
@@ -70,19 +71,21 @@ _TD = "td"
 # ----------------------------------------------------------------------------- collection
 def _env_name(env: EnvBase) -> str:
     """Best-effort name of an env (gymnasium id, or class + variant)."""
-    base = env
-    for attr in ("base_env",):
-        base = getattr(base, attr, base)
-    if hasattr(base, "_env") and getattr(base._env, "spec", None) is not None:
-        return str(base._env.spec.id)
-    fns = getattr(base, "create_env_fn", None)
-    if fns:
+    while isinstance(env, TransformedEnv):
+        env = env.base_env
+    if isinstance(env, BatchedEnvBase):
+        fns = env.create_env_fn
         fn = fns[0] if isinstance(fns, Sequence) else fns
         args = getattr(fn, "args", ())
-        if args and isinstance(args[0], str):
+        if args and isinstance(args[0], str):  # make_fetch_env's partial(_make_single, id, ...)
             return args[0]
-    variant = getattr(base, "variant", None)
-    return type(base).__name__ + (f"-{variant}" if variant else "")
+        return type(env).__name__
+    if isinstance(env, GymLikeEnv):
+        spec = getattr(getattr(env, "_env", None), "spec", None)
+        if spec is not None:
+            return str(spec.id)
+    variant = getattr(env, "variant", None)
+    return type(env).__name__ + (f"-{variant}" if variant else "")
 
 
 def _action_spec_meta(env: EnvBase) -> dict[str, Any]:
@@ -319,12 +322,7 @@ class DemoDataset:
         Raises:
             DatasetError: ``path`` exists and ``overwrite`` is False.
         """
-        path = Path(path)
-        if path.exists() and not overwrite:
-            raise DatasetError(
-                f"{path}: already exists; choose another path or pass overwrite=True "
-                "(scripts/collect_demos.py: overwrite=true)"
-            )
+        path = self.check_writable(path, overwrite)
         path.parent.mkdir(parents=True, exist_ok=True)
         tmp = path.parent / f".{path.name}.tmp-{uuid.uuid4().hex[:8]}"
         try:
@@ -345,6 +343,20 @@ class DemoDataset:
         finally:
             if tmp.exists():
                 shutil.rmtree(tmp, ignore_errors=True)
+        return path
+
+    @staticmethod
+    def check_writable(path: str | os.PathLike, overwrite: bool = False) -> Path:
+        """Raise :class:`DatasetError` if :meth:`save` would refuse ``path``; return it.
+
+        Call it before a long collection to fail early.
+        """
+        path = Path(path)
+        if path.exists() and not overwrite:
+            raise DatasetError(
+                f"{path}: already exists; choose another path or pass overwrite=True "
+                "(scripts/collect_demos.py: overwrite=true)"
+            )
         return path
 
     @classmethod

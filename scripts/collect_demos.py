@@ -17,7 +17,7 @@ import torch
 from hydra.utils import to_absolute_path
 from omegaconf import DictConfig
 
-from easrl.data import collect_demos
+from easrl.data import DemoDataset, collect_demos
 from easrl.envs import is_fetch, make_env, make_expert
 
 
@@ -25,6 +25,7 @@ from easrl.envs import is_fetch, make_env, make_expert
 def main(cfg: DictConfig) -> None:
     torch.set_num_threads(1)
     name = cfg.env.name
+    out = DemoDataset.check_writable(to_absolute_path(cfg.out), overwrite=cfg.overwrite)
     fetch = is_fetch(name)
     num_envs = cfg.num_envs or (1 if fetch else cfg.n_episodes)
     env = make_env(
@@ -48,7 +49,7 @@ def main(cfg: DictConfig) -> None:
     )
     seconds = time.perf_counter() - start
     demos.meta["collect_seconds"] = round(seconds, 2)
-    path = demos.save(to_absolute_path(cfg.out), overwrite=cfg.overwrite)
+    path = demos.save(out, overwrite=cfg.overwrite)
     env.close()
     print(
         f"{name}: {demos.meta['n_episodes']} episodes, {demos.meta['n_steps']} steps in "
