@@ -182,7 +182,7 @@ class LatentActionTransform(Transform):
         self.latent_key = latent_key
         self.execution = execution
         self.check_bounds = bool(check_bounds)
-        self._path_cache: tuple[int, str] | None = None
+        self.__dict__["_meta_cache"] = None
 
     # -- construction from a checkpoint ------------------------------------------------
     @classmethod
@@ -268,7 +268,7 @@ class LatentActionTransform(Transform):
     def set_container(self, container: Any) -> None:
         """Attach to an env or Compose; checks the decoder against the parent's action spec."""
         super().set_container(container)
-        self._path_cache = None
+        self.__dict__["_meta_cache"] = None
         try:
             parent = self.parent
         except AttributeError:  # inside a Compose that is not attached to an env yet
@@ -474,6 +474,7 @@ class LatentActionTransform(Transform):
         return actions, lengths
 
     def _inv_call(self, tensordict: TensorDictBase) -> TensorDictBase:
+        meta = self._meta()
         z = tensordict.get(self.latent_key, None)
         if z is None:
             raise KeyError(
@@ -481,49 +482,33 @@ class LatentActionTransform(Transform):
                 f"the tensordict holds {list(tensordict.keys(True, True))}"
             )
         actions, lengths = self.decode(z)
-        if self.latent_key != self._action_key:
+        action_key = meta.action_key
+        if self.latent_key != action_key:
             del tensordict[self.latent_key]
-        tensordict.set(self._action_key, actions[..., 0, :])
+        tensordict.set(action_key, actions[..., 0, :])
         # ride along to _step (batch-indexed with the tensordict on partial steps)
         tensordict.set(_CHUNK_ACTIONS, actions)
         tensordict.set(_CHUNK_LENGTHS, lengths)
         return tensordict
 
     # -- execution -----------------------------------------------------------------------
-    def _select_path(self) -> str:
+    def empty_cache(self) -> None:
+        super().empty_cache()
+        self.__dict__["_meta_cache"] = None
+
+    def _meta(self) -> _ParentMeta:
+        """What the hot path needs about the parent, computed once per parent."""
         parent = self.parent
-        cached = self._path_cache
-        if cached is not None and cached[0] == id(parent):
-            return cached[1]
-        base = parent.base_env
-        bare = len(parent.transform) == 0 if hasattr(parent, "transform") else True
-        can_chunk = (
-            bare
-            # the class, not the instance: batched envs forward attribute queries to workers
-            and callable(getattr(type(base), "step_chunk", None))
-            and parent.batch_dims == 1
-        )
-        can_gym = bare and _is_single_gym(base)
-        if self.execution == "generic":
-            chosen = "generic"
-        elif self.execution == "step_chunk":
-            if not can_chunk:
-                raise ValueError(
-                    "execution='step_chunk' needs the parent to be an env with a step_chunk method "
-                    "(e.g. ContinuousWorldEnv) with no transform before this one"
-                )
-            chosen = "step_chunk"
-        elif self.execution == "gym":
-            if not can_gym:
-                raise ValueError(
-                    "execution='gym' needs the parent to be a bare torchrl GymWrapper/GymEnv of "
-                    "one gymnasium env (no frame skip, no pixels, no transform before this one)"
-                )
-            chosen = "gym"
-        else:
-            chosen = "step_chunk" if can_chunk else "gym" if can_gym else "generic"
-        self._path_cache = (id(parent), chosen)
-        return chosen
+        meta = self.__dict__.get("_meta_cache")
+        if meta is not None and meta.parent_id == id(parent):
+            return meta
+        meta = _ParentMeta(self, parent)
+        self.__dict__["_meta_cache"] = meta
+        return meta
+
+    def _select_path(self) -> str:
+        """The execution path used with the current parent (see the class docstring)."""
+        return self._meta().path
 
     def _step(self, tensordict: TensorDictBase, next_tensordict: TensorDictBase) -> TensorDictBase:
         actions = tensordict.pop(_CHUNK_ACTIONS, None)
@@ -533,139 +518,168 @@ class LatentActionTransform(Transform):
                 f"{type(self).__name__}._step found no decoded chunk: step the env through "
                 "env.step / env.rollout / a collector, not by calling the transform directly"
             )
-        parent = self.parent
-        reward_key = parent.reward_keys[0]
+        meta = self._meta()
         L = actions.shape[-2]
         batch = next_tensordict.batch_size
-        outer = tensordict.get("_step", None)
-        started = (
-            torch.ones(batch, dtype=torch.bool, device=lengths.device)
-            if outer is None
-            else outer.reshape(batch).to(lengths.device)
-        )
-        reward0 = next_tensordict.get(reward_key)
-        rewards = reward0.new_zeros((*batch, L, *reward0.shape[len(batch) :]))
+        nb = len(batch)
+        reward0 = next_tensordict.get(meta.reward_key)
+        rewards = reward0.new_zeros((*batch, L, *reward0.shape[nb:]))
         rewards[..., 0, :] = reward0
         stacks = None
         if self.stack_steps:
-            stacks = {k: None for k in self.stack_keys}
+            stacks = {}
             for key in self.stack_keys:
                 v = next_tensordict.get(key)
-                s = v.new_zeros((*batch, L, *v.shape[len(batch) :]))
-                s[..., 0, :] = v if v.ndim > len(batch) else v.unsqueeze(-1)
-                stacks[key] = s
-        done0 = _any_done(parent, next_tensordict, batch)
-        active = started & (lengths > 1) & ~done0
-        executed = started.long()
-        if L > 1 and bool(active.any()):
-            path = self._select_path()
-            if path == "step_chunk":
-                final, executed = self._run_step_chunk(
-                    tensordict, next_tensordict, actions, lengths, active, executed, rewards, stacks
-                )
-            elif path == "gym":
-                final, executed = self._run_gym(
-                    next_tensordict, actions, lengths, executed, rewards, stacks
-                )
+                if v.ndim == nb:
+                    v = v.unsqueeze(-1)
+                st = v.new_zeros((*batch, L, *v.shape[nb:]))
+                st[..., 0, :] = v
+                stacks[key] = st
+        if nb == 0:  # one env: plain python control flow, no masks
+            outer = tensordict.get("_step", None)
+            started = outer is None or bool(outer)
+            k = int(started)
+            if started and L > 1 and int(lengths) > 1 and not meta.any_done(next_tensordict):
+                if meta.path == "gym":
+                    k += self._run_gym(meta, next_tensordict, actions, int(lengths), rewards, stacks)
+                else:
+                    active = torch.ones((), dtype=torch.bool, device=lengths.device)
+                    executed = torch.ones((), dtype=torch.long, device=lengths.device)
+                    executed = self._run_generic(
+                        meta, tensordict, next_tensordict, actions, lengths, active, executed,
+                        rewards, stacks,
+                    )
+                    k = int(executed)
+            executed = torch.full((1,), k, dtype=torch.int64, device=lengths.device)
+        else:
+            outer = tensordict.get("_step", None)
+            if outer is None:
+                started = torch.ones(batch, dtype=torch.bool, device=lengths.device)
             else:
-                final, executed = self._run_generic(
-                    tensordict, next_tensordict, actions, lengths, active, executed, rewards, stacks
-                )
-            next_tensordict.update(final)
-        self._write_outputs(next_tensordict, reward_key, rewards, executed, stacks, batch, L)
+                started = outer.reshape(batch).to(lengths.device)
+            active = started & (lengths > 1) & ~meta.done_mask(next_tensordict, batch)
+            executed = started.long()
+            if L > 1 and bool(active.any()):
+                if meta.path == "step_chunk":
+                    executed = self._run_step_chunk(
+                        meta, tensordict, next_tensordict, actions, lengths, active, executed,
+                        rewards, stacks,
+                    )
+                else:
+                    executed = self._run_generic(
+                        meta, tensordict, next_tensordict, actions, lengths, active, executed,
+                        rewards, stacks,
+                    )
+        self._write_outputs(next_tensordict, meta.reward_key, rewards, executed, stacks, batch, L)
         return next_tensordict
 
     def _write_outputs(self, next_td, reward_key, rewards, executed, stacks, batch, L) -> None:
+        nb = len(batch)
         if self.reward_mode == "discounted":
-            w = self.gamma ** torch.arange(L, dtype=torch.float64, device=rewards.device)
-            w = w.to(rewards.dtype).view(L, *[1] * (rewards.ndim - len(batch) - 1))
-            total = (rewards * w).sum(len(batch))
+            w = self._weights(L, rewards, nb)
+            total = (rewards * w).sum(nb)
         else:
-            total = rewards.sum(len(batch))
-        next_td.set(reward_key, total)
+            total = rewards.sum(nb)
         k = executed.reshape(*batch, 1)
-        next_td.set("chunk_length", k)
-        next_td.set("chunk_discount", torch.pow(self.gamma, k.to(torch.float64)).to(torch.float32))
+        discount = torch.pow(self.gamma, k.to(torch.float64)).to(torch.float32)
+        next_td.update({reward_key: total, "chunk_length": k, "chunk_discount": discount})
         if stacks is not None:
             mask = torch.arange(L, device=k.device) < k
-            chunk = TensorDict(
-                {key: v for key, v in stacks.items()}, batch_size=(*batch, L), device=next_td.device
-            )
+            chunk = TensorDict(stacks, batch_size=(*batch, L), device=next_td.device)
             chunk.set("reward", rewards)
             chunk.set("mask", mask)
             next_td.set("chunk", chunk)
 
+    def _weights(self, L: int, rewards: Tensor, nb: int) -> Tensor:
+        w = self.gamma ** torch.arange(L, dtype=torch.float64, device=rewards.device)
+        return w.to(rewards.dtype).view(L, *[1] * (rewards.ndim - nb - 1))
+
     def _run_generic(
-        self, tensordict, next_tensordict, actions, lengths, active, executed, rewards, stacks
-    ):
-        parent = self.parent
-        action_key = self._action_key
-        reward_key = parent.reward_keys[0]
+        self, meta, tensordict, next_tensordict, actions, lengths, active, executed, rewards,
+        stacks,
+    ) -> Tensor:
+        """Per primitive step: ``parent.step`` + ``parent.step_mdp``, "_step" masks."""
+        parent = meta.parent
+        action_key = meta.action_key
+        reward_key = meta.reward_key
         batch = next_tensordict.batch_size
-        final = next_tensordict.copy()
+        nb = len(batch)
         cur = parent.step_mdp(tensordict.copy().set("next", next_tensordict.copy()))
         cur.pop("_step", None)
         for t in range(1, actions.shape[-2]):
             cur.set(action_key, actions[..., t, :])
-            partial = not bool(active.all())
-            if partial:
+            all_active = bool(active.all())
+            if not all_active:
                 cur.set("_step", active)
             out = parent.step(cur)
             nxt = out.get("next")
             r = nxt.get(reward_key)
-            m = _expand_mask(active, r.ndim)
-            rewards[..., t, :] = torch.where(m, r, torch.zeros_like(r))
+            if all_active:
+                rewards[..., t, :] = r
+            else:
+                rewards[..., t, :] = torch.where(_expand_mask(active, r.ndim), r, 0)
             if stacks is not None:
-                for key, s in stacks.items():
+                for key, st in stacks.items():
                     v = nxt.get(key)
-                    v = v if v.ndim > len(batch) else v.unsqueeze(-1)
-                    s[..., t, :] = torch.where(_expand_mask(active, v.ndim), v, torch.zeros_like(v))
-            _masked_update(final, nxt, active)
+                    if v.ndim == nb:
+                        v = v.unsqueeze(-1)
+                    if not all_active:
+                        v = torch.where(_expand_mask(active, v.ndim), v, 0)
+                    st[..., t, :] = v
             executed = executed + active.long()
-            done = _any_done(parent, nxt, batch)
-            active = active & (lengths > t + 1) & ~done
+            still = active & (lengths > t + 1) & ~meta.done_mask(nxt, batch)
+            stopping = active & ~still
+            # the envs whose chunk ends here take this step's outputs as their final ones
+            if bool(stopping.all()):
+                _masked_update(next_tensordict, nxt, None)
+            elif bool(stopping.any()):
+                _masked_update(next_tensordict, nxt, stopping)
+            active = still
             if not bool(active.any()):
                 break
             cur = parent.step_mdp(out)
             cur.pop("_step", None)
-        return final, executed
+        return executed
 
     def _run_step_chunk(
-        self, tensordict, next_tensordict, actions, lengths, active, executed, rewards, stacks
-    ):
-        parent = self.parent
-        base = parent.base_env
+        self, meta, tensordict, next_tensordict, actions, lengths, active, executed, rewards,
+        stacks,
+    ) -> Tensor:
+        """The parent's native ``step_chunk`` runs the chunk's remainder in one call."""
+        parent = meta.parent
         cur = parent.step_mdp(tensordict.copy().set("next", next_tensordict.copy()))
         cur.set("_step", active)
-        rest = torch.where(active, lengths - 1, torch.zeros_like(lengths))
-        out = base.step_chunk(cur, actions[:, 1:], rest, return_stacks=stacks is not None)
+        rest = torch.where(active, lengths - 1, 0)
+        out = meta.base.step_chunk(cur, actions[:, 1:], rest, return_stacks=stacks is not None)
         n_rest = out.get("chunk_length").reshape(active.shape)
-        chunk_rewards = out.get("chunk_rewards")
-        rewards[:, 1:] = chunk_rewards.reshape(rewards[:, 1:].shape).to(rewards.dtype)
+        rewards[:, 1:] = out.get("chunk_rewards").reshape(rewards[:, 1:].shape).to(rewards.dtype)
         if stacks is not None:
-            for key, s in stacks.items():
-                v = out.get(("chunk", key))
-                s[:, 1:] = v.reshape(s[:, 1:].shape)
+            for key, st in stacks.items():
+                st[:, 1:] = out.get(("chunk", key)).reshape(st[:, 1:].shape)
         moved = n_rest > 0
-        final = next_tensordict.copy()
-        keys = [k for k in final.keys(True, True) if k in out.keys(True, True)]
-        _masked_update(final, out.select(*keys), moved)
-        return final, executed + n_rest
+        keys = [k for k in next_tensordict.keys(True, True) if k in meta.chunk_out_keys]
+        _masked_update(next_tensordict, out.select(*keys), None if bool(moved.all()) else moved)
+        return executed + n_rest
 
-    def _run_gym(self, next_tensordict, actions, lengths, executed, rewards, stacks):
-        base = self.parent.base_env
+    def _run_gym(self, meta, next_tensordict, actions, n, rewards, stacks) -> int:
+        """Raw gymnasium ``step`` calls for steps ``1..n-1``; one TensorDict at the end."""
+        base = meta.base
         env = base._env
-        n = int(lengths)
-        chunk = base.read_action(actions[1:n])
+        if meta.numpy_actions:
+            chunk = actions[1:n].detach().cpu().numpy()
+        else:
+            chunk = base.read_action(actions[1:n])
         step_rewards: list[float] = []
         obs_dicts = []
         result = None
+        gymnasium_api = True
         for t in range(n - 1):
             result = env.step(chunk[t])
             if len(result) == 5:  # gymnasium: obs, reward, terminated, truncated, info
                 step_rewards.append(result[1])
                 stop = bool(result[2]) or bool(result[3])
             else:  # older gym APIs: let the wrapper read them
+                gymnasium_api = False
                 out = base._output_transform(result)
                 step_rewards.append(out[1])
                 stop = bool(base.read_done(terminated=out[2], truncated=out[3], done=out[4])[3])
@@ -674,23 +688,96 @@ class LatentActionTransform(Transform):
             if stop:
                 break
         k = len(step_rewards)
-        r_shape = rewards.shape[1:]
-        rewards[1 : 1 + k] = (
-            torch.as_tensor(step_rewards, dtype=torch.float64)
-            .to(rewards.dtype)
-            .reshape(k, *r_shape)
-        )
+        r = torch.as_tensor(step_rewards, dtype=torch.float64)
+        rewards[1 : 1 + k] = r.to(rewards.dtype).reshape(k, *rewards.shape[1:])
         if stacks is not None:
-            for key, s in stacks.items():
-                s[1 : 1 + k] = torch.stack([_as_obs(d, key) for d in obs_dicts]).reshape(
-                    s[1 : 1 + k].shape
+            for key, st in stacks.items():
+                st[1 : 1 + k] = torch.stack([_as_obs(d, key) for d in obs_dicts]).reshape(
+                    st[1 : 1 + k].shape
                 )
-        obs, r, terminated, truncated, done, info = base._output_transform(result)
+        if gymnasium_api:
+            obs, _, terminated, truncated, info = result
+            done = terminated or truncated
+        else:
+            obs, _, terminated, truncated, done, info = base._output_transform(result)
         terminated, truncated, done, _ = base.read_done(
             terminated=terminated, truncated=truncated, done=done
         )
-        final = _gym_result_to_td(base, obs, r, terminated, truncated, done, info)
-        return final, executed + k
+        _gym_final_outputs(base, next_tensordict, obs, terminated, truncated, done, info)
+        return k
+
+
+class _ParentMeta:
+    """Per-parent facts the hot path uses (keys, execution path, base env)."""
+
+    def __init__(self, transform: LatentActionTransform, parent: Any) -> None:
+        self.parent = parent
+        self.parent_id = id(parent)
+        base = parent.base_env
+        self.base = base
+        reward_keys = parent.reward_keys
+        if len(reward_keys) != 1:
+            raise SpecMismatchError(
+                f"{type(transform).__name__} supports one reward key, the env has {reward_keys}"
+            )
+        self.reward_key = reward_keys[0]
+        self.action_key = (
+            transform.in_keys_inv[0] if transform.in_keys_inv else parent.action_keys[0]
+        )
+        self.done_keys = [
+            k
+            for k in parent.done_keys
+            if (k if isinstance(k, str) else k[-1]) in ("done", "terminated", "truncated")
+            and (isinstance(k, str) or len(k) == 1)
+        ]
+        self.chunk_out_keys = set(parent.full_observation_spec.keys(True, True)) | set(
+            self.done_keys
+        )
+        bare = len(parent.transform) == 0 if hasattr(parent, "transform") else True
+        can_chunk = (
+            bare
+            # the class, not the instance: batched envs forward attribute queries to workers
+            and callable(getattr(type(base), "step_chunk", None))
+            and parent.batch_dims == 1
+        )
+        can_gym = bare and _is_single_gym(base)
+        execution = transform.execution
+        if execution == "step_chunk" and not can_chunk:
+            raise ValueError(
+                "execution='step_chunk' needs the parent to be an env with a step_chunk method "
+                "(e.g. ContinuousWorldEnv) with no transform before this one"
+            )
+        if execution == "gym" and not can_gym:
+            raise ValueError(
+                "execution='gym' needs the parent to be a bare torchrl GymWrapper/GymEnv of "
+                "one gymnasium env (no frame skip, no pixels, no transform before this one)"
+            )
+        if execution == "auto":
+            execution = "step_chunk" if can_chunk else "gym" if can_gym else "generic"
+        self.path = execution
+        self.numpy_actions = False
+        if can_gym:
+            spec = base.full_action_spec[self.action_key]
+            self.numpy_actions = isinstance(spec, (Bounded, Unbounded))
+
+    def done_mask(self, td: TensorDictBase, batch: torch.Size) -> Tensor:
+        done = None
+        for key in self.done_keys:
+            v = td.get(key, None)
+            if v is None:
+                continue
+            v = v.reshape(*batch, -1).any(-1)
+            done = v if done is None else done | v
+        if done is None:
+            return torch.zeros(batch, dtype=torch.bool)
+        return done
+
+    def any_done(self, td: TensorDictBase) -> bool:
+        for key in self.done_keys:
+            v = td.get(key, None)
+            if v is not None and bool(v.any()):
+                return True
+        return False
 
 
 # -- helpers -----------------------------------------------------------------------------
@@ -719,60 +806,51 @@ def _as_obs(obs_dict: dict, key: NestedKey) -> Tensor:
     return torch.as_tensor(obs_dict[key])
 
 
-def _gym_result_to_td(base, obs, reward, terminated, truncated, done, info) -> TensorDictBase:
-    """Build the TensorDict ``GymLikeEnv._step`` would, from one raw step's outputs.
+def _gym_final_outputs(base, next_td, obs, terminated, truncated, done, info) -> None:
+    """Write one raw step's outputs into ``next_td`` as ``GymLikeEnv._step`` would.
 
-    Uses the wrapper's own readers (``read_reward``, ``read_obs``, ``info_dict_reader``)
-    so the result equals the generic path's; tests check it does.
+    Uses the wrapper's own readers (``read_obs``, ``read_done`` outputs,
+    ``info_dict_reader``); the reward is written by the caller (the chunk's total). Tests
+    check the result equals the generic path's.
     """
     obs_dict = base.read_obs(obs)
-    obs_dict[base.reward_key] = base.read_reward(reward)
     if terminated is None:
         terminated = done.clone()
     if truncated is not None:
         obs_dict["truncated"] = truncated
     obs_dict["done"] = done
     obs_dict["terminated"] = terminated
-    td = TensorDict(obs_dict, batch_size=base.batch_size)
-    if base.device is not None:
-        td = td.to(base.device)
     if base.info_dict_reader and isinstance(info, dict):
+        td = TensorDict(obs_dict, batch_size=base.batch_size, device=base.device)
         for reader in base.info_dict_reader:
             out = reader(info, td)
             if out is not None:
                 td = out
-    base._complete_done(base.full_done_spec, td)
-    return td
-
-
-def _any_done(parent, td: TensorDictBase, batch: torch.Size) -> Tensor:
-    done = None
-    for key in parent.done_keys:
-        if isinstance(key, tuple) and len(key) > 1:
-            continue
-        name = key[-1] if isinstance(key, tuple) else key
-        if name not in ("done", "terminated", "truncated"):
-            continue
-        v = td.get(key, None)
-        if v is None:
-            continue
-        v = v.reshape(*batch, -1).any(-1)
-        done = v if done is None else done | v
-    if done is None:
-        return torch.zeros(batch, dtype=torch.bool)
-    return done
+        next_td.update(td)
+        return
+    device = base.device
+    for key, value in obs_dict.items():
+        if isinstance(value, Tensor):
+            if device is not None and value.device != device:
+                value = value.to(device)
+            spec_shape = next_td.get(key).shape if key in next_td.keys() else None
+            if spec_shape is not None and value.shape != spec_shape:
+                value = value.reshape(spec_shape)
+        next_td.set(key, value)
 
 
 def _expand_mask(mask: Tensor, ndim: int) -> Tensor:
     return mask.reshape(*mask.shape, *[1] * (ndim - mask.ndim))
 
 
-def _masked_update(final: TensorDictBase, new: TensorDictBase, mask: Tensor) -> None:
-    """``final[key] = where(mask, new[key], final[key])`` for every tensor leaf of both."""
-    if bool(mask.all()):
-        for key in new.keys(True, True):
-            if key in final.keys(True, True):
-                final.set(key, new.get(key))
+def _masked_update(final: TensorDictBase, new: TensorDictBase, mask: Tensor | None) -> None:
+    """``final[key] = where(mask, new[key], final[key])`` for every tensor leaf of both.
+
+    ``mask=None`` takes every leaf of ``new`` that ``final`` holds.
+    """
+    if mask is None:
+        keys = set(final.keys(True, True))
+        final.update({k: v for k, v in new.items(True, True) if k in keys})
         return
     for key in list(final.keys(True, True)):
         old = final.get(key)

@@ -29,13 +29,16 @@ def _chunk(action_dim: int, length: int, seed: int = 0) -> torch.Tensor:
     return torch.rand(length, action_dim, generator=g) * 2 - 1
 
 
-def _rate(fn: Callable[[], int], repeats: int) -> float:
-    fn()  # warm-up
-    best = 0.0
+def _rates(methods: list[tuple[str, Callable[[], int]]], repeats: int) -> dict[str, float]:
+    """Best rate of each method; rounds interleave the methods so load spikes hit all."""
+    for _, fn in methods:
+        fn()  # warm-up
+    best = {name: 0.0 for name, _ in methods}
     for _ in range(repeats):
-        t0 = time.perf_counter()
-        steps = fn()
-        best = max(best, steps / (time.perf_counter() - t0))
+        for name, fn in methods:
+            t0 = time.perf_counter()
+            steps = fn()
+            best[name] = max(best[name], steps / (time.perf_counter() - t0))
     return best
 
 
@@ -76,54 +79,58 @@ def bench_fetch(num_envs: int, chunk_len: int, n_steps: int, repeats: int) -> li
     from easrl.transform import LatentActionTransform
 
     chunk = _chunk(4, chunk_len)
-    rows = []
+    raw_env = gym.make("FetchReach-v4")
+    raw_env.reset(seed=0)
 
     def raw() -> int:
-        env = gym.make("FetchReach-v4")
-        env.reset(seed=0)
         acts = chunk.numpy()
         for t in range(n_steps):
-            _, _, term, trunc, _ = env.step(acts[t % chunk_len])
+            _, _, term, trunc, _ = raw_env.step(acts[t % chunk_len])
             if term or trunc:
-                env.reset()
-        env.close()
+                raw_env.reset()
         return n_steps
-
-    raw_rate = _rate(raw, repeats)
-    if num_envs == 1:
-        rows.append(("raw gymnasium (by hand)", raw_rate, 1.0))
-
-    def make():
-        return GymEnv("FetchReach-v4")
 
     def base():
         if num_envs == 1:
-            return make()
-        return ParallelEnv(num_envs, make, mp_start_method="fork")
+            return GymEnv("FetchReach-v4")
+        return ParallelEnv(num_envs, lambda: GymEnv("FetchReach-v4"), mp_start_method="fork")
 
-    env = base()
-    env.set_seed(0)
-    r = _rate(_rollout_fn(env, _cycle_policy(chunk), n_steps // num_envs), repeats)
-    rows.append(("TorchRL GymEnv per-step rollout", r, r / raw_rate))
-    env.close()
-
-    env = TransformedEnv(base(), MultiAction(stack_rewards=False))
-    env.set_seed(0)
     n_outer = max(1, n_steps // (chunk_len * num_envs))
-    r = _rate(_rollout_fn(env, _const_policy("action", chunk), n_outer, None), repeats)
-    r *= chunk_len  # MultiAction always executes the whole chunk (no done inside: L | 50)
-    rows.append((f"TorchRL MultiAction (chunks of {chunk_len})", r, r / raw_rate))
-    env.close()
-
+    envs = []
+    methods: list[tuple[str, Callable[[], int]]] = [("raw gymnasium (by hand, 1 env)", raw)]
+    env = base()
+    envs.append(env)
+    methods.append(
+        (
+            "TorchRL GymEnv per-step rollout",
+            _rollout_fn(env, _cycle_policy(chunk), n_steps // num_envs),
+        )
+    )
+    env = TransformedEnv(base(), MultiAction(stack_rewards=False))
+    envs.append(env)
+    ma = _rollout_fn(env, _const_policy("action", chunk), n_outer, None)
+    # MultiAction always executes the whole chunk (no done inside: the chunk length divides 50)
+    methods.append((f"TorchRL MultiAction (chunks of {chunk_len})", lambda: ma() * chunk_len))
     dec = ConstantChunkDecoder(chunk, latent_dim=8)
-    for path in ("auto", "generic"):
-        env = TransformedEnv(base(), LatentActionTransform(dec, execution=path))
+    z = torch.zeros(8)
+    for execution in ("auto", "generic"):
+        env = TransformedEnv(base(), LatentActionTransform(dec, execution=execution))
+        envs.append(env)
+        name = env.transform._select_path()
+        methods.append(
+            (
+                f"LatentActionTransform ({name} path)",
+                _rollout_fn(env, _const_policy("action", z), n_outer, "chunk_length"),
+            )
+        )
+    for env in envs:
         env.set_seed(0)
-        z = torch.zeros(8)
-        r = _rate(_rollout_fn(env, _const_policy("action", z), n_outer, "chunk_length"), repeats)
-        name = env.transform._select_path() if path == "auto" else "generic"
-        rows.append((f"LatentActionTransform ({name} path)", r, r / raw_rate))
+    rates = _rates(methods, repeats)
+    for env in envs:
         env.close()
+    raw_rate = rates.pop("raw gymnasium (by hand, 1 env)")
+    rows = [("raw gymnasium (by hand, 1 env)", raw_rate, 1.0)]
+    rows += [(name, r, r / raw_rate) for name, r in rates.items()]
     return rows
 
 
@@ -139,21 +146,27 @@ def bench_cw(num_envs: int, chunk_len: int, n_outer: int, repeats: int) -> list[
     def base():
         return make_env("ContinuousWorld-DownOnly", num_envs=num_envs, seed=0)
 
-    rows = []
     env = base()
-    per_step = _rate(_rollout_fn(env, _cycle_policy(chunk), n_outer * chunk_len), repeats)
-    rows.append(("TorchRL per-step rollout", per_step, 1.0))
+    methods = [
+        ("TorchRL per-step rollout", _rollout_fn(env, _cycle_policy(chunk), n_outer * chunk_len))
+    ]
     env = TransformedEnv(base(), MultiAction(stack_rewards=False))
-    r = _rate(_rollout_fn(env, _const_policy("action", chunk), n_outer), repeats) * chunk_len
-    rows.append((f"TorchRL MultiAction (chunks of {chunk_len})", r, r / per_step))
+    ma = _rollout_fn(env, _const_policy("action", chunk), n_outer)
+    methods.append((f"TorchRL MultiAction (chunks of {chunk_len})", lambda: ma() * chunk_len))
     dec = ConstantChunkDecoder(chunk, latent_dim=8)
-    for path in ("auto", "generic"):
-        env = TransformedEnv(base(), LatentActionTransform(dec, execution=path))
-        z = torch.zeros(8)
-        r = _rate(_rollout_fn(env, _const_policy("action", z), n_outer, "chunk_length"), repeats)
-        name = env.transform._select_path() if path == "auto" else "generic"
-        rows.append((f"LatentActionTransform ({name} path)", r, r / per_step))
-    return rows
+    z = torch.zeros(8)
+    for execution in ("auto", "generic"):
+        env = TransformedEnv(base(), LatentActionTransform(dec, execution=execution))
+        name = env.transform._select_path()
+        methods.append(
+            (
+                f"LatentActionTransform ({name} path)",
+                _rollout_fn(env, _const_policy("action", z), n_outer, "chunk_length"),
+            )
+        )
+    rates = _rates(methods, repeats)
+    per_step = rates["TorchRL per-step rollout"]
+    return [(name, r, r / per_step) for name, r in rates.items()]
 
 
 def main(argv: list[str] | None = None) -> None:
