@@ -22,6 +22,7 @@ parent env's specs. It imports neither Hydra nor any easrl training code.
 
 from __future__ import annotations
 
+import math
 import os
 import warnings
 from collections.abc import Sequence
@@ -428,9 +429,8 @@ class LatentActionTransform(Transform):
                 f"latent actions must end with the decoder's latent size {n}, got shape "
                 f"{tuple(z.shape)}; the policy's output layer must have {n} units"
             )
-        finite = torch.isfinite(z)
-        if not bool(finite.all()):
-            bad = (~finite).any(-1)
+        if not math.isfinite(float(z.sum())) and not bool(torch.isfinite(z).all()):
+            bad = (~torch.isfinite(z)).any(-1)
             where = (
                 "the env" if bad.ndim == 0 else f"env index {bad.nonzero().squeeze(-1).tolist()}"
             )
@@ -456,7 +456,7 @@ class LatentActionTransform(Transform):
                     "(e.g. TanhNormal with these bounds) or use out_of_bounds='clip'"
                 )
             return z
-        return torch.maximum(torch.minimum(z, high), low)
+        return z.clamp(low, high)
 
     def decode(self, z: Tensor) -> tuple[Tensor, Tensor]:
         """Check, bound and decode latents ``[*B, latent_dim]`` into ``(actions, lengths)``.
@@ -540,16 +540,13 @@ class LatentActionTransform(Transform):
             started = outer is None or bool(outer)
             k = int(started)
             if started and L > 1 and int(lengths) > 1 and not meta.any_done(next_tensordict):
+                n = int(lengths)
                 if meta.path == "gym":
-                    k += self._run_gym(meta, next_tensordict, actions, int(lengths), rewards, stacks)
+                    k += self._run_gym(meta, next_tensordict, actions, n, rewards, stacks)
                 else:
-                    active = torch.ones((), dtype=torch.bool, device=lengths.device)
-                    executed = torch.ones((), dtype=torch.long, device=lengths.device)
-                    executed = self._run_generic(
-                        meta, tensordict, next_tensordict, actions, lengths, active, executed,
-                        rewards, stacks,
+                    k += self._run_generic_single(
+                        meta, tensordict, next_tensordict, actions, n, rewards, stacks
                     )
-                    k = int(executed)
             executed = torch.full((1,), k, dtype=torch.int64, device=lengths.device)
         else:
             outer = tensordict.get("_step", None)
@@ -593,6 +590,31 @@ class LatentActionTransform(Transform):
     def _weights(self, L: int, rewards: Tensor, nb: int) -> Tensor:
         w = self.gamma ** torch.arange(L, dtype=torch.float64, device=rewards.device)
         return w.to(rewards.dtype).view(L, *[1] * (rewards.ndim - nb - 1))
+
+    def _run_generic_single(self, meta, tensordict, next_tensordict, actions, n, rewards, stacks):
+        """The generic path for one env (batch size ``[]``): no masks needed."""
+        parent = meta.parent
+        action_key = meta.action_key
+        reward_key = meta.reward_key
+        cur = parent.step_mdp(tensordict.copy().set("next", next_tensordict.copy()))
+        cur.pop("_step", None)
+        nxt = None
+        k = 0
+        for t in range(1, n):
+            cur.set(action_key, actions[t])
+            out = parent.step(cur)
+            nxt = out.get("next")
+            rewards[t] = nxt.get(reward_key)
+            if stacks is not None:
+                for key, st in stacks.items():
+                    v = nxt.get(key)
+                    st[t] = v.unsqueeze(-1) if v.ndim == 0 else v
+            k += 1
+            if t + 1 >= n or meta.any_done(nxt):
+                break
+            cur = parent.step_mdp(out)
+        _masked_update(next_tensordict, nxt, None)
+        return k
 
     def _run_generic(
         self, meta, tensordict, next_tensordict, actions, lengths, active, executed, rewards,
@@ -724,15 +746,15 @@ class _ParentMeta:
         self.action_key = (
             transform.in_keys_inv[0] if transform.in_keys_inv else parent.action_keys[0]
         )
-        self.done_keys = [
+        done_keys = [
             k
             for k in parent.done_keys
             if (k if isinstance(k, str) else k[-1]) in ("done", "terminated", "truncated")
             and (isinstance(k, str) or len(k) == 1)
         ]
-        self.chunk_out_keys = set(parent.full_observation_spec.keys(True, True)) | set(
-            self.done_keys
-        )
+        # "done" is terminated | truncated (TorchRL completes it); one key is enough
+        self.done_keys = ["done"] if "done" in done_keys else done_keys
+        self.chunk_out_keys = set(parent.full_observation_spec.keys(True, True)) | set(done_keys)
         bare = len(parent.transform) == 0 if hasattr(parent, "transform") else True
         can_chunk = (
             bare
@@ -829,14 +851,9 @@ def _gym_final_outputs(base, next_td, obs, terminated, truncated, done, info) ->
         next_td.update(td)
         return
     device = base.device
-    for key, value in obs_dict.items():
-        if isinstance(value, Tensor):
-            if device is not None and value.device != device:
-                value = value.to(device)
-            spec_shape = next_td.get(key).shape if key in next_td.keys() else None
-            if spec_shape is not None and value.shape != spec_shape:
-                value = value.reshape(spec_shape)
-        next_td.set(key, value)
+    if device is not None and device.type != "cpu":
+        obs_dict = {k: v.to(device) if isinstance(v, Tensor) else v for k, v in obs_dict.items()}
+    next_td.update(obs_dict)
 
 
 def _expand_mask(mask: Tensor, ndim: int) -> Tensor:
