@@ -255,7 +255,7 @@ def test_step_chunk_equals_step_by_step() -> None:
     assert torch.equal(out["chunk", "observation"], obs_stack)
     assert torch.equal(out["chunk", "achieved_goal"], obs_stack[..., :2])
     # the env state after the chunk equals the state after the single steps
-    assert torch.equal(env_a._pos, env_b._pos) and torch.equal(env_a._steps, env_b._steps)
+    assert (env_a.get_state().exclude("episode") == env_b.get_state().exclude("episode")).all()
 
 
 def test_step_chunk_honours_step_mask_and_bad_input() -> None:

@@ -190,6 +190,12 @@ def _uniforms(seed_hash: int, world: torch.Tensor, episode: torch.Tensor, n: int
     return (u >> 8).to(torch.float32) * (1.0 / (1 << 24))
 
 
+class _State:
+    """The mutable per-world state (tensors are replaced, never written in place)."""
+
+    __slots__ = ("pos", "vel", "goal", "steps", "episodes")
+
+
 class ContinuousWorldEnv(EnvBase):
     """A batched 2-D point-mass world (see the module docstring for physics and variants).
 
@@ -245,8 +251,29 @@ class ContinuousWorldEnv(EnvBase):
         dev = self.device
         ph = self.physics
         self._has_wall = self.variant == "WallGap"
+        self._cpu = self.device.type == "cpu"
+        if self._has_wall and ph.max_speed * ph.dt > 2 * ph.wall_half_thickness:
+            raise ValueError(
+                f"WallGap: one step (max_speed * dt = {ph.max_speed * ph.dt}) must not be "
+                f"longer than the wall is thick (2 * wall_half_thickness = "
+                f"{2 * ph.wall_half_thickness}); lower max_speed or dt, or thicken the wall"
+            )
         self._decay = ph.decay
         self._dv = ph.accel * ph.dt
+
+        def const(value: float, dtype: torch.dtype = torch.float32) -> torch.Tensor:
+            return torch.tensor(value, dtype=dtype, device=dev)
+
+        self._c = {
+            "decay": const(ph.decay), "dv": const(self._dv), "dt": const(ph.dt),
+            "1": const(1.0), "-1": const(-1.0), "0": const(0.0),
+            "vmax": const(ph.max_speed), "-vmax": const(-ph.max_speed),
+            "box": const(ph.box_size), "-box": const(-ph.box_size),
+            "radius": const(ph.goal_radius), "bonus": const(200.0),
+            "w": const(ph.wall_half_thickness), "-w": const(-ph.wall_half_thickness),
+            "gap_low": const(ph.gap_low), "gap_high": const(ph.gap_high),
+            "1i": const(1, torch.int64), "max_steps": const(self.max_episode_steps, torch.int64),
+        }
         self._action_shape = torch.Size([n, 2])
 
         lim = ph.box_size
@@ -267,11 +294,12 @@ class ContinuousWorldEnv(EnvBase):
             device=dev,
         )
 
-        self._pos = torch.zeros(n, 2, device=dev)
-        self._vel = torch.zeros(n, 2, device=dev)
-        self._goal = torch.zeros(n, 2, device=dev)
-        self._steps = torch.zeros(n, 1, device=dev, dtype=torch.int64)
-        self._episodes = torch.zeros(n, device=dev, dtype=torch.int64)
+        self._st = _State()  # plain holder: nn.Module.__setattr__ costs ~4 us per tensor
+        self._st.pos = torch.zeros(n, 2, device=dev)
+        self._st.vel = torch.zeros(n, 2, device=dev)
+        self._st.goal = torch.zeros(n, 2, device=dev)
+        self._st.steps = torch.zeros(n, 1, device=dev, dtype=torch.int64)
+        self._st.episodes = torch.zeros(n, device=dev, dtype=torch.int64)
         self._worlds = torch.arange(n, device=dev, dtype=torch.int64) + self.world_offset
         self._false = torch.zeros(n, 1, device=dev, dtype=torch.bool)
         self._zero_reward = torch.zeros(n, 1, device=dev)
@@ -283,14 +311,14 @@ class ContinuousWorldEnv(EnvBase):
             seed = int(torch.randint(0, 2**31 - 1, ()).item())
         self._seed = int(seed)
         self._seed_h = _seed_hash(self._seed)
-        self._episodes = torch.zeros_like(self._episodes)
+        self._st.episodes = torch.zeros_like(self._st.episodes)
 
     def _sample_starts(
         self, idx: torch.Tensor
     ) -> tuple[torch.Tensor, torch.Tensor]:
         """Start positions and goals ``[len(idx), 2]`` for the worlds ``idx`` (new episodes)."""
         ph = self.physics
-        u = _uniforms(self._seed_h, self._worlds[idx], self._episodes[idx], 6)
+        u = _uniforms(self._seed_h, self._worlds[idx], self._st.episodes[idx], 6)
         side_x = torch.where(u[:, 0] < 0.5, -1.0, 1.0)
         if self.variant in ("DownAndUp", "PushedDownAndUp"):
             side_y = torch.where(u[:, 1] < 0.5, -1.0, 1.0)
@@ -318,11 +346,11 @@ class ContinuousWorldEnv(EnvBase):
         if idx.numel():
             start, goal = self._sample_starts(idx)
             # out of place: earlier outputs alias these tensors
-            self._pos = self._pos.index_put((idx,), start)
-            self._goal = self._goal.index_put((idx,), goal)
-            self._vel = self._vel.index_put((idx,), torch.zeros_like(start))
-            self._steps = self._steps.index_put((idx,), torch.zeros_like(idx)[:, None])
-            self._episodes = self._episodes.index_put((idx,), self._episodes[idx] + 1)
+            self._st.pos = self._st.pos.index_put((idx,), start)
+            self._st.goal = self._st.goal.index_put((idx,), goal)
+            self._st.vel = self._st.vel.index_put((idx,), torch.zeros_like(start))
+            self._st.steps = self._st.steps.index_put((idx,), torch.zeros_like(idx)[:, None])
+            self._st.episodes = self._st.episodes.index_put((idx,), self._st.episodes[idx] + 1)
         return self._output(None, None, None)
 
     def reset_to(
@@ -347,14 +375,31 @@ class ContinuousWorldEnv(EnvBase):
                 raise ValueError(f"reset_to: {name} must have shape {list(shape)}, got "
                                  f"{list(val.shape)}")
         dev = self.device
-        self._pos = position.to(dev, torch.float32).clone()
-        self._goal = goal.to(dev, torch.float32).clone()
-        self._vel = (
-            torch.zeros_like(self._pos) if velocity is None
+        self._st.pos = position.to(dev, torch.float32).clone()
+        self._st.goal = goal.to(dev, torch.float32).clone()
+        self._st.vel = (
+            torch.zeros_like(self._st.pos) if velocity is None
             else velocity.to(dev, torch.float32).clone()
         )
-        self._steps = torch.zeros_like(self._steps)
+        self._st.steps = torch.zeros_like(self._st.steps)
         return self._output(None, None, None)
+
+    def get_state(self) -> TensorDictBase:
+        """A copy of the state of every world: ``position``, ``velocity``, ``goal`` ``[N, 2]``,
+        ``step_count`` ``[N, 1]`` (steps in the current episode) and ``episode`` ``[N]``
+        (resets so far since the last seeding).
+
+        Examples:
+            >>> env = ContinuousWorldEnv("DownOnly", batch_size=[3])
+            >>> _ = env.reset()
+            >>> env.get_state()["step_count"].squeeze(-1).tolist()
+            [0, 0, 0]
+        """
+        st = self._st
+        return TensorDict(
+            position=st.pos, velocity=st.vel, goal=st.goal, step_count=st.steps,
+            episode=st.episodes, batch_size=self.batch_size, device=self.device,
+        ).clone()
 
     # ------------------------------------------------------------------ physics
     def _physics(
@@ -363,36 +408,35 @@ class ContinuousWorldEnv(EnvBase):
         """Advance the worlds selected by ``mask`` ([N] bool or None = all) by one step.
 
         Returns reward [N, 1], terminated [N, 1], truncated [N, 1] (zero/False where masked).
-        Written with few, mostly in-place ops on fresh tensors: at small N the cost of a
-        step is the number of torch calls, not the arithmetic.
+        At small N a step costs the number of torch calls, not the arithmetic: few ops,
+        constants as 0-d tensors (a Python scalar costs a conversion per call), plain
+        mul/add (no fused ops, so a batched env rounds exactly like N single ones).
         """
-        ph = self.physics
-        vmax = ph.max_speed
-        vel = self._vel.mul(self._decay).add_(action.clamp(-1.0, 1.0), alpha=self._dv)
-        vel.clamp_(-vmax, vmax)
-        pos = torch.add(self._pos, vel, alpha=ph.dt)
-        clipped = pos.clamp(-ph.box_size, ph.box_size)
-        vel.masked_fill_(clipped != pos, 0.0)
+        c = self._c
+        vel = self._st.vel * c["decay"] + action.clamp(c["-1"], c["1"]) * c["dv"]
+        vel.clamp_(c["-vmax"], c["vmax"])
+        pos = self._st.pos + vel * c["dt"]
+        clipped = pos.clamp(c["-box"], c["box"])
+        vel.masked_fill_(clipped != pos, c["0"])
         if self._has_wall:
-            clipped, vel = self._wall(self._pos, clipped, vel)
+            clipped, vel = self._wall(self._st.pos, clipped, vel)
         if mask is not None:
             m = mask.view(-1, 1)
-            clipped = torch.where(m, clipped, self._pos)
-            vel = torch.where(m, vel, self._vel)
-            self._steps += m
+            clipped = torch.where(m, clipped, self._st.pos)
+            vel = torch.where(m, vel, self._st.vel)
+            self._st.steps += m
         else:
-            self._steps += 1
-        self._pos = clipped
-        self._vel = vel
-        dist = torch.linalg.vector_norm(clipped - self._goal, dim=-1, keepdim=True)
-        terminated = dist <= ph.goal_radius
-        if self.sparse:
-            reward = terminated * 200.0
-        else:
-            reward = dist.neg_().add_(terminated, alpha=200.0)
-        truncated = (self._steps >= self.max_episode_steps).logical_and_(~terminated)
+            self._st.steps += c["1i"]
+        self._st.pos = clipped
+        self._st.vel = vel
+        dist = torch.linalg.vector_norm(clipped - self._st.goal, dim=-1, keepdim=True)
+        terminated = dist <= c["radius"]
+        reward = terminated * c["bonus"]
+        if not self.sparse:
+            reward -= dist
+        truncated = (self._st.steps >= c["max_steps"]).logical_and_(~terminated)
         if mask is not None:
-            reward.masked_fill_(~m, 0.0)
+            reward.masked_fill_(~m, c["0"])
             terminated &= m
             truncated &= m
         return reward, terminated, truncated
@@ -400,27 +444,24 @@ class ContinuousWorldEnv(EnvBase):
     def _wall(
         self, old: torch.Tensor, new: torch.Tensor, vel: torch.Tensor
     ) -> tuple[torch.Tensor, torch.Tensor]:
-        """Resolve collisions with the WallGap wall (a slab ``|x| < w`` open on the gap)."""
-        ph = self.physics
-        w = ph.wall_half_thickness
-        ox, oy, nx, ny = old[:, 0], old[:, 1], new[:, 0], new[:, 1]
-        # entering the slab from the left or from the right
-        from_left = (ox <= -w) & (nx > -w)
-        from_right = (ox >= w) & (nx < w)
-        face = torch.where(from_left, -w, w)
-        t = ((face - ox) / torch.where(nx == ox, 1.0, nx - ox)).clamp(0.0, 1.0)
-        y_cross = oy + (ny - oy) * t
-        outside = (y_cross < ph.gap_low) | (y_cross > ph.gap_high)
-        blocked = (from_left | from_right) & outside
-        nx = torch.where(blocked, face, nx)
-        vx = torch.where(blocked, 0.0, vel[:, 0])
-        # inside the gap: the gap's upper/lower edges are walls too
-        inside = (ox.abs() < w) & (nx.abs() < w)
-        ny_cl = ny.clamp(ph.gap_low, ph.gap_high)
-        hit_y = inside & (ny_cl != ny)
-        vy = torch.where(hit_y, 0.0, vel[:, 1])
-        ny = torch.where(inside, ny_cl, ny)
-        return torch.stack((nx, ny), -1), torch.stack((vx, vy), -1)
+        """Resolve collisions with the WallGap wall, a slab ``|x| < w`` open on the gap.
+
+        A step never moves farther than the slab is thick (checked at construction), so a
+        step collides iff it ends inside the slab outside the gap: coming from the side,
+        the mass stops at the face it came from; moving inside the gap, at the gap's edge.
+        """
+        c = self._c
+        nx, ny = new.unbind(-1)
+        collide = (nx.abs() < c["w"]) & ((ny > c["gap_high"]) | (ny < c["gap_low"]))
+        if self._cpu and not bool(collide.any()):
+            return new, vel
+        ox = old[:, 0]
+        from_side = collide & (ox.abs() >= c["w"])
+        in_gap = collide & ~from_side
+        nx = torch.where(from_side, torch.where(ox < c["0"], c["-w"], c["w"]), nx)
+        ny = torch.where(in_gap, ny.clamp(c["gap_low"], c["gap_high"]), ny)
+        vel = vel.masked_fill(torch.stack((from_side, in_gap), -1), c["0"])
+        return torch.stack((nx, ny), -1), vel
 
     def _output(
         self,
@@ -428,15 +469,15 @@ class ContinuousWorldEnv(EnvBase):
         terminated: torch.Tensor | None,
         truncated: torch.Tensor | None,
     ) -> TensorDictBase:
-        pos = self._pos
+        pos = self._st.pos
         if terminated is None:
             terminated = self._false.clone()
         if truncated is None:
             truncated = self._false.clone()
         source = {
-            "observation": torch.cat((pos, self._vel, self._goal), -1),
+            "observation": torch.cat((pos, self._st.vel, self._st.goal), -1),
             "achieved_goal": pos,
-            "desired_goal": self._goal,
+            "desired_goal": self._st.goal,
             "terminated": terminated,
             "truncated": truncated,
             "done": terminated | truncated,
@@ -555,10 +596,10 @@ class ContinuousWorldEnv(EnvBase):
             if stacks is not None:
                 m = active.view(n, 1)
                 stacks["observation"][:, t] = torch.where(
-                    m, torch.cat((self._pos, self._vel, self._goal), -1), 0.0
+                    m, torch.cat((self._st.pos, self._st.vel, self._st.goal), -1), 0.0
                 )
-                stacks["achieved_goal"][:, t] = torch.where(m, self._pos, 0.0)
-                stacks["desired_goal"][:, t] = torch.where(m, self._goal, 0.0)
+                stacks["achieved_goal"][:, t] = torch.where(m, self._st.pos, 0.0)
+                stacks["desired_goal"][:, t] = torch.where(m, self._st.goal, 0.0)
         out = self._output(None, terminated, truncated)
         out.set("chunk_rewards", rewards)
         out.set("chunk_length", executed)
@@ -599,9 +640,9 @@ class ContinuousWorldEnv(EnvBase):
                 (yy < ph.gap_low) | (yy > ph.gap_high)
             )
             img[wall] = (110, 110, 110)
-        gx, gy = self._goal[index].tolist()
+        gx, gy = self._st.goal[index].tolist()
         img[(xx - gx) ** 2 + (yy - gy) ** 2 <= ph.goal_radius**2] = (60, 190, 80)
-        ax, ay = self._pos[index].tolist()
+        ax, ay = self._st.pos[index].tolist()
         agent_r = max(0.04 * lim, 1.5 * 2 * lim / size)
         img[(xx - ax) ** 2 + (yy - ay) ** 2 <= agent_r**2] = (40, 80, 220)
         return img
