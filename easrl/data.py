@@ -16,7 +16,8 @@ On disk a dataset is a folder::
 segmentation stage. It accepts
 
 * a folder written by :meth:`DemoDataset.save` (``scripts/collect_demos.py``);
-* a folder written by ``TensorDict.memmap`` / ``TensorDict.save`` holding ``"action"``
+* a folder written by ``TensorDict.memmap`` / ``TensorDict.save`` (not ``torch.save(td)``,
+  which ``weights_only=True`` refuses) holding ``"action"``
   ``[T_total, A]`` and ``"episode"`` ``[T_total]`` (or ``"action"`` ``[E, T, A]``: ``E``
   equal-length episodes);
 * a ``.npz`` file with one ``(T_i, A)`` array per episode (``np.savez(f, *episodes)``;
@@ -530,8 +531,7 @@ def _read_folder(path: Path) -> list[Any]:
             f"{path}: the TensorDict has no 'action' entry (keys: {list(td.keys())}); store "
             "the demos' actions under 'action'"
         )
-    action = td.get("action").as_tensor() if hasattr(td.get("action"), "as_tensor") else None
-    action = td.get("action").clone() if action is None else action
+    action = td.get("action").clone()
     if "episode" in td.keys():
         return _split_flat(action, td.get("episode").clone().reshape(-1), str(path))
     return _from_tensor_or_list(action, str(path))

@@ -245,3 +245,37 @@ class _Evil:
 def test_untrusted_pickle_is_refused(tmp_path):
     torch.save({"action": _Evil()}, tmp_path / "evil.pt")
     _raises(tmp_path / "evil.pt", "weights_only=True", "only tensors")
+
+
+# ----------------------------------------------------------------------------- script
+SCRIPT = Path(__file__).resolve().parents[1] / "scripts" / "collect_demos.py"
+
+
+@pytest.mark.parametrize(
+    "overrides, env_name, n",
+    [
+        (["env=FetchReach", "n_episodes=2", "noise=0.05"], "FetchReach", 2),
+        (["env=ContinuousWorld-DownOnly", "n_episodes=5"], "ContinuousWorld-DownOnly", 5),
+    ],
+)
+def test_collect_demos_script(tmp_path, overrides, env_name, n):
+    import subprocess
+    import sys
+
+    out = tmp_path / "demos"
+    cmd = [sys.executable, str(SCRIPT), *overrides, f"out={out}", "progress=false"]
+    cmd.append(f"hydra.run.dir={tmp_path / 'hydra'}")
+    root = str(SCRIPT.parents[1])
+    env = {**os.environ, "PYTHONPATH": os.pathsep.join([root, os.environ.get("PYTHONPATH", "")])}
+    kw = {"capture_output": True, "text": True, "timeout": 180, "cwd": tmp_path, "env": env}
+    run = subprocess.run(cmd, **kw)
+    assert run.returncode == 0, run.stderr[-3000:]
+    assert "success rate" in run.stdout and str(out) in run.stdout
+    ds = DemoDataset.load(out)
+    assert ds.meta["env"] == env_name and ds.meta["n_episodes"] == n
+    assert ds.meta["seed"] == 190312 and ds.meta["success_rate"] >= 0.5
+    if env_name.startswith("Fetch"):
+        return
+    # a second run refuses to overwrite, before collecting anything
+    again = subprocess.run(cmd, **kw)
+    assert again.returncode != 0 and "already exists" in again.stderr

@@ -148,6 +148,8 @@ def test_is_success_matches_info_and_threshold():
 
 def test_headless_construction_without_display():
     env = {k: v for k, v in os.environ.items() if k not in ("DISPLAY", "MUJOCO_GL")}
+    root = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
+    env["PYTHONPATH"] = os.pathsep.join([root, os.environ.get("PYTHONPATH", "")])
     code = (
         "from easrl.envs.fetch import make_fetch_env;"
         "e = make_fetch_env('FetchPickAndPlace', seed=0); print(e.rollout(3).shape)"
