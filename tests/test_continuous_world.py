@@ -297,3 +297,42 @@ def test_bad_input() -> None:
         env.step(TensorDict(action=torch.zeros(2, 3), batch_size=[2]))
     with pytest.raises(ValueError, match="batch_size"):
         ContinuousWorldEnv("DownOnly", batch_size=[2, 2])
+
+
+def test_collector_with_transforms_and_partial_resets() -> None:
+    """A TorchRL collector over a TransformedEnv auto-resets finished worlds correctly."""
+    from torchrl.collectors import Collector
+    from torchrl.envs import TransformedEnv
+    from torchrl.envs.transforms import Compose, InitTracker, RewardSum, StepCounter
+
+    env = TransformedEnv(
+        _env("DownOnly", 4, max_episode_steps=15),
+        Compose(StepCounter(), InitTracker(), RewardSum()),
+    )
+    collector = Collector(env, None, frames_per_batch=4 * 40, total_frames=4 * 40)
+    batch = next(iter(collector))
+    collector.shutdown()
+    assert batch.shape == (4, 40)
+    steps = batch["next", "step_count"].squeeze(-1)
+    assert steps.max() == 15  # truncation at the limit, then a fresh episode
+    assert batch["next", "truncated"].squeeze(-1).sum(1).ge(2).all()
+    is_init = batch["is_init"].squeeze(-1)
+    assert is_init[:, 0].all() and is_init[:, 15].all() and not is_init[:, 1:15].any()
+    obs = batch["observation"]
+    assert (obs[:, 15, 2:4] == 0).all()  # new episodes start at rest
+
+
+def test_benchmark_script_smoke(capsys) -> None:
+    import importlib.util
+    from pathlib import Path
+
+    path = Path(__file__).resolve().parents[1] / "scripts" / "benchmark_env.py"
+    spec = importlib.util.spec_from_file_location("benchmark_env", path)
+    module = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(module)
+    rows = module.main(["--quick", "--no-fetch", "--sizes", "1", "8", "--chunk", "5"])
+    assert len(rows) == 6 and all(r["steps_per_s"] > 0 for r in rows)
+    out = capsys.readouterr().out
+    assert "step_chunk (L=5)" in out and "| N |" in out
+    with pytest.raises(SystemExit):
+        module.main(["--help"])
