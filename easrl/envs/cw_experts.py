@@ -282,3 +282,42 @@ def make_continuous_world_expert(
             )
         physics = cw.physics
     return ContinuousWorldExpert(variant, physics=physics, **kwargs)
+
+
+def evaluate_continuous_world_expert(
+    variant: str, n_episodes: int = 100, seed: int = 0, **env_kwargs: Any
+) -> dict[str, float]:
+    """Run ``n_episodes`` expert episodes at once (one batched env) and summarise them.
+
+    Returns ``success_rate``, ``mean_length``, ``max_length``, ``mean_phase_changes``
+    (action switches per episode), ``min_y_acc``/``max_y_acc`` and ``min_abs_y_acc``.
+
+    Examples:
+        >>> stats = evaluate_continuous_world_expert("DownOnly", n_episodes=4)
+        >>> stats["success_rate"], stats["max_y_acc"] <= 0
+        (1.0, True)
+    """
+    variant = check_variant(variant)
+    max_steps = int(env_kwargs.pop("max_episode_steps", 400))
+    env = ContinuousWorldEnv(
+        variant, batch_size=[n_episodes], max_episode_steps=max_steps, **env_kwargs
+    )
+    env.set_seed(seed)
+    expert = make_continuous_world_expert(variant, env)
+    td = env.rollout(max_steps, expert, break_when_any_done=False, break_when_all_done=True)
+    done = td["next", "done"].squeeze(-1)
+    horizon = torch.full((n_episodes,), td.shape[1], dtype=torch.int64)
+    lengths = torch.where(done.any(1), done.float().argmax(1) + 1, horizon)
+    valid = torch.arange(td.shape[1]) < lengths[:, None]
+    phase = td["expert_phase"]
+    changes = ((phase[:, 1:] != phase[:, :-1]) & valid[:, 1:]).sum(1).float()
+    y_acc = td["action"][..., 1][valid]
+    return {
+        "success_rate": td["next", "terminated"].squeeze(-1).any(1).float().mean().item(),
+        "mean_length": lengths.float().mean().item(),
+        "max_length": float(lengths.max()),
+        "mean_phase_changes": changes.mean().item(),
+        "min_y_acc": y_acc.min().item(),
+        "max_y_acc": y_acc.max().item(),
+        "min_abs_y_acc": y_acc.abs().min().item(),
+    }
