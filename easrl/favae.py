@@ -357,6 +357,9 @@ class FAVAEDecoder(ActionSequenceDecoder):
                 "check the policy's outputs"
             )
         batch = z.shape[:-1]
+        if not z.requires_grad and torch.is_grad_enabled():
+            with torch.no_grad():  # RL-time decoding: no autograd graph
+                return self.decode_raw(z)
         z = (
             z.reshape(-1, self.latent_dim)
             .to(self.action_mean.dtype)

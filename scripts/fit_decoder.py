@@ -30,7 +30,7 @@ def main(cfg: DictConfig) -> None:
     torch.set_num_threads(1)
     dcfg = OmegaConf.to_container(cfg.decoder, resolve=True)
     window = dcfg["segmentation"]["window"]
-    min_length = dcfg["window"] if dcfg["kind"] == "fixed_vae" else 2 * window
+    min_length = dcfg["window"] if dcfg["kind"] == "fixed_vae" else window
     episodes, phases, low, high = load_demos(cfg.demos, min_length=min_length)
     logger = CSVLogger(exp_name=cfg.exp_name, log_dir=cfg.log_dir)
 

@@ -32,7 +32,7 @@ from easrl.segmentation import (
 def main(cfg: DictConfig) -> None:
     torch.set_num_threads(1)
     seg_cfg = SegmentationConfig.from_dict(OmegaConf.to_container(cfg.decoder.segmentation))
-    episodes, phases, low, high = load_demos(cfg.demos, min_length=2 * seg_cfg.window)
+    episodes, phases, low, high = load_demos(cfg.demos, min_length=seg_cfg.window)
     result = segment_episodes(episodes, seg_cfg, progress=cfg.progress)
     out = result.to_json()
     out["demos"] = str(cfg.demos)

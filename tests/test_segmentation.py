@@ -39,6 +39,7 @@ def test_finds_switch_points_of_piecewise_constant_sequences():
     res = segment_episodes(eps, FAST, progress=False)
     scores = cut_point_scores(res.cut_points, truth, tolerance=3)
     assert scores["precision"] >= 0.9 and scores["recall"] >= 0.9, scores
+    assert cut_point_scores(res.cut_points, truth, tolerance=1)["f1"] >= 0.9  # refined cuts
     assert len(res.distances) == len(eps)
     assert all(d.shape == (e.shape[0],) for d, e in zip(res.distances, eps))
     assert res.losses[-1] < res.losses[0]
@@ -89,7 +90,7 @@ def test_plot_segmentation(tmp_path):
     "episodes, match",
     [
         ([], "no episodes"),
-        ([torch.zeros(5, 2)], "fewer than"),
+        ([torch.zeros(3, 2)], "fewer than"),
         ([torch.zeros(20, 2), torch.zeros(20, 3)], "action size"),
         ([torch.zeros(20)], "2-D"),
         ([torch.full((20, 2), float("nan"))], "NaN"),

@@ -10,9 +10,10 @@ segmentation:          # easrl.segmentation.SegmentationConfig (paper's suppleme
   batch_size: 32
   max_updates: 4000    # cap on AE steps: the batch grows so 500 epochs fit (null: exact paper schedule)
   seed: 190312
-  peak_height: 0.3     # a cut's distance >= 0.3 x its episode's max distance ...
+  peak_height: 0.1     # a cut's distance >= 0.1 x its episode's max distance ...
   min_peak_height: 0.1 # ... and >= 0.1 x the dataset's 95th-percentile episode max
-  min_distance: 5      # steps between two cuts
+  min_distance: null   # min steps between two cuts; null: window + 1
+  refine_radius: 1     # move each cut to the sharpest raw change within ±1 step (0: off)
 model:                 # easrl.favae.FAVAEConfig
   units: null          # null: [4, 2, 1] for 2-D actions (ContinuousWorld), [12, 8, 4] otherwise (Fetch)
   channels: 32
