@@ -6,9 +6,13 @@ FetchReach-v4 for scale: TorchRL ``GymEnv("FetchReach-v4")`` through ``rollout``
 raw gymnasium env stepped by hand. One table; the ratio column is relative to the TorchRL
 ``GymEnv`` FetchReach rollout.
 
+With ``--experts`` it also prints each scripted expert's success rate, episode length and
+number of action switches over ``--episodes`` batched episodes.
+
 Usage:
     python scripts/benchmark_env.py            # full run (about a minute)
     python scripts/benchmark_env.py --quick    # smoke run (seconds)
+    python scripts/benchmark_env.py --quick --no-fetch --experts
 """
 
 from __future__ import annotations
@@ -166,6 +170,25 @@ def format_table(rows: list[dict]) -> str:
     return "\n".join(lines)
 
 
+def expert_table(n_episodes: int, seed: int) -> str:
+    """Markdown table of every ContinuousWorld expert's statistics."""
+    from easrl.envs.continuous_world import VARIANTS
+    from easrl.envs.cw_experts import evaluate_continuous_world_expert
+
+    lines = [
+        "| variant | success | mean length | max length | switches/demo | y_acc range |",
+        "|---|---:|---:|---:|---:|---|",
+    ]
+    for variant in VARIANTS:
+        st = evaluate_continuous_world_expert(variant, n_episodes=n_episodes, seed=seed)
+        lines.append(
+            f"| {variant} | {st['success_rate']:.2f} | {st['mean_length']:.1f} | "
+            f"{st['max_length']:.0f} | {st['mean_phase_changes']:.2f} | "
+            f"[{st['min_y_acc']:g}, {st['max_y_acc']:g}], min abs {st['min_abs_y_acc']:g} |"
+        )
+    return "\n".join(lines)
+
+
 def main(argv: Sequence[str] | None = None) -> list[dict]:
     parser = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
     parser.add_argument("--quick", action="store_true", help="short smoke run (seconds)")
@@ -176,10 +199,17 @@ def main(argv: Sequence[str] | None = None) -> list[dict]:
     parser.add_argument("--no-fetch", action="store_true", help="skip FetchReach")
     parser.add_argument("--json", default=None, help="also write the rows to this JSON file")
     parser.add_argument("--threads", type=int, default=1, help="torch threads (default 1)")
+    parser.add_argument("--experts", action="store_true",
+                        help="also print the scripted experts' success rates")
+    parser.add_argument("--episodes", type=int, default=100, help="episodes per expert")
+    parser.add_argument("--seed", type=int, default=0, help="seed of the expert episodes")
     args = parser.parse_args(argv)
     torch.set_num_threads(args.threads)
     rows = run_benchmarks(args.quick, args.variant, args.sizes, args.chunk, not args.no_fetch)
     print(format_table(rows))
+    if args.experts:
+        print()
+        print(expert_table(args.episodes, args.seed))
     if args.json:
         os.makedirs(os.path.dirname(os.path.abspath(args.json)), exist_ok=True)
         with open(args.json, "w") as f:

@@ -10,7 +10,11 @@ from torchrl.envs.transforms import StepCounter
 
 from easrl.envs import make_env, make_expert
 from easrl.envs.continuous_world import VARIANTS, ContinuousWorldEnv
-from easrl.envs.cw_experts import ContinuousWorldExpert, make_continuous_world_expert
+from easrl.envs.cw_experts import (
+    ContinuousWorldExpert,
+    evaluate_continuous_world_expert,
+    make_continuous_world_expert,
+)
 from easrl.errors import UnknownEnvError
 
 N_EPISODES = 100
@@ -119,3 +123,21 @@ def test_bad_input() -> None:
         make_continuous_world_expert("DownOnly", env=object())
     with pytest.raises(ValueError, match="6 entries"):
         make_continuous_world_expert("DownOnly").act(torch.zeros(2, 4))
+
+
+def test_evaluate_expert_statistics() -> None:
+    stats = evaluate_continuous_world_expert("PushedDownOnly", n_episodes=20, seed=3)
+    assert stats["success_rate"] == 1.0
+    assert stats["max_y_acc"] == -1.0 and stats["min_abs_y_acc"] == 1.0
+    assert 40 <= stats["mean_length"] <= 150 and stats["max_length"] < 400
+    assert 2.0 <= stats["mean_phase_changes"] <= 3.0
+    hard = evaluate_continuous_world_expert("DownAndUp", n_episodes=10, max_episode_steps=30)
+    assert hard["success_rate"] == 0.0 and hard["max_length"] == 30  # truncated demos
+
+
+def test_robust_to_physics_changes() -> None:
+    """The expert predicts with the env's physics, so it adapts to other constants."""
+    for physics in ({"damping": 1.0}, {"max_speed": 0.4, "accel": 0.8}, {"goal_radius": 0.12}):
+        for variant in ("DownAndUp", "DownOnly", "PushedDownOnly", "WallGap"):
+            stats = evaluate_continuous_world_expert(variant, n_episodes=20, **physics)
+            assert stats["success_rate"] >= 0.95, (variant, physics, stats)

@@ -233,7 +233,8 @@ class ContinuousWorldExpert(TensorDictModuleBase):
             phase = torch.where(h_done, leg3, leg1)
             sy = s_down
         phase = phase + zero
-        action = torch.stack((self._cx[phase] * sx, self._cy[phase] * sy), -1)
+        # "+ 0.0" turns -0.0 into 0.0
+        action = torch.stack((self._cx[phase] * sx + 0.0, self._cy[phase] * sy + 0.0), -1)
         return action.reshape(*batch, 2), phase.reshape(batch)
 
     def forward(self, tensordict: TensorDictBase) -> TensorDictBase:
