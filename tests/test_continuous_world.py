@@ -336,3 +336,34 @@ def test_benchmark_script_smoke(capsys) -> None:
     assert "step_chunk (L=5)" in out and "| N |" in out
     with pytest.raises(SystemExit):
         module.main(["--help"])
+
+
+@pytest.mark.parametrize("variant", VARIANTS)
+def test_start_and_goal_distributions(variant: str) -> None:
+    env = _env(variant, n=400, seed=1)
+    td = env.reset()
+    start, goal = td["achieved_goal"], td["desired_goal"]
+    ph = env.physics
+    corner = ph.box_size - ph.corner_inset
+    assert ((start.abs() - corner).abs() <= ph.start_jitter + 1e-6).all()
+    assert ((goal[:, 0].abs() - corner).abs() <= ph.goal_jitter_x + 1e-6).all()
+    goal_y = ph.box_size - ph.goal_wall_gap
+    assert ((goal[:, 1].abs() - goal_y).abs() <= ph.goal_jitter_y + 1e-6).all()
+    assert (torch.sign(start[:, 0]) == -torch.sign(goal[:, 0])).all()  # opposite sides
+    if variant == "WallGap":
+        assert (start[:, 1] > 0).all() and (goal[:, 1] > 0).all()  # both at the top
+    else:
+        assert (torch.sign(start[:, 1]) == -torch.sign(goal[:, 1])).all()
+    if variant in ("DownOnly", "PushedDownOnly", "WallGap"):
+        assert (start[:, 1] > 0).all()
+    else:  # all four corners
+        corners = {tuple(c) for c in torch.sign(start).int().tolist()}
+        assert len(corners) == 4
+    frac_left = (start[:, 0] < 0).float().mean().item()
+    assert 0.4 < frac_left < 0.6
+    assert start.unique(dim=0).shape[0] == 400  # jitter: all starts differ
+    # new episodes draw new starts; the k-th episode of a world is the same after re-seeding
+    second = env.reset()["achieved_goal"]
+    assert not torch.equal(second, start)
+    env.set_seed(1)
+    assert torch.equal(env.reset()["achieved_goal"], start)

@@ -166,12 +166,18 @@ def check_variant(variant: str) -> str:
     )
 
 
+def _mul32(x: torch.Tensor, c: int) -> torch.Tensor:
+    """``x * c mod 2**32`` for int64 ``x`` in ``[0, 2**32)`` without int64 overflow."""
+    hi = ((x >> 16) * c) & 0xFFFF
+    return ((hi << 16) + (x & 0xFFFF) * c) & _M32
+
+
 def _hash32(x: torch.Tensor) -> torch.Tensor:
     """A 32-bit integer mixing hash (lowbias32) on int64 tensors holding values < 2**32."""
     x = x ^ (x >> 16)
-    x = (x * 0x7FEB352D) & _M32
+    x = _mul32(x, 0x7FEB352D)
     x = x ^ (x >> 15)
-    x = (x * 0x846CA68B) & _M32
+    x = _mul32(x, 0x846CA68B)
     return x ^ (x >> 16)
 
 
@@ -185,7 +191,7 @@ def _uniforms(seed_hash: int, world: torch.Tensor, episode: torch.Tensor, n: int
     """``[len(world), n]`` uniforms in ``[0, 1)``, a pure function of (seed, world, episode)."""
     h = _hash32(seed_hash ^ (world & _M32))
     h = _hash32(h ^ (episode & _M32))
-    j = torch.arange(1, n + 1, device=world.device, dtype=torch.int64) * 0x9E3779B9 & _M32
+    j = _mul32(torch.arange(1, n + 1, device=world.device, dtype=torch.int64), 0x9E3779B9)
     u = _hash32(h.unsqueeze(-1) ^ j)
     return (u >> 8).to(torch.float32) * (1.0 / (1 << 24))
 
