@@ -297,6 +297,15 @@ def test_bad_input() -> None:
         env.step(TensorDict(action=torch.zeros(2, 3), batch_size=[2]))
     with pytest.raises(ValueError, match="batch_size"):
         ContinuousWorldEnv("DownOnly", batch_size=[2, 2])
+    with pytest.raises(TypeError, match="float"):
+        env.step(TensorDict(action=torch.zeros(2, 2, dtype=torch.bool), batch_size=[2]))
+    with pytest.raises(ValueError, match="thick"):
+        ContinuousWorldEnv("WallGap", max_speed=2.0)
+    with pytest.raises(ValueError, match="damping"):
+        ContinuousWorldEnv("DownOnly", damping=20.0)
+    # float64 actions are accepted and the state stays float32
+    out = env.step(TensorDict(action=torch.ones(2, 2, dtype=torch.float64), batch_size=[2]))
+    assert out["next", "observation"].dtype == torch.float32
 
 
 def test_collector_with_transforms_and_partial_resets() -> None:

@@ -492,7 +492,8 @@ class ContinuousWorldEnv(EnvBase):
             source["reward"] = reward
         return TensorDict._new_unsafe(source, batch_size=self.batch_size, device=self.device)
 
-    def _check_action(self, action: torch.Tensor | None, shape: torch.Size) -> None:
+    def _check_action(self, action: torch.Tensor | None, shape: torch.Size) -> torch.Tensor:
+        """Validate an unusual action (slow path) and return it as float32 on our device."""
         if action is None:
             raise KeyError("ContinuousWorldEnv.step: the input tensordict has no 'action' entry")
         if action.shape != shape:
@@ -500,6 +501,11 @@ class ContinuousWorldEnv(EnvBase):
                 f"ContinuousWorldEnv: action must have shape {list(shape)} "
                 f"(batch_size + [2]: x_acc, y_acc), got {list(action.shape)}"
             )
+        if not (action.dtype.is_floating_point or action.dtype == torch.int64):
+            raise TypeError(
+                f"ContinuousWorldEnv: action must be a float tensor, got {action.dtype}"
+            )
+        return action.to(self.device, torch.float32)
 
     def _step_proc_data(self, next_tensordict_out: TensorDictBase) -> TensorDictBase:
         # _step already writes every done key and a [N, 1] float32 reward: skip the generic
@@ -514,8 +520,13 @@ class ContinuousWorldEnv(EnvBase):
 
     def _step(self, tensordict: TensorDictBase) -> TensorDictBase:
         action = tensordict.get("action", None)
-        if action is None or action.shape != self._action_shape:
-            self._check_action(action, self._action_shape)
+        if (
+            action is None
+            or action.shape != self._action_shape
+            or action.dtype is not torch.float32
+            or action.device != self.device
+        ):
+            action = self._check_action(action, self._action_shape)
         mask = tensordict.get("_step", None)
         if mask is not None:
             mask = mask.reshape(self.num_worlds)
