@@ -12,8 +12,9 @@ Physics (per step, all worlds at once; ``a`` is the action clipped to ``[-1, 1]^
 plus, in ``WallGap``, a thin vertical wall at ``x = 0`` with a gap at the bottom.
 The defaults (``dt=0.1``, ``accel=0.5``, ``damping=0.5``, ``max_speed=0.5``, a box of half
 width 1, goal radius 0.15) give a cruise speed of 0.05 per step, 14 steps to reach it and
-about 7 steps to brake: a scripted expert crosses the box in 60-130 steps and its macro
-actions (accelerate, brake, ...) last 5-40 steps.
+about 7 steps to brake: the scripted experts' demos last 50-125 steps and their macro
+actions (accelerate, coast, brake, ...) 5-40 steps. Actions outside ``[-1, 1]`` are
+clipped (NaN is not checked, for speed).
 
 Reward: ``-|p' - g|`` per step plus ``+200`` on reaching the goal disc (``|p' - g| <=
 goal_radius``), which terminates the episode; ``sparse=True`` drops the per-step term.
@@ -37,7 +38,13 @@ pressed against that wall can reach them.
 Keys: ``"observation"`` ``[N, 6]`` = ``(pos_x, pos_y, vel_x, vel_y, goal_x, goal_y)``,
 ``"achieved_goal"`` ``[N, 2]`` (= position), ``"desired_goal"`` ``[N, 2]`` (= goal),
 ``"reward"`` ``[N, 1]`` float32, ``"done"``/``"terminated"``/``"truncated"`` ``[N, 1]``
-bool; action ``"action"`` ``[N, 2]`` in ``[-1, 1]``.
+bool; action ``"action"`` ``[N, 2]`` in ``[-1, 1]``. Velocities are in units/s (at most
+``max_speed`` per axis), positions in ``[-box_size, box_size]``.
+
+Beyond the TorchRL API: :meth:`ContinuousWorldEnv.step_chunk` runs a chunk of actions per
+world natively (the fast path of :class:`easrl.transform.LatentActionTransform`),
+:meth:`~ContinuousWorldEnv.reset_to` resets to given states,
+:meth:`~ContinuousWorldEnv.get_state` reads them, and ``render()`` draws a world.
 
 Randomness is counter-based: world ``i``'s ``k``-th episode start is a hash of
 ``(seed, world_offset + i, k)``. So resets do not depend on the order in which worlds are
