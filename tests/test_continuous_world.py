@@ -376,3 +376,10 @@ def test_start_and_goal_distributions(variant: str) -> None:
     assert not torch.equal(second, start)
     env.set_seed(1)
     assert torch.equal(env.reset()["achieved_goal"], start)
+
+
+def test_to_device_keeps_working() -> None:
+    env = _env("WallGap", n=2)
+    assert env.to("cpu") is env
+    td = env.rollout(5, break_when_any_done=False)
+    assert td["next", "observation"].device == torch.device("cpu")

@@ -671,6 +671,19 @@ class ContinuousWorldEnv(EnvBase):
         img[(xx - ax) ** 2 + (yy - ay) ** 2 <= agent_r**2] = (40, 80, 220)
         return img
 
+    def to(self, device: str | torch.device) -> ContinuousWorldEnv:
+        """Move the env (specs, state, constants) to ``device``."""
+        out = super().to(device)
+        dev = self.device
+        self._cpu = dev.type == "cpu"
+        self._c = {k: v.to(dev) for k, v in self._c.items()}
+        for name in _State.__slots__:
+            setattr(self._st, name, getattr(self._st, name).to(dev))
+        self._worlds = self._worlds.to(dev)
+        self._false = self._false.to(dev)
+        self._zero_reward = self._zero_reward.to(dev)
+        return out
+
     def __repr__(self) -> str:
         return (
             f"{type(self).__name__}(variant={self.variant!r}, batch_size={list(self.batch_size)}, "
