@@ -36,11 +36,14 @@ def test_pick_and_place_success_and_phase_order():
     rate, phases, expert = _run("FetchPickAndPlace-v4", 20)
     assert rate >= 0.9
     names = expert.phase_names
-    assert names == ["approach", "descend", "grasp", "lift", "carry", "release"]
+    assert names == ["approach", "descend", "grasp", "lift", "carry", "release", "hold"]
     for seq in phases:
-        # phases advance in order: approach, descend, grasp, (lift), carry, (release)
+        if seq == [names.index("release")]:  # the block started at its (table) goal
+            continue
+        # approach, descend, grasp, (lift), carry, then release (table goal) or hold (air)
         assert seq[:3] == [0, 1, 2], [names[i] for i in seq]
         assert names.index("carry") in seq
+        assert seq[-1] in (names.index("release"), names.index("hold"))
     monotone = sum(all(b > a for a, b in zip(s, s[1:])) for s in phases)
     assert monotone >= 18
 

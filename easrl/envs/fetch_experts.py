@@ -14,8 +14,8 @@ sharply at phase switches, which is what the segmentation stage looks for.
 
 Phases:
     * ``FetchPickAndPlace-v4``: approach (above the object, gripper open), descend,
-      grasp (close), lift, carry (to the goal, holding; an in-the-air goal is held to the
-      end), release (open, when the object lies at a goal on the table).
+      grasp (close), lift, carry (to the goal, holding), release (open, when the object
+      lies at a goal on the table), hold (keeping it at a goal in the air).
     * ``FetchPush-v4``: approach (above a point behind the object, away from the goal),
       descend, push (towards the goal), hold (still, once the block is within 2 cm).
     * ``FetchReach-v4``: reach, hold (within 2 cm of the goal).
@@ -29,7 +29,7 @@ Examples:
     >>> bool(td["next", "reward"][-1] == 0)  # the object ends at the goal
     True
     >>> [expert.phase_names[i] for i in td["expert_phase"].unique_consecutive().tolist()]
-    ['approach', 'descend', 'grasp', 'lift', 'carry']
+    ['approach', 'descend', 'grasp', 'lift', 'carry', 'hold']
 """
 
 from __future__ import annotations
@@ -261,18 +261,20 @@ class FetchPickAndPlaceExpert(FetchExpert):
 
     Phases: approach (above the object, gripper open), descend, grasp (close the
     gripper), lift, carry (to the goal, holding), release (open, once the object lies at
-    a goal on the table). A goal in the air is held until the episode ends.
+    a goal on the table), hold (keep the object at a goal in the air until the episode ends).
 
     Args:
         hover: height (m) above the object from which the gripper descends.
         lift: height (m) above the table the object is lifted to before it is carried.
+        hold_radius: an in-the-air goal is held (fine proportional control, no longer
+            saturated) once the object is this close.
 
     Examples:
         >>> FetchPickAndPlaceExpert().phase_names
-        ['approach', 'descend', 'grasp', 'lift', 'carry', 'release']
+        ['approach', 'descend', 'grasp', 'lift', 'carry', 'release', 'hold']
     """
 
-    phase_names = ["approach", "descend", "grasp", "lift", "carry", "release"]
+    phase_names = ["approach", "descend", "grasp", "lift", "carry", "release", "hold"]
 
     def __init__(
         self,
@@ -281,10 +283,12 @@ class FetchPickAndPlaceExpert(FetchExpert):
         seed: int | None = None,
         hover: float = 0.05,
         lift: float = 0.05,
+        hold_radius: float = 0.03,
     ) -> None:
         super().__init__(env_id, noise, seed)
         self.hover = float(hover)
         self.lift = float(lift)
+        self.hold_radius = float(hold_radius)
 
     def act(self, obs: torch.Tensor, goal: torch.Tensor) -> tuple[torch.Tensor, torch.Tensor]:
         grip = self.part(obs, "grip_pos")
@@ -309,6 +313,7 @@ class FetchPickAndPlaceExpert(FetchExpert):
         lifted = obj[..., 2] > TABLE_Z + self.lift - 0.015
         lift = grasped & ~lifted & (goal_xy > 0.03)
         carry = grasped & ~lift
+        hold = carry & ~goal_on_table & (goal_dist < self.hold_radius)
         grasp = in_hand & ~grasped & (xy_err < 0.012) & (z_rel.abs() < 0.012)
         descending = grip[..., 2] < obj[..., 2] + self.hover - 0.01
         aligned = xy_err < torch.where(
@@ -331,6 +336,7 @@ class FetchPickAndPlaceExpert(FetchExpert):
             [
                 (release, a_release, 5),
                 (lift, a_lift, 3),
+                (hold, a_carry, 6),
                 (carry, a_carry, 4),
                 (grasp, a_grasp, 2),
                 (descend, a_descend, 1),
