@@ -496,6 +496,11 @@ class LatentActionTransform(Transform):
         super().empty_cache()
         self.__dict__["_meta_cache"] = None
 
+    def clone(self) -> LatentActionTransform:
+        out = super().clone()
+        out.__dict__["_meta_cache"] = None
+        return out
+
     def _meta(self) -> _ParentMeta:
         """What the hot path needs about the parent, computed once per parent."""
         parent = self.parent
@@ -667,10 +672,12 @@ class LatentActionTransform(Transform):
         self, meta, tensordict, next_tensordict, actions, lengths, active, executed, rewards,
         stacks,
     ) -> Tensor:
-        """The parent's native ``step_chunk`` runs the chunk's remainder in one call."""
-        parent = meta.parent
-        cur = parent.step_mdp(tensordict.copy().set("next", next_tensordict.copy()))
-        cur.set("_step", active)
+        """The parent's native ``step_chunk`` runs the chunk's remainder in one call.
+
+        The env keeps its state itself (contract of ``step_chunk``); the tensordict passed
+        only says which worlds may move.
+        """
+        cur = TensorDict({"_step": active}, batch_size=active.shape, device=active.device)
         rest = torch.where(active, lengths - 1, 0)
         out = meta.base.step_chunk(cur, actions[:, 1:], rest, return_stacks=stacks is not None)
         n_rest = out.get("chunk_length").reshape(active.shape)
@@ -678,9 +685,16 @@ class LatentActionTransform(Transform):
         if stacks is not None:
             for key, st in stacks.items():
                 st[:, 1:] = out.get(("chunk", key)).reshape(st[:, 1:].shape)
+        if meta.chunk_keys is None:
+            have = set(next_tensordict.keys(True, True))
+            meta.chunk_keys = [
+                k for k in out.keys(True, True) if k in meta.chunk_out_keys and k in have
+            ]
         moved = n_rest > 0
-        keys = [k for k in next_tensordict.keys(True, True) if k in meta.chunk_out_keys]
-        _masked_update(next_tensordict, out.select(*keys), None if bool(moved.all()) else moved)
+        if bool(moved.all()):
+            next_tensordict.update({k: out.get(k) for k in meta.chunk_keys})
+        else:
+            _masked_update(next_tensordict, out.select(*meta.chunk_keys), moved)
         return executed + n_rest
 
     def _run_gym(self, meta, next_tensordict, actions, n, rewards, stacks) -> int:
@@ -777,6 +791,7 @@ class _ParentMeta:
         if execution == "auto":
             execution = "step_chunk" if can_chunk else "gym" if can_gym else "generic"
         self.path = execution
+        self.chunk_keys: list[NestedKey] | None = None  # filled on the first step_chunk call
         self.numpy_actions = False
         if can_gym:
             spec = base.full_action_spec[self.action_key]

@@ -15,6 +15,7 @@ Usage:
 from __future__ import annotations
 
 import argparse
+import functools
 import os
 import time
 from collections.abc import Callable
@@ -29,16 +30,24 @@ def _chunk(action_dim: int, length: int, seed: int = 0) -> torch.Tensor:
     return torch.rand(length, action_dim, generator=g) * 2 - 1
 
 
-def _rates(methods: list[tuple[str, Callable[[], int]]], repeats: int) -> dict[str, float]:
-    """Best rate of each method; rounds interleave the methods so load spikes hit all."""
+def _rates(
+    methods: list[tuple[str, Callable[[], int]]], repeats: int
+) -> dict[str, tuple[float, float]]:
+    """Best (wall-clock, CPU-time) rate of each method.
+
+    Rounds interleave the methods so that load from other processes hits all of them; the
+    CPU-time rate (this process only) is the robust number on a shared machine.
+    """
     for _, fn in methods:
         fn()  # warm-up
-    best = {name: 0.0 for name, _ in methods}
+    best = {name: (0.0, 0.0) for name, _ in methods}
     for _ in range(repeats):
         for name, fn in methods:
-            t0 = time.perf_counter()
+            t0, c0 = time.perf_counter(), time.process_time()
             steps = fn()
-            best[name] = max(best[name], steps / (time.perf_counter() - t0))
+            wall, cpu = time.perf_counter() - t0, time.process_time() - c0
+            w, c = best[name]
+            best[name] = (max(w, steps / wall), max(c, steps / max(cpu, 1e-9)))
     return best
 
 
@@ -93,7 +102,9 @@ def bench_fetch(num_envs: int, chunk_len: int, n_steps: int, repeats: int) -> li
     def base():
         if num_envs == 1:
             return GymEnv("FetchReach-v4")
-        return ParallelEnv(num_envs, lambda: GymEnv("FetchReach-v4"), mp_start_method="fork")
+        return ParallelEnv(
+            num_envs, functools.partial(GymEnv, "FetchReach-v4"), mp_start_method="fork"
+        )
 
     n_outer = max(1, n_steps // (chunk_len * num_envs))
     envs = []
@@ -128,10 +139,12 @@ def bench_fetch(num_envs: int, chunk_len: int, n_steps: int, repeats: int) -> li
     rates = _rates(methods, repeats)
     for env in envs:
         env.close()
-    raw_rate = rates.pop("raw gymnasium (by hand, 1 env)")
-    rows = [("raw gymnasium (by hand, 1 env)", raw_rate, 1.0)]
-    rows += [(name, r, r / raw_rate) for name, r in rates.items()]
-    return rows
+    ref_w, ref_c = rates["raw gymnasium (by hand, 1 env)"]
+    # worker processes do the stepping in a ParallelEnv: this process's CPU time says nothing
+    return [
+        (name, w, w / ref_w, None if num_envs > 1 else c, None if num_envs > 1 else c / ref_c)
+        for name, (w, c) in rates.items()
+    ]
 
 
 def bench_cw(num_envs: int, chunk_len: int, n_outer: int, repeats: int) -> list[tuple]:
@@ -165,8 +178,8 @@ def bench_cw(num_envs: int, chunk_len: int, n_outer: int, repeats: int) -> list[
             )
         )
     rates = _rates(methods, repeats)
-    per_step = rates["TorchRL per-step rollout"]
-    return [(name, r, r / per_step) for name, r in rates.items()]
+    ref_w, ref_c = rates["TorchRL per-step rollout"]
+    return [(name, w, w / ref_w, c, c / ref_c) for name, (w, c) in rates.items()]
 
 
 def main(argv: list[str] | None = None) -> None:
@@ -202,8 +215,8 @@ def main(argv: list[str] | None = None) -> None:
                 )
             )
     print(
-        f"chunk length {args.chunk}; rates are primitive env steps per second "
-        f"(best of {args.repeats})"
+        f"chunk length {args.chunk}; rates are primitive env steps per second (best of "
+        f"{args.repeats}); wall = elapsed time, CPU = this process's CPU time"
     )
     for title, fn in sections:
         try:
@@ -213,10 +226,13 @@ def main(argv: list[str] | None = None) -> None:
             continue
         ref = "raw gymnasium" if "Fetch" in title else "per-step rollout"
         print(f"\n## {title}  (ratio to {ref})")
-        print(f"| {'method':44s} | {'steps/s':>12s} | {'ratio':>6s} |")
-        print(f"|{'-' * 46}|{'-' * 14}|{'-' * 8}|")
-        for name, rate, ratio in rows:
-            print(f"| {name:44s} | {rate:12,.0f} | {ratio:5.2f}x |")
+        print(
+            f"| {'method':44s} | {'wall steps/s':>12s} | {'ratio':>6s} | {'CPU steps/s':>12s} | {'ratio':>6s} |"
+        )
+        print(f"|{'-' * 46}|{'-' * 14}|{'-' * 8}|{'-' * 14}|{'-' * 8}|")
+        for name, w, wr, c, cr in rows:
+            cpu = f"{c:12,.0f} | {cr:5.2f}x" if c is not None else f"{'n/a':>12s} | {'':6s}"
+            print(f"| {name:44s} | {w:12,.0f} | {wr:5.2f}x | {cpu} |")
 
 
 if __name__ == "__main__":
