@@ -226,9 +226,8 @@ def main(argv: list[str] | None = None) -> None:
             continue
         ref = "raw gymnasium" if "Fetch" in title else "per-step rollout"
         print(f"\n## {title}  (ratio to {ref})")
-        print(
-            f"| {'method':44s} | {'wall steps/s':>12s} | {'ratio':>6s} | {'CPU steps/s':>12s} | {'ratio':>6s} |"
-        )
+        head = ("method", "wall steps/s", "ratio", "CPU steps/s", "ratio")
+        print("| {:44s} | {:>12s} | {:>6s} | {:>12s} | {:>6s} |".format(*head))
         print(f"|{'-' * 46}|{'-' * 14}|{'-' * 8}|{'-' * 14}|{'-' * 8}|")
         for name, w, wr, c, cr in rows:
             cpu = f"{c:12,.0f} | {cr:5.2f}x" if c is not None else f"{'n/a':>12s} | {'':6s}"
