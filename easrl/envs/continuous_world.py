@@ -590,45 +590,53 @@ class ContinuousWorldEnv(EnvBase):
             raise ValueError(f"step_chunk: lengths must lie in [0, L={big_l}], got "
                              f"min {int(lengths.min())}, max {int(lengths.max())}")
         actions = actions.to(self.device, torch.float32)
-        active = lengths > 0
+        dev = self.device
+        # which (world, t) may run, before early stops; per-step work below avoids Python
+        # scalars and indexing writes (each costs a few us at small N)
+        allowed = torch.arange(big_l, device=dev) < lengths[:, None]
         step_mask = None if tensordict is None else tensordict.get("_step", None)
         if step_mask is not None:
-            active = active & step_mask.reshape(n).to(self.device, torch.bool)
-        dev = self.device
-        rewards = torch.zeros(n, big_l, 1, device=dev)
-        executed = torch.zeros(n, device=dev, dtype=torch.int64)
+            allowed &= step_mask.reshape(n, 1).to(dev, torch.bool)
+        alive = torch.ones(n, device=dev, dtype=torch.bool)
         terminated = torch.zeros(n, 1, device=dev, dtype=torch.bool)
         truncated = torch.zeros(n, 1, device=dev, dtype=torch.bool)
-        stacks = None
-        if return_stacks:
-            stacks = {
-                "observation": torch.zeros(n, big_l, 6, device=dev),
-                "achieved_goal": torch.zeros(n, big_l, 2, device=dev),
-                "desired_goal": torch.zeros(n, big_l, 2, device=dev),
-            }
+        rewards: list[torch.Tensor] = []
+        actives: list[torch.Tensor] = []
+        stacks: list[torch.Tensor] | None = [] if return_stacks else None
+        zero = self._c["0"]
         for t in range(big_l):
-            if t:
-                active = active & (lengths > t) & ~(terminated | truncated).squeeze(-1)
-            if not bool(active.any()):
+            active = allowed[:, t] & alive
+            n_active = int(active.sum())
+            if not n_active:
                 break
-            all_active = bool(active.all())
-            reward, term, trunc = self._physics(actions[:, t], None if all_active else active)
-            rewards[:, t] = reward
-            executed += active
+            reward, term, trunc = self._physics(actions[:, t], None if n_active == n else active)
+            rewards.append(reward)
+            actives.append(active)
             terminated |= term
             truncated |= trunc
+            alive &= ~(term | trunc).view(n)
             if stacks is not None:
-                m = active.view(n, 1)
-                stacks["observation"][:, t] = torch.where(
-                    m, torch.cat((self._st.pos, self._st.vel, self._st.goal), -1), 0.0
-                )
-                stacks["achieved_goal"][:, t] = torch.where(m, self._st.pos, 0.0)
-                stacks["desired_goal"][:, t] = torch.where(m, self._st.goal, 0.0)
+                obs = torch.cat((self._st.pos, self._st.vel, self._st.goal), -1)
+                stacks.append(obs if n_active == n else obs.masked_fill(~active[:, None], zero))
+        k = len(rewards)
+        chunk_rewards = torch.zeros(n, big_l, 1, device=dev)
+        executed = torch.zeros(n, device=dev, dtype=torch.int64)
+        if k:
+            chunk_rewards[:, :k] = torch.stack(rewards, 1)
+            executed = torch.stack(actives, 1).sum(1)
         out = self._output(None, terminated, truncated)
-        out.set("chunk_rewards", rewards)
+        out.set("chunk_rewards", chunk_rewards)
         out.set("chunk_length", executed)
         if stacks is not None:
-            out.set("chunk", TensorDict(stacks, batch_size=[n, big_l], device=dev))
+            obs = torch.zeros(n, big_l, 6, device=dev)
+            if k:
+                obs[:, :k] = torch.stack(stacks, 1)
+            chunk = {
+                "observation": obs,
+                "achieved_goal": obs[..., :2].clone(),
+                "desired_goal": obs[..., 4:].clone(),
+            }
+            out.set("chunk", TensorDict(chunk, batch_size=[n, big_l], device=dev))
         return out
 
     # ------------------------------------------------------------------ render
