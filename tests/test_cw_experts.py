@@ -141,3 +141,23 @@ def test_robust_to_physics_changes() -> None:
         for variant in ("DownAndUp", "DownOnly", "PushedDownOnly", "WallGap"):
             stats = evaluate_continuous_world_expert(variant, n_episodes=20, **physics)
             assert stats["success_rate"] >= 0.95, (variant, physics, stats)
+
+
+def test_expert_in_collector() -> None:
+    from torchrl.collectors import Collector
+
+    env = make_env("ContinuousWorld-PushedDownOnly", num_envs=4, seed=2)
+    expert = make_expert("ContinuousWorld-PushedDownOnly", env)
+    collector = Collector(
+        env, expert, frames_per_batch=4 * 120, total_frames=4 * 120,
+        auto_register_policy_transforms=False,  # a stateless expert needs no InitTracker
+    )
+    batch = next(iter(collector))
+    collector.shutdown()
+    assert batch["expert_phase"].dtype == torch.int64 and batch["expert_phase"].shape == (4, 120)
+    assert (batch["action"][..., 1] == -1).all()
+    # every world finishes at least one episode and is auto-reset (phase back to 0)
+    terminated = batch["next", "terminated"].squeeze(-1)
+    assert terminated.any(1).all()
+    first = terminated.float().argmax(1)
+    assert all(batch["expert_phase"][i, first[i] + 1] == 0 for i in range(4))
