@@ -28,7 +28,7 @@ from torch import Tensor  # noqa: E402
 
 from easrl.decoder import ActionSequenceDecoder  # noqa: E402
 
-__all__ = ["plot_segmentation", "plot_traversal", "ladder_slices"]
+__all__ = ["plot_segmentation", "plot_traversal", "plot_traversal_grid", "ladder_slices"]
 
 
 def _save(fig: Figure, path: str | os.PathLike | None, dpi: int) -> None:
@@ -145,6 +145,64 @@ def plot_traversal(
         ax.tick_params(labelsize=7)
     axes[0, -1].legend(fontsize=6, frameon=False, loc="center left", bbox_to_anchor=(1.0, 0.5))
     fig.suptitle(f"{decoder.kind}: ladder {ladder + 1}, unit {unit} swept", fontsize=9)
+    fig.tight_layout()
+    _save(fig, path, dpi)
+    return fig
+
+
+@torch.no_grad()
+def plot_traversal_grid(
+    decoder: ActionSequenceDecoder,
+    values: Sequence[float] | Tensor | None = None,
+    base_z: Tensor | None = None,
+    channel_names: Sequence[str] | None = None,
+    path: str | os.PathLike | None = None,
+    dpi: int = 70,
+) -> Figure:
+    """Every latent unit's traversal at once: one row per (ladder, unit), one column per
+    action channel (as :func:`plot_traversal`), to see which unit changes what (an unused
+    unit changes nothing; a length unit moves the end dots).
+
+    Examples:
+        >>> from easrl.favae import FAVAEDecoder
+        >>> fig = plot_traversal_grid(FAVAEDecoder(2, 6, [2, 1]), values=[-1.0, 1.0])
+        >>> len(fig.axes)
+        6
+    """
+    units = list(getattr(decoder, "units", [decoder.latent_dim]))
+    rows = [(lad, u) for lad, n in enumerate(units) for u in range(n)]
+    values = torch.linspace(-2, 2, 5) if values is None else torch.as_tensor(values).float()
+    A = decoder.action_dim
+    names = list(channel_names) if channel_names is not None else [f"a{i}" for i in range(A)]
+    fig, axes = plt.subplots(
+        len(rows), A, figsize=(1.9 * A + 0.6, 0.95 * len(rows) + 0.5), squeeze=False, sharex=True
+    )
+    cmap = plt.get_cmap("coolwarm")
+    base = torch.zeros(decoder.latent_dim) if base_z is None else torch.as_tensor(base_z).float()
+    for r, (lad, u) in enumerate(rows):
+        z = base.expand(len(values), -1).clone()
+        z[:, ladder_slices(units)[lad].start + u] = values
+        actions, length = decoder.decode(z.to(decoder.action_low.device))
+        actions, length = actions.cpu(), length.cpu()
+        for c in range(A):
+            ax = axes[r, c]
+            for i in range(len(values)):
+                n, col = int(length[i]), cmap(i / max(len(values) - 1, 1))
+                ax.plot(range(n), actions[i, :n, c].numpy(), color=col, lw=1.0)
+                ax.plot([n - 1], [float(actions[i, n - 1, c])], "o", color=col, ms=2.5)
+            lo, hi = float(decoder.action_low[c]), float(decoder.action_high[c])
+            pad = 0.05 * (hi - lo)
+            ax.set_ylim(lo - pad, hi + pad)  # the action range: a unit that changes nothing is flat
+            ax.tick_params(labelsize=6)
+            if r == 0:
+                ax.set_title(names[c], fontsize=8)
+            if c == 0:
+                ax.set_ylabel(f"L{lad + 1} u{u}", fontsize=7)
+    fig.suptitle(
+        f"{decoder.kind} latent traversal ({float(values[0]):+.0f} blue .. "
+        f"{float(values[-1]):+.0f} red; dot = decoded end)",
+        fontsize=8,
+    )
     fig.tight_layout()
     _save(fig, path, dpi)
     return fig
