@@ -22,6 +22,11 @@ See :data:`OBS_LAYOUT`.
 :func:`fetch_compute_reward` and :func:`fetch_is_success` are torch, batched copies of
 the envs' ``compute_reward`` / ``_is_success`` for hindsight goal relabelling.
 
+Headless machines: construction never touches OpenGL. Importing this module sets
+``MUJOCO_GL=egl`` unless already set, so ``make_fetch_env(..., render_mode="rgb_array")``
+followed by ``env._env.render()`` returns an RGB frame without a display (EGL works on the
+project's machines; OSMesa is not installed).
+
 Examples:
     >>> from easrl.envs.fetch import make_fetch_env
     >>> env = make_fetch_env("FetchReach-v4", seed=0)
