@@ -165,7 +165,7 @@ class TrainConfig:
     """
 
     env: EnvConfig = field(default_factory=EnvConfig)
-    algo: Any = field(default_factory=SACConfig)
+    algo: Any = None  # SACConfig or PPOConfig (the algo group picks the schema)
     action_space: ActionSpaceConfig = field(default_factory=ActionSpaceConfig)
     decoder: Any = field(default_factory=dict)
     demos: DemosConfig = field(default_factory=DemosConfig)

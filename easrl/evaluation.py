@@ -19,7 +19,6 @@ Examples:
 
 from __future__ import annotations
 
-import math
 from collections.abc import Callable, Sequence
 from pathlib import Path
 from typing import Any
@@ -32,24 +31,44 @@ from torchrl.envs.utils import ExplorationType, set_exploration_type
 SuccessFn = Callable[[TensorDictBase], bool]
 
 
-def default_success(last: TensorDictBase) -> bool:
-    """Success of an episode from its last transition.
+def terminated_success(last: TensorDictBase) -> bool:
+    """Success = the episode *terminated* (reached its goal) rather than being truncated.
 
-    An ``("next", "is_success")`` / ``("next", "success")`` entry wins; goal-conditioned
-    envs (``achieved_goal`` within 5 cm of ``desired_goal``, the Fetch rule) come next;
-    otherwise an episode succeeded when it *terminated* (reached the goal) rather than
-    being truncated.
+    The rule for ContinuousWorld, whose episodes end when the goal disc is reached.
     """
+    nxt = last.get("next")
+    return bool(nxt.get("terminated", nxt.get("done")).any())
+
+
+def goal_success(last: TensorDictBase) -> bool:
+    """Success = the final ``achieved_goal`` lies within 5 cm of ``desired_goal`` (Fetch)."""
+    from easrl.envs.fetch import fetch_is_success
+
+    nxt = last.get("next")
+    return bool(fetch_is_success(nxt.get("achieved_goal"), nxt.get("desired_goal")).all())
+
+
+def default_success(last: TensorDictBase) -> bool:
+    """An ``("next", "is_success")`` / ``("next", "success")`` entry if present, else
+    :func:`terminated_success`."""
     nxt = last.get("next")
     for key in ("is_success", "success"):
         if key in nxt.keys():
             return bool(nxt.get(key).any())
-    if "achieved_goal" in nxt.keys() and "desired_goal" in nxt.keys():
-        from easrl.envs.fetch import fetch_is_success
+    return terminated_success(last)
 
-        return bool(fetch_is_success(nxt.get("achieved_goal"), nxt.get("desired_goal")).all())
-    terminated = nxt.get("terminated", nxt.get("done"))
-    return bool(terminated.any())
+
+def success_fn_for(env_name: str) -> SuccessFn:
+    """The success rule of an easrl env: :func:`goal_success` for Fetch, else
+    :func:`default_success`.
+
+    Examples:
+        >>> success_fn_for("FetchReach").__name__, success_fn_for("ContinuousWorld-DownOnly").__name__
+        ('goal_success', 'default_success')
+    """
+    from easrl.envs import is_fetch
+
+    return goal_success if is_fetch(env_name) else default_success
 
 
 def episode_stats(episode: TensorDictBase, success_fn: SuccessFn = default_success) -> dict[str, Any]:
@@ -159,7 +178,3 @@ def plot_learning_curve(
     fig.savefig(path, dpi=100)
     plt.close(fig)
     return path
-
-
-def is_finite(x: float) -> bool:
-    return not (math.isnan(x) or math.isinf(x))

@@ -39,14 +39,14 @@ from torchrl.envs import EnvBase, RewardSum, TransformedEnv
 from tqdm.auto import tqdm
 
 from easrl.agents.her import EpisodeSplitter, HindsightRelabeller
-from easrl.agents.networks import observation_sizes
+from easrl.agents.networks import GOAL_KEYS, observation_sizes
 from easrl.agents.ppo import make_ppo
 from easrl.agents.sac import make_sac
 from easrl.checkpoint import atomic_save, safe_load
 from easrl.decoder import ActionSequenceDecoder
 from easrl.envs import FETCH_IDS, is_fetch, make_env
 from easrl.errors import CheckpointError
-from easrl.evaluation import evaluate, plot_learning_curve
+from easrl.evaluation import evaluate, plot_learning_curve, success_fn_for
 
 CHECKPOINT_FORMAT = "easrl.train/1"
 CHECKPOINT_NAME = "checkpoint.pt"
@@ -66,7 +66,7 @@ def to_plain(cfg: Any) -> dict[str, Any]:
 
 def policy_keys(cfg: Any) -> list[str]:
     """Observation keys the policy reads: the goal too on goal-conditioned tasks."""
-    return ["observation", "desired_goal"] if cfg.env.goal_conditioned else ["observation"]
+    return list(GOAL_KEYS) if cfg.env.goal_conditioned else ["observation"]
 
 
 def her_enabled(cfg: Any) -> bool:
@@ -107,6 +107,7 @@ def build_env(
         reward_mode=reward_mode or cfg.action_space.reward_mode,
         gamma=cfg.algo.gamma,
         stack_steps=stack_steps,
+        stack_keys=["achieved_goal"] if stack_steps else None,
     )
     env = TransformedEnv(base, transform)
     env.append_transform(RewardSum())
@@ -225,6 +226,7 @@ class Trainer:
                 gamma=float(cfg.algo.gamma), generator=self.her_generator,
             )
         self.splitter = EpisodeSplitter()
+        self.success_fn = success_fn_for(cfg.env.name)
         self.state: dict[str, Any] = {
             "env_steps": 0, "policy_steps": 0, "updates": 0, "episodes": 0, "iteration": 0,
             "wall_time": 0.0, "resumed": 0, "update_carry": 0.0,
@@ -305,8 +307,8 @@ class Trainer:
     def _evaluate(self) -> dict[str, float]:
         cfg = self.cfg
         max_steps = int(cfg.env.max_episode_steps) + 1
-        res = evaluate(self.eval_env, self.agent.actor, int(cfg.eval_episodes), int(cfg.seed) + 10_000,
-                       max_steps, progress=False)
+        res = evaluate(self.eval_env, self.agent.actor, int(cfg.eval_episodes),
+                       int(cfg.seed) + 10_000, max_steps, success_fn=self.success_fn)
         out = {f"eval/{k}": v for k, v in res.items()}
         row = {"env_steps": self.state["env_steps"], "policy_steps": self.state["policy_steps"], **out}
         self.history.append(row)
@@ -320,12 +322,8 @@ class Trainer:
         if done.any():
             fin = flat[done]
             out["train/episode_reward"] = float(fin.get(("next", "episode_reward")).mean())
-            nxt = fin.get("next")
-            if "achieved_goal" in nxt.keys():
-                from easrl.envs.fetch import fetch_is_success
-
-                ok = fetch_is_success(nxt.get("achieved_goal"), nxt.get("desired_goal"))
-                out["train/success_rate"] = float(ok.float().mean())
+            ok = [self.success_fn(fin[i]) for i in range(fin.shape[0])]
+            out["train/success_rate"] = sum(ok) / len(ok)
         lengths = flat.get(("next", "chunk_length"), None)
         if lengths is not None:
             out["train/macro_length"] = float(lengths.float().mean())
@@ -446,6 +444,7 @@ class Trainer:
 def write_metrics(run_dir: str | os.PathLike, metrics: dict[str, Any]) -> Path:
     """Write ``metrics.json`` in ``run_dir`` (atomically enough: temp file + rename)."""
     path = Path(run_dir) / "metrics.json"
+    path.parent.mkdir(parents=True, exist_ok=True)
     tmp = path.with_suffix(".json.tmp")
     tmp.write_text(json.dumps(metrics, indent=2, default=str))
     os.replace(tmp, path)

@@ -1,8 +1,8 @@
 """Actor and critic networks from TorchRL parts (MLP, ProbabilisticActor, ValueOperator).
 
-Policies read one or more observation keys (``"observation"``, plus ``"desired_goal"`` on
-goal-conditioned tasks), concatenate them inside the module (so hindsight relabelling only
-has to rewrite ``"desired_goal"``) and act in whatever box the env's action spec is: the
+Policies read one or more observation keys (``"observation"``, plus ``"desired_goal"`` and
+``"achieved_goal"`` on goal-conditioned tasks, fed as ``desired - achieved``), concatenate
+them inside the module (so hindsight relabelling only has to rewrite ``"desired_goal"``) and act in whatever box the env's action spec is: the
 latent box of :class:`~easrl.transform.LatentActionTransform` or the primitive one.
 
 Examples:
@@ -52,10 +52,51 @@ class ConcatMLP(nn.Module):
         return self.mlp(x)
 
 
+class GoalRelative(nn.Module):
+    """``(observation, desired_goal, achieved_goal) -> cat(observation, desired - achieved)``.
+
+    Goal-conditioned inputs for the Fetch tasks: the offset to the goal is what matters,
+    and it is small and centred where the absolute positions are not. Hindsight
+    relabelling rewrites ``desired_goal`` only, so the feature follows the new goal.
+
+    Examples:
+        >>> import torch
+        >>> GoalRelative()(torch.zeros(2, 4), torch.ones(2, 3), torch.zeros(2, 3)).shape
+        torch.Size([2, 7])
+    """
+
+    def forward(self, observation: Tensor, desired: Tensor, achieved: Tensor, *rest: Tensor) -> Tensor:
+        return torch.cat([observation, desired - achieved, *rest], dim=-1)
+
+
+GOAL_KEYS = ["observation", "desired_goal", "achieved_goal"]
+
+
+def _input_size(obs_sizes: Mapping[str, int]) -> int:
+    """Feature size after the optional goal-relative preprocessing."""
+    if list(obs_sizes)[:3] == GOAL_KEYS:
+        return sum(obs_sizes.values()) - obs_sizes["achieved_goal"]
+    return sum(obs_sizes.values())
+
+
+class _Body(nn.Module):
+    """Goal-relative preprocessing (when the keys are :data:`GOAL_KEYS`) then a ConcatMLP."""
+
+    def __init__(self, obs_sizes: Mapping[str, int], extra: int, out: int, hidden) -> None:
+        super().__init__()
+        self.goal = GoalRelative() if list(obs_sizes)[:3] == GOAL_KEYS else None
+        self.mlp = ConcatMLP(_input_size(obs_sizes) + extra, out, hidden)
+
+    def forward(self, *inputs: Tensor) -> Tensor:
+        if self.goal is not None:
+            inputs = (self.goal(*inputs),)
+        return self.mlp(*inputs)
+
+
 class _GaussianHead(nn.Module):
     """``(loc, scale)`` from an MLP's output (TorchRL's NormalParamExtractor)."""
 
-    def __init__(self, body: ConcatMLP) -> None:
+    def __init__(self, body: nn.Module) -> None:
         super().__init__()
         self.body = body
         self.extractor = NormalParamExtractor(scale_mapping="biased_softplus_1.0", scale_lb=1e-4)
@@ -83,7 +124,7 @@ def make_actor(
 ) -> ProbabilisticActor:
     """A TanhNormal policy over ``action_spec``'s box, reading ``obs_sizes``' keys."""
     action_dim = int(action_spec.shape[-1])
-    net = _GaussianHead(ConcatMLP(sum(obs_sizes.values()), 2 * action_dim, hidden))
+    net = _GaussianHead(_Body(obs_sizes, 0, 2 * action_dim, hidden))
     module = TensorDictModule(net, in_keys=list(obs_sizes), out_keys=["loc", "scale"])
     return ProbabilisticActor(
         module,
@@ -100,10 +141,10 @@ def make_qvalue(
     obs_sizes: Mapping[str, int], action_dim: int, hidden: Sequence[int] = (256, 256)
 ) -> ValueOperator:
     """Q(s, a): an MLP over the observation keys and ``"action"``."""
-    net = ConcatMLP(sum(obs_sizes.values()) + action_dim, 1, hidden)
+    net = _Body(obs_sizes, action_dim, 1, hidden)
     return ValueOperator(net, in_keys=[*obs_sizes, "action"])
 
 
 def make_value(obs_sizes: Mapping[str, int], hidden: Sequence[int] = (64, 64)) -> ValueOperator:
     """V(s): an MLP over the observation keys."""
-    return ValueOperator(ConcatMLP(sum(obs_sizes.values()), 1, hidden), in_keys=list(obs_sizes))
+    return ValueOperator(_Body(obs_sizes, 0, 1, hidden), in_keys=list(obs_sizes))

@@ -1,0 +1,185 @@
+"""Short real runs: each algorithm x action space on ContinuousWorld and FetchReach, logs,
+metrics, the cached decoder pipeline, and a multirun with a crashing job."""
+
+import json
+import os
+import subprocess
+import sys
+from pathlib import Path
+
+import pytest
+import torch
+
+from easrl.config import (
+    ActionSpaceConfig,
+    DemosConfig,
+    EnvConfig,
+    LoggerConfig,
+    PPOConfig,
+    SACConfig,
+    TrainConfig,
+)
+from easrl.decoder import save_decoder
+from easrl.training import run_from_config
+
+ROOT = Path(__file__).resolve().parents[1]
+LEARNED = ("latent", "vae", "fixed_vae", "segment_library")
+TINY_DECODER = {
+    "segmentation": {"epochs": 2, "max_updates": 20, "window": 4, "n_features": 2, "hidden": 8},
+    "model": {"units": [2, 1, 1], "channels": 8, "hidden": 16, "epochs": 2, "batch_size": 16,
+              "capacity": None, "log_every": 1},
+    "max_length": 12, "window": 6, "max_segments": 8, "val_fraction": 0.0,
+}
+
+
+def _episodes(action_dim, n=6, T=40, seed=0):
+    g = torch.Generator().manual_seed(seed)
+    eps = []
+    for _ in range(n):
+        cuts = sorted(torch.randint(5, T - 5, (3,), generator=g).tolist())
+        ep = torch.empty(T, action_dim)
+        for a, b in zip([0, *cuts], [*cuts, T]):
+            ep[a:b] = torch.rand(action_dim, generator=g) * 2 - 1
+        eps.append(ep)
+    return eps
+
+
+@pytest.fixture(scope="module")
+def tiny_decoders(tmp_path_factory):
+    """A tiny decoder of every learned kind for 2-D (ContinuousWorld) and 4-D (Fetch) actions."""
+    from easrl.baseline_decoders import build_decoder_from_demos
+
+    out = {}
+    root = tmp_path_factory.mktemp("decoders")
+    for dim in (2, 4):
+        for kind in LEARNED:
+            dec, _ = build_decoder_from_demos(_episodes(dim), kind="favae" if kind == "latent"
+                                              else kind, progress=False, **TINY_DECODER)
+            path = root / f"{kind}-{dim}.pt"
+            save_decoder(dec, path)
+            out[kind, dim] = str(path)
+    return out
+
+
+def _cfg(env, algo, space, tmp, decoder_path=None, steps=120, **kw):
+    fetch = env.startswith("Fetch")
+    env_cfg = EnvConfig(name=env, max_episode_steps=20 if fetch else 60, sparse=fetch,
+                        goal_conditioned=fetch, demo_env="FetchPickAndPlace" if fetch else env,
+                        num_envs=1 if fetch else 4)
+    algo_cfg = (SACConfig(hidden=[16], batch_size=16, init_random_frames=8, frames_per_batch=8,
+                          buffer_size=2000) if algo == "sac"
+                else PPOConfig(hidden=[16], frames_per_batch=32, minibatch_size=16, epochs=1))
+    space_cfg = ActionSpaceConfig(name=space, kind=space, decoder_path=decoder_path,
+                                  chunk_length=3, max_repeat=4)
+    return TrainConfig(env=env_cfg, algo=algo_cfg, action_space=space_cfg,
+                       logger=LoggerConfig(wandb=False), total_env_steps=steps, eval_every=steps // 2,
+                       eval_episodes=2, checkpoint_every=steps // 2, progress=False, plot=False,
+                       artifacts_dir=str(tmp / "artifacts"), **kw)
+
+
+SPACES = ("latent", "primitive", "action_repeat", "raw_chunk", "segment_library", "vae", "fixed_vae")
+
+
+def _check_run(summary, run_dir, cfg):
+    assert summary["status"] == "ok", summary.get("traceback")
+    assert summary["env_steps"] >= cfg.total_env_steps
+    assert 0.0 <= summary["success_rate"] <= 1.0
+    metrics = json.loads((Path(run_dir) / "metrics.json").read_text())
+    assert metrics["env_steps"] == summary["env_steps"]
+    csvs = list((Path(run_dir) / "logs").rglob("*.csv"))
+    assert any("eval" in str(p) and "success_rate" in p.name for p in csvs)
+    assert (Path(run_dir) / "checkpoint.pt").is_file()
+    if cfg.action_space.kind != "primitive":
+        assert summary["macro_length_mean"] >= 1.0
+
+
+@pytest.mark.parametrize("algo", ["sac", "ppo"])
+@pytest.mark.parametrize("space", SPACES)
+def test_continuous_world_runs(algo, space, tiny_decoders, tmp_path):
+    path = tiny_decoders[space, 2] if space in LEARNED else None
+    cfg = _cfg("ContinuousWorld-DownOnly", algo, space, tmp_path, path, steps=120)
+    summary = run_from_config(cfg, tmp_path / "run")
+    _check_run(summary, tmp_path / "run", cfg)
+
+
+@pytest.mark.parametrize(("algo", "space"), [("sac", "latent"), ("sac", "primitive"),
+                                             ("sac", "action_repeat"), ("sac", "raw_chunk"),
+                                             ("sac", "vae"), ("sac", "fixed_vae"),
+                                             ("sac", "segment_library"), ("ppo", "latent"),
+                                             ("ppo", "primitive")])
+def test_fetch_reach_runs_with_her(algo, space, tiny_decoders, tmp_path):
+    path = tiny_decoders[space, 4] if space in LEARNED else None
+    cfg = _cfg("FetchReach", algo, space, tmp_path, path, steps=40)
+    summary = run_from_config(cfg, tmp_path / "run")
+    _check_run(summary, tmp_path / "run", cfg)
+
+
+def test_smdp_flag_changes_the_targets(tiny_decoders, tmp_path):
+    from easrl.training import Trainer
+
+    from easrl.decoder import load_decoder
+
+    dec = load_decoder(tiny_decoders["latent", 2])
+    cfg = _cfg("ContinuousWorld-DownOnly", "sac", "latent", tmp_path)
+    trainer = Trainer(cfg, tmp_path / "a", decoder=dec)
+    assert trainer.agent.loss.value_estimator.tensor_keys.steps_to_next_obs == ("next", "chunk_length")
+    cfg.action_space.smdp = False
+    trainer = Trainer(cfg, tmp_path / "b", decoder=dec)
+    assert trainer.agent.loss.value_estimator.tensor_keys.steps_to_next_obs != ("next", "chunk_length")
+
+
+def test_pipeline_builds_once_then_reuses(tmp_path):
+    """Demos -> segmentation -> FAVAE with tiny settings, cached by config hash."""
+    from easrl.pipeline import ensure_decoder
+
+    dec_cfg = {"kind": "favae", **TINY_DECODER}
+    dec, info = ensure_decoder(dec_cfg, "FetchPickAndPlace", 3, 0, tmp_path, progress=False)
+    assert not info["cached"] and Path(info["path"]).is_file() and dec.action_dim == 4
+    assert (Path(info["demos"]) / "meta.json").is_file()
+    dec2, info2 = ensure_decoder(dec_cfg, "FetchPickAndPlace", 3, 0, tmp_path, progress=False)
+    assert info2["cached"] and info2["path"] == info["path"]
+    for a, b in zip(dec.state_dict().values(), dec2.state_dict().values()):
+        assert torch.equal(a, b)
+    # a changed setting is a different artifact
+    _, info3 = ensure_decoder({**dec_cfg, "max_length": 10}, "FetchPickAndPlace", 3, 0, tmp_path,
+                              progress=False)
+    assert info3["path"] != info["path"]
+
+
+def test_crashing_run_writes_its_error(tmp_path):
+    cfg = _cfg("ContinuousWorld-DownOnly", "sac", "latent", tmp_path, str(tmp_path / "nope.pt"))
+    summary = run_from_config(cfg, tmp_path / "run", catch_errors=True)
+    assert summary["status"] == "error" and "does not exist" in summary["error"]
+    assert json.loads((tmp_path / "run" / "metrics.json").read_text())["status"] == "error"
+
+
+def _train_cli(*args, cwd, timeout=600):
+    env = {**os.environ, "PYTHONPATH": f"{ROOT}{os.pathsep}{os.environ.get('PYTHONPATH', '')}",
+           "WANDB_MODE": "disabled"}
+    return subprocess.run([sys.executable, str(ROOT / "scripts" / "train.py"), *args], cwd=cwd,
+                          env=env, capture_output=True, text=True, timeout=timeout)
+
+
+TINY_CLI = ["env=ContinuousWorld-DownOnly", "action_space=primitive", "logger=csv",
+            "env.max_episode_steps=40", "env.num_envs=2", "algo.hidden=[16]", "eval_episodes=2",
+            "eval_every=0", "checkpoint_every=0", "plot=false", "progress=false"]
+
+
+def test_multirun_survives_a_crashing_job(tmp_path):
+    out = _train_cli("-m", *TINY_CLI, "algo=sac,ppo", "total_env_steps=80,-1",
+                     "algo.frames_per_batch=16", f"hydra.sweep.dir={tmp_path}/sweep", cwd=tmp_path)
+    assert out.returncode == 0, out.stderr[-3000:]
+    metrics = sorted((tmp_path / "sweep").glob("*/metrics.json"))
+    assert len(metrics) == 4
+    status = [json.loads(p.read_text())["status"] for p in metrics]
+    assert status.count("ok") == 2 and status.count("error") == 2
+
+
+@pytest.mark.slow
+def test_submitit_local_launcher(tmp_path):
+    out = _train_cli("-m", "hydra/launcher=local_submitit", *TINY_CLI, "algo=sac", "seed=0,1",
+                     "total_env_steps=80", "algo.frames_per_batch=16",
+                     f"hydra.sweep.dir={tmp_path}/sweep", cwd=tmp_path)
+    assert out.returncode == 0, out.stderr[-3000:]
+    metrics = sorted((tmp_path / "sweep").glob("*/metrics.json"))
+    assert [json.loads(p.read_text())["status"] for p in metrics] == ["ok", "ok"]
