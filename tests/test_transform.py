@@ -3,6 +3,7 @@ batched envs and collectors, specs, errors, checkpoints, the README section."""
 
 from __future__ import annotations
 
+import functools
 import re
 from pathlib import Path
 
@@ -15,7 +16,9 @@ from torchrl.envs import (
     DoubleToFloat,
     InitTracker,
     MultiAction,
+    ParallelEnv,
     RewardSum,
+    SerialEnv,
     StepCounter,
     TransformedEnv,
 )
@@ -247,16 +250,18 @@ def test_double_to_float_before_and_after():
 
 def test_serial_and_parallel_env_match_and_pass_specs():
     dec = ActionRepeatDecoder(action_dim=4, max_repeat=6)
+    make = functools.partial(make_env, "FetchReach", max_episode_steps=9)
     datas = []
-    for parallel in (False, True):
-        base = fetch(num_envs=2, seed=4, max_episode_steps=9, parallel=parallel)
+    for base in (SerialEnv(2, make), ParallelEnv(2, make, mp_start_method="fork")):
         env = TransformedEnv(base, LatentActionTransform(dec, stack_steps=True))
+        assert env.transform._select_path() == "generic"
         check_env_specs(env)
         env.set_seed(4)
-        datas.append(env.rollout(5, _random_latent(5, seed=2), break_when_any_done=False))
+        datas.append(env.rollout(4, _random_latent(5, seed=2), break_when_any_done=False))
         env.close()
     serial, par = datas
-    assert serial.batch_size == (2, 5)
+    assert serial.batch_size == (2, 4)
+    assert serial["next", "done"].any()  # 9-step episodes: chunks stop early and auto-reset
     _assert_td_equal(serial, par)
 
 
@@ -283,6 +288,7 @@ def _make_transformed_fetch():
     )
 
 
+@pytest.mark.slow  # starts two worker processes (~15 s on an idle core)
 def test_multisync_collector_two_workers():
     collector = MultiSyncCollector(
         [_make_transformed_fetch, _make_transformed_fetch],
