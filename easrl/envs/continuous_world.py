@@ -173,34 +173,46 @@ def check_variant(variant: str) -> str:
     )
 
 
-def _mul32(x: torch.Tensor, c: int) -> torch.Tensor:
-    """``x * c mod 2**32`` for int64 ``x`` in ``[0, 2**32)`` without int64 overflow."""
-    hi = ((x >> 16) * c) & 0xFFFF
-    return ((hi << 16) + (x & 0xFFFF) * c) & _M32
+class _CounterRNG:
+    """Counter-based uniforms: a pure function of (seed, world, episode, draw).
 
+    A 32-bit multiply-xorshift hash on int64 tensors (values < 2**32, multipliers < 2**31,
+    so no product overflows), with every constant a tensor: at reset time the cost is the
+    number of torch calls.
+    """
 
-def _hash32(x: torch.Tensor) -> torch.Tensor:
-    """A 32-bit integer mixing hash (lowbias32) on int64 tensors holding values < 2**32."""
-    x = x ^ (x >> 16)
-    x = _mul32(x, 0x7FEB352D)
-    x = x ^ (x >> 15)
-    x = _mul32(x, 0x846CA68B)
-    return x ^ (x >> 16)
+    _MULTIPLIERS = (0x7FEB352D, 0x5BD1E995)
 
+    def __init__(self, n_draws: int, device: torch.device) -> None:
+        def const(v: int) -> torch.Tensor:
+            return torch.tensor(v, dtype=torch.int64, device=device)
 
-def _seed_hash(seed: int) -> int:
-    """Fold a Python int seed into 32 bits."""
-    high = int(_hash32(torch.tensor([(seed >> 32) & _M32]))[0])
-    return int(_hash32(torch.tensor([(seed & _M32) ^ high]))[0])
+        self.m32, self.s15, self.s16, self.s8 = const(_M32), const(15), const(16), const(8)
+        self.c1, self.c2 = (const(c) for c in self._MULTIPLIERS)
+        self.scale = torch.tensor(1.0 / (1 << 24), device=device)
+        # one odd key per draw (Weyl sequence), hashed so that draws are unrelated
+        self.draw_keys = self.hash(
+            (torch.arange(1, n_draws + 1, device=device) * 0x9E3779B9) & _M32
+        )
 
+    def hash(self, x: torch.Tensor) -> torch.Tensor:
+        x = x ^ (x >> self.s16)
+        x = (x * self.c1) & self.m32
+        x = x ^ (x >> self.s15)
+        x = (x * self.c2) & self.m32
+        return x ^ (x >> self.s16)
 
-def _uniforms(seed_hash: int, world: torch.Tensor, episode: torch.Tensor, n: int) -> torch.Tensor:
-    """``[len(world), n]`` uniforms in ``[0, 1)``, a pure function of (seed, world, episode)."""
-    h = _hash32(seed_hash ^ (world & _M32))
-    h = _hash32(h ^ (episode & _M32))
-    j = _mul32(torch.arange(1, n + 1, device=world.device, dtype=torch.int64), 0x9E3779B9)
-    u = _hash32(h.unsqueeze(-1) ^ j)
-    return (u >> 8).to(torch.float32) * (1.0 / (1 << 24))
+    def world_keys(self, seed: int, worlds: torch.Tensor) -> torch.Tensor:
+        """Per-world keys for ``seed`` (computed once per seeding)."""
+        seed_t = torch.tensor([seed & _M32, (seed >> 32) & _M32], device=worlds.device)
+        s = self.hash(self.hash(seed_t[1:]) ^ seed_t[:1])
+        return self.hash(s ^ (worlds & self.m32))
+
+    def uniforms(self, keys: torch.Tensor, episode: torch.Tensor) -> torch.Tensor:
+        """``[len(keys), n_draws]`` float32 uniforms in ``[0, 1)``."""
+        h = self.hash(keys ^ (episode & self.m32))
+        u = self.hash(h.unsqueeze(-1) ^ self.draw_keys)
+        return (u >> self.s8).to(torch.float32) * self.scale
 
 
 class _State:
@@ -285,8 +297,25 @@ class ContinuousWorldEnv(EnvBase):
             "radius": const(ph.goal_radius), "bonus": const(200.0),
             "w": const(ph.wall_half_thickness), "-w": const(-ph.wall_half_thickness),
             "gap_low": const(ph.gap_low), "gap_high": const(ph.gap_high),
-            "1i": const(1, torch.int64), "max_steps": const(self.max_episode_steps, torch.int64),
+            "1i": const(1, torch.int64), "0i": const(0, torch.int64),
+            "max_steps": const(self.max_episode_steps, torch.int64),
         }
+        corner = ph.box_size - ph.corner_inset
+        goal_y = ph.box_size - ph.goal_wall_gap
+        up_down = self.variant in ("DownAndUp", "PushedDownAndUp")
+        goal_y_sign = 1.0 if self._has_wall else -1.0  # WallGap: the goal is at the top too
+        self._c.update(
+            half=const(0.5),
+            side_free=torch.tensor([1.0, 1.0 if up_down else 0.0], device=dev),
+            side_fixed=torch.tensor([0.0, 0.0 if up_down else 1.0], device=dev),
+            start_pos=torch.tensor([corner, corner], device=dev),
+            start_jit=torch.tensor([ph.start_jitter] * 2, device=dev),
+            start_jit2=torch.tensor([2 * ph.start_jitter] * 2, device=dev),
+            goal_pos=torch.tensor([-corner, goal_y_sign * goal_y], device=dev),
+            goal_jit=torch.tensor([ph.goal_jitter_x, ph.goal_jitter_y], device=dev),
+            goal_jit2=torch.tensor([2 * ph.goal_jitter_x, 2 * ph.goal_jitter_y], device=dev),
+        )
+        self._rng = _CounterRNG(6, dev)
         self._action_shape = torch.Size([n, 2])
 
         lim = ph.box_size
@@ -323,47 +352,39 @@ class ContinuousWorldEnv(EnvBase):
         if seed is None:
             seed = int(torch.randint(0, 2**31 - 1, ()).item())
         self._seed = int(seed)
-        self._seed_h = _seed_hash(self._seed)
+        self._world_keys = self._rng.world_keys(self._seed, self._worlds)
         self._st.episodes = torch.zeros_like(self._st.episodes)
 
-    def _sample_starts(
-        self, idx: torch.Tensor
-    ) -> tuple[torch.Tensor, torch.Tensor]:
-        """Start positions and goals ``[len(idx), 2]`` for the worlds ``idx`` (new episodes)."""
-        ph = self.physics
-        u = _uniforms(self._seed_h, self._worlds[idx], self._st.episodes[idx], 6)
-        side_x = torch.where(u[:, 0] < 0.5, -1.0, 1.0)
-        if self.variant in ("DownAndUp", "PushedDownAndUp"):
-            side_y = torch.where(u[:, 1] < 0.5, -1.0, 1.0)
-        else:
-            side_y = torch.ones_like(side_x)
-        corner = ph.box_size - ph.corner_inset
-        start = torch.stack((side_x * corner, side_y * corner), -1)
-        start = start + (u[:, 2:4] * 2 - 1) * ph.start_jitter
-        goal_y = -side_y if self.variant != "WallGap" else side_y
-        goal = torch.stack(
-            (
-                -side_x * corner + (u[:, 4] * 2 - 1) * ph.goal_jitter_x,
-                goal_y * (ph.box_size - ph.goal_wall_gap) + (u[:, 5] * 2 - 1) * ph.goal_jitter_y,
-            ),
-            -1,
-        )
-        return start.to(self.device), goal.to(self.device)
+    def _sample_starts(self) -> tuple[torch.Tensor, torch.Tensor]:
+        """Start positions and goals ``[N, 2]`` of every world's next episode."""
+        c = self._c
+        u = self._rng.uniforms(self._world_keys, self._st.episodes)
+        # corner side per axis (-1 / +1); the top-only variants pin the y side to +1
+        side = torch.where(u[:, :2] < c["half"], c["-1"], c["1"])
+        side = side * c["side_free"] + c["side_fixed"]
+        start = side * c["start_pos"] + u[:, 2:4] * c["start_jit2"] - c["start_jit"]
+        goal = side * c["goal_pos"] + u[:, 4:6] * c["goal_jit2"] - c["goal_jit"]
+        return start, goal
 
     def _reset(self, tensordict: TensorDictBase | None = None, **kwargs: Any) -> TensorDictBase:
         reset = None if tensordict is None else tensordict.get("_reset", None)
+        st = self._st
+        # draw for every world and keep the reset ones: no index gathers/scatters (cheaper
+        # than nonzero + index_put at any N this env is meant for); out of place, as
+        # earlier outputs alias the state tensors
+        start, goal = self._sample_starts()
         if reset is None:
-            idx = self._worlds - self.world_offset
+            st.pos, st.goal = start, goal
+            st.vel = torch.zeros_like(st.vel)
+            st.steps = torch.zeros_like(st.steps)
+            st.episodes = st.episodes + self._c["1i"]
         else:
-            idx = reset.reshape(self.num_worlds).nonzero().squeeze(-1)
-        if idx.numel():
-            start, goal = self._sample_starts(idx)
-            # out of place: earlier outputs alias these tensors
-            self._st.pos = self._st.pos.index_put((idx,), start)
-            self._st.goal = self._st.goal.index_put((idx,), goal)
-            self._st.vel = self._st.vel.index_put((idx,), torch.zeros_like(start))
-            self._st.steps = self._st.steps.index_put((idx,), torch.zeros_like(idx)[:, None])
-            self._st.episodes = self._st.episodes.index_put((idx,), self._st.episodes[idx] + 1)
+            m = reset.reshape(self.num_worlds, 1).to(torch.bool)
+            st.pos = torch.where(m, start, st.pos)
+            st.goal = torch.where(m, goal, st.goal)
+            st.vel = st.vel.masked_fill(m, self._c["0"])
+            st.steps = st.steps.masked_fill(m, self._c["0i"])
+            st.episodes = st.episodes + m.view(-1)
         return self._output(None, None, None)
 
     def reset_to(
@@ -685,9 +706,11 @@ class ContinuousWorldEnv(EnvBase):
         dev = self.device
         self._cpu = dev.type == "cpu"
         self._c = {k: v.to(dev) for k, v in self._c.items()}
+        self._rng = _CounterRNG(6, dev)
         for name in _State.__slots__:
             setattr(self._st, name, getattr(self._st, name).to(dev))
         self._worlds = self._worlds.to(dev)
+        self._world_keys = self._world_keys.to(dev)
         self._false = self._false.to(dev)
         self._zero_reward = self._zero_reward.to(dev)
         return out
