@@ -79,6 +79,17 @@ def _cycle_policy(chunk: torch.Tensor):
     return policy
 
 
+def _transformed_gym(chunk: torch.Tensor):
+    import gymnasium_robotics  # noqa: F401
+    from torchrl.envs import GymEnv, TransformedEnv
+
+    from easrl.decoder import ConstantChunkDecoder
+    from easrl.transform import LatentActionTransform
+
+    dec = ConstantChunkDecoder(chunk, latent_dim=8)
+    return TransformedEnv(GymEnv("FetchReach-v4"), LatentActionTransform(dec))
+
+
 def bench_fetch(num_envs: int, chunk_len: int, n_steps: int, repeats: int) -> list[tuple]:
     import gymnasium as gym
     import gymnasium_robotics  # noqa: F401  (registers Fetch)
@@ -131,6 +142,17 @@ def bench_fetch(num_envs: int, chunk_len: int, n_steps: int, repeats: int) -> li
         methods.append(
             (
                 f"LatentActionTransform ({name} path)",
+                _rollout_fn(env, _const_policy("action", z), n_outer, "chunk_length"),
+            )
+        )
+    if num_envs > 1:
+        # the faster layout for batches of gym envs: one transform inside each worker
+        make = functools.partial(_transformed_gym, chunk)
+        env = ParallelEnv(num_envs, make, mp_start_method="fork")
+        envs.append(env)
+        methods.append(
+            (
+                "ParallelEnv of (GymEnv + our transform)",
                 _rollout_fn(env, _const_policy("action", z), n_outer, "chunk_length"),
             )
         )
