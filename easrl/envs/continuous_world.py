@@ -542,6 +542,17 @@ class ContinuousWorldEnv(EnvBase):
             return super()._step_proc_data(next_tensordict_out)
         return next_tensordict_out
 
+    def _reset_proc_data(
+        self, tensordict: TensorDictBase | None, tensordict_reset: TensorDictBase
+    ) -> TensorDictBase:
+        # _reset returns every done key (all False) and, for the worlds not reset, their
+        # current state, so merging is a plain update: skip the generic masked merge and
+        # the done checks (kept when type checks are on)
+        if self.run_type_checks or tensordict is None:
+            return super()._reset_proc_data(tensordict, tensordict_reset)
+        tensordict.pop("_reset", None)
+        return tensordict.update(tensordict_reset)
+
     def _skip_tensordict(self, tensordict: TensorDictBase) -> TensorDictBase:
         # every world masked out by "_step": nobody moves, reward 0, not done
         return self._output(self._zero_reward.clone(), None, None)
