@@ -343,6 +343,8 @@ def build_decoder_from_demos(
         report["segmentation"] = seg_report
         dataset = build_macro_dataset(episodes, seg.cut_points, max_length, action_low, action_high)
     report["dataset"] = dataset.summary()
+    if progress:
+        print(report["dataset"])
     train, val = dataset.split(val_fraction, seed=fa_cfg.seed)
     if kind == "segment_library":
         decoder: ActionSequenceDecoder = build_segment_library(train, max_segments, fa_cfg.seed)

@@ -66,7 +66,8 @@ def main(cfg: DictConfig) -> None:
 
         units = getattr(decoder, "units", [decoder.latent_dim])
         plot_traversal(decoder, ladder=len(units) - 1, unit=0, path=cfg.traversal_plot)
-    print(report["dataset"])
+    if not cfg.progress:
+        print(report["dataset"])
     summary = {
         k: report.get(k) for k in ("segmentation", "final", "val", "capacity", "train_seconds")
     }

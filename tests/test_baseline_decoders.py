@@ -113,3 +113,72 @@ def test_pipeline_errors():
         build_decoder_from_demos([torch.full((30, 2), float("nan"))], "favae", progress=False)
     with pytest.raises(DatasetError, match="action size"):
         build_decoder_from_demos([torch.zeros(30, 2), torch.zeros(30, 4)], "vae", progress=False)
+
+
+def _run_script(name: str, *overrides: str, cwd) -> str:
+    import os
+    import subprocess
+    import sys
+    from pathlib import Path
+
+    root = Path(__file__).resolve().parents[1]
+    env = {**os.environ, "PYTHONPATH": str(root), "WANDB_MODE": "disabled"}
+    out = subprocess.run(
+        [sys.executable, str(root / "scripts" / name), *overrides],
+        cwd=cwd,
+        env=env,
+        capture_output=True,
+        text=True,
+        timeout=240,
+    )
+    assert out.returncode == 0, out.stdout[-2000:] + out.stderr[-4000:]
+    return out.stdout
+
+
+@pytest.mark.slow  # two Hydra subprocesses (torch import each): ~30-50 s on a busy CPU
+def test_scripts_on_a_user_npz(tmp_path):
+    """segment.py and fit_decoder.py on a user's .npz of (T, 3) episodes (no phases)."""
+    import json
+
+    import numpy as np
+
+    from easrl.macro import MacroActionDataset
+
+    eps, _ = demos(n=6, action_dim=3)
+    npz = tmp_path / "demos.npz"
+    np.savez(npz, *[e.numpy() for e in eps])
+    seg_dir = tmp_path / "seg"
+    stdout = _run_script(
+        "segment.py",
+        f"demos={npz}",
+        f"out_dir={seg_dir}",
+        "decoder.segmentation.epochs=20",
+        "n_plots=1",
+        "progress=false",
+        f"hydra.run.dir={tmp_path / 'h1'}",
+        cwd=tmp_path,
+    )
+    assert "cuts per episode" in stdout
+    cuts = json.loads((seg_dir / "cut_points.json").read_text())["cut_points"]
+    assert len(cuts) == 6 and all(len(c) == 2 for c in cuts)
+    assert MacroActionDataset.load(seg_dir / "macro_actions.pt").action_dim == 3
+    assert (seg_dir / "segmentation_0.png").stat().st_size < 200_000
+    ckpt = tmp_path / "dec.pt"
+    _run_script(
+        "fit_decoder.py",
+        f"demos={npz}",
+        f"out={ckpt}",
+        "decoder.segmentation.epochs=20",
+        "decoder.model.epochs=2",
+        "decoder.model.channels=8",
+        f"log_dir={tmp_path / 'logs'}",
+        f"traversal_plot={tmp_path / 'trav.png'}",
+        "progress=false",
+        f"hydra.run.dir={tmp_path / 'h2'}",
+        cwd=tmp_path,
+    )
+    dec = load_decoder(ckpt, expected_action_dim=3)
+    assert dec.kind == "favae" and dec.checkpoint_meta["demos"] == str(npz)
+    assert "kl_0" in dec.checkpoint_meta["final"]
+    assert list((tmp_path / "logs").rglob("*.csv"))
+    assert (tmp_path / "trav.png").exists()
