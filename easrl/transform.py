@@ -283,12 +283,6 @@ class LatentActionTransform(Transform):
         self.empty_cache()
 
     # -- specs ---------------------------------------------------------------------------
-    @property
-    def _action_key(self) -> NestedKey:
-        if self.in_keys_inv:
-            return self.in_keys_inv[0]
-        return self.parent.action_keys[0]
-
     def transform_input_spec(self, input_spec: Composite) -> Composite:
         try:
             action_spec = input_spec["full_action_spec"]
@@ -385,8 +379,8 @@ class LatentActionTransform(Transform):
         self, tensordict: TensorDictBase, tensordict_reset: TensorDictBase
     ) -> TensorDictBase:
         batch = tensordict_reset.batch_size
-        parent = self.parent
-        device = parent.output_spec["full_reward_spec"][parent.reward_keys[0]].device
+        meta = self._meta()
+        device = meta.reward_device
         tensordict_reset.set(
             "chunk_length", torch.zeros((*batch, 1), dtype=torch.int64, device=device)
         )
@@ -394,7 +388,7 @@ class LatentActionTransform(Transform):
             "chunk_discount", torch.ones((*batch, 1), dtype=torch.float32, device=device)
         )
         if self.stack_steps:
-            spec = self.parent.output_spec["full_observation_spec"]
+            spec = meta.parent.output_spec["full_observation_spec"]
             chunk = self._zero_chunk(batch, spec, device, tensordict_reset.device)
             tensordict_reset.set("chunk", chunk)
         return tensordict_reset
@@ -757,6 +751,7 @@ class _ParentMeta:
                 f"{type(transform).__name__} supports one reward key, the env has {reward_keys}"
             )
         self.reward_key = reward_keys[0]
+        self.reward_device = parent.output_spec["full_reward_spec"][self.reward_key].device
         self.action_key = (
             transform.in_keys_inv[0] if transform.in_keys_inv else parent.action_keys[0]
         )
