@@ -146,23 +146,45 @@ class ContinuousWorldExpert(TensorDictModuleBase):
         self._brake_steps = int(ph.max_speed / max(self._dv, 1e-9)) + 3
 
     # ----------------------------------------------------------------- predictions
+    def _consts(self, device: torch.device) -> dict[str, torch.Tensor]:
+        """0-d tensor constants on ``device`` (a Python scalar costs a conversion per op)."""
+        cache = self.__dict__.setdefault("_const_cache", {})
+        if device not in cache:
+            ph = self.physics
+            d = self._decay
+            values = {
+                "decay": d, "dv": self._dv, "dt": ph.dt, "thr": self._thr, "tol": self._tol,
+                "coast": ph.dt * (d / (1 - d)) if d < 1 else float("inf"),
+            }
+            cache[device] = {
+                k: torch.tensor(v, dtype=torch.float32, device=device) for k, v in values.items()
+            }
+        return cache[device]
+
     def _coast_stop(self, p: torch.Tensor, v: torch.Tensor) -> torch.Tensor:
-        d = self._decay
-        if d <= 0:
+        """Where the mass stops coasting (zero action) from position ``p``, velocity ``v``."""
+        if self._decay <= 0:
             return p
-        return p + v * self.physics.dt * (d / (1 - d)) if d < 1 else p + v * float("inf")
+        return p + v * self._consts(p.device)["coast"]
 
     def _brake_stop(self, p: torch.Tensor, v: torch.Tensor, s: torch.Tensor) -> torch.Tensor:
         """Where the mass stops when braking (action ``-s``) until its speed along ``s`` is
-        below the threshold, then coasting; the same float ops as the env, so the
-        prediction does not change while the expert brakes."""
-        ph = self.physics
+        below the threshold, then coasting.
+
+        Runs the env's own discrete dynamics in the frame of ``s`` (``w = s * v``; flipping
+        signs is exact in floating point and the speed clamp never binds while braking), so
+        the prediction does not change while the expert brakes.
+        """
+        c = self._consts(p.device)
+        q, w = s * p, s * v
         for _ in range(self._brake_steps):
-            braking = s * v > self._thr
-            v_new = (v * self._decay + (-s) * self._dv).clamp(-ph.max_speed, ph.max_speed)
-            p = torch.where(braking, p + v_new * ph.dt, p)
-            v = torch.where(braking, v_new, v)
-        return self._coast_stop(p, v)
+            braking = w > c["thr"]
+            if not bool(braking.any()):
+                break
+            w_new = w * c["decay"] - c["dv"]
+            q = torch.where(braking, q + w_new * c["dt"], q)
+            w = torch.where(braking, w_new, w)
+        return s * self._coast_stop(q, w)
 
     def _axis(
         self, p: torch.Tensor, v: torch.Tensor, target: torch.Tensor, s: torch.Tensor
