@@ -383,3 +383,14 @@ def test_to_device_keeps_working() -> None:
     assert env.to("cpu") is env
     td = env.rollout(5, break_when_any_done=False)
     assert td["next", "observation"].device == torch.device("cpu")
+
+
+def test_compute_reward_matches_steps() -> None:
+    for sparse in (False, True):
+        env = _env("DownAndUp", n=8, sparse=sparse)
+        td = env.rollout(60, break_when_any_done=False)
+        reward, terminated = env.compute_reward(
+            td["next", "achieved_goal"], td["next", "desired_goal"]
+        )
+        assert torch.equal(reward, td["next", "reward"])
+        assert torch.equal(terminated, td["next", "terminated"])

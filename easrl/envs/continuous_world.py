@@ -572,6 +572,31 @@ class ContinuousWorldEnv(EnvBase):
         reward, terminated, truncated = self._physics(action, mask)
         return self._output(reward, terminated, truncated)
 
+    def compute_reward(
+        self, achieved_goal: torch.Tensor, desired_goal: torch.Tensor
+    ) -> tuple[torch.Tensor, torch.Tensor]:
+        """Reward ``[*B, 1]`` and terminated ``[*B, 1]`` for any achieved/desired goals
+        ``[*B, 2]`` (e.g. relabelled ones), with this env's radius and ``sparse`` setting;
+        the same formula as a step.
+
+        Examples:
+            >>> env = ContinuousWorldEnv("DownOnly", batch_size=[1])
+            >>> r, t = env.compute_reward(torch.zeros(2, 2), torch.tensor([[0.1, 0.0], [1.0, 0.0]]))
+            >>> r.squeeze(-1).tolist(), t.squeeze(-1).tolist()
+            ([199.89999389648438, -1.0], [True, False])
+        """
+        c = self._c
+        dev = self.device
+        dist = torch.linalg.vector_norm(
+            achieved_goal.to(dev, torch.float32) - desired_goal.to(dev, torch.float32),
+            dim=-1, keepdim=True,
+        )
+        terminated = dist <= c["radius"]
+        reward = terminated * c["bonus"]
+        if not self.sparse:
+            reward -= dist
+        return reward, terminated
+
     # ------------------------------------------------------------------ chunks
     def step_chunk(
         self,
