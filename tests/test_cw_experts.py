@@ -161,3 +161,21 @@ def test_expert_in_collector() -> None:
     assert terminated.any(1).all()
     first = terminated.float().argmax(1)
     assert all(batch["expert_phase"][i, first[i] + 1] == 0 for i in range(4))
+
+
+def test_noise_option() -> None:
+    env = ContinuousWorldEnv("DownOnly", batch_size=[50])
+    env.set_seed(0)
+    runs = []
+    for _ in range(2):
+        expert = make_continuous_world_expert("DownOnly", env, noise=0.1, seed=4)
+        runs.append(env.rollout(400, expert, break_when_any_done=False, break_when_all_done=True))
+        env.set_seed(0)
+    a = runs[0]["action"]
+    assert torch.equal(a, runs[1]["action"])  # seeded noise is reproducible
+    assert a.abs().max() <= 1 and not set(a.unique().tolist()) <= {-1.0, 0.0, 1.0}
+    assert runs[0]["next", "terminated"].any(1).float().mean() >= 0.9  # still mostly succeeds
+    with pytest.raises(ValueError, match="noise"):
+        make_continuous_world_expert("DownOnly", noise=-1.0)
+    with pytest.raises(KeyError, match="observation"):
+        make_continuous_world_expert("DownOnly")(TensorDict(batch_size=[2]))

@@ -99,6 +99,10 @@ class ContinuousWorldExpert(TensorDictModuleBase):
             goal by this much; then the expert coasts (and brakes if still short).
         coast_speed: DownOnly: after the downward push the expert coasts until its vertical
             speed falls below this (default half the max speed), then moves horizontally.
+        noise: standard deviation of Gaussian noise added to both action channels (then
+            clipped to ``[-1, 1]``); 0 keeps the clean bang-bang actions. The phases stay the
+            noise-free ground truth.
+        seed: seeds the noise generator (identical seeds give identical noise).
         observation_key: where the ``[*B, 6]`` observation is read.
 
     Examples:
@@ -120,9 +124,16 @@ class ContinuousWorldExpert(TensorDictModuleBase):
         pushed_lead: float = 1.2,
         coast_margin: float = 0.3,
         coast_speed: float | None = None,
+        noise: float = 0.0,
+        seed: int | None = None,
         observation_key: str = "observation",
     ) -> None:
         super().__init__()
+        if noise < 0:
+            raise ValueError(f"noise must be >= 0 (a standard deviation), got {noise}")
+        self.noise = float(noise)
+        self.seed = seed
+        self._generator: torch.Generator | None = None
         self.variant = check_variant(variant)
         self.physics = physics if physics is not None else ContinuousWorldPhysics()
         self.pushed_lead = float(pushed_lead)
@@ -259,8 +270,26 @@ class ContinuousWorldExpert(TensorDictModuleBase):
         action = torch.stack((self._cx[phase] * sx + 0.0, self._cy[phase] * sy + 0.0), -1)
         return action.reshape(*batch, 2), phase.reshape(batch)
 
+    def _add_noise(self, action: torch.Tensor) -> torch.Tensor:
+        if self._generator is None:
+            self._generator = torch.Generator(device="cpu")
+            if self.seed is None:
+                self._generator.seed()
+            else:
+                self._generator.manual_seed(int(self.seed))
+        eps = torch.randn(action.shape, generator=self._generator, dtype=torch.float32)
+        return (action + eps.to(action.device) * self.noise).clamp(-1.0, 1.0)
+
     def forward(self, tensordict: TensorDictBase) -> TensorDictBase:
-        action, phase = self.act(tensordict.get(self.observation_key))
+        obs = tensordict.get(self.observation_key, None)
+        if obs is None:
+            raise KeyError(
+                f"ContinuousWorldExpert needs {self.observation_key!r} in the tensordict, got "
+                f"keys {list(tensordict.keys())}"
+            )
+        action, phase = self.act(obs)
+        if self.noise > 0:
+            action = self._add_noise(action)
         tensordict.set("action", action)
         tensordict.set("expert_phase", phase)
         return tensordict
