@@ -219,3 +219,25 @@ def validate(cfg: Any) -> None:
 
     _check_name(cfg.env.name)
     _check_name(cfg.env.demo_env)
+
+
+def config_from_dict(d: dict[str, Any]) -> TrainConfig:
+    """Rebuild a :class:`TrainConfig` from its plain form (a checkpoint's ``config`` entry).
+
+    Examples:
+        >>> from dataclasses import asdict
+        >>> cfg = config_from_dict(asdict(TrainConfig(algo=PPOConfig())))
+        >>> type(cfg.algo).__name__
+        'PPOConfig'
+    """
+    d = dict(d)
+    algo = dict(d.pop("algo") or {"name": "sac"})
+    algo_cls = PPOConfig if algo.get("name") == "ppo" else SACConfig
+    return TrainConfig(
+        env=EnvConfig(**d.pop("env")),
+        algo=algo_cls(**algo),
+        action_space=ActionSpaceConfig(**d.pop("action_space")),
+        logger=LoggerConfig(**d.pop("logger")),
+        demos=DemosConfig(**d.pop("demos", {})),
+        **d,
+    )

@@ -63,15 +63,19 @@ def success_fn_for(env_name: str) -> SuccessFn:
     :func:`default_success`.
 
     Examples:
-        >>> success_fn_for("FetchReach").__name__, success_fn_for("ContinuousWorld-DownOnly").__name__
-        ('goal_success', 'default_success')
+        >>> success_fn_for("FetchReach").__name__
+        'goal_success'
+        >>> success_fn_for("ContinuousWorld-DownOnly").__name__
+        'default_success'
     """
     from easrl.envs import is_fetch
 
     return goal_success if is_fetch(env_name) else default_success
 
 
-def episode_stats(episode: TensorDictBase, success_fn: SuccessFn = default_success) -> dict[str, Any]:
+def episode_stats(
+    episode: TensorDictBase, success_fn: SuccessFn = default_success
+) -> dict[str, Any]:
     """Return, primitive steps, mean macro length and success of one episode ``[T]``."""
     nxt = episode.get("next")
     lengths = nxt.get("chunk_length", None)

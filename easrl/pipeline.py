@@ -58,8 +58,13 @@ def ensure_demos(
     from easrl.data import DemoDataset, collect_demos
     from easrl.envs import make_env, make_expert
 
-    key = {"v": PIPELINE_VERSION, "env": env_name, "n_episodes": int(n_episodes),
-           "seed": int(seed), "expert": dict(expert_kwargs or {})}
+    key = {
+        "v": PIPELINE_VERSION,
+        "env": env_name,
+        "n_episodes": int(n_episodes),
+        "seed": int(seed),
+        "expert": dict(expert_kwargs or {}),
+    }
     path = Path(artifacts_dir) / "demos" / f"{env_name}-{config_hash(key)}"
     if (path / "meta.json").exists():
         _log(f"reusing demos {path}", progress)
@@ -80,8 +85,14 @@ def ensure_demos(
     return demos, path
 
 
-def build_simple_decoder(kind: str, action_dim: int, action_low: Any, action_high: Any,
-                         chunk_length: int = 4, max_repeat: int = 8) -> ActionSequenceDecoder:
+def build_simple_decoder(
+    kind: str,
+    action_dim: int,
+    action_low: Any,
+    action_high: Any,
+    chunk_length: int = 4,
+    max_repeat: int = 8,
+) -> ActionSequenceDecoder:
     """The non-learned baselines' decoders.
 
     Examples:
@@ -115,8 +126,12 @@ def ensure_decoder(
     """
     decoder_cfg = dict(decoder_cfg)
     kind = decoder_cfg.get("kind", "favae")
-    demo_key = {"v": PIPELINE_VERSION, "env": demo_env, "n_episodes": int(n_demos),
-                "seed": int(demo_seed)}
+    demo_key = {
+        "v": PIPELINE_VERSION,
+        "env": demo_env,
+        "n_episodes": int(n_demos),
+        "seed": int(demo_seed),
+    }
     key = config_hash({"demos": demo_key, "decoder": decoder_cfg})
     out = Path(artifacts_dir) / "decoders" / f"{kind}-{demo_env}-{key}.pt"
     if out.exists():
@@ -132,23 +147,35 @@ def ensure_decoder(
     kwargs = {k: v for k, v in decoder_cfg.items() if k != "kind"}
     _log(f"fitting a {kind} decoder on {len(demos.action_episodes())} demos -> {out}", progress)
     decoder, report = build_decoder_from_demos(
-        demos.action_episodes(), kind=kind, action_low=low, action_high=high,
-        true_phases=demos.phase_episodes(), progress=progress, **kwargs,
+        demos.action_episodes(),
+        kind=kind,
+        action_low=low,
+        action_high=high,
+        true_phases=demos.phase_episodes(),
+        progress=progress,
+        **kwargs,
     )
     from easrl.decoder import save_decoder
 
     seconds = time.perf_counter() - start
     meta = {"demos": str(demo_path), "decoder_config": decoder_cfg, "build_seconds": seconds}
     save_decoder(decoder, out, meta=meta)
-    out.with_suffix(".json").write_text(json.dumps({**meta, "report": report}, indent=2,
-                                                   default=str))
-    info = {"path": str(out), "cached": False, "kind": kind, "build_seconds": round(seconds, 2),
-            "demos": str(demo_path)}
+    out.with_suffix(".json").write_text(
+        json.dumps({**meta, "report": report}, indent=2, default=str)
+    )
+    info = {
+        "path": str(out),
+        "cached": False,
+        "kind": kind,
+        "build_seconds": round(seconds, 2),
+        "demos": str(demo_path),
+    }
     return decoder, info
 
 
-def decoder_for_run(cfg: Any, action_spec_low: Any, action_spec_high: Any, action_dim: int,
-                    progress: bool = True) -> tuple[ActionSequenceDecoder | None, dict[str, Any]]:
+def decoder_for_run(
+    cfg: Any, action_spec_low: Any, action_spec_high: Any, action_dim: int, progress: bool = True
+) -> tuple[ActionSequenceDecoder | None, dict[str, Any]]:
     """The decoder a training config asks for (``None`` for primitive actions)."""
     space = cfg.action_space
     if space.kind == "primitive":
@@ -157,9 +184,14 @@ def decoder_for_run(cfg: Any, action_spec_low: Any, action_spec_high: Any, actio
         dec = load_decoder(space.decoder_path, expected_action_dim=action_dim)
         return dec, {"path": str(space.decoder_path), "cached": True, "kind": dec.kind}
     if space.kind in ("raw_chunk", "action_repeat"):
-        dec = build_simple_decoder(space.kind, action_dim, action_spec_low, action_spec_high,
-                                   chunk_length=int(space.chunk_length),
-                                   max_repeat=int(space.max_repeat))
+        dec = build_simple_decoder(
+            space.kind,
+            action_dim,
+            action_spec_low,
+            action_spec_high,
+            chunk_length=int(space.chunk_length),
+            max_repeat=int(space.max_repeat),
+        )
         return dec, {"kind": space.kind}
     from easrl.training import to_plain
 
@@ -170,8 +202,14 @@ def decoder_for_run(cfg: Any, action_spec_low: Any, action_spec_high: Any, actio
             f"action_space={space.name} needs decoder.kind={expected!r} but the decoder group "
             f"gives {decoder_cfg.get('kind')!r}; add decoder={expected} to the command line"
         )
-    dec, info = ensure_decoder(decoder_cfg, cfg.env.demo_env, int(cfg.demos.n_episodes),
-                               int(cfg.demos.seed), cfg.artifacts_dir, progress=progress)
+    dec, info = ensure_decoder(
+        decoder_cfg,
+        cfg.env.demo_env,
+        int(cfg.demos.n_episodes),
+        int(cfg.demos.seed),
+        cfg.artifacts_dir,
+        progress=progress,
+    )
     if dec.action_dim != action_dim:
         from easrl.errors import SpecMismatchError
 

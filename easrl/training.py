@@ -200,14 +200,20 @@ class Trainer:
         self.env = build_env(
             cfg, decoder, self.num_envs, int(cfg.seed), stack_steps=self.her and decoder is not None
         )
-        self.eval_env = build_env(cfg, decoder, 1 if is_fetch(cfg.env.name) else cfg.eval_episodes,
-                                  int(cfg.seed) + 10_000, reward_mode="sum")
+        self.eval_env = build_env(
+            cfg,
+            decoder,
+            1 if is_fetch(cfg.env.name) else cfg.eval_episodes,
+            int(cfg.seed) + 10_000,
+            reward_mode="sum",
+        )
         sizes = observation_sizes(self.env, policy_keys(cfg))
         action_spec = self.env.action_spec_unbatched
         smdp = bool(cfg.action_space.smdp)
         if self.algo == "sac":
-            self.agent = make_sac(sizes, action_spec, cfg.algo, smdp=smdp,
-                                  scratch_dir=str(self.run_dir / "buffer"))
+            self.agent = make_sac(
+                sizes, action_spec, cfg.algo, smdp=smdp, scratch_dir=str(self.run_dir / "buffer")
+            )
         else:
             self.agent = make_ppo(sizes, action_spec, cfg.algo, smdp=smdp)
         self.relabeller = None
@@ -217,23 +223,72 @@ class Trainer:
             from easrl.envs.fetch import fetch_compute_reward
 
             reward_fn = functools.partial(
-                fetch_compute_reward, FETCH_IDS[cfg.env.name],
+                fetch_compute_reward,
+                FETCH_IDS[cfg.env.name],
                 reward_type="sparse" if cfg.env.sparse else "dense",
             )
             self.her_generator = torch.Generator().manual_seed(int(cfg.seed) + 1)
             self.relabeller = HindsightRelabeller(
-                reward_fn, k=int(cfg.her_k), reward_mode=cfg.action_space.reward_mode,
-                gamma=float(cfg.algo.gamma), generator=self.her_generator,
+                reward_fn,
+                k=int(cfg.her_k),
+                reward_mode=cfg.action_space.reward_mode,
+                gamma=float(cfg.algo.gamma),
+                generator=self.her_generator,
             )
         self.splitter = EpisodeSplitter()
         self.success_fn = success_fn_for(cfg.env.name)
         self.state: dict[str, Any] = {
-            "env_steps": 0, "policy_steps": 0, "updates": 0, "episodes": 0, "iteration": 0,
-            "wall_time": 0.0, "resumed": 0, "update_carry": 0.0,
+            "env_steps": 0,
+            "policy_steps": 0,
+            "updates": 0,
+            "episodes": 0,
+            "iteration": 0,
+            "wall_time": 0.0,
+            "resumed": 0,
+            "update_carry": 0.0,
         }
         self.history: list[dict[str, float]] = []
         self.wandb_id: str | None = None
         self.checkpoint_path = self.run_dir / CHECKPOINT_NAME
+
+    @classmethod
+    def from_checkpoint(
+        cls, path: str | os.PathLike, run_dir: str | os.PathLike | None = None
+    ) -> Trainer:
+        """Rebuild a run (its config, decoder and weights) from a checkpoint or run folder.
+
+        The decoder is loaded from the path recorded in the checkpoint (or rebuilt for the
+        non-learned baselines).
+        """
+        from easrl.config import config_from_dict
+        from easrl.decoder import load_decoder
+        from easrl.pipeline import build_simple_decoder
+
+        path = Path(path)
+        path = path / CHECKPOINT_NAME if path.is_dir() else path
+        ckpt = safe_load(path, expected_format="easrl.train")
+        cfg = config_from_dict(ckpt["config"])
+        cfg.resume = False
+        info = ckpt.get("decoder") or {}
+        decoder = None
+        if cfg.action_space.kind in ("raw_chunk", "action_repeat"):
+            probe = make_env(cfg.env.name)
+            spec = probe.action_spec_unbatched
+            decoder = build_simple_decoder(
+                cfg.action_space.kind,
+                int(spec.shape[-1]),
+                spec.space.low.tolist(),
+                spec.space.high.tolist(),
+                int(cfg.action_space.chunk_length),
+                int(cfg.action_space.max_repeat),
+            )
+        elif cfg.action_space.kind != "primitive":
+            if not info.get("path"):
+                raise CheckpointError(f"checkpoint {str(path)!r} does not record its decoder path")
+            decoder = load_decoder(info["path"])
+        trainer = cls(cfg, run_dir or path.parent, decoder, info)
+        trainer.load(path)
+        return trainer
 
     # -- checkpoints -------------------------------------------------------------------
     def state_dict(self) -> dict[str, Any]:
@@ -294,8 +349,12 @@ class Trainer:
         # a resumed run starts fresh episodes from a seed that depends on the progress made
         self.env.set_seed(int(self.cfg.seed) + 7919 * int(self.state["iteration"]))
         return Collector(
-            self.env, self.agent.actor, frames_per_batch=fpb, total_frames=-1,
-            init_random_frames=init_random or None, device=self.cfg.device,
+            self.env,
+            self.agent.actor,
+            frames_per_batch=fpb,
+            total_frames=-1,
+            init_random_frames=init_random or None,
+            device=self.cfg.device,
             auto_register_policy_transforms=False,
         )
 
@@ -307,10 +366,20 @@ class Trainer:
     def _evaluate(self) -> dict[str, float]:
         cfg = self.cfg
         max_steps = int(cfg.env.max_episode_steps) + 1
-        res = evaluate(self.eval_env, self.agent.actor, int(cfg.eval_episodes),
-                       int(cfg.seed) + 10_000, max_steps, success_fn=self.success_fn)
+        res = evaluate(
+            self.eval_env,
+            self.agent.actor,
+            int(cfg.eval_episodes),
+            int(cfg.seed) + 10_000,
+            max_steps,
+            success_fn=self.success_fn,
+        )
         out = {f"eval/{k}": v for k, v in res.items()}
-        row = {"env_steps": self.state["env_steps"], "policy_steps": self.state["policy_steps"], **out}
+        row = {
+            "env_steps": self.state["env_steps"],
+            "policy_steps": self.state["policy_steps"],
+            **out,
+        }
         self.history.append(row)
         self._log(out, self.state["env_steps"])
         return res
@@ -338,7 +407,10 @@ class Trainer:
                 relabelled = self.relabeller.relabel_episode(ep.exclude("collector"))
                 if relabelled.numel():
                     agent.buffer.extend(relabelled)
-        if self.state["policy_steps"] < cfg.init_random_frames or len(agent.buffer) < cfg.batch_size:
+        if (
+            self.state["policy_steps"] < cfg.init_random_frames
+            or len(agent.buffer) < cfg.batch_size
+        ):
             return {}
         self.state["update_carry"] += cfg.utd_ratio * flat.numel()
         n_updates = int(self.state["update_carry"])
@@ -368,8 +440,13 @@ class Trainer:
         next_eval = (self.state["env_steps"] // every_eval + 1) * every_eval if every_eval else None
         next_ckpt = (self.state["env_steps"] // every_ckpt + 1) * every_ckpt if every_ckpt else None
         start, wall0 = time.perf_counter(), float(self.state["wall_time"])
-        bar = tqdm(total=total, initial=min(total, self.state["env_steps"]), desc="train (env steps)",
-                   disable=not cfg.progress, dynamic_ncols=True)
+        bar = tqdm(
+            total=total,
+            initial=min(total, self.state["env_steps"]),
+            desc="train (env steps)",
+            disable=not cfg.progress,
+            dynamic_ncols=True,
+        )
         collector = self._collector() if self.state["env_steps"] < total else None
         try:
             for batch in collector if collector is not None else ():
@@ -412,8 +489,9 @@ class Trainer:
         self.save()
         plot = None
         if cfg.plot:
-            plot = plot_learning_curve(self.history, self.run_dir / "learning_curve.png",
-                                       title=exp_name)
+            plot = plot_learning_curve(
+                self.history, self.run_dir / "learning_curve.png", title=exp_name
+            )
         summary = {
             "status": "ok",
             "env": cfg.env.name,

@@ -1,8 +1,8 @@
 """Train a policy in a learned latent action space (EASRL) or a baseline.
 
-    python scripts/train.py env=FetchReach
-    python scripts/train.py -m env=ContinuousWorld-DownOnly algo=ppo,sac seed=0,1,2
-    python scripts/train.py --help
+python scripts/train.py env=FetchReach
+python scripts/train.py -m env=ContinuousWorld-DownOnly algo=ppo,sac seed=0,1,2
+python scripts/train.py --help
 """
 
 from __future__ import annotations
@@ -29,8 +29,10 @@ def main(cfg: DictConfig) -> float | None:
     multirun = hc.mode == RunMode.MULTIRUN
     summary = run_from_config(cfg, hc.runtime.output_dir, catch_errors=multirun)
     if summary["status"] != "ok":  # multirun: recorded in metrics.json, the sweep goes on
-        print(f"[easrl] run failed: {summary['error']} (see {summary['run_dir']}/metrics.json)",
-              file=sys.stderr)
+        print(
+            f"[easrl] run failed: {summary['error']} (see {summary['run_dir']}/metrics.json)",
+            file=sys.stderr,
+        )
         return None
     print(format_summary(summary))
     return float(summary["success_rate"])

@@ -64,8 +64,16 @@ def test_gae_smdp_matches_reference_loop(vectorized):
     with torch.no_grad():
         out = gae(td.clone().unsqueeze(0)).squeeze(0)
         v, nv = value_net(td["obs"]), value_net(td["next", "obs"])
-    adv, target = smdp_gae(td["next", "reward"], v, nv, td["next", "chunk_length"],
-                           td["next", "done"], td["next", "terminated"], 0.9, 0.8)
+    adv, target = smdp_gae(
+        td["next", "reward"],
+        v,
+        nv,
+        td["next", "chunk_length"],
+        td["next", "done"],
+        td["next", "terminated"],
+        0.9,
+        0.8,
+    )
     torch.testing.assert_close(out["advantage"], adv, rtol=1e-4, atol=1e-5)
     torch.testing.assert_close(out["value_target"], target, rtol=1e-4, atol=1e-5)
 
@@ -73,10 +81,15 @@ def test_gae_smdp_matches_reference_loop(vectorized):
 def test_sac_loss_uses_gamma_power_k():
     spec = Bounded(-1.0, 1.0, shape=(2,))
     agent = make_sac({"observation": 3}, spec, SACConfig(hidden=[8], gamma=0.5))
-    td = TensorDict({("next", "chunk_length"): torch.tensor([[1], [3]]),
-                     ("next", "reward"): torch.zeros(2, 1),
-                     ("next", "done"): torch.zeros(2, 1, dtype=torch.bool),
-                     ("next", "terminated"): torch.zeros(2, 1, dtype=torch.bool)}, [2])
+    td = TensorDict(
+        {
+            ("next", "chunk_length"): torch.tensor([[1], [3]]),
+            ("next", "reward"): torch.zeros(2, 1),
+            ("next", "done"): torch.zeros(2, 1, dtype=torch.bool),
+            ("next", "terminated"): torch.zeros(2, 1, dtype=torch.bool),
+        },
+        [2],
+    )
     got = agent.loss.value_estimator.value_estimate(td, next_value=torch.ones(2, 1))
     assert got.flatten().tolist() == [0.5, 0.125]
 
@@ -85,12 +98,18 @@ def test_sac_update_changes_actor_and_critic():
     spec = Bounded(-3.0, 3.0, shape=(5,))
     agent = make_sac({"observation": 4}, spec, SACConfig(hidden=[16], batch_size=8))
     B = 16
-    td = TensorDict({"observation": torch.randn(B, 4), "action": spec.rand((B,)),
-                     ("next", "observation"): torch.randn(B, 4),
-                     ("next", "reward"): torch.randn(B, 1),
-                     ("next", "chunk_length"): torch.randint(1, 9, (B, 1)),
-                     ("next", "done"): torch.zeros(B, 1, dtype=torch.bool),
-                     ("next", "terminated"): torch.zeros(B, 1, dtype=torch.bool)}, [B])
+    td = TensorDict(
+        {
+            "observation": torch.randn(B, 4),
+            "action": spec.rand((B,)),
+            ("next", "observation"): torch.randn(B, 4),
+            ("next", "reward"): torch.randn(B, 1),
+            ("next", "chunk_length"): torch.randint(1, 9, (B, 1)),
+            ("next", "done"): torch.zeros(B, 1, dtype=torch.bool),
+            ("next", "terminated"): torch.zeros(B, 1, dtype=torch.bool),
+        },
+        [B],
+    )
     before = [p.detach().clone() for p in agent.loss.parameters()]
     stats = agent.update(td)
     assert set(stats) >= {"loss_qvalue", "loss_actor", "alpha"}
@@ -104,10 +123,16 @@ def test_ppo_update_runs_on_a_batch():
     N, T = 2, 8
     with torch.no_grad():
         td = agent.actor(TensorDict({"observation": torch.randn(N, T, 4)}, [N, T]))
-    td["next"] = TensorDict({"observation": torch.randn(N, T, 4), "reward": torch.randn(N, T, 1),
-                             "done": torch.zeros(N, T, 1, dtype=torch.bool),
-                             "terminated": torch.zeros(N, T, 1, dtype=torch.bool),
-                             "chunk_length": torch.randint(1, 5, (N, T, 1))}, [N, T])
+    td["next"] = TensorDict(
+        {
+            "observation": torch.randn(N, T, 4),
+            "reward": torch.randn(N, T, 1),
+            "done": torch.zeros(N, T, 1, dtype=torch.bool),
+            "terminated": torch.zeros(N, T, 1, dtype=torch.bool),
+            "chunk_length": torch.randint(1, 5, (N, T, 1)),
+        },
+        [N, T],
+    )
     stats = agent.update(td)
     assert "advantage" in td.keys() and set(stats) >= {"loss_objective", "loss_critic"}
 
@@ -129,19 +154,26 @@ def _macro_episode(T=5, L=4):
     ag = ag * mask[..., None]  # zeros after the stop, like the transform's stacks
     last = ag[torch.arange(T), (k.squeeze(-1) - 1)]
     goal = torch.full((T, 3), 0.05)
-    return TensorDict({
-        "desired_goal": goal, ("next", "desired_goal"): goal.clone(),
-        ("next", "achieved_goal"): last, ("next", "chunk", "achieved_goal"): ag,
-        ("next", "chunk_length"): k, ("next", "reward"): torch.zeros(T, 1),
-    }, [T])
+    return TensorDict(
+        {
+            "desired_goal": goal,
+            ("next", "desired_goal"): goal.clone(),
+            ("next", "achieved_goal"): last,
+            ("next", "chunk", "achieved_goal"): ag,
+            ("next", "chunk_length"): k,
+            ("next", "reward"): torch.zeros(T, 1),
+        },
+        [T],
+    )
 
 
 @pytest.mark.parametrize("mode", ["sum", "discounted"])
 def test_her_recomputes_chunk_reward_from_stacked_steps(mode):
     ep = _macro_episode()
     reward_fn = functools.partial(fetch_compute_reward, "FetchReach-v4", reward_type="dense")
-    her = HindsightRelabeller(reward_fn, k=3, reward_mode=mode, gamma=0.9,
-                              generator=torch.Generator().manual_seed(1))
+    her = HindsightRelabeller(
+        reward_fn, k=3, reward_mode=mode, gamma=0.9, generator=torch.Generator().manual_seed(1)
+    )
     out = her.relabel_episode(ep)
     assert out.shape == (15,)
     for i in range(15):
@@ -152,9 +184,11 @@ def test_her_recomputes_chunk_reward_from_stacked_steps(mode):
         matches = [j for j in range(5) if torch.equal(ep["next", "achieved_goal"][j], g)]
         assert matches and max(matches) >= t
         k = int(ep["next", "chunk_length"][t])
-        by_hand = sum((0.9 ** j if mode == "discounted" else 1.0)
-                      * -float(torch.linalg.vector_norm(ep["next", "chunk", "achieved_goal"][t, j] - g))
-                      for j in range(k))
+        by_hand = sum(
+            (0.9**j if mode == "discounted" else 1.0)
+            * -float(torch.linalg.vector_norm(ep["next", "chunk", "achieved_goal"][t, j] - g))
+            for j in range(k)
+        )
         assert abs(float(out["next", "reward"][i]) - by_hand) < 1e-5
 
 
@@ -172,10 +206,12 @@ def test_her_primitive_transitions_and_original_goal_roundtrip():
 
 def test_episode_splitter_carries_tails_across_batches():
     sp = EpisodeSplitter()
+
     def batch(dones, offset):
         d = torch.tensor(dones, dtype=torch.bool).reshape(2, -1, 1)
         x = torch.arange(d.numel()).reshape(2, -1) + offset
         return TensorDict({("next", "done"): d, "x": x}, [2, d.shape[1]])
+
     eps = sp.add(batch([0, 0, 1, 0, 0, 0, 0, 0], 0))
     assert [e["x"].tolist() for e in eps] == [[0, 1, 2]]
     eps = sp.add(batch([1, 0, 0, 0, 0, 1, 0, 0], 100))

@@ -83,8 +83,14 @@ def test_help_lists_groups(capsys):
 
     root = Path(CONF).parent
     env = {**os.environ, "PYTHONPATH": f"{root}{os.pathsep}{os.environ.get('PYTHONPATH', '')}"}
-    out = subprocess.run([sys.executable, "scripts/train.py", "--help"], capture_output=True,
-                         text=True, cwd=root, timeout=120, env=env)
+    out = subprocess.run(
+        [sys.executable, "scripts/train.py", "--help"],
+        capture_output=True,
+        text=True,
+        cwd=root,
+        timeout=120,
+        env=env,
+    )
     assert out.returncode == 0, out.stderr
     for word in ("action_space:", "algo:", "decoder:", "env:", "logger:", "total_env_steps"):
         assert word in out.stdout

@@ -12,7 +12,6 @@ import torch
 
 from easrl.config import (
     ActionSpaceConfig,
-    DemosConfig,
     EnvConfig,
     LoggerConfig,
     PPOConfig,
@@ -26,9 +25,19 @@ ROOT = Path(__file__).resolve().parents[1]
 LEARNED = ("latent", "vae", "fixed_vae", "segment_library")
 TINY_DECODER = {
     "segmentation": {"epochs": 2, "max_updates": 20, "window": 4, "n_features": 2, "hidden": 8},
-    "model": {"units": [2, 1, 1], "channels": 8, "hidden": 16, "epochs": 2, "batch_size": 16,
-              "capacity": None, "log_every": 1},
-    "max_length": 12, "window": 6, "max_segments": 8, "val_fraction": 0.0,
+    "model": {
+        "units": [2, 1, 1],
+        "channels": 8,
+        "hidden": 16,
+        "epochs": 2,
+        "batch_size": 16,
+        "capacity": None,
+        "log_every": 1,
+    },
+    "max_length": 12,
+    "window": 6,
+    "max_segments": 8,
+    "val_fraction": 0.0,
 }
 
 
@@ -53,8 +62,12 @@ def tiny_decoders(tmp_path_factory):
     root = tmp_path_factory.mktemp("decoders")
     for dim in (2, 4):
         for kind in LEARNED:
-            dec, _ = build_decoder_from_demos(_episodes(dim), kind="favae" if kind == "latent"
-                                              else kind, progress=False, **TINY_DECODER)
+            dec, _ = build_decoder_from_demos(
+                _episodes(dim),
+                kind="favae" if kind == "latent" else kind,
+                progress=False,
+                **TINY_DECODER,
+            )
             path = root / f"{kind}-{dim}.pt"
             save_decoder(dec, path)
             out[kind, dim] = str(path)
@@ -63,21 +76,49 @@ def tiny_decoders(tmp_path_factory):
 
 def _cfg(env, algo, space, tmp, decoder_path=None, steps=120, **kw):
     fetch = env.startswith("Fetch")
-    env_cfg = EnvConfig(name=env, max_episode_steps=20 if fetch else 60, sparse=fetch,
-                        goal_conditioned=fetch, demo_env="FetchPickAndPlace" if fetch else env,
-                        num_envs=1 if fetch else 4)
-    algo_cfg = (SACConfig(hidden=[16], batch_size=16, init_random_frames=8, frames_per_batch=8,
-                          buffer_size=2000) if algo == "sac"
-                else PPOConfig(hidden=[16], frames_per_batch=32, minibatch_size=16, epochs=1))
-    space_cfg = ActionSpaceConfig(name=space, kind=space, decoder_path=decoder_path,
-                                  chunk_length=3, max_repeat=4)
-    return TrainConfig(env=env_cfg, algo=algo_cfg, action_space=space_cfg,
-                       logger=LoggerConfig(wandb=False), total_env_steps=steps, eval_every=steps // 2,
-                       eval_episodes=2, checkpoint_every=steps // 2, progress=False, plot=False,
-                       artifacts_dir=str(tmp / "artifacts"), **kw)
+    env_cfg = EnvConfig(
+        name=env,
+        max_episode_steps=20 if fetch else 60,
+        sparse=fetch,
+        goal_conditioned=fetch,
+        demo_env="FetchPickAndPlace" if fetch else env,
+        num_envs=1 if fetch else 4,
+    )
+    algo_cfg = (
+        SACConfig(
+            hidden=[16], batch_size=16, init_random_frames=8, frames_per_batch=8, buffer_size=2000
+        )
+        if algo == "sac"
+        else PPOConfig(hidden=[16], frames_per_batch=32, minibatch_size=16, epochs=1)
+    )
+    space_cfg = ActionSpaceConfig(
+        name=space, kind=space, decoder_path=decoder_path, chunk_length=3, max_repeat=4
+    )
+    return TrainConfig(
+        env=env_cfg,
+        algo=algo_cfg,
+        action_space=space_cfg,
+        logger=LoggerConfig(wandb=False),
+        total_env_steps=steps,
+        eval_every=steps // 2,
+        eval_episodes=2,
+        checkpoint_every=steps // 2,
+        progress=False,
+        plot=False,
+        artifacts_dir=str(tmp / "artifacts"),
+        **kw,
+    )
 
 
-SPACES = ("latent", "primitive", "action_repeat", "raw_chunk", "segment_library", "vae", "fixed_vae")
+SPACES = (
+    "latent",
+    "primitive",
+    "action_repeat",
+    "raw_chunk",
+    "segment_library",
+    "vae",
+    "fixed_vae",
+)
 
 
 def _check_run(summary, run_dir, cfg):
@@ -102,11 +143,20 @@ def test_continuous_world_runs(algo, space, tiny_decoders, tmp_path):
     _check_run(summary, tmp_path / "run", cfg)
 
 
-@pytest.mark.parametrize(("algo", "space"), [("sac", "latent"), ("sac", "primitive"),
-                                             ("sac", "action_repeat"), ("sac", "raw_chunk"),
-                                             ("sac", "vae"), ("sac", "fixed_vae"),
-                                             ("sac", "segment_library"), ("ppo", "latent"),
-                                             ("ppo", "primitive")])
+@pytest.mark.parametrize(
+    ("algo", "space"),
+    [
+        ("sac", "latent"),
+        ("sac", "primitive"),
+        ("sac", "action_repeat"),
+        ("sac", "raw_chunk"),
+        ("sac", "vae"),
+        ("sac", "fixed_vae"),
+        ("sac", "segment_library"),
+        ("ppo", "latent"),
+        ("ppo", "primitive"),
+    ],
+)
 def test_fetch_reach_runs_with_her(algo, space, tiny_decoders, tmp_path):
     path = tiny_decoders[space, 4] if space in LEARNED else None
     cfg = _cfg("FetchReach", algo, space, tmp_path, path, steps=40)
@@ -115,17 +165,22 @@ def test_fetch_reach_runs_with_her(algo, space, tiny_decoders, tmp_path):
 
 
 def test_smdp_flag_changes_the_targets(tiny_decoders, tmp_path):
-    from easrl.training import Trainer
-
     from easrl.decoder import load_decoder
+    from easrl.training import Trainer
 
     dec = load_decoder(tiny_decoders["latent", 2])
     cfg = _cfg("ContinuousWorld-DownOnly", "sac", "latent", tmp_path)
     trainer = Trainer(cfg, tmp_path / "a", decoder=dec)
-    assert trainer.agent.loss.value_estimator.tensor_keys.steps_to_next_obs == ("next", "chunk_length")
+    assert trainer.agent.loss.value_estimator.tensor_keys.steps_to_next_obs == (
+        "next",
+        "chunk_length",
+    )
     cfg.action_space.smdp = False
     trainer = Trainer(cfg, tmp_path / "b", decoder=dec)
-    assert trainer.agent.loss.value_estimator.tensor_keys.steps_to_next_obs != ("next", "chunk_length")
+    assert trainer.agent.loss.value_estimator.tensor_keys.steps_to_next_obs != (
+        "next",
+        "chunk_length",
+    )
 
 
 def test_pipeline_builds_once_then_reuses(tmp_path):
@@ -141,8 +196,9 @@ def test_pipeline_builds_once_then_reuses(tmp_path):
     for a, b in zip(dec.state_dict().values(), dec2.state_dict().values()):
         assert torch.equal(a, b)
     # a changed setting is a different artifact
-    _, info3 = ensure_decoder({**dec_cfg, "max_length": 10}, "FetchPickAndPlace", 3, 0, tmp_path,
-                              progress=False)
+    _, info3 = ensure_decoder(
+        {**dec_cfg, "max_length": 10}, "FetchPickAndPlace", 3, 0, tmp_path, progress=False
+    )
     assert info3["path"] != info["path"]
 
 
@@ -154,20 +210,46 @@ def test_crashing_run_writes_its_error(tmp_path):
 
 
 def _train_cli(*args, cwd, timeout=600):
-    env = {**os.environ, "PYTHONPATH": f"{ROOT}{os.pathsep}{os.environ.get('PYTHONPATH', '')}",
-           "WANDB_MODE": "disabled"}
-    return subprocess.run([sys.executable, str(ROOT / "scripts" / "train.py"), *args], cwd=cwd,
-                          env=env, capture_output=True, text=True, timeout=timeout)
+    env = {
+        **os.environ,
+        "PYTHONPATH": f"{ROOT}{os.pathsep}{os.environ.get('PYTHONPATH', '')}",
+        "WANDB_MODE": "disabled",
+    }
+    return subprocess.run(
+        [sys.executable, str(ROOT / "scripts" / "train.py"), *args],
+        cwd=cwd,
+        env=env,
+        capture_output=True,
+        text=True,
+        timeout=timeout,
+    )
 
 
-TINY_CLI = ["env=ContinuousWorld-DownOnly", "action_space=primitive", "logger=csv",
-            "env.max_episode_steps=40", "env.num_envs=2", "algo.hidden=[16]", "eval_episodes=2",
-            "eval_every=0", "checkpoint_every=0", "plot=false", "progress=false"]
+TINY_CLI = [
+    "env=ContinuousWorld-DownOnly",
+    "action_space=primitive",
+    "logger=csv",
+    "env.max_episode_steps=40",
+    "env.num_envs=2",
+    "algo.hidden=[16]",
+    "eval_episodes=2",
+    "eval_every=0",
+    "checkpoint_every=0",
+    "plot=false",
+    "progress=false",
+]
 
 
 def test_multirun_survives_a_crashing_job(tmp_path):
-    out = _train_cli("-m", *TINY_CLI, "algo=sac,ppo", "total_env_steps=80,-1",
-                     "algo.frames_per_batch=16", f"hydra.sweep.dir={tmp_path}/sweep", cwd=tmp_path)
+    out = _train_cli(
+        "-m",
+        *TINY_CLI,
+        "algo=sac,ppo",
+        "total_env_steps=80,-1",
+        "algo.frames_per_batch=16",
+        f"hydra.sweep.dir={tmp_path}/sweep",
+        cwd=tmp_path,
+    )
     assert out.returncode == 0, out.stderr[-3000:]
     metrics = sorted((tmp_path / "sweep").glob("*/metrics.json"))
     assert len(metrics) == 4
@@ -177,9 +259,17 @@ def test_multirun_survives_a_crashing_job(tmp_path):
 
 @pytest.mark.slow
 def test_submitit_local_launcher(tmp_path):
-    out = _train_cli("-m", "hydra/launcher=local_submitit", *TINY_CLI, "algo=sac", "seed=0,1",
-                     "total_env_steps=80", "algo.frames_per_batch=16",
-                     f"hydra.sweep.dir={tmp_path}/sweep", cwd=tmp_path)
+    out = _train_cli(
+        "-m",
+        "hydra/launcher=local_submitit",
+        *TINY_CLI,
+        "algo=sac",
+        "seed=0,1",
+        "total_env_steps=80",
+        "algo.frames_per_batch=16",
+        f"hydra.sweep.dir={tmp_path}/sweep",
+        cwd=tmp_path,
+    )
     assert out.returncode == 0, out.stderr[-3000:]
     metrics = sorted((tmp_path / "sweep").glob("*/metrics.json"))
     assert [json.loads(p.read_text())["status"] for p in metrics] == ["ok", "ok"]

@@ -22,7 +22,7 @@ Examples:
     ...     "desired_goal": torch.full((T, 3), 9.0),
     ...     ("next", "desired_goal"): torch.full((T, 3), 9.0),
     ...     ("next", "achieved_goal"): torch.arange(T).float()[:, None].expand(T, 3),
-    ...     ("next", "chunk", "achieved_goal"): torch.arange(T).float()[:, None, None].expand(T, L, 3),
+    ...     ("next", "chunk", "achieved_goal"): torch.zeros(T, L, 3),
     ...     ("next", "chunk_length"): torch.full((T, 1), 2),
     ...     ("next", "reward"): torch.full((T, 1), -2.0),
     ... }, [T])

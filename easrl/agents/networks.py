@@ -2,8 +2,9 @@
 
 Policies read one or more observation keys (``"observation"``, plus ``"desired_goal"`` and
 ``"achieved_goal"`` on goal-conditioned tasks, fed as ``desired - achieved``), concatenate
-them inside the module (so hindsight relabelling only has to rewrite ``"desired_goal"``) and act in whatever box the env's action spec is: the
-latent box of :class:`~easrl.transform.LatentActionTransform` or the primitive one.
+them inside the module (so hindsight relabelling only has to rewrite ``"desired_goal"``)
+and act in whatever box the env's action spec is: the latent box of
+:class:`~easrl.transform.LatentActionTransform` or the primitive one.
 
 Examples:
     >>> import torch
@@ -65,7 +66,9 @@ class GoalRelative(nn.Module):
         torch.Size([2, 7])
     """
 
-    def forward(self, observation: Tensor, desired: Tensor, achieved: Tensor, *rest: Tensor) -> Tensor:
+    def forward(
+        self, observation: Tensor, desired: Tensor, achieved: Tensor, *rest: Tensor
+    ) -> Tensor:
         return torch.cat([observation, desired - achieved, *rest], dim=-1)
 
 

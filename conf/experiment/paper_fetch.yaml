@@ -1,0 +1,31 @@
+# @package _global_
+# Experiment 6 (docs/results.md): Fetch. A FAVAE decoder fitted on scripted pick-and-place
+# demos (env.demo_env=FetchPickAndPlace, every Fetch env's default) drives EASRL-SAC (with
+# macro-level HER) on FetchReach, FetchPush and FetchPickAndPlace (sparse -1/0 reward),
+# against primitive SAC + HER. Measure: env steps to 0.8 eval success within 200k env steps.
+#
+# Full run (the paper's 10 seeds, 3 tasks x 2 = 60 runs; slow on CPU: MuJoCo + SAC updates):
+#   python scripts/train.py -m experiment=paper_fetch
+# 5-seed run (where CPU time forces it):
+#   python scripts/train.py -m experiment=paper_fetch seed=894492,101745,828267,782861,412907
+# Then: python scripts/report.py collect paper_fetch multirun/paper_fetch/<date>
+defaults:
+  - override /env: FetchReach
+  - override /algo: sac
+  - override /logger: csv
+  - _self_
+
+total_env_steps: 200000
+eval_every: 5000
+eval_episodes: 20
+checkpoint_every: 50000
+progress: false
+
+hydra:
+  sweep:
+    dir: multirun/paper_fetch/${now:%Y-%m-%d_%H-%M-%S}
+  sweeper:
+    params:
+      env: FetchReach,FetchPush,FetchPickAndPlace
+      action_space: latent,primitive
+      seed: 894492,101745,828267,782861,412907,219180,489237,584400,716014,734948

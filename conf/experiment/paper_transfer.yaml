@@ -1,0 +1,37 @@
+# @package _global_
+# Experiment 2 (docs/results.md): transfer. A FAVAE decoder fitted on each of the four demo
+# datasets (env.demo_env: Down&Up, DownOnly, PushedDown&Up, PushedDownOnly) is used by
+# EASRL-PPO on tasks that need upward moves (DownAndUp, PushedDownAndUp: half the episodes
+# start at a bottom corner) and tasks that do not (DownOnly, PushedDownOnly).
+# The paper's finding: a decoder carries only the action patterns its demos hold.
+#
+# Full run (the paper's 10 seeds, 4 decoders x 4 tasks = 160 runs):
+#   python scripts/train.py -m experiment=paper_transfer
+# Reduced run (3 seeds):
+#   python scripts/train.py -m experiment=paper_transfer seed=894492,101745,828267 \
+#     total_env_steps=200000
+# Then: python scripts/report.py collect paper_transfer multirun/paper_transfer/<date>
+defaults:
+  - override /env: ContinuousWorld-DownAndUp
+  - override /algo: ppo
+  - override /action_space: latent
+  - override /logger: csv
+  - _self_
+
+env:
+  num_envs: 8
+total_env_steps: 500000
+eval_every: 25000
+eval_episodes: 20
+checkpoint_every: 100000
+progress: false
+
+hydra:
+  sweep:
+    dir: multirun/paper_transfer/${now:%Y-%m-%d_%H-%M-%S}
+  sweeper:
+    params:
+      # the task (env group) first, then the demo set (a value of that group's config)
+      env: ContinuousWorld-DownAndUp,ContinuousWorld-DownOnly,ContinuousWorld-PushedDownAndUp,ContinuousWorld-PushedDownOnly
+      env.demo_env: ContinuousWorld-DownAndUp,ContinuousWorld-DownOnly,ContinuousWorld-PushedDownAndUp,ContinuousWorld-PushedDownOnly
+      seed: 894492,101745,828267,782861,412907,219180,489237,584400,716014,734948

@@ -1,0 +1,186 @@
+"""Checkpoints: exact state restore, continuing a run, corrupt files, SIGKILL + resume."""
+
+import json
+import os
+import signal
+import subprocess
+import sys
+import time
+from pathlib import Path
+
+import pytest
+import torch
+
+from easrl.checkpoint import safe_load
+from easrl.config import ActionSpaceConfig, EnvConfig, LoggerConfig, SACConfig, TrainConfig
+from easrl.decoder import RawChunkDecoder
+from easrl.errors import CheckpointError
+from easrl.training import Trainer
+
+ROOT = Path(__file__).resolve().parents[1]
+
+
+def _cfg(steps=96, **kw):
+    return TrainConfig(
+        env=EnvConfig(
+            name="ContinuousWorld-DownOnly",
+            max_episode_steps=30,
+            sparse=False,
+            goal_conditioned=False,
+            demo_env="ContinuousWorld-DownOnly",
+            num_envs=2,
+        ),
+        algo=SACConfig(
+            hidden=[16], batch_size=16, init_random_frames=8, frames_per_batch=8, buffer_size=1000
+        ),
+        action_space=ActionSpaceConfig(
+            name="raw_chunk", kind="raw_chunk", chunk_length=3, latent_low=-1.0, latent_high=1.0
+        ),
+        logger=LoggerConfig(wandb=False),
+        total_env_steps=steps,
+        eval_every=0,
+        eval_episodes=2,
+        checkpoint_every=48,
+        progress=False,
+        plot=False,
+        **kw,
+    )
+
+
+def _decoder():
+    return RawChunkDecoder(action_dim=2, chunk_length=3)
+
+
+def _flat(sd, prefix=""):
+    out = {}
+    for k, v in sd.items():
+        if isinstance(v, dict):
+            out.update(_flat(v, f"{prefix}{k}."))
+        else:
+            out[f"{prefix}{k}"] = v
+    return out
+
+
+def _assert_same(a, b):
+    fa, fb = _flat(a), _flat(b)
+    assert fa.keys() == fb.keys()
+    for k in fa:
+        if isinstance(fa[k], torch.Tensor):
+            assert torch.equal(fa[k], fb[k]), k
+        else:
+            assert fa[k] == fb[k], k
+
+
+def test_resume_restores_state_exactly(tmp_path):
+    trainer = Trainer(_cfg(), tmp_path / "run", _decoder())
+    trainer.train()
+    saved = safe_load(tmp_path / "run" / "checkpoint.pt")
+    fresh = Trainer(_cfg(), tmp_path / "other", _decoder())
+    fresh.load(tmp_path / "run" / "checkpoint.pt")
+    again = fresh.state_dict()
+    for key in ("modules", "optimizers"):
+        _assert_same(saved[key], again[key])
+    n = len(trainer.agent.buffer)
+    stored_a = trainer.agent.buffer.storage[:n]
+    stored_b = fresh.agent.buffer.storage[:n]
+    assert (stored_a == stored_b).all()
+    assert again["state"]["env_steps"] == saved["state"]["env_steps"] >= 96
+    assert again["state"]["resumed"] == saved["state"]["resumed"] + 1
+    # RNG streams continue from where they were
+    assert torch.equal(torch.get_rng_state(), saved["rng"]["torch"])
+    assert len(fresh.agent.buffer) == len(trainer.agent.buffer) > 0
+
+
+def test_rerun_in_same_folder_continues(tmp_path):
+    run = tmp_path / "run"
+    first = Trainer(_cfg(steps=96), run, _decoder()).train()
+    second = Trainer(_cfg(steps=192), run, _decoder()).train()  # resume=None: auto
+    assert second["resumed"] == 1
+    assert second["env_steps"] >= 192 and second["policy_steps"] > first["policy_steps"]
+    # explicit resume from a path, and resume=false starts over
+    third = Trainer(_cfg(steps=240, resume=str(run)), tmp_path / "elsewhere", _decoder()).train()
+    assert third["resumed"] == 2 and third["env_steps"] >= 240
+    fresh = Trainer(_cfg(steps=48, resume=False), run, _decoder()).train()
+    assert fresh["resumed"] == 0 and fresh["env_steps"] < 96
+
+
+def test_corrupt_checkpoint_is_a_clear_error_and_is_kept(tmp_path):
+    run = tmp_path / "run"
+    run.mkdir()
+    ckpt = run / "checkpoint.pt"
+    ckpt.write_bytes(b"not a checkpoint at all")
+    trainer = Trainer(_cfg(), run, _decoder())
+    with pytest.raises(CheckpointError, match="corrupt"):
+        trainer.train()
+    assert ckpt.read_bytes() == b"not a checkpoint at all"  # nothing overwritten
+    # a checkpoint of another kind is refused by its format
+    torch.save({"format": "easrl.decoder/1"}, ckpt)
+    with pytest.raises(CheckpointError, match="format"):
+        Trainer(_cfg(), run, _decoder()).train()
+
+
+def test_checkpoint_of_another_config_is_refused(tmp_path):
+    Trainer(_cfg(), tmp_path / "run", _decoder()).train()
+    other = _cfg()
+    other.algo.hidden = [8]
+    with pytest.raises(CheckpointError, match="does not fit"):
+        Trainer(other, tmp_path / "run", _decoder()).train()
+
+
+CLI = [
+    "env=ContinuousWorld-DownOnly",
+    "action_space=primitive",
+    "algo=sac",
+    "logger=csv",
+    "env.max_episode_steps=50",
+    "env.num_envs=2",
+    "algo.hidden=[32]",
+    "eval_episodes=2",
+    "eval_every=0",
+    "checkpoint_every=100",
+    "plot=false",
+    "progress=false",
+    "algo.frames_per_batch=8",
+    "algo.init_random_frames=16",
+    "algo.batch_size=32",
+]
+
+
+@pytest.mark.slow
+def test_sigkill_then_rerun_continues(tmp_path):
+    """A SIGKILLed run loses at most one checkpoint interval; rerunning resumes it."""
+    run = tmp_path / "run"
+    env = {**os.environ, "PYTHONPATH": f"{ROOT}{os.pathsep}{os.environ.get('PYTHONPATH', '')}"}
+    args = [sys.executable, str(ROOT / "scripts" / "train.py"), *CLI, f"hydra.run.dir={run}"]
+    proc = subprocess.Popen(
+        [*args, "total_env_steps=100000"],
+        env=env,
+        cwd=tmp_path,
+        stdout=subprocess.DEVNULL,
+        stderr=subprocess.DEVNULL,
+    )
+    ckpt = run / "checkpoint.pt"
+    try:
+        deadline = time.time() + 240
+        while time.time() < deadline and not ckpt.exists():
+            time.sleep(0.2)
+        assert ckpt.exists(), "no checkpoint was written"
+        time.sleep(1.0)
+    finally:
+        proc.send_signal(signal.SIGKILL)
+        proc.wait()
+    saved = safe_load(ckpt)["state"]["env_steps"]
+    assert saved >= 100
+    target = saved + 60
+    out = subprocess.run(
+        [*args, f"total_env_steps={target}"],
+        env=env,
+        cwd=tmp_path,
+        capture_output=True,
+        text=True,
+        timeout=300,
+    )
+    assert out.returncode == 0, out.stderr[-3000:]
+    metrics = json.loads((run / "metrics.json").read_text())
+    assert metrics["resumed"] == 1 and metrics["env_steps"] >= target
+    assert "resumed" in out.stdout
