@@ -577,7 +577,7 @@ class LatentActionTransform(Transform):
         else:
             total = rewards.sum(nb)
         k = executed.reshape(*batch, 1)
-        discount = torch.pow(self.gamma, k.to(torch.float64)).to(torch.float32)
+        discount = self._gamma_powers(L, k.device)[k]  # gamma**k, float32 (a copy)
         next_td.update({reward_key: total, "chunk_length": k, "chunk_discount": discount})
         if stacks is not None:
             mask = torch.arange(L, device=k.device) < k
@@ -586,9 +586,21 @@ class LatentActionTransform(Transform):
             chunk.set("mask", mask)
             next_td.set("chunk", chunk)
 
+    def _gamma_powers(self, L: int, device: torch.device) -> Tensor:
+        """``gamma**i`` for ``i = 0..L`` (computed in float64, stored float32), cached."""
+        key = (L, str(device), self.gamma)
+        cache = self.__dict__.setdefault("_pow_cache", {})
+        table = cache.get(key)
+        if table is None:
+            table = (self.gamma ** torch.arange(L + 1, dtype=torch.float64)).to(
+                device, torch.float32
+            )
+            cache[key] = table
+        return table
+
     def _weights(self, L: int, rewards: Tensor, nb: int) -> Tensor:
-        w = self.gamma ** torch.arange(L, dtype=torch.float64, device=rewards.device)
-        return w.to(rewards.dtype).view(L, *[1] * (rewards.ndim - nb - 1))
+        w = self._gamma_powers(L, rewards.device)[:L].to(rewards.dtype)
+        return w.view(L, *[1] * (rewards.ndim - nb - 1))
 
     def _run_generic_single(self, meta, tensordict, next_tensordict, actions, n, rewards, stacks):
         """The generic path for one env (batch size ``[]``): no masks needed."""
