@@ -1,0 +1,923 @@
+"""Results reporting: training run folders -> small result files -> tables, curves, markdown.
+
+Two stages, so that ``docs/results.md`` can be regenerated from files small enough to commit:
+
+1. :func:`collect` reads the run folders a sweep wrote (each holds the ``metrics.json``,
+   ``.hydra/`` and ``logs/<exp>/scalars/**.csv`` that :mod:`easrl.training` writes) and
+   saves ``results/<experiment>/{runs.csv, curves.csv, meta.json}`` (final metrics per
+   run; evaluation and training curves; the command, seeds, budget and hardware).
+2. :func:`render` reads every ``results/<experiment>/`` and writes ``docs/results.md``
+   (one section per experiment of :data:`EXPERIMENTS`: mean ± 95% CI over seeds with the
+   t-distribution, the paper's finding next to ours, PNG curves) and the README section.
+   An experiment without results is listed with the command that runs it, "not run yet".
+
+Examples:
+    >>> ci = mean_ci([0.2, 0.4, 0.6])
+    >>> round(ci.mean, 3), ci.n, round(ci.half_width, 3)
+    (0.4, 3, 0.497)
+    >>> format_ci(ci)
+    '0.40 ± 0.50'
+"""
+
+from __future__ import annotations
+
+import csv
+import json
+import math
+import os
+import platform
+from collections.abc import Iterable, Mapping, Sequence
+from dataclasses import dataclass, field
+from datetime import UTC, datetime
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+PAPER_SEEDS = (894492, 101745, 828267, 782861, 412907, 219180, 489237, 584400, 716014, 734948)
+"""The ten seeds of every experiment in the paper (METHOD.md)."""
+
+TRAIN_CURVE_POINTS = 40  # training curves are binned to at most this many points per run
+
+UP_TASKS = ("ContinuousWorld-DownAndUp", "ContinuousWorld-PushedDownAndUp",
+            "ContinuousWorld-WallGap")
+"""Tasks that need upward moves (start at a bottom corner in half the episodes, or WallGap)."""
+
+LABELS = {
+    "env.name": "task",
+    "env.demo_env": "decoder demos",
+    "env.sparse": "sparse reward",
+    "algo.name": "algo",
+    "action_space.name": "action space",
+    "action_space.smdp": "SMDP discount",
+    "decoder.model.beta": "beta",
+}
+
+
+@dataclass(frozen=True)
+class ExperimentSpec:
+    """One of the paper's experiments: its preset, its sweep axes, and the finding to test.
+
+    Attributes:
+        name: the preset's name (``conf/experiment/<name>.yaml``) and results folder.
+        title: the section title in ``docs/results.md``.
+        command: the full multirun command (the paper's 10 seeds, full budget).
+        group_by: dotted config keys whose values tell the compared settings apart.
+        finding: the paper's finding, in words.
+        kind: ``"final"`` (final success/return), ``"macro_length"`` (training chunk
+            length early vs late), ``"reach"`` (env steps to ``threshold`` success) or
+            ``"transfer"`` (final success by decoder demos x task).
+        threshold: success rate for ``kind="reach"``.
+
+    Examples:
+        >>> EXPERIMENTS["paper_smdp"].group_by
+        ('action_space.smdp',)
+    """
+
+    name: str
+    title: str
+    command: str
+    group_by: tuple[str, ...]
+    finding: str
+    kind: str = "final"
+    threshold: float = 0.8
+
+
+def _cmd(preset: str) -> str:
+    return f"python scripts/train.py -m experiment={preset}"
+
+
+EXPERIMENTS: dict[str, ExperimentSpec] = {
+    spec.name: spec
+    for spec in (
+        ExperimentSpec(
+            "paper_search",
+            "1. Search-heavy task (ContinuousWorld-WallGap): EASRL vs baselines",
+            _cmd("paper_search"),
+            ("algo.name", "action_space.name"),
+            "EASRL outperforms primitive-action RL and the other baselines on tasks that "
+            "need much search.",
+        ),
+        ExperimentSpec(
+            "paper_transfer",
+            "2. Transfer: one decoder per demo dataset, tasks with and without upward moves",
+            _cmd("paper_transfer"),
+            ("env.demo_env", "env.name"),
+            "A decoder carries only the action patterns its demos hold: decoders fitted on "
+            "DownOnly / PushedDownOnly demos fail on tasks that need upward moves.",
+            kind="transfer",
+        ),
+        ExperimentSpec(
+            "paper_beta",
+            "3. Beta sweep (FAVAE information bottleneck)",
+            _cmd("paper_beta"),
+            ("decoder.model.beta",),
+            "beta = 0.1 scored best (RobotHand).",
+        ),
+        ExperimentSpec(
+            "paper_time_penalty",
+            "4. Macro-action length with and without a per-step penalty",
+            _cmd("paper_time_penalty"),
+            ("env.sparse",),
+            "With a per-step time penalty the executed macro actions get shorter over "
+            "training; without it they do not.",
+            kind="macro_length",
+        ),
+        ExperimentSpec(
+            "paper_smdp",
+            "5. Semi-MDP discount (gamma**k bootstrap) on vs off",
+            _cmd("paper_smdp"),
+            ("action_space.smdp",),
+            "Not tested in the paper (it leaves the discount inside a macro action open); "
+            "the semi-MDP treatment is the principled choice.",
+        ),
+        ExperimentSpec(
+            "paper_fetch",
+            "6. Fetch: pick-and-place decoder on FetchReach / FetchPush / FetchPickAndPlace",
+            _cmd("paper_fetch"),
+            ("env.name", "action_space.name"),
+            "EASRL (RobotHand in the paper) learns the target tasks faster than "
+            "primitive-action RL.",
+            kind="reach",
+        ),
+    )
+}
+
+
+# -- statistics -----------------------------------------------------------------------
+@dataclass(frozen=True)
+class CI:
+    """A mean with the half width of its confidence interval (t-distribution).
+
+    ``half_width`` is ``nan`` for fewer than 2 values (no interval can be given).
+
+    Examples:
+        >>> CI(1.0, 0.5, 4, 0.3).low
+        0.5
+    """
+
+    mean: float
+    half_width: float
+    n: int
+    std: float
+
+    @property
+    def low(self) -> float:
+        return self.mean - self.half_width
+
+    @property
+    def high(self) -> float:
+        return self.mean + self.half_width
+
+
+def mean_ci(values: Iterable[float], confidence: float = 0.95) -> CI:
+    """Mean ± ``t_{n-1, (1+confidence)/2} * s / sqrt(n)`` of ``values`` (NaNs dropped).
+
+    Examples:
+        >>> mean_ci([1.0, 1.0]).half_width
+        0.0
+        >>> math.isnan(mean_ci([3.0]).half_width)
+        True
+    """
+    if not 0.0 < confidence < 1.0:
+        raise ValueError(f"confidence must be in (0, 1), got {confidence}")
+    arr = np.asarray([float(v) for v in values], dtype=float)
+    arr = arr[~np.isnan(arr)]
+    n = int(arr.size)
+    if n == 0:
+        return CI(math.nan, math.nan, 0, math.nan)
+    mean = float(arr.mean())
+    if n < 2:
+        return CI(mean, math.nan, 1, math.nan)
+    from scipy import stats
+
+    std = float(arr.std(ddof=1))
+    half = float(stats.t.ppf(0.5 + confidence / 2.0, n - 1) * std / math.sqrt(n))
+    return CI(mean, half, n, std)
+
+
+def format_ci(ci: CI, digits: int = 2) -> str:
+    """``"mean ± half"`` (``"mean (n=1)"`` without an interval, ``"–"`` without values)."""
+    if ci.n == 0:
+        return "–"
+    if math.isnan(ci.half_width):
+        return f"{ci.mean:.{digits}f} (n=1)"
+    return f"{ci.mean:.{digits}f} ± {ci.half_width:.{digits}f}"
+
+
+def compare(a: Sequence[float], b: Sequence[float], confidence: float = 0.95) -> str:
+    """``"higher"``, ``"lower"`` (``a`` vs ``b``; the CIs do not overlap) or ``"overlap"``.
+
+    Examples:
+        >>> compare([0.9, 0.95, 1.0], [0.1, 0.0, 0.05])
+        'higher'
+        >>> compare([0.5, 0.1], [0.3, 0.4])
+        'overlap'
+    """
+    ca, cb = mean_ci(a, confidence), mean_ci(b, confidence)
+    if ca.n < 2 or cb.n < 2:
+        return "overlap"
+    if ca.low > cb.high:
+        return "higher"
+    if ca.high < cb.low:
+        return "lower"
+    return "overlap"
+
+
+# -- run folders ----------------------------------------------------------------------
+@dataclass
+class Run:
+    """One training run folder as :mod:`easrl.training` writes it.
+
+    Examples:
+        >>> Run(path="r", status="ok", config={"algo": {"name": "ppo"}}).value("algo.name")
+        'ppo'
+    """
+
+    path: str
+    status: str
+    config: dict[str, Any] = field(default_factory=dict)
+    overrides: list[str] = field(default_factory=list)
+    metrics: dict[str, Any] = field(default_factory=dict)
+    history: list[dict[str, float]] = field(default_factory=list)
+    train_curves: dict[str, list[tuple[float, float]]] = field(default_factory=dict)
+    error: str | None = None
+
+    def value(self, dotted: str, default: Any = None) -> Any:
+        """A config entry by dotted key (``"decoder.model.beta"``)."""
+        node: Any = self.config
+        for part in dotted.split("."):
+            if not isinstance(node, Mapping) or part not in node:
+                return default
+            node = node[part]
+        return node
+
+    @property
+    def seed(self) -> int | None:
+        seed = self.metrics.get("seed", self.value("seed"))
+        return None if seed is None else int(seed)
+
+
+def _read_yaml(path: Path) -> Any:
+    import yaml
+
+    return yaml.safe_load(path.read_text())
+
+
+def _read_scalar_csvs(scalars: Path) -> dict[str, list[tuple[float, float]]]:
+    curves: dict[str, list[tuple[float, float]]] = {}
+    for file in sorted(scalars.rglob("*.csv")):
+        name = file.relative_to(scalars).with_suffix("").as_posix()
+        rows = []
+        for line in file.read_text().splitlines():
+            parts = line.strip().split(",")
+            if len(parts) != 2:
+                continue
+            try:
+                rows.append((float(parts[0]), float(parts[1])))
+            except ValueError:
+                continue
+        curves[name] = rows
+    return curves
+
+
+def load_run(run_dir: str | os.PathLike) -> Run:
+    """Read one run folder (``metrics.json`` is required; the rest is optional).
+
+    Raises:
+        FileNotFoundError: ``run_dir`` holds no ``metrics.json`` (the run has not finished
+            or is not a training run folder).
+    """
+    run_dir = Path(run_dir)
+    path = run_dir / "metrics.json"
+    if not path.is_file():
+        raise FileNotFoundError(
+            f"{path} does not exist: {run_dir} is not a finished training run folder "
+            "(scripts/train.py writes metrics.json at the end of each run)"
+        )
+    metrics = json.loads(path.read_text())
+    config = metrics.get("config") or {}
+    hydra_dir = run_dir / ".hydra"
+    if not config and (hydra_dir / "config.yaml").is_file():
+        config = _read_yaml(hydra_dir / "config.yaml") or {}
+    overrides = []
+    if (hydra_dir / "overrides.yaml").is_file():
+        overrides = [str(o) for o in (_read_yaml(hydra_dir / "overrides.yaml") or [])]
+    curves: dict[str, list[tuple[float, float]]] = {}
+    for scalars in sorted((run_dir / "logs").glob("*/scalars")):
+        curves.update(_read_scalar_csvs(scalars))
+    return Run(
+        path=str(run_dir),
+        status=str(metrics.get("status", "ok")),
+        config=config,
+        overrides=overrides,
+        metrics={k: v for k, v in metrics.items() if k not in ("config", "history")},
+        history=list(metrics.get("history") or []),
+        train_curves={k: v for k, v in curves.items() if k.startswith("train/")},
+        error=metrics.get("error"),
+    )
+
+
+def find_runs(roots: Iterable[str | os.PathLike]) -> list[Run]:
+    """Every run folder (a folder with ``metrics.json``) under ``roots``, sorted by path."""
+    runs = []
+    for root in roots:
+        root = Path(root)
+        if not root.exists():
+            raise FileNotFoundError(f"{root} does not exist; pass a sweep or run folder")
+        files = [root / "metrics.json"] if (root / "metrics.json").is_file() else []
+        files += sorted(p for p in root.rglob("metrics.json") if p.parent != root)
+        runs += [load_run(f.parent) for f in files]
+    return sorted(runs, key=lambda r: r.path)
+
+
+def hardware_info() -> str:
+    """The machine in one line: CPU model, logical cores, torch version, OS."""
+    cpu = platform.processor() or platform.machine()
+    try:
+        for line in Path("/proc/cpuinfo").read_text().splitlines():
+            if line.lower().startswith("model name"):
+                cpu = line.split(":", 1)[1].strip()
+                break
+    except OSError:
+        pass
+    try:
+        import torch
+
+        tv = f"torch {torch.__version__}"
+    except ImportError:  # pragma: no cover
+        tv = "torch ?"
+    cores = len(os.sched_getaffinity(0)) if hasattr(os, "sched_getaffinity") else os.cpu_count()
+    return f"{cpu}, {cores} logical cores, CPU only, {tv}, {platform.system()}"
+
+
+def sweep_command(sweep_dir: str | os.PathLike) -> str | None:
+    """The command line of a Hydra multirun, from its ``multirun.yaml`` (``None`` if absent)."""
+    path = Path(sweep_dir) / "multirun.yaml"
+    if not path.is_file():
+        return None
+    cfg = _read_yaml(path) or {}
+    task = ((cfg.get("hydra") or {}).get("overrides") or {}).get("task") or []
+    return " ".join(["python scripts/train.py -m", *[str(t) for t in task]])
+
+
+# -- result files ---------------------------------------------------------------------
+def _relative(path: str | os.PathLike) -> str:
+    try:
+        return Path(path).resolve().relative_to(Path.cwd().resolve()).as_posix()
+    except ValueError:
+        return str(path)
+
+
+def _fmt_value(value: Any) -> str:
+    return "" if value is None else str(value)
+
+
+def _bin_curve(points: Sequence[tuple[float, float]], n_bins: int) -> list[tuple[float, float]]:
+    """At most ``n_bins`` points: the mean step and value of consecutive groups of points."""
+    if len(points) <= n_bins:
+        return list(points)
+    groups = np.array_split(np.asarray(points, dtype=float), n_bins)
+    return [(float(g[:, 0].mean()), float(g[:, 1].mean())) for g in groups if len(g)]
+
+
+RUN_FIELDS = ("success_rate", "return_mean", "macro_length_mean", "env_steps", "policy_steps",
+              "updates", "train_wall_time_s", "total_wall_time_s")
+
+
+def collect(
+    name: str,
+    run_roots: Sequence[str | os.PathLike],
+    out_dir: str | os.PathLike = "results",
+    command: str | Sequence[str] | None = None,
+    note: str = "",
+    hardware: str | None = None,
+    where: Mapping[str, str] | None = None,
+) -> Path:
+    """Save the small result files of experiment ``name`` from its run folders.
+
+    Writes ``<out_dir>/<name>/runs.csv`` (one row per run: group keys, seed, status, final
+    metrics), ``curves.csv`` (``run, source, metric, env_steps, value``: every evaluation,
+    and the training curves binned to :data:`TRAIN_CURVE_POINTS` points) and ``meta.json``
+    (command, seeds, budget, hardware, note). Replaces any earlier files of ``name``.
+
+    Args:
+        name: a key of :data:`EXPERIMENTS`.
+        run_roots: sweep folders (or single run folders) holding the runs.
+        command: the command that produced them; default: read from each sweep's
+            ``multirun.yaml``.
+        note: free text shown under the table (e.g. "reduced budget, CPU shared").
+        hardware: default :func:`hardware_info`.
+        where: keep only runs whose config values match (dotted key -> value as text,
+            e.g. ``{"action_space.smdp": "True"}``), to reuse runs of another sweep.
+
+    Returns:
+        the experiment's results folder.
+    """
+    if name not in EXPERIMENTS:
+        raise ValueError(f"unknown experiment {name!r}; pick one of {', '.join(EXPERIMENTS)}")
+    spec = EXPERIMENTS[name]
+    runs = find_runs(run_roots)
+    where = dict(where or {})
+    runs = [r for r in runs if all(str(r.value(k)) == str(v) for k, v in where.items())]
+    if not runs:
+        raise FileNotFoundError(
+            f"no run folder (metrics.json) under {', '.join(map(str, run_roots))}"
+            + (f" matching {where}" if where else "")
+            + "; pass the sweep folder that `python scripts/train.py -m ...` printed"
+        )
+    out = Path(out_dir) / name
+    out.mkdir(parents=True, exist_ok=True)
+    keys = list(spec.group_by)
+    with open(out / "runs.csv", "w", newline="") as f:
+        writer = csv.writer(f)
+        writer.writerow(["run", *keys, "seed", "status", *RUN_FIELDS, "total_env_steps_cfg",
+                         "error"])
+        for i, run in enumerate(runs):
+            writer.writerow([
+                i, *[_fmt_value(run.value(k)) for k in keys], _fmt_value(run.seed), run.status,
+                *[_fmt_value(run.metrics.get(k)) for k in RUN_FIELDS],
+                _fmt_value(run.value("total_env_steps")), (run.error or "")[:200],
+            ])
+    with open(out / "curves.csv", "w", newline="") as f:
+        writer = csv.writer(f)
+        writer.writerow(["run", "source", "metric", "env_steps", "value"])
+        for i, run in enumerate(runs):
+            for row in run.history:
+                for metric, value in row.items():
+                    if metric.startswith("eval/"):
+                        writer.writerow([i, "eval", metric[5:], int(row["env_steps"]),
+                                         f"{float(value):.6g}"])
+            for metric, points in sorted(run.train_curves.items()):
+                for step, value in _bin_curve(points, TRAIN_CURVE_POINTS):
+                    writer.writerow([i, "train", metric[6:], round(step), f"{value:.6g}"])
+    commands = sorted({c for c in (sweep_command(r) for r in run_roots) if c})
+    if not commands:  # single runs: their own command lines
+        commands = sorted({" ".join(["python scripts/train.py", *r.overrides]) for r in runs})
+    budgets = sorted({int(r.value("total_env_steps")) for r in runs
+                      if r.value("total_env_steps") is not None})
+    meta = {
+        "experiment": name,
+        "commands": ([command] if isinstance(command, str) else list(command)) if command
+        else commands,
+        "seeds": sorted({r.seed for r in runs if r.seed is not None}),
+        "total_env_steps": budgets,
+        "n_runs": len(runs),
+        "n_failed": sum(r.status != "ok" for r in runs),
+        "hardware": hardware or hardware_info(),
+        "collected_utc": datetime.now(UTC).strftime("%Y-%m-%d %H:%M UTC"),
+        "sources": [_relative(r) for r in run_roots],
+        "where": where,
+        "note": note,
+    }
+    (out / "meta.json").write_text(json.dumps(meta, indent=2))
+    return out
+
+
+@dataclass
+class ResultSet:
+    """The result files of one experiment, read back (see :func:`load_results`).
+
+    Examples:
+        >>> rs = ResultSet("paper_smdp", {}, [], [])
+        >>> rs.groups()
+        {}
+    """
+
+    name: str
+    meta: dict[str, Any]
+    runs: list[dict[str, str]]
+    curves: list[dict[str, str]]
+
+    @property
+    def spec(self) -> ExperimentSpec:
+        return EXPERIMENTS[self.name]
+
+    def ok_runs(self) -> list[dict[str, str]]:
+        return [r for r in self.runs if r["status"] == "ok"]
+
+    def groups(self) -> dict[tuple[str, ...], list[dict[str, str]]]:
+        """Finished runs keyed by their values of the experiment's ``group_by`` keys."""
+        out: dict[tuple[str, ...], list[dict[str, str]]] = {}
+        for row in self.ok_runs():
+            out.setdefault(tuple(row[k] for k in self.spec.group_by), []).append(row)
+        return dict(sorted(out.items(), key=lambda kv: [_sort_key(v) for v in kv[0]]))
+
+    def curve(self, run: str, source: str, metric: str) -> list[tuple[float, float]]:
+        pts = [(float(c["env_steps"]), float(c["value"])) for c in self.curves
+               if c["run"] == run and c["source"] == source and c["metric"] == metric]
+        return sorted(pts)
+
+
+def _sort_key(value: str) -> tuple[int, float, str]:
+    try:
+        return (0, float(value), "")
+    except ValueError:
+        return (1, 0.0, value)
+
+
+def _read_csv(path: Path) -> list[dict[str, str]]:
+    with open(path, newline="") as f:
+        return list(csv.DictReader(f))
+
+
+def load_results(results_dir: str | os.PathLike = "results") -> dict[str, ResultSet]:
+    """Every ``<results_dir>/<experiment>/`` written by :func:`collect`, by experiment name."""
+    out = {}
+    root = Path(results_dir)
+    for name in EXPERIMENTS:
+        folder = root / name
+        if (folder / "runs.csv").is_file():
+            meta = json.loads((folder / "meta.json").read_text()) if (
+                folder / "meta.json").is_file() else {}
+            curves = _read_csv(folder / "curves.csv") if (folder / "curves.csv").is_file() else []
+            out[name] = ResultSet(name, meta, _read_csv(folder / "runs.csv"), curves)
+    return out
+
+
+# -- tables ---------------------------------------------------------------------------
+def _floats(rows: Sequence[Mapping[str, str]], key: str) -> list[float]:
+    out = []
+    for r in rows:
+        try:
+            out.append(float(r[key]))
+        except (KeyError, TypeError, ValueError):
+            continue
+    return out
+
+
+def _label(spec: ExperimentSpec, key: tuple[str, ...]) -> str:
+    return " / ".join(key)
+
+
+def markdown_table(header: Sequence[str], rows: Sequence[Sequence[str]]) -> str:
+    """A GitHub markdown table.
+
+    Examples:
+        >>> print(markdown_table(["a", "b"], [["1", "2"]]))
+        | a | b |
+        |---|---|
+        | 1 | 2 |
+    """
+    lines = ["| " + " | ".join(header) + " |", "|" + "|".join("---" for _ in header) + "|"]
+    lines += ["| " + " | ".join(str(c) for c in row) + " |" for row in rows]
+    return "\n".join(lines)
+
+
+def first_reach(curve: Sequence[tuple[float, float]], threshold: float) -> float | None:
+    """The first evaluation's env steps at which the value reached ``threshold``.
+
+    Examples:
+        >>> first_reach([(1000, 0.2), (2000, 0.85), (3000, 0.9)], 0.8)
+        2000.0
+        >>> first_reach([(1000, 0.2)], 0.8) is None
+        True
+    """
+    for step, value in sorted(curve):
+        if value >= threshold:
+            return float(step)
+    return None
+
+
+def early_late(curve: Sequence[tuple[float, float]], fraction: float = 0.25) -> tuple[float, float]:
+    """Mean value over the first and over the last ``fraction`` of a curve's env steps.
+
+    Examples:
+        >>> early_late([(0, 10.0), (1, 10.0), (2, 6.0), (3, 4.0)], 0.25)
+        (10.0, 4.0)
+    """
+    if not curve:
+        return math.nan, math.nan
+    pts = np.asarray(sorted(curve), dtype=float)
+    lo, hi = pts[0, 0], pts[-1, 0]
+    span = hi - lo
+    early = pts[pts[:, 0] <= lo + fraction * span, 1]
+    late = pts[pts[:, 0] >= hi - fraction * span, 1]
+    return float(early.mean()), float(late.mean())
+
+
+def experiment_table(rs: ResultSet) -> str:
+    """The experiment's markdown table (one row per compared setting)."""
+    spec = rs.spec
+    cols = [LABELS.get(k, k) for k in spec.group_by]
+    rows = []
+    if spec.kind == "macro_length":
+        header = [*cols, "seeds", "train chunk length, first 25%", "last 25%",
+                  "change (last - first)", "final eval success", "final eval return"]
+        for key, runs in rs.groups().items():
+            pairs = [early_late(rs.curve(r["run"], "train", "macro_length")) for r in runs]
+            first = [p[0] for p in pairs]
+            last = [p[1] for p in pairs]
+            rows.append([*key, str(len(runs)), format_ci(mean_ci(first)),
+                         format_ci(mean_ci(last)),
+                         format_ci(mean_ci(np.subtract(last, first))),
+                         format_ci(mean_ci(_floats(runs, "success_rate"))),
+                         format_ci(mean_ci(_floats(runs, "return_mean")), 1)])
+        return markdown_table(header, rows)
+    if spec.kind == "reach":
+        header = [*cols, "seeds", f"reached {spec.threshold:g} success",
+                  f"env steps to {spec.threshold:g} (reached runs)", "final eval success",
+                  "env steps per run"]
+        for key, runs in rs.groups().items():
+            reach = [first_reach(rs.curve(r["run"], "eval", "success_rate"), spec.threshold)
+                     for r in runs]
+            hit = [s for s in reach if s is not None]
+            rows.append([*key, str(len(runs)), f"{len(hit)}/{len(runs)}",
+                         format_ci(mean_ci(hit), 0) if hit else "never",
+                         format_ci(mean_ci(_floats(runs, "success_rate"))),
+                         format_ci(mean_ci(_floats(runs, "env_steps")), 0)])
+        return markdown_table(header, rows)
+    header = [*cols, "seeds", "final eval success", "final eval return", "success AUC",
+              "eval chunk length", "env steps per run", "train wall s per run"]
+    for key, runs in rs.groups().items():
+        aucs = [_auc(rs.curve(r["run"], "eval", "success_rate")) for r in runs]
+        rows.append([*key, str(len(runs)), format_ci(mean_ci(_floats(runs, "success_rate"))),
+                     format_ci(mean_ci(_floats(runs, "return_mean")), 1),
+                     format_ci(mean_ci(aucs)),
+                     format_ci(mean_ci(_floats(runs, "macro_length_mean")), 1),
+                     format_ci(mean_ci(_floats(runs, "env_steps")), 0),
+                     format_ci(mean_ci(_floats(runs, "train_wall_time_s")), 0)])
+    return markdown_table(header, rows)
+
+
+def _auc(curve: Sequence[tuple[float, float]]) -> float:
+    """Mean of a curve over its evaluations (the normalised area under it)."""
+    if not curve:
+        return math.nan
+    return float(np.mean([v for _, v in curve]))
+
+
+# -- the paper's findings vs ours -----------------------------------------------------
+_WORDS = {"higher": "higher than", "lower": "lower than", "overlap": "not distinguishable from"}
+
+
+def _stat(runs: Sequence[Mapping[str, str]], key: str = "success_rate") -> str:
+    ci = mean_ci(_floats(runs, key))
+    return format_ci(ci) if ci.n < 2 else f"{format_ci(ci)} (n={ci.n})"
+
+
+def verdicts(rs: ResultSet) -> list[str]:
+    """Sentences that set our numbers against the paper's finding (agree / disagree /
+    inconclusive: the 95% CIs overlap)."""
+    groups = rs.groups()
+    spec = rs.spec
+    out: list[str] = []
+
+    def verdict(direction: str, expected: str) -> str:
+        if direction == "overlap":
+            return "**inconclusive** (95% CIs overlap)"
+        return "**agrees** with the paper" if direction == expected else (
+            "**disagrees** with the paper")
+
+    if spec.name == "paper_search":
+        for algo in sorted({k[0] for k in groups}):
+            mine = groups.get((algo, "latent"))
+            if not mine:
+                continue
+            for key, runs in groups.items():
+                if key[0] != algo or key == (algo, "latent"):
+                    continue
+                d = compare(_floats(mine, "success_rate"), _floats(runs, "success_rate"))
+                out.append(f"EASRL-{algo.upper()} final success {_stat(mine)} is {_WORDS[d]} "
+                           f"{'/'.join(key)} {_stat(runs)}: {verdict(d, 'higher')}.")
+    elif spec.name == "paper_beta":
+        means = {k[0]: mean_ci(_floats(v, "success_rate")).mean for k, v in groups.items()}
+        if means:
+            best = max(means, key=lambda b: means[b])
+            ref = groups.get(("0.1",))
+            line = f"Best beta by mean final success: {best} ({means[best]:.2f})."
+            if ref and best != "0.1":
+                d = compare(_floats(groups[(best,)], "success_rate"), _floats(ref, "success_rate"))
+                line += (f" beta=0.1 scored {_stat(ref)}; beta={best} is {_WORDS[d]} it: "
+                         + ("**disagrees** with the paper" if d == "higher" else
+                            "**inconclusive** (95% CIs overlap)") + ".")
+            elif best == "0.1":
+                line += " **Agrees** with the paper on the ranking (see the CIs for its strength)."
+            out.append(line)
+    elif spec.name == "paper_smdp":
+        on, off = groups.get(("True",)), groups.get(("False",))
+        if on and off:
+            d = compare(_floats(on, "success_rate"), _floats(off, "success_rate"))
+            out.append(f"SMDP on {_stat(on)} is {_WORDS[d]} SMDP off {_stat(off)} in final "
+                       "success (the paper has no result to compare with).")
+    elif spec.name == "paper_time_penalty":
+        for key, runs in groups.items():
+            pairs = [early_late(rs.curve(r["run"], "train", "macro_length")) for r in runs]
+            diff = mean_ci([p[1] - p[0] for p in pairs])
+            penalty = key[0] == "False"  # dense reward = per-step penalty -|p - g|
+            if diff.n < 2 or math.isnan(diff.half_width):
+                word = "inconclusive (fewer than 2 seeds)"
+            elif diff.high < 0:
+                word = "shrinks"
+            elif diff.low > 0:
+                word = "grows"
+            else:
+                word = "does not change measurably"
+            want = "shrinks" if penalty else "does not change measurably"
+            tag = ("**agrees**" if word == want or (not penalty and word == "grows")
+                   else "**disagrees**") if word in ("shrinks", "grows",
+                                                      "does not change measurably") else ""
+            out.append(f"{'With' if penalty else 'Without'} the per-step penalty the training "
+                       f"chunk length {word}: change {format_ci(diff)} env steps "
+                       f"(n={diff.n}) {tag}.".replace("  ", " ").replace(" .", "."))
+    elif spec.name == "paper_transfer":
+        for demo in sorted({k[0] for k in groups}):
+            up = [r for k, v in groups.items() if k[0] == demo and k[1] in UP_TASKS for r in v]
+            down = [r for k, v in groups.items() if k[0] == demo and k[1] not in UP_TASKS
+                    for r in v]
+            if not (up and down):
+                continue
+            d = compare(_floats(down, "success_rate"), _floats(up, "success_rate"))
+            if "DownOnly" in demo:  # no upward pattern in the demos: up tasks should fail
+                tag = verdict(d, "higher")
+            else:
+                tag = ("consistent with the paper (both kinds of task reachable)"
+                       if d != "higher" else "up tasks lower although the demos hold up moves")
+            out.append(f"Decoder from {demo}: tasks without upward moves {_stat(down)}, "
+                       f"tasks with upward moves {_stat(up)}: {tag}.")
+    elif spec.name == "paper_fetch":
+        for task in sorted({k[0] for k in groups}):
+            mine, base = groups.get((task, "latent")), groups.get((task, "primitive"))
+            if mine and base:
+                d = compare(_floats(mine, "success_rate"), _floats(base, "success_rate"))
+                out.append(f"{task}: EASRL-SAC final success {_stat(mine)} is {_WORDS[d]} "
+                           f"SAC+HER {_stat(base)}: {verdict(d, 'higher')}.")
+    return out
+
+
+# -- plots ----------------------------------------------------------------------------
+def _mean_curve(curves: Sequence[Sequence[tuple[float, float]]], points: int = 25):
+    curves = [c for c in curves if len(c) >= 1]
+    if not curves:
+        return None
+    lo = max(c[0][0] for c in curves)
+    hi = min(c[-1][0] for c in curves)
+    if hi <= lo:
+        grid = np.array([hi])
+    else:
+        grid = np.linspace(lo, hi, points)
+    ys = np.stack([np.interp(grid, [p[0] for p in c], [p[1] for p in c]) for c in curves])
+    mean = ys.mean(0)
+    if len(curves) > 1:
+        from scipy import stats
+
+        half = stats.t.ppf(0.975, len(curves) - 1) * ys.std(0, ddof=1) / math.sqrt(len(curves))
+    else:
+        half = np.zeros_like(mean)
+    return grid, mean, half
+
+
+def plot_experiment(rs: ResultSet, path: str | os.PathLike) -> Path | None:
+    """Curves of an experiment, mean and 95% CI band over seeds, against env steps."""
+    spec = rs.spec
+    if spec.kind == "macro_length":
+        panels = [("train", "macro_length", "train chunk length (env steps)"),
+                  ("eval", "success_rate", "eval success rate")]
+    else:
+        panels = [("eval", "success_rate", "eval success rate"),
+                  ("eval", "return_mean", "eval return")]
+    groups = rs.groups()
+    if not groups:
+        return None
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    fig, axes = plt.subplots(1, len(panels), figsize=(10, 3.6))
+    drawn = False
+    for gi, (key, runs) in enumerate(groups.items()):
+        color = f"C{gi % 10}"
+        for ax, (source, metric, ylabel) in zip(axes, panels):
+            res = _mean_curve([rs.curve(r["run"], source, metric) for r in runs])
+            if res is None:
+                continue
+            grid, mean, half = res
+            ax.plot(grid, mean, color=color, label=f"{_label(spec, key)} (n={len(runs)})")
+            ax.fill_between(grid, mean - half, mean + half, color=color, alpha=0.15)
+            ax.set_ylabel(ylabel)
+            drawn = True
+    if not drawn:
+        plt.close(fig)
+        return None
+    for ax in axes:
+        ax.set_xlabel("env steps (primitive)")
+        ax.grid(alpha=0.3)
+    axes[0].legend(fontsize=7)
+    fig.suptitle(spec.title, fontsize=9)
+    fig.tight_layout()
+    path = Path(path)
+    path.parent.mkdir(parents=True, exist_ok=True)
+    fig.savefig(path, dpi=70)
+    plt.close(fig)
+    return path
+
+
+# -- markdown -------------------------------------------------------------------------
+HEADER = """# Results
+
+Generated by `python scripts/report.py render` from the small result files under
+`results/` (final metrics per run, evaluation and training curves; no checkpoints).
+Do not edit by hand: rerun an experiment's command, `python scripts/report.py collect
+<experiment> <sweep folder>`, then `python scripts/report.py render`.
+
+Tables give the mean ± the half width of the 95% confidence interval over seeds
+(t-distribution, n - 1 degrees of freedom). "Final" is the last evaluation at the end of
+the run (deterministic policy, seeded episodes). Env steps are primitive steps, whatever
+one policy step executes. The paper ran 10 seeds per experiment
+({seeds}); where we ran fewer, the table says how many and which.
+"""
+
+
+def _section(rs: ResultSet | None, spec: ExperimentSpec, docs_dir: Path,
+             link_prefix: str) -> str:
+    lines = [f"## {spec.title}", "", f"*Paper's finding:* {spec.finding}", ""]
+    preset = f"conf/experiment/{spec.name}.yaml"
+    if rs is None or not rs.ok_runs():
+        lines += [
+            "**Not run yet.** Command (the paper's 10 seeds, the preset's full budget):",
+            "", "```bash", spec.command, "```", "",
+            f"then `python scripts/report.py collect {spec.name} multirun/<date>` and "
+            f"`python scripts/report.py render`. Preset: `{preset}`.", "",
+        ]
+        if rs is not None and rs.runs:
+            lines += [f"({len(rs.runs)} run(s) were collected but none finished: "
+                      f"{rs.runs[0].get('error', '')[:160]})", ""]
+        return "\n".join(lines)
+    meta = rs.meta
+    seeds = meta.get("seeds") or []
+    paper = set(PAPER_SEEDS)
+    which = ("the paper's" if seeds and set(seeds) <= paper else "not the paper's")
+    budgets = ", ".join(f"{b:,}" for b in meta.get("total_env_steps", [])) or "?"
+    lines += ["Produced by:", "", "```bash", *(meta.get("commands") or ["(command not recorded)"]),
+              "```", "",
+              f"- seeds: {len(seeds)} ({which}: {', '.join(map(str, seeds))})"
+              + ("" if len(seeds) >= 10
+                 else f"; the paper used 10, full command: `{spec.command}`"),
+              f"- budget: {budgets} env steps per run"
+              + ("" if not meta.get("note") else f"; {meta['note']}"),
+              f"- runs: {meta.get('n_runs', len(rs.runs))} ({meta.get('n_failed', 0)} failed)",
+              f"- hardware: {meta.get('hardware', '?')}",
+              f"- collected: {meta.get('collected_utc', '?')}", "",
+              experiment_table(rs), ""]
+    found = verdicts(rs)
+    if found:
+        lines += ["*Ours vs the paper:*", "", *[f"- {v}" for v in found], ""]
+    png = plot_experiment(rs, docs_dir / f"results_{spec.name}.png")
+    if png is not None:
+        lines += [f"![{spec.title}]({link_prefix}{png.name})", ""]
+    failed = [r for r in rs.runs if r["status"] != "ok"]
+    if failed:
+        lines += ["Failed runs: " + "; ".join(
+            f"seed {r['seed']} {' / '.join(r[k] for k in spec.group_by)}: {r['error'][:120]}"
+            for r in failed[:5]), ""]
+    return "\n".join(lines)
+
+
+README_SECTION = """## Results
+
+Reproduced experiments of the paper, each one command (a Hydra multirun over an
+`experiment/` preset); full tables, curves, seeds and hardware in
+[docs/results.md](docs/results.md), regenerated by `python scripts/report.py render`.
+"""
+
+
+def render(results_dir: str | os.PathLike = "results",
+           docs_dir: str | os.PathLike = "docs") -> Path:
+    """Write ``docs/results.md``, ``docs/results_<experiment>.png`` and
+    ``docs/results_readme_section.md`` from the result files under ``results_dir``."""
+    docs = Path(docs_dir)
+    docs.mkdir(parents=True, exist_ok=True)
+    results = load_results(results_dir)
+    parts = [HEADER.format(seeds=", ".join(map(str, PAPER_SEEDS)))]
+    done = [n for n in EXPERIMENTS if n in results and results[n].ok_runs()]
+    todo = [n for n in EXPERIMENTS if n not in done]
+    parts.append("Status: " + (f"run: {', '.join(done)}" if done else "nothing run yet")
+                 + (f"; not run yet: {', '.join(todo)}." if todo else ".") + "\n")
+    for name, spec in EXPERIMENTS.items():
+        parts.append(_section(results.get(name), spec, docs, link_prefix=""))
+    path = docs / "results.md"
+    path.write_text("\n".join(parts).rstrip() + "\n")
+    (docs / "results_readme_section.md").write_text(_readme_section(results, done))
+    return path
+
+
+def _readme_section(results: Mapping[str, ResultSet], done: Sequence[str]) -> str:
+    lines = [README_SECTION]
+    head = next((n for n in ("paper_search", "paper_smdp", *done) if n in done), None)
+    if head is None:
+        lines.append("No experiment has been run yet; the commands are in docs/results.md.\n")
+        return "\n".join(lines)
+    rs = results[head]
+    meta = rs.meta
+    seeds = meta.get("seeds") or []
+    budgets = ", ".join(f"{b:,}" for b in meta.get("total_env_steps", []))
+    lines += [f"**{rs.spec.title}** ({len(seeds)} seeds, {budgets} env steps per run"
+              + (f"; {meta['note']}" if meta.get("note") else "") + "):", "",
+              experiment_table(rs), "",
+              f"![{rs.spec.title}](docs/results_{head}.png)", ""]
+    found = verdicts(rs)
+    if found:
+        lines += [*[f"- {v}" for v in found], ""]
+    lines.append("Command: `" + "`, `".join(meta.get("commands") or [rs.spec.command]) + "`.\n")
+    return "\n".join(lines)

@@ -1,0 +1,257 @@
+"""Tests for easrl.report: run folders -> result files -> tables (mean ± 95% t CI) -> markdown.
+
+Fake sweeps are written in the exact layout of ``easrl.training`` (``metrics.json`` with
+``history`` and ``config``, ``logs/<exp>/scalars/<group>/<name>.csv`` as torchrl's
+CSVLogger writes them, ``.hydra/overrides.yaml``, the sweep's ``multirun.yaml``); one test
+checks that layout against a real (tiny) training run.
+"""
+
+from __future__ import annotations
+
+import csv
+import json
+import math
+from pathlib import Path
+
+import pytest
+import yaml
+from scipy import stats
+
+from easrl.report import (
+    EXPERIMENTS,
+    PAPER_SEEDS,
+    collect,
+    compare,
+    early_late,
+    find_runs,
+    first_reach,
+    format_ci,
+    load_results,
+    load_run,
+    mean_ci,
+    render,
+)
+
+SEEDS = PAPER_SEEDS[:3]
+
+
+def write_run(run_dir: Path, *, env="ContinuousWorld-WallGap", algo="ppo", space="latent",
+              seed=0, success=(0.0, 0.5), returns=(-500.0, -100.0), macro=(20.0, 10.0),
+              smdp=True, sparse=False, beta=0.1, demo_env="ContinuousWorld-DownAndUp",
+              total=300_000, status="ok", overrides=None) -> Path:
+    """A run folder as scripts/train.py leaves it (two evaluations, a train curve)."""
+    run_dir.mkdir(parents=True)
+    steps = [total // 2, total]
+    exp = f"{env}-{algo}-{space}-seed{seed}"
+    hydra = run_dir / ".hydra"
+    hydra.mkdir()
+    config = {
+        "env": {"name": env, "max_episode_steps": 400, "sparse": sparse,
+                "goal_conditioned": False, "demo_env": demo_env, "num_envs": 8},
+        "algo": {"name": algo, "lr": 3e-4},
+        "action_space": {"name": space, "kind": space, "smdp": smdp},
+        "decoder": {"kind": "favae", "model": {"beta": beta}},
+        "seed": seed, "total_env_steps": total,
+    }
+    (hydra / "config.yaml").write_text(yaml.safe_dump(config))
+    (hydra / "overrides.yaml").write_text(yaml.safe_dump(
+        overrides or [f"seed={seed}", f"algo={algo}", f"action_space={space}"]))
+    if status != "ok":
+        (run_dir / "metrics.json").write_text(json.dumps({
+            "status": "error", "error": "RuntimeError: boom", "traceback": "...",
+            "total_wall_time_s": 1.0, "run_dir": str(run_dir)}))
+        return run_dir
+    history = [{"env_steps": s, "policy_steps": s // 10, "eval/success_rate": sr,
+                "eval/return_mean": r, "eval/return_std": 1.0, "eval/macro_length_mean": 9.0,
+                "eval/episode_env_steps_mean": 300.0, "eval/episodes": 20}
+               for s, sr, r in zip(steps, success, returns)]
+    metrics = {
+        "status": "ok", "env": env, "algo": algo, "action_space": space, "seed": seed,
+        "success_rate": success[-1], "return_mean": returns[-1], "macro_length_mean": 9.0,
+        "env_steps": total + 7, "policy_steps": total // 10, "updates": 40, "resumed": 0,
+        "train_wall_time_s": 12.5, "run_dir": str(run_dir), "checkpoint": "c.pt",
+        "logs": str(run_dir / "logs"), "learning_curve": None, "decoder": {},
+        "history": history, "total_wall_time_s": 20.0, "config": config,
+    }
+    (run_dir / "metrics.json").write_text(json.dumps(metrics, indent=2))
+    scalars = run_dir / "logs" / exp / "scalars"
+    (scalars / "train").mkdir(parents=True)
+    (scalars / "eval").mkdir(parents=True)
+    n = 100  # one training row per collector batch, more than the binning keeps
+    with open(scalars / "train" / "macro_length.csv", "w") as f:
+        for i in range(n):
+            f.write(f"{(i + 1) * total // n},{macro[0] + (macro[1] - macro[0]) * i / (n - 1)}\n")
+    with open(scalars / "eval" / "success_rate.csv", "w") as f:
+        for s, sr in zip(steps, success):
+            f.write(f"{s},{sr}\n")
+    return run_dir
+
+
+def write_sweep(root: Path, task: list[str], jobs: list[dict]) -> Path:
+    root.mkdir(parents=True)
+    (root / "multirun.yaml").write_text(yaml.safe_dump(
+        {"hydra": {"overrides": {"hydra": ["hydra.mode=MULTIRUN"], "task": task}}}))
+    for i, job in enumerate(jobs):
+        write_run(root / f"{i}-job", **job)
+    return root
+
+
+def test_mean_ci_matches_the_t_distribution():
+    values = [0.2, 0.4, 0.9]
+    ci = mean_ci(values)
+    s = stats.tstd(values)
+    assert ci.mean == pytest.approx(0.5)
+    assert ci.n == 3
+    assert ci.half_width == pytest.approx(stats.t.ppf(0.975, 2) * s / math.sqrt(3))
+    assert ci.half_width == pytest.approx(4.302653 * s / math.sqrt(3), rel=1e-6)
+    assert mean_ci(values, 0.9).half_width < ci.half_width
+    assert math.isnan(mean_ci([1.0]).half_width) and mean_ci([]).n == 0
+    assert mean_ci([1.0, float("nan"), 3.0]).n == 2
+    assert format_ci(mean_ci([1.0])) == "1.00 (n=1)"
+    assert format_ci(mean_ci([])) == "–"
+    with pytest.raises(ValueError, match="confidence"):
+        mean_ci(values, 1.5)
+
+
+def test_compare_and_curve_helpers():
+    assert compare([0.9, 1.0, 0.95], [0.0, 0.1, 0.05]) == "higher"
+    assert compare([0.0, 0.1, 0.05], [0.9, 1.0, 0.95]) == "lower"
+    assert compare([0.0, 1.0, 0.5], [0.4, 0.6, 0.5]) == "overlap"
+    assert compare([1.0], [0.0]) == "overlap"  # no interval with one seed
+    assert first_reach([(2000, 0.9), (1000, 0.5)], 0.8) == 2000.0
+    assert first_reach([], 0.8) is None
+    assert early_late([(0, 8.0), (50, 6.0), (100, 2.0)], 0.25) == (8.0, 2.0)
+    assert all(math.isnan(v) for v in early_late([]))
+
+
+def test_collect_and_render_search(tmp_path, monkeypatch):
+    monkeypatch.chdir(tmp_path)
+    task = ["experiment=paper_search", "algo=ppo", "action_space=latent,primitive",
+            "seed=" + ",".join(map(str, SEEDS)), "total_env_steps=300000"]
+    latent = [0.6, 0.8, 1.0]
+    primitive = [0.0, 0.05, 0.1]
+    jobs = [dict(space="latent", seed=s, success=(0.1, sr)) for s, sr in zip(SEEDS, latent)]
+    jobs += [dict(space="primitive", seed=s, success=(0.0, sr))
+             for s, sr in zip(SEEDS, primitive)]
+    jobs.append(dict(space="primitive", seed=SEEDS[0], status="error"))
+    sweep = write_sweep(tmp_path / "multirun" / "paper_search" / "d", task, jobs)
+    assert len(find_runs([sweep])) == 7
+
+    out = collect("paper_search", [sweep], tmp_path / "results", note="reduced budget",
+                  hardware="TestCPU, 2 cores")
+    with open(out / "runs.csv") as f:
+        rows = list(csv.DictReader(f))
+    assert len(rows) == 7 and sum(r["status"] == "error" for r in rows) == 1
+    assert {r["action_space.name"] for r in rows} == {"latent", "primitive"}
+    with open(out / "curves.csv") as f:
+        curves = list(csv.DictReader(f))
+    train = [c for c in curves if c["run"] == "0" and c["source"] == "train"]
+    assert 0 < len(train) <= 40 and train[0]["metric"] == "macro_length"
+    assert sum(c["source"] == "eval" and c["metric"] == "success_rate" and c["run"] == "0"
+               for c in curves) == 2
+    meta = json.loads((out / "meta.json").read_text())
+    assert meta["commands"] == ["python scripts/train.py -m " + " ".join(task)]
+    assert meta["seeds"] == sorted(SEEDS) and meta["total_env_steps"] == [300000]
+    assert meta["n_runs"] == 7 and meta["n_failed"] == 1
+    assert sum(p.stat().st_size for p in out.iterdir()) < 100_000
+
+    md_path = render(tmp_path / "results", tmp_path / "docs")
+    md = md_path.read_text()
+    assert "python scripts/train.py -m experiment=paper_search algo=ppo" in md
+    assert "seeds: 3 (the paper's" in md and "the paper used 10" in md
+    assert "hardware: TestCPU, 2 cores" in md and "reduced budget" in md
+    want = format_ci(mean_ci(latent))
+    assert f"| ppo | latent | 3 | {want} |" in md
+    assert f"| ppo | primitive | 3 | {format_ci(mean_ci(primitive))} |" in md
+    assert "**agrees** with the paper" in md  # 0.8 ± 0.5 vs 0.05 ± 0.12: CIs apart
+    assert "Failed runs:" in md and "RuntimeError: boom" in md
+    for name in EXPERIMENTS:
+        if name != "paper_search":
+            section = md.split(EXPERIMENTS[name].title)[1].split("\n## ")[0]
+            assert "**Not run yet.**" in section
+            assert f"python scripts/train.py -m experiment={name}" in section
+    assert (tmp_path / "docs" / "results_paper_search.png").stat().st_size < 200_000
+    readme = (tmp_path / "docs" / "results_readme_section.md").read_text()
+    assert readme.startswith("## Results") and "docs/results_paper_search.png" in readme
+    assert want in readme and "docs/results.md" in readme
+
+
+def test_where_filter_reuses_another_sweep(tmp_path):
+    jobs = [dict(smdp=smdp, seed=s, success=(0.0, 0.2 if smdp else 0.4))
+            for smdp in (True, False) for s in SEEDS]
+    sweep = write_sweep(tmp_path / "smdp", ["experiment=paper_smdp"], jobs)
+    out = collect("paper_search", [sweep], tmp_path / "results",
+                  where={"action_space.smdp": "True"})
+    rs = load_results(tmp_path / "results")["paper_search"]
+    assert len(rs.runs) == 3 and rs.meta["where"] == {"action_space.smdp": "True"}
+    assert all(float(r["success_rate"]) == 0.2 for r in rs.runs)
+    assert out.name == "paper_search"
+    collect("paper_smdp", [sweep], tmp_path / "results")
+    md = render(tmp_path / "results", tmp_path / "docs").read_text()
+    assert "| True | 3 |" in md and "| False | 3 |" in md
+    assert "SMDP on 0.20 ± 0.00 (n=3) is lower than SMDP off 0.40 ± 0.00 (n=3)" in md
+
+
+def test_time_penalty_table_and_verdict(tmp_path):
+    jobs = [dict(sparse=False, seed=s, macro=(20.0, 8.0 + i)) for i, s in enumerate(SEEDS)]
+    jobs += [dict(sparse=True, seed=s, macro=(15.0 + i, 15.0 - i)) for i, s in enumerate(SEEDS)]
+    sweep = write_sweep(tmp_path / "tp", ["experiment=paper_time_penalty"], jobs)
+    collect("paper_time_penalty", [sweep], tmp_path / "results")
+    md = render(tmp_path / "results", tmp_path / "docs").read_text()
+    section = md.split(EXPERIMENTS["paper_time_penalty"].title)[1].split("\n## ")[0]
+    assert "train chunk length, first 25%" in section
+    assert "With the per-step penalty the training chunk length shrinks" in section
+    assert "Without the per-step penalty the training chunk length does not change" in section
+    assert section.count("**agrees**") == 2
+
+
+def test_fetch_reach_table(tmp_path):
+    jobs = [dict(env="FetchReach", algo="sac", space="latent", seed=s, total=200_000,
+                 success=(0.9, 1.0)) for s in SEEDS]
+    jobs += [dict(env="FetchReach", algo="sac", space="primitive", seed=s, total=200_000,
+                  success=(0.1, 0.85 if i == 0 else 0.5)) for i, s in enumerate(SEEDS)]
+    sweep = write_sweep(tmp_path / "fetch", ["experiment=paper_fetch"], jobs)
+    collect("paper_fetch", [sweep], tmp_path / "results")
+    md = render(tmp_path / "results", tmp_path / "docs").read_text()
+    assert "| FetchReach | latent | 3 | 3/3 | 100000 ± 0 |" in md
+    assert "| FetchReach | primitive | 3 | 1/3 | 200000 (n=1) |" in md
+
+
+def test_errors_name_the_fix(tmp_path):
+    with pytest.raises(ValueError, match="unknown experiment 'paper_nope'"):
+        collect("paper_nope", [tmp_path], tmp_path / "r")
+    (tmp_path / "empty").mkdir()
+    with pytest.raises(FileNotFoundError, match="sweep folder"):
+        collect("paper_smdp", [tmp_path / "empty"], tmp_path / "r")
+    with pytest.raises(FileNotFoundError, match="does not exist"):
+        find_runs([tmp_path / "missing"])
+    with pytest.raises(FileNotFoundError, match="metrics.json"):
+        load_run(tmp_path / "empty")
+    md = render(tmp_path / "r", tmp_path / "docs").read_text()
+    assert md.count("**Not run yet.**") == len(EXPERIMENTS)
+
+
+def test_real_training_run_folder_is_read(tmp_path):
+    """The fake layout above is what easrl.training really writes (a tiny real run)."""
+    from easrl.config import ActionSpaceConfig, EnvConfig, LoggerConfig, PPOConfig, TrainConfig
+    from easrl.training import run_from_config
+
+    cfg = TrainConfig(
+        env=EnvConfig(name="ContinuousWorld-DownOnly", max_episode_steps=50, sparse=False,
+                      goal_conditioned=False, demo_env="ContinuousWorld-DownOnly", num_envs=4),
+        algo=PPOConfig(frames_per_batch=64, minibatch_size=32, epochs=1, hidden=[8]),
+        action_space=ActionSpaceConfig(name="action_repeat", kind="action_repeat", max_repeat=4),
+        logger=LoggerConfig(wandb=False), seed=SEEDS[0], total_env_steps=192,
+        eval_every=64, eval_episodes=2, checkpoint_every=0, progress=False, plot=False,
+        artifacts_dir=str(tmp_path / "artifacts"),
+    )
+    run_dir = tmp_path / "sweep" / "0-run"
+    run_from_config(cfg, run_dir)
+    run = load_run(run_dir)
+    assert run.status == "ok" and run.seed == SEEDS[0]
+    assert run.value("algo.name") == "ppo" and run.value("action_space.smdp") is True
+    assert len(run.history) >= 2 and "eval/success_rate" in run.history[-1]
+    assert "train/macro_length" in run.train_curves
+    out = collect("paper_search", [tmp_path / "sweep"], tmp_path / "results")
+    rows = list(csv.DictReader(open(out / "runs.csv")))
+    assert rows[0]["algo.name"] == "ppo" and int(rows[0]["env_steps"]) >= 192
