@@ -83,10 +83,6 @@ _PATTERN = {
 }
 
 
-def _sign(x: torch.Tensor) -> torch.Tensor:
-    return torch.where(x < 0, -1.0, 1.0)
-
-
 class ContinuousWorldExpert(TensorDictModuleBase):
     """Batched scripted expert for a ContinuousWorld variant.
 
@@ -157,19 +153,27 @@ class ContinuousWorldExpert(TensorDictModuleBase):
         self._brake_steps = int(ph.max_speed / max(self._dv, 1e-9)) + 3
 
     # ----------------------------------------------------------------- predictions
-    def _consts(self, device: torch.device) -> dict[str, torch.Tensor]:
+    def _consts(self, device: torch.device) -> dict[str, Any]:
         """0-d tensor constants on ``device`` (a Python scalar costs a conversion per op)."""
         cache = self.__dict__.setdefault("_const_cache", {})
         if device not in cache:
             ph = self.physics
             d = self._decay
             values = {
-                "decay": d, "dv": self._dv, "dt": ph.dt, "thr": self._thr, "tol": self._tol,
+                "decay": d, "dv": self._dv, "dt": ph.dt, "thr": self._thr, "-tol": -self._tol,
                 "coast": ph.dt * (d / (1 - d)) if d < 1 else float("inf"),
+                "margin": self.coast_margin, "coast_speed": self.coast_speed,
+                "lead": self.pushed_lead, "gap_y": (ph.gap_low + ph.gap_high) / 2,
+                "0": 0.0, "1": 1.0, "-1": -1.0,
             }
-            cache[device] = {
+            consts: dict[str, Any] = {
                 k: torch.tensor(v, dtype=torch.float32, device=device) for k, v in values.items()
             }
+            consts["phase"] = [
+                torch.tensor(k, dtype=torch.int64, device=device)
+                for k in range(len(self.phase_names))
+            ]
+            cache[device] = consts
         return cache[device]
 
     def _coast_stop(self, p: torch.Tensor, v: torch.Tensor) -> torch.Tensor:
@@ -201,8 +205,9 @@ class ContinuousWorldExpert(TensorDictModuleBase):
         self, p: torch.Tensor, v: torch.Tensor, target: torch.Tensor, s: torch.Tensor
     ) -> tuple[torch.Tensor, torch.Tensor]:
         """(go, brake) masks for reaching ``target`` along direction ``s``."""
-        go = s * (self._brake_stop(p, v, s) - target) < -self._tol
-        brake = ~go & (s * v > self._thr)
+        c = self._consts(p.device)
+        go = s * (self._brake_stop(p, v, s) - target) < c["-tol"]
+        brake = ~go & (s * v > c["thr"])
         return go, brake
 
     def _axis_coast(
@@ -211,18 +216,12 @@ class ContinuousWorldExpert(TensorDictModuleBase):
         """(go, coast, brake) masks: accelerate until coasting would overshoot the target
         by ``coast_margin``, coast until braking now stops at the target, then brake.
         Each switch condition is invariant under the actions that follow it."""
-        near = s * (self._brake_stop(p, v, s) - target) >= -self._tol
-        brake = near & (s * v > self._thr)
-        go = ~near & (s * (self._coast_stop(p, v) - target) < self.coast_margin)
+        c = self._consts(p.device)
+        near = s * (self._brake_stop(p, v, s) - target) >= c["-tol"]
+        brake = near & (s * v > c["thr"])
+        go = ~near & (s * (self._coast_stop(p, v) - target) < c["margin"])
         coast = ~near & ~go
         return go, coast, brake
-
-    def _horizontal(
-        self, x: torch.Tensor, vx: torch.Tensor, gx: torch.Tensor, sx: torch.Tensor
-    ) -> torch.Tensor:
-        """0 go, 1 coast, 2 brake, 3 hold (int64)."""
-        go, coast, brake = self._axis_coast(x, vx, gx, sx)
-        return torch.where(go, 0, torch.where(coast, 1, torch.where(brake, 2, 3)))
 
     # ----------------------------------------------------------------- policy
     def act(self, observation: torch.Tensor) -> tuple[torch.Tensor, torch.Tensor]:
@@ -234,40 +233,52 @@ class ContinuousWorldExpert(TensorDictModuleBase):
             )
         batch = observation.shape[:-1]
         obs = observation.reshape(-1, observation.shape[-1]).to(torch.float32)
+        c = self._consts(obs.device)
+        i = c["phase"]  # 0-d int64 phase indices
+
+        def sign(t: torch.Tensor) -> torch.Tensor:
+            return torch.where(t < c["0"], c["-1"], c["1"])
+
+        def chain(*pairs: tuple[torch.Tensor, torch.Tensor], last: torch.Tensor) -> torch.Tensor:
+            """``where(cond_0, val_0, where(cond_1, val_1, ... last))``."""
+            out = last
+            for cond, val in reversed(pairs):
+                out = torch.where(cond, val, out)
+            return out
+
         x, y, vx, vy, gx, gy = obs[:, :6].unbind(-1)
-        sx, sy = _sign(gx), _sign(gy)
+        sx, sy = sign(gx), sign(gy)
         pattern = _PATTERN[self.variant]
-        zero = torch.zeros_like(x, dtype=torch.int64)
         if pattern == "DownAndUp":
             v_go, v_brake = self._axis(y, vy, gy, sy)
-            h = self._horizontal(x, vx, gx, sx)
-            phase = torch.where(v_go, 0, torch.where(v_brake, 1, h + 2))
+            h_go, h_coast, h_brake = self._axis_coast(x, vx, gx, sx)
+            phase = chain(
+                (v_go, i[0]), (v_brake, i[1]), (h_go, i[2]), (h_coast, i[3]), (h_brake, i[4]),
+                last=i[5],
+            )
         elif pattern == "DownOnly":
-            v_go = sy * (self._coast_stop(y, vy) - gy) < -self._tol
-            v_coast = ~v_go & (sy * vy > self.coast_speed)
+            v_go = sy * (self._coast_stop(y, vy) - gy) < c["-tol"]
+            v_coast = sy * vy > c["coast_speed"]
             h_go, h_brake = self._axis(x, vx, gx, sx)
-            h = torch.where(h_go, 2, torch.where(h_brake, 3, 4))
-            phase = torch.where(v_go, 0, torch.where(v_coast, 1, h))
+            phase = chain((v_go, i[0]), (v_coast, i[1]), (h_go, i[2]), (h_brake, i[3]), last=i[4])
         elif pattern == "Pushed":
-            straight = sy * (gy - y) > self.pushed_lead
+            straight = sy * (gy - y) > c["lead"]
             h_go, h_brake = self._axis(x, vx, gx, sx)
-            h = torch.where(h_go, 1, torch.where(h_brake, 2, 3))
-            phase = torch.where(straight, 0, h)
+            phase = chain((straight, i[0]), (h_go, i[1]), (h_brake, i[2]), last=i[3])
         else:  # WallGap
-            ph = self.physics
-            gap_y = torch.full_like(y, (ph.gap_low + ph.gap_high) / 2)
-            s_down = _sign(gap_y - gy)  # first leg: from the goal's height to the gap's
+            gap_y = c["gap_y"].expand_as(y)
+            s_down = sign(gap_y - gy)  # first leg: from the goal's height to the gap's
             h_go, h_brake = self._axis(x, vx, gx, sx)
-            h_done = ~h_go & ~h_brake
             d_go, d_brake = self._axis(y, vy, gap_y, s_down)
             u_go, u_brake = self._axis(y, vy, gy, -s_down)
-            leg1 = torch.where(d_go, 0, torch.where(d_brake, 1, torch.where(h_go, 2, 3)))
-            leg3 = torch.where(u_go, 4, torch.where(u_brake, 5, 6))
+            h_done = ~h_go & ~h_brake
+            leg1 = chain((d_go, i[0]), (d_brake, i[1]), (h_go, i[2]), last=i[3])
+            leg3 = chain((u_go, i[4]), (u_brake, i[5]), last=i[6])
             phase = torch.where(h_done, leg3, leg1)
             sy = s_down
-        phase = phase + zero
-        # "+ 0.0" turns -0.0 into 0.0
-        action = torch.stack((self._cx[phase] * sx + 0.0, self._cy[phase] * sy + 0.0), -1)
+        phase = phase.expand_as(x)
+        # "+ 0" turns -0.0 into 0.0
+        action = torch.stack((self._cx[phase] * sx + c["0"], self._cy[phase] * sy + c["0"]), -1)
         return action.reshape(*batch, 2), phase.reshape(batch)
 
     def _add_noise(self, action: torch.Tensor) -> torch.Tensor:
