@@ -202,6 +202,12 @@ def test_wallgap_wall_blocks_and_gap_lets_through() -> None:
     x = out["next", "achieved_goal"][:, 0]
     assert x[0] <= -env.physics.wall_half_thickness + 1e-6  # blocked by the wall
     assert x[1] > env.physics.wall_half_thickness  # went through the gap
+    # inside the gap, its upper edge is a wall too
+    env.reset_to(torch.tensor([[0.0, -0.8], [0.0, -0.8]]), torch.tensor([[0.8, 0.9]] * 2))
+    for _ in range(20):
+        out = env.step(TensorDict(action=torch.tensor([[0.0, 1.0]] * 2), batch_size=[2]))
+    assert torch.allclose(out["next", "achieved_goal"][:, 1], torch.tensor(env.physics.gap_high))
+    assert (out["next", "observation"][:, 3] == 0).all()
 
 
 def _step_by_step(env, actions, lengths):
