@@ -5,7 +5,7 @@ defaults:
 demos: ???
 out: artifacts/decoders/${decoder.kind}.pt
 log_dir: artifacts/logs
-exp_name: fit_${decoder.kind}
+exp_name: fit_${decoder.kind}_${now:%Y%m%d-%H%M%S}
 traversal_plot: artifacts/decoders/${decoder.kind}_traversal.png
 progress: true
 hydra:

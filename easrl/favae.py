@@ -18,10 +18,11 @@ averaged over the batch (so ``KL_l`` is in nats per sequence, comparable to the 
 ``capacity="auto"`` is the supplement's recipe: train with ``probe_beta`` (0.1) and ``C = 0``,
 read each ladder's final KL, use them as ``C``, retrain with the target ``beta``.
 
-Epochs: the paper trains 10000 epochs. On a CPU we default to ``epochs=300`` (a few hundred
-segments and batch 128 make that a few thousand Adam steps: one to two minutes on 2 cores), after
-which the loss has flattened on our ContinuousWorld and Fetch demos; raise it for the paper's
-schedule.
+Epochs: the paper trains 10000 epochs. On a CPU we default to ``epochs=1000`` with a cosine
+learning-rate decay (a few hundred segments at batch 128 are ~3 Adam steps per epoch, ~20 ms
+each on one core: about a minute of CPU, plus 300 probe epochs for ``capacity="auto"``). On our
+demos the loss is flat by then (ContinuousWorld by ~300 epochs; Fetch keeps improving slowly
+until ~1000); raise it for the paper's schedule.
 
 Examples:
     >>> import torch
@@ -84,9 +85,15 @@ class FAVAEConfig:
         hidden: width of the decoder's top-down MLP.
         lr, batch_size: Adam learning rate and mini-batch size (paper: 1e-3, 128).
         epochs: passes over the training segments (paper: 10000; see the module docstring).
+        lr_schedule: ``"cosine"`` (anneal the lr to 0 over training: a short schedule ends
+            converged, without the late spikes constant-lr Adam shows) or ``"constant"``
+            (the paper's).
+        grad_clip: max gradient norm (``None``: off).
         beta: weight of the capacity term ``|KL_l - C_l|``.
         capacity: ``C`` per ladder: a list, ``None`` (all 0: a beta-VAE), or ``"auto"``.
-        probe_beta, probe_epochs: the ``"auto"`` probe run (``probe_epochs=None``: ``epochs``).
+        probe_beta, probe_epochs: the ``"auto"`` probe run (``probe_epochs=None``: ``epochs``;
+            300 by default: the per-ladder KLs settle within ~100 epochs on our demos; never
+            more than ``epochs``).
         seed: torch seed of init and batch order.
         log_every: epochs between ``log_fn`` calls.
 
@@ -101,11 +108,13 @@ class FAVAEConfig:
     hidden: int = 128
     lr: float = 1e-3
     batch_size: int = 128
-    epochs: int = 300
+    epochs: int = 1000
+    lr_schedule: str = "cosine"
+    grad_clip: float | None = 10.0
     beta: float = 0.1
     capacity: list[float] | str | None = None
     probe_beta: float = 0.1
-    probe_epochs: int | None = None
+    probe_epochs: int | None = 300
     seed: int = 0
     log_every: int = 10
 
@@ -129,6 +138,10 @@ class FAVAEConfig:
                 )
         if self.kernel_size % 2 == 0 or self.kernel_size < 1:
             raise ValueError(f"FAVAEConfig.kernel_size must be odd, got {self.kernel_size}")
+        if self.lr_schedule not in ("cosine", "constant"):
+            raise ValueError(
+                f"FAVAEConfig.lr_schedule must be 'cosine' or 'constant', got {self.lr_schedule!r}"
+            )
         if self.epochs < 1 or self.batch_size < 1 or self.lr <= 0:
             raise ValueError("FAVAEConfig.epochs and batch_size must be >= 1 and lr > 0")
 
@@ -441,6 +454,9 @@ def _fit(
     n = data.shape[0]
     bs = min(int(cfg.batch_size), n)
     n_batches = math.ceil(n / bs)
+    sched = None
+    if cfg.lr_schedule == "cosine":
+        sched = torch.optim.lr_scheduler.CosineAnnealingLR(opt, T_max=max(epochs * n_batches, 1))
     history: list[dict[str, float]] = []
     it = range(epochs)
     if progress:
@@ -455,7 +471,11 @@ def _fit(
             loss, stats = favae_loss(model, xb, beta, capacity)
             opt.zero_grad(set_to_none=True)
             loss.backward()
+            if cfg.grad_clip:
+                nn.utils.clip_grad_norm_(model.parameters(), cfg.grad_clip)
             opt.step()
+            if sched is not None:
+                sched.step()
             for k, v in stats.items():
                 sums[k] = sums.get(k, 0.0) + v * xb.shape[0]
         stats = {k: v / n for k, v in sums.items()}
@@ -572,7 +592,7 @@ def train_favae(
     history: list[dict[str, float]] = []
     probe_kl = None
     if capacity == "auto":
-        probe_epochs = cfg.probe_epochs or cfg.epochs
+        probe_epochs = min(cfg.probe_epochs or cfg.epochs, cfg.epochs)
         with torch.random.fork_rng(devices=[]):
             torch.manual_seed(cfg.seed)
             probe = decoder_cls.for_dataset(dataset, cfg, units)

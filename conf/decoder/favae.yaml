@@ -21,11 +21,13 @@ model:                 # easrl.favae.FAVAEConfig
   hidden: 128
   lr: 1.0e-3
   batch_size: 128
-  epochs: 300          # paper: 10000 (too slow on CPU); 300 has converged on our demos
+  epochs: 1000         # paper: 10000 (too slow on CPU); ~1 CPU-minute, flat by then on our demos
+  lr_schedule: cosine  # cosine decay to 0 (or constant, as the paper)
+  grad_clip: 10.0
   beta: 0.1
   capacity: auto       # C per ladder: a list (e.g. DownOnly [12.0, 5.5, 3.1]), null (C = 0) or auto
   probe_beta: 0.1      # auto: probe run with this beta and C = 0; its final KLs become C
-  probe_epochs: null   # null: same as epochs
+  probe_epochs: 300    # KLs settle early; null: same as epochs
   seed: 0
   log_every: 10
 max_length: null       # L_max: null = the longest segment (longer ones are split)
