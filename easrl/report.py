@@ -503,6 +503,18 @@ class ResultSet:
             out.setdefault(tuple(row[k] for k in self.spec.group_by), []).append(row)
         return dict(sorted(out.items(), key=lambda kv: [_sort_key(v) for v in kv[0]]))
 
+    def add_curve_stats(self) -> None:
+        """Per-run numbers read off the training curves, added to each run's row:
+        ``train_success_late`` (training-episode success rate over the last 25% of env
+        steps: the stochastic policy's search, whatever the deterministic eval says),
+        ``train_macro_early`` / ``train_macro_late`` (executed chunk length, first / last
+        25%)."""
+        for row in self.runs:
+            _, row["train_success_late"] = early_late(
+                self.curve(row["run"], "train", "success_rate"))
+            row["train_macro_early"], row["train_macro_late"] = early_late(
+                self.curve(row["run"], "train", "macro_length"))
+
     def curve(self, run: str, source: str, metric: str) -> list[tuple[float, float]]:
         pts = [(float(c["env_steps"]), float(c["value"])) for c in self.curves
                if c["run"] == run and c["source"] == source and c["metric"] == metric]
@@ -531,7 +543,9 @@ def load_results(results_dir: str | os.PathLike = "results") -> dict[str, Result
             meta = json.loads((folder / "meta.json").read_text()) if (
                 folder / "meta.json").is_file() else {}
             curves = _read_csv(folder / "curves.csv") if (folder / "curves.csv").is_file() else []
-            out[name] = ResultSet(name, meta, _read_csv(folder / "runs.csv"), curves)
+            rs = ResultSet(name, meta, _read_csv(folder / "runs.csv"), curves)
+            rs.add_curve_stats()
+            out[name] = rs
     return out
 
 
@@ -605,9 +619,8 @@ def experiment_table(rs: ResultSet) -> str:
         header = [*cols, "seeds", "train chunk length, first 25%", "last 25%",
                   "change (last - first)", "final eval success", "final eval return"]
         for key, runs in rs.groups().items():
-            pairs = [early_late(rs.curve(r["run"], "train", "macro_length")) for r in runs]
-            first = [p[0] for p in pairs]
-            last = [p[1] for p in pairs]
+            first = _floats(runs, "train_macro_early")
+            last = _floats(runs, "train_macro_late")
             rows.append([*key, str(len(runs)), format_ci(mean_ci(first)),
                          format_ci(mean_ci(last)),
                          format_ci(mean_ci(np.subtract(last, first))),
@@ -627,13 +640,15 @@ def experiment_table(rs: ResultSet) -> str:
                          format_ci(mean_ci(_floats(runs, "success_rate"))),
                          format_ci(mean_ci(_floats(runs, "env_steps")), 0)])
         return markdown_table(header, rows)
-    header = [*cols, "seeds", "final eval success", "final eval return", "success AUC",
-              "eval chunk length", "env steps per run", "train wall s per run"]
+    header = [*cols, "seeds", "final eval success", "final eval return", "eval success AUC",
+              "train-episode success, last 25%", "eval chunk length", "env steps per run",
+              "train wall s per run"]
     for key, runs in rs.groups().items():
         aucs = [_auc(rs.curve(r["run"], "eval", "success_rate")) for r in runs]
         rows.append([*key, str(len(runs)), format_ci(mean_ci(_floats(runs, "success_rate"))),
                      format_ci(mean_ci(_floats(runs, "return_mean")), 1),
                      format_ci(mean_ci(aucs)),
+                     format_ci(mean_ci(_floats(runs, "train_success_late"))),
                      format_ci(mean_ci(_floats(runs, "macro_length_mean")), 1),
                      format_ci(mean_ci(_floats(runs, "env_steps")), 0),
                      format_ci(mean_ci(_floats(runs, "train_wall_time_s")), 0)])
@@ -678,8 +693,13 @@ def verdicts(rs: ResultSet) -> list[str]:
                 if key[0] != algo or key == (algo, "latent"):
                     continue
                 d = compare(_floats(mine, "success_rate"), _floats(runs, "success_rate"))
-                out.append(f"EASRL-{algo.upper()} final success {_stat(mine)} is {_WORDS[d]} "
-                           f"{'/'.join(key)} {_stat(runs)}: {verdict(d, 'higher')}.")
+                out.append(f"EASRL-{algo.upper()} final eval success {_stat(mine)} is "
+                           f"{_WORDS[d]} {'/'.join(key)} {_stat(runs)}: {verdict(d, 'higher')}.")
+                k = "train_success_late"
+                d = compare(_floats(mine, k), _floats(runs, k))
+                out.append(f"EASRL-{algo.upper()} training-episode success (last 25%) "
+                           f"{_stat(mine, k)} is {_WORDS[d]} {'/'.join(key)} {_stat(runs, k)}: "
+                           f"{verdict(d, 'higher')}.")
     elif spec.name == "paper_beta":
         means = {k[0]: mean_ci(_floats(v, "success_rate")).mean for k, v in groups.items()}
         if means:
@@ -699,27 +719,30 @@ def verdicts(rs: ResultSet) -> list[str]:
         if on and off:
             d = compare(_floats(on, "success_rate"), _floats(off, "success_rate"))
             out.append(f"SMDP on {_stat(on)} is {_WORDS[d]} SMDP off {_stat(off)} in final "
-                       "success (the paper has no result to compare with).")
+                       "eval success (the paper has no result to compare with).")
+            k = "train_success_late"
+            d = compare(_floats(on, k), _floats(off, k))
+            out.append(f"Training-episode success (last 25%): SMDP on {_stat(on, k)} is "
+                       f"{_WORDS[d]} SMDP off {_stat(off, k)}.")
     elif spec.name == "paper_time_penalty":
         for key, runs in groups.items():
-            pairs = [early_late(rs.curve(r["run"], "train", "macro_length")) for r in runs]
-            diff = mean_ci([p[1] - p[0] for p in pairs])
+            diff = mean_ci(np.subtract(_floats(runs, "train_macro_late"),
+                                       _floats(runs, "train_macro_early")))
             penalty = key[0] == "False"  # dense reward = per-step penalty -|p - g|
-            if diff.n < 2 or math.isnan(diff.half_width):
-                word = "inconclusive (fewer than 2 seeds)"
+            if diff.n < 2:
+                word, tag = "cannot be judged", "(fewer than 2 seeds)"
             elif diff.high < 0:
                 word = "shrinks"
+                tag = "**agrees** with the paper" if penalty else "**disagrees** with the paper"
             elif diff.low > 0:
                 word = "grows"
+                tag = "**disagrees** with the paper" if penalty else "**agrees** with the paper"
             else:
-                word = "does not change measurably"
-            want = "shrinks" if penalty else "does not change measurably"
-            tag = ("**agrees**" if word == want or (not penalty and word == "grows")
-                   else "**disagrees**") if word in ("shrinks", "grows",
-                                                      "does not change measurably") else ""
+                word = "does not change measurably (95% CI covers 0)"
+                tag = ("**not confirmed**" if penalty else "**agrees** with the paper")
             out.append(f"{'With' if penalty else 'Without'} the per-step penalty the training "
                        f"chunk length {word}: change {format_ci(diff)} env steps "
-                       f"(n={diff.n}) {tag}.".replace("  ", " ").replace(" .", "."))
+                       f"(n={diff.n}), {tag}.")
     elif spec.name == "paper_transfer":
         for demo in sorted({k[0] for k in groups}):
             up = [r for k, v in groups.items() if k[0] == demo and k[1] in UP_TASKS for r in v]

@@ -9,7 +9,7 @@
 #   python scripts/train.py -m experiment=paper_search
 # Reduced run used for docs/results.md (command-line values replace the sweep's):
 #   python scripts/train.py -m experiment=paper_search algo=ppo \
-#     action_space=latent,primitive,action_repeat,raw_chunk seed=894492,101745,828267 \
+#     action_space=latent,primitive,raw_chunk,action_repeat seed=894492,101745,828267 \
 #     total_env_steps=300000
 # Then: python scripts/report.py collect paper_search multirun/paper_search/<date>
 #       python scripts/report.py render
@@ -19,7 +19,8 @@ defaults:
   - _self_
 
 env:
-  num_envs: 8            # worlds batched per collector (ContinuousWorld runs them natively)
+  num_envs: 32           # worlds batched per collector (ContinuousWorld runs them natively;
+                         # the per-step framework cost, not physics, bounds primitive runs)
 total_env_steps: 1000000
 eval_every: 25000
 eval_episodes: 20
