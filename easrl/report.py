@@ -304,8 +304,9 @@ def load_run(run_dir: str | os.PathLike) -> Run:
     if (hydra_dir / "overrides.yaml").is_file():
         overrides = [str(o) for o in (_read_yaml(hydra_dir / "overrides.yaml") or [])]
     curves: dict[str, list[tuple[float, float]]] = {}
-    for scalars in sorted((run_dir / "logs").glob("*/scalars")):
-        curves.update(_read_scalar_csvs(scalars))
+    for scalars in sorted((run_dir / "logs").glob("*/scalars")):  # several after a resume
+        for name, points in _read_scalar_csvs(scalars).items():
+            curves[name] = sorted(curves.get(name, []) + points)
     return Run(
         path=str(run_dir),
         status=str(metrics.get("status", "ok")),

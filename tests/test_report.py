@@ -38,7 +38,7 @@ SEEDS = PAPER_SEEDS[:3]
 def write_run(run_dir: Path, *, env="ContinuousWorld-WallGap", algo="ppo", space="latent",
               seed=0, success=(0.0, 0.5), returns=(-500.0, -100.0), macro=(20.0, 10.0),
               smdp=True, sparse=False, beta=0.1, demo_env="ContinuousWorld-DownAndUp",
-              total=300_000, status="ok", overrides=None) -> Path:
+              total=300_000, status="ok", overrides=None, train_success=0.5) -> Path:
     """A run folder as scripts/train.py leaves it (two evaluations, a train curve)."""
     run_dir.mkdir(parents=True)
     steps = [total // 2, total]
@@ -81,6 +81,9 @@ def write_run(run_dir: Path, *, env="ContinuousWorld-WallGap", algo="ppo", space
     with open(scalars / "train" / "macro_length.csv", "w") as f:
         for i in range(n):
             f.write(f"{(i + 1) * total // n},{macro[0] + (macro[1] - macro[0]) * i / (n - 1)}\n")
+    with open(scalars / "train" / "success_rate.csv", "w") as f:
+        for i in range(n):
+            f.write(f"{(i + 1) * total // n},{train_success}\n")
     with open(scalars / "eval" / "success_rate.csv", "w") as f:
         for s, sr in zip(steps, success):
             f.write(f"{s},{sr}\n")
@@ -130,8 +133,9 @@ def test_collect_and_render_search(tmp_path, monkeypatch):
             "seed=" + ",".join(map(str, SEEDS)), "total_env_steps=300000"]
     latent = [0.6, 0.8, 1.0]
     primitive = [0.0, 0.05, 0.1]
-    jobs = [dict(space="latent", seed=s, success=(0.1, sr)) for s, sr in zip(SEEDS, latent)]
-    jobs += [dict(space="primitive", seed=s, success=(0.0, sr))
+    jobs = [dict(space="latent", seed=s, success=(0.1, sr), train_success=0.3 + 0.1 * i)
+            for i, (s, sr) in enumerate(zip(SEEDS, latent))]
+    jobs += [dict(space="primitive", seed=s, success=(0.0, sr), train_success=0.0)
              for s, sr in zip(SEEDS, primitive)]
     jobs.append(dict(space="primitive", seed=SEEDS[0], status="error"))
     sweep = write_sweep(tmp_path / "multirun" / "paper_search" / "d", task, jobs)
@@ -145,8 +149,9 @@ def test_collect_and_render_search(tmp_path, monkeypatch):
     assert {r["action_space.name"] for r in rows} == {"latent", "primitive"}
     with open(out / "curves.csv") as f:
         curves = list(csv.DictReader(f))
-    train = [c for c in curves if c["run"] == "0" and c["source"] == "train"]
-    assert 0 < len(train) <= 40 and train[0]["metric"] == "macro_length"
+    train = [c for c in curves if c["run"] == "0" and c["source"] == "train"
+             and c["metric"] == "macro_length"]
+    assert 0 < len(train) <= 40  # 100 logged rows, binned
     assert sum(c["source"] == "eval" and c["metric"] == "success_rate" and c["run"] == "0"
                for c in curves) == 2
     meta = json.loads((out / "meta.json").read_text())
@@ -164,6 +169,9 @@ def test_collect_and_render_search(tmp_path, monkeypatch):
     assert f"| ppo | latent | 3 | {want} |" in md
     assert f"| ppo | primitive | 3 | {format_ci(mean_ci(primitive))} |" in md
     assert "**agrees** with the paper" in md  # 0.8 ± 0.5 vs 0.05 ± 0.12: CIs apart
+    # training-episode success, last 25% of env steps: 0.3, 0.4, 0.5 for latent
+    late = format_ci(mean_ci([0.3, 0.4, 0.5]))
+    assert f"{late} (n=3) is higher than ppo/primitive 0.00 ± 0.00" in md
     assert "Failed runs:" in md and "RuntimeError: boom" in md
     for name in EXPERIMENTS:
         if name != "paper_search":
