@@ -21,9 +21,11 @@ a peak of ``d`` (``scipy.signal.find_peaks``) is a cut point when
   (so an episode with no real change gets no spurious cuts), and
 * it is at least ``min_distance`` steps (default ``window + 1``) from any higher cut.
 
-Defaults (``peak_height=0.1``, ``min_peak_height=0.1``, ``min_distance=window+1``) were chosen
-on the ContinuousWorld DownOnly demos (precision = recall = 1.0 against the expert's phase
-switches, ±3 steps) and checked on Fetch pick-and-place.
+Defaults (``peak_height=0.1``, ``min_peak_height=0.1``, ``min_distance=window+1``,
+``refine_radius=1``) were chosen on the ContinuousWorld DownOnly demos (precision = recall =
+1.0 against the expert's phase switches, even with 0 steps of tolerance) and checked on Fetch
+pick-and-place (precision 0.95, recall 0.57 at ±3 steps; ``window=2`` gives 0.94 / 0.73 there,
+because that expert has phases only 2 steps long, shorter than the paper's window of 4).
 
 Speed: all windows live in one tensor and mini-batches are drawn by index. The paper's
 schedule (500 epochs of batch 32) means ``500 * n_windows / 32`` optimiser steps, which is
