@@ -7,6 +7,8 @@ out: artifacts/decoders/${decoder.kind}.pt
 log_dir: artifacts/logs
 exp_name: fit_${decoder.kind}_${now:%Y%m%d-%H%M%S}
 traversal_plot: artifacts/decoders/${decoder.kind}_traversal.png
+traversal_ladder: -1   # which ladder to sweep (-1: the top one)
+traversal_unit: 0
 progress: true
 hydra:
   run:

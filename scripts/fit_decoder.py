@@ -7,7 +7,8 @@ Runs segmentation -> macro-action dataset -> training (decoder kinds: favae, vae
 segment_library), logs losses (per-ladder KL included) to CSV with TorchRL's CSVLogger, saves
 the decoder with :func:`easrl.decoder.save_decoder` (config, weights, action normalisation,
 action spec; meta: training config, dataset path, final losses and held-out scores), writes a
-latent traversal plot and ``<out>.json`` (the full report).
+latent traversal plot (``traversal_ladder`` / ``traversal_unit``; plus ``*_grid.png`` with every
+unit) and ``<out>.json`` (the full report).
 """
 
 from __future__ import annotations
@@ -62,10 +63,13 @@ def main(cfg: DictConfig) -> None:
     with open(os.path.splitext(cfg.out)[0] + ".json", "w") as fh:
         json.dump({k: v for k, v in report.items() if k != "history"}, fh, indent=1)
     if cfg.traversal_plot and kind != "segment_library":
-        from easrl.plots import plot_traversal
+        from easrl.plots import plot_traversal, plot_traversal_grid
 
         units = getattr(decoder, "units", [decoder.latent_dim])
-        plot_traversal(decoder, ladder=len(units) - 1, unit=0, path=cfg.traversal_plot)
+        ladder = cfg.traversal_ladder % len(units)
+        plot_traversal(decoder, ladder=ladder, unit=cfg.traversal_unit, path=cfg.traversal_plot)
+        grid = os.path.splitext(cfg.traversal_plot)[0] + "_grid.png"
+        plot_traversal_grid(decoder, path=grid)
     if not cfg.progress:
         print(report["dataset"])
     summary = {
