@@ -382,6 +382,46 @@ def _bin_curve(points: Sequence[tuple[float, float]], n_bins: int) -> list[tuple
     return [(float(g[:, 0].mean()), float(g[:, 1].mean())) for g in groups if len(g)]
 
 
+DECODER_FIELDS = ("decoder_capacity", "decoder_val_kl", "decoder_val_mse",
+                  "decoder_val_length_exact")
+
+
+def decoder_summary(run: Run) -> dict[str, str]:
+    """The run's decoder as its build report (``<decoder>.json`` beside the checkpoint,
+    written by :func:`easrl.pipeline.ensure_decoder`) describes it: capacity C per ladder,
+    held-out KL per ladder, reconstruction MSE and exact-length rate. Empty if unknown.
+
+    Examples:
+        >>> decoder_summary(Run(path="r", status="ok"))
+        {}
+    """
+    path = (run.metrics.get("decoder") or {}).get("path")
+    if not path:
+        return {}
+    candidates = [Path(path).with_suffix(".json")]
+    if not Path(path).is_absolute():
+        candidates.append(Path(run.path) / Path(path).with_suffix(".json"))
+    for file in candidates:
+        if file.is_file():
+            try:
+                report = json.loads(file.read_text()).get("report") or {}
+            except (OSError, json.JSONDecodeError):
+                return {}
+            val = report.get("val") or report.get("train") or {}
+            kls = [val[k] for k in sorted(val) if k.startswith("kl_")]
+
+            def fmt(x: Any) -> str:
+                return "" if x is None else (
+                    "[" + ", ".join(f"{float(v):.2f}" for v in x) + "]" if isinstance(x, list)
+                    else f"{float(x):.4g}")
+
+            return {"decoder_capacity": fmt(report.get("capacity")),
+                    "decoder_val_kl": fmt(kls) if kls else "",
+                    "decoder_val_mse": fmt(val.get("mse")),
+                    "decoder_val_length_exact": fmt(val.get("length_exact"))}
+    return {}
+
+
 RUN_FIELDS = ("success_rate", "return_mean", "macro_length_mean", "env_steps", "policy_steps",
               "updates", "train_wall_time_s", "total_wall_time_s")
 
@@ -433,12 +473,14 @@ def collect(
     with open(out / "runs.csv", "w", newline="") as f:
         writer = csv.writer(f)
         writer.writerow(["run", *keys, "seed", "status", *RUN_FIELDS, "total_env_steps_cfg",
-                         "error"])
+                         *DECODER_FIELDS, "error"])
         for i, run in enumerate(runs):
+            dec = decoder_summary(run)
             writer.writerow([
                 i, *[_fmt_value(run.value(k)) for k in keys], _fmt_value(run.seed), run.status,
                 *[_fmt_value(run.metrics.get(k)) for k in RUN_FIELDS],
-                _fmt_value(run.value("total_env_steps")), (run.error or "")[:200],
+                _fmt_value(run.value("total_env_steps")),
+                *[dec.get(k, "") for k in DECODER_FIELDS], (run.error or "")[:200],
             ])
     with open(out / "curves.csv", "w", newline="") as f:
         writer = csv.writer(f)
@@ -644,6 +686,10 @@ def experiment_table(rs: ResultSet) -> str:
     header = [*cols, "seeds", "final eval success", "final eval return", "eval success AUC",
               "train-episode success, last 25%", "eval chunk length", "env steps per run",
               "train wall s per run"]
+    with_decoder = spec.name == "paper_beta"
+    if with_decoder:
+        header += ["decoder C per ladder", "decoder val KL per ladder", "decoder val MSE",
+                   "decoder val exact length"]
     for key, runs in rs.groups().items():
         aucs = [_auc(rs.curve(r["run"], "eval", "success_rate")) for r in runs]
         rows.append([*key, str(len(runs)), format_ci(mean_ci(_floats(runs, "success_rate"))),
@@ -653,6 +699,8 @@ def experiment_table(rs: ResultSet) -> str:
                      format_ci(mean_ci(_floats(runs, "macro_length_mean")), 1),
                      format_ci(mean_ci(_floats(runs, "env_steps")), 0),
                      format_ci(mean_ci(_floats(runs, "train_wall_time_s")), 0)])
+        if with_decoder:  # one decoder per setting, shared by its seeds
+            rows[-1] += [runs[0].get(k) or "?" for k in DECODER_FIELDS]
     return markdown_table(header, rows)
 
 

@@ -38,7 +38,8 @@ SEEDS = PAPER_SEEDS[:3]
 def write_run(run_dir: Path, *, env="ContinuousWorld-WallGap", algo="ppo", space="latent",
               seed=0, success=(0.0, 0.5), returns=(-500.0, -100.0), macro=(20.0, 10.0),
               smdp=True, sparse=False, beta=0.1, demo_env="ContinuousWorld-DownAndUp",
-              total=300_000, status="ok", overrides=None, train_success=0.5) -> Path:
+              total=300_000, status="ok", overrides=None, train_success=0.5,
+              decoder_path=None) -> Path:
     """A run folder as scripts/train.py leaves it (two evaluations, a train curve)."""
     run_dir.mkdir(parents=True)
     steps = [total // 2, total]
@@ -70,7 +71,8 @@ def write_run(run_dir: Path, *, env="ContinuousWorld-WallGap", algo="ppo", space
         "success_rate": success[-1], "return_mean": returns[-1], "macro_length_mean": 9.0,
         "env_steps": total + 7, "policy_steps": total // 10, "updates": 40, "resumed": 0,
         "train_wall_time_s": 12.5, "run_dir": str(run_dir), "checkpoint": "c.pt",
-        "logs": str(run_dir / "logs"), "learning_curve": None, "decoder": {},
+        "logs": str(run_dir / "logs"), "learning_curve": None,
+        "decoder": {"path": decoder_path, "cached": True, "kind": "favae"} if decoder_path else {},
         "history": history, "total_wall_time_s": 20.0, "config": config,
     }
     (run_dir / "metrics.json").write_text(json.dumps(metrics, indent=2))
@@ -263,3 +265,22 @@ def test_real_training_run_folder_is_read(tmp_path):
     out = collect("paper_search", [tmp_path / "sweep"], tmp_path / "results")
     rows = list(csv.DictReader(open(out / "runs.csv")))
     assert rows[0]["algo.name"] == "ppo" and int(rows[0]["env_steps"]) >= 192
+
+
+def test_beta_table_shows_each_decoder(tmp_path):
+    jobs = []
+    for beta, sr in ((0.1, 0.5), (10.0, 0.1)):
+        dec = tmp_path / "artifacts" / f"favae-{beta}.pt"
+        dec.parent.mkdir(exist_ok=True)
+        dec.with_suffix(".json").write_text(json.dumps({"report": {
+            "capacity": [3.3, 0.02, 4.4],
+            "val": {"kl_0": 4.0, "kl_1": 0.57, "kl_2": 4.6, "mse": 0.0065, "length_exact": 0.925},
+        }}))
+        jobs += [dict(beta=beta, seed=s, success=(0.0, sr), decoder_path=str(dec))
+                 for s in SEEDS]
+    sweep = write_sweep(tmp_path / "beta", ["experiment=paper_beta"], jobs)
+    collect("paper_beta", [sweep], tmp_path / "results")
+    md = render(tmp_path / "results", tmp_path / "docs").read_text()
+    assert "| 0.1 | 3 | 0.50 ± 0.00 |" in md and "| 10.0 | 3 | 0.10 ± 0.00 |" in md
+    assert "[3.30, 0.02, 4.40] | [4.00, 0.57, 4.60] | 0.0065 | 0.925 |" in md
+    assert "Best beta by mean final success: 0.1 (0.50)" in md
