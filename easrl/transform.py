@@ -631,17 +631,24 @@ class LatentActionTransform(Transform):
         self, meta, tensordict, next_tensordict, actions, lengths, active, executed, rewards,
         stacks,
     ) -> Tensor:
-        """Per primitive step: ``parent.step`` + ``parent.step_mdp``, "_step" masks."""
+        """Per primitive step: ``parent.step`` + ``parent.step_mdp``, "_step" masks.
+
+        Kept as lean as MultiAction's loop: a step where no env stops costs a handful of
+        tensor ops besides the parent's own step.
+        """
         parent = meta.parent
         action_key = meta.action_key
         reward_key = meta.reward_key
         batch = next_tensordict.batch_size
         nb = len(batch)
+        L = actions.shape[-2]
+        # ends[..., t]: the env's chunk ends with step t (t = length - 1)
+        ends = lengths.unsqueeze(-1) == torch.arange(1, L + 1, device=lengths.device)
         cur = parent.step_mdp(tensordict.copy().set("next", next_tensordict.copy()))
         cur.pop("_step", None)
-        for t in range(1, actions.shape[-2]):
+        all_active = bool(active.all())
+        for t in range(1, L):
             cur.set(action_key, actions[..., t, :])
-            all_active = bool(active.all())
             if not all_active:
                 cur.set("_step", active)
             out = parent.step(cur)
@@ -659,17 +666,17 @@ class LatentActionTransform(Transform):
                     if not all_active:
                         v = torch.where(_expand_mask(active, v.ndim), v, 0)
                     st[..., t, :] = v
-            executed = executed + active.long()
-            still = active & (lengths > t + 1) & ~meta.done_mask(nxt, batch)
-            stopping = active & ~still
-            # the envs whose chunk ends here take this step's outputs as their final ones
-            if bool(stopping.all()):
-                _masked_update(next_tensordict, nxt, None)
-            elif bool(stopping.any()):
-                _masked_update(next_tensordict, nxt, stopping)
-            active = still
-            if not bool(active.any()):
-                break
+            stop = meta.done_mask(nxt, batch) | ends[..., t]
+            if not all_active:
+                stop = stop & active
+            if bool(stop.any()):
+                # the envs whose chunk ends here take this step's outputs as their final ones
+                executed = torch.where(stop, t + 1, executed)
+                _masked_update(next_tensordict, nxt, None if bool(stop.all()) else stop)
+                active = active & ~stop
+                if not bool(active.any()):
+                    break
+                all_active = False
             cur = parent.step_mdp(out)
             cur.pop("_step", None)
         return executed
@@ -805,6 +812,8 @@ class _ParentMeta:
             self.numpy_actions = isinstance(spec, (Bounded, Unbounded))
 
     def done_mask(self, td: TensorDictBase, batch: torch.Size) -> Tensor:
+        if self.done_keys == ["done"]:
+            return td.get("done").reshape(*batch, -1).any(-1)
         done = None
         for key in self.done_keys:
             v = td.get(key, None)
