@@ -35,14 +35,7 @@ def main(cfg: DictConfig) -> None:
         max_episode_steps=cfg.env.max_episode_steps,
         sparse=cfg.env.sparse,
     )
-    if fetch:
-        expert = make_expert(name, env=env, noise=cfg.noise, seed=cfg.seed)
-    elif cfg.noise:
-        raise ValueError(
-            f"noise={cfg.noise}: only the Fetch experts take action noise; set noise=0"
-        )
-    else:
-        expert = make_expert(name, env=env)
+    expert = make_expert(name, env=env, noise=cfg.noise, seed=cfg.seed)
     start = time.perf_counter()
     demos = collect_demos(
         env, expert, cfg.n_episodes, seed=cfg.seed, progress=cfg.progress, env_name=name
