@@ -382,6 +382,13 @@ def _bin_curve(points: Sequence[tuple[float, float]], n_bins: int) -> list[tuple
     return [(float(g[:, 0].mean()), float(g[:, 1].mean())) for g in groups if len(g)]
 
 
+SETTING_KEYS = ("algo.lr", "algo.gamma", "algo.frames_per_batch", "algo.epochs",
+                "env.num_envs", "env.max_episode_steps", "env.sparse", "env.demo_env",
+                "action_space.reward_mode", "action_space.smdp", "decoder.model.epochs",
+                "decoder.model.probe_epochs", "decoder.model.beta", "decoder.model.capacity",
+                "demos.n_episodes", "eval_every", "eval_episodes")
+"""Config entries recorded (their values across the runs) in each experiment's meta.json."""
+
 DECODER_FIELDS = ("decoder_capacity", "decoder_val_kl", "decoder_val_mse",
                   "decoder_val_length_exact")
 
@@ -499,8 +506,14 @@ def collect(
         commands = sorted({" ".join(["python scripts/train.py", *r.overrides]) for r in runs})
     budgets = sorted({int(r.value("total_env_steps")) for r in runs
                       if r.value("total_env_steps") is not None})
+    settings = {}
+    for key in SETTING_KEYS:
+        values = sorted({json.dumps(r.value(key)) for r in runs if r.value(key) is not None})
+        if values:
+            settings[key] = ", ".join(values)
     meta = {
         "experiment": name,
+        "settings": settings,
         "commands": ([command] if isinstance(command, str) else list(command)) if command
         else commands,
         "seeds": sorted({r.seed for r in runs if r.seed is not None}),
@@ -930,6 +943,9 @@ def _section(rs: ResultSet | None, spec: ExperimentSpec, docs_dir: Path,
               + ("" if not meta.get("note") else f"; {meta['note']}"),
               f"- runs: {meta.get('n_runs', len(rs.runs))} ({meta.get('n_failed', 0)} failed)",
               f"- hardware: {meta.get('hardware', '?')}",
+              *([("- settings (values across the runs): " + "; ".join(
+                  f"`{k}` {v}" for k, v in meta["settings"].items()))]
+                if meta.get("settings") else []),
               f"- collected: {meta.get('collected_utc', '?')}", "",
               experiment_table(rs), ""]
     found = verdicts(rs)
@@ -945,6 +961,35 @@ def _section(rs: ResultSet | None, spec: ExperimentSpec, docs_dir: Path,
             for r in failed[:5]), ""]
     return "\n".join(lines)
 
+
+GAPS = (
+    "Budgets: the runs here are reduced (fewer seeds, fewer env steps than the presets' "
+    "full commands); each table says which. The paper's budgets are not given in METHOD.md.",
+    "PPO learning rate: `algo.lr` 3e-4 (conf/algo/ppo.yaml) where the paper used 1e-4 "
+    "(its search over 1e-2..1e-5 with primitive actions); `algo.lr=1e-4` on the command "
+    "line gives the paper's value.",
+    "FAVAE fit: `decoder.model.epochs` 150 (conf/config.yaml; probe fit for C: "
+    "`probe_epochs`) where the paper trained 10000 epochs, batch 128.",
+    "Environments: ContinuousWorld is our re-implementation from the paper's description; "
+    "WallGap (must move away from the goal, through a gap, and back) is our search-heavy "
+    "task. RobotHand is not public: Fetch takes its place (experiment 6).",
+    "Time penalty (experiment 4): there is no knob for a *constant* per-step penalty. The "
+    "arms are `env.sparse=false` (every primitive step costs -|p - g|, the form of the "
+    "paper's RobotHand per-step term) and `env.sparse=true` (only +200 at the goal). "
+    "Missing: e.g. an `env.time_penalty` (ContinuousWorldEnv + EnvConfig) added per step.",
+    "SMDP off (experiment 5): `action_space.smdp=false` changes only the bootstrap (constant "
+    "gamma per policy step); the reward inside a chunk stays `sum_j gamma**j r_j` "
+    "(`reward_mode=discounted`). A fully non-SMDP arm also needs "
+    "`action_space.reward_mode=sum` (a separate sweep: the basic sweeper cannot tie two "
+    "keys).",
+    "Batched worlds: ContinuousWorld runs `env.num_envs` worlds per collector (8, or 32 "
+    "for experiment 1, where primitive-action runs are bound by the per-step framework "
+    "cost); the paper's setting is not given.",
+    "\"Final eval success\" uses the policy's deterministic action (its mean latent); "
+    "\"train-episode success\" counts the stochastic policy's training episodes that "
+    "reached the goal (the search itself).",
+)
+"""Differences between the paper's setup and ours, listed at the end of docs/results.md."""
 
 README_SECTION = """## Results
 
@@ -968,6 +1013,8 @@ def render(results_dir: str | os.PathLike = "results",
                  + (f"; not run yet: {', '.join(todo)}." if todo else ".") + "\n")
     for name, spec in EXPERIMENTS.items():
         parts.append(_section(results.get(name), spec, docs, link_prefix=""))
+    parts.append("## Where our setup differs from the paper's\n\n"
+                 + "\n".join(f"- {g}" for g in GAPS) + "\n")
     path = docs / "results.md"
     path.write_text("\n".join(parts).rstrip() + "\n")
     (docs / "results_readme_section.md").write_text(_readme_section(results, done))
