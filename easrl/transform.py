@@ -523,7 +523,7 @@ class LatentActionTransform(Transform):
         nb = len(batch)
         reward0 = next_tensordict.get(meta.reward_key)
         rewards = reward0.new_zeros((*batch, L, *reward0.shape[nb:]))
-        rewards[..., 0, :] = reward0
+        rewards.select(nb, 0).copy_(reward0)
         stacks = None
         if self.stack_steps:
             stacks = {}
@@ -532,7 +532,7 @@ class LatentActionTransform(Transform):
                 if v.ndim == nb:
                     v = v.unsqueeze(-1)
                 st = v.new_zeros((*batch, L, *v.shape[nb:]))
-                st[..., 0, :] = v
+                st.select(nb, 0).copy_(v)
                 stacks[key] = st
         if nb == 0:  # one env: plain python control flow, no masks
             outer = tensordict.get("_step", None)
@@ -609,13 +609,15 @@ class LatentActionTransform(Transform):
         reward_key = meta.reward_key
         cur = parent.step_mdp(tensordict.copy().set("next", next_tensordict.copy()))
         cur.pop("_step", None)
+        step_actions = actions.unbind(0)
+        step_rewards = []
         nxt = None
         k = 0
         for t in range(1, n):
-            cur.set(action_key, actions[t])
+            cur.set(action_key, step_actions[t])
             out = parent.step(cur)
             nxt = out.get("next")
-            rewards[t] = nxt.get(reward_key)
+            step_rewards.append(nxt.get(reward_key))
             if stacks is not None:
                 for key, st in stacks.items():
                     v = nxt.get(key)
@@ -624,6 +626,7 @@ class LatentActionTransform(Transform):
             if t + 1 >= n or meta.any_done(nxt):
                 break
             cur = parent.step_mdp(out)
+        rewards[1 : 1 + k] = torch.stack(step_rewards)
         _masked_update(next_tensordict, nxt, None)
         return k
 
@@ -634,7 +637,8 @@ class LatentActionTransform(Transform):
         """Per primitive step: ``parent.step`` + ``parent.step_mdp``, "_step" masks.
 
         Kept as lean as MultiAction's loop: a step where no env stops costs a handful of
-        tensor ops besides the parent's own step.
+        tensor ops besides the parent's own step (actions and the "chunk ends here" masks
+        are unbound once, rewards stacked once at the end).
         """
         parent = meta.parent
         action_key = meta.action_key
@@ -642,22 +646,23 @@ class LatentActionTransform(Transform):
         batch = next_tensordict.batch_size
         nb = len(batch)
         L = actions.shape[-2]
-        # ends[..., t]: the env's chunk ends with step t (t = length - 1)
-        ends = lengths.unsqueeze(-1) == torch.arange(1, L + 1, device=lengths.device)
+        step_actions = actions.unbind(-2)
+        # ends[t]: the env's chunk ends with step t (t = length - 1)
+        ends = (lengths.unsqueeze(-1) == torch.arange(1, L + 1, device=lengths.device)).unbind(-1)
+        step_rewards = [rewards.select(nb, 0)]
         cur = parent.step_mdp(tensordict.copy().set("next", next_tensordict.copy()))
         cur.pop("_step", None)
         all_active = bool(active.all())
         for t in range(1, L):
-            cur.set(action_key, actions[..., t, :])
+            cur.set(action_key, step_actions[t])
             if not all_active:
                 cur.set("_step", active)
-            out = parent.step(cur)
+            out = parent.step(cur)  # pops "_step"
             nxt = out.get("next")
             r = nxt.get(reward_key)
-            if all_active:
-                rewards[..., t, :] = r
-            else:
-                rewards[..., t, :] = torch.where(_expand_mask(active, r.ndim), r, 0)
+            if not all_active:
+                r = torch.where(_expand_mask(active, r.ndim), r, 0)
+            step_rewards.append(r)
             if stacks is not None:
                 for key, st in stacks.items():
                     v = nxt.get(key)
@@ -665,8 +670,8 @@ class LatentActionTransform(Transform):
                         v = v.unsqueeze(-1)
                     if not all_active:
                         v = torch.where(_expand_mask(active, v.ndim), v, 0)
-                    st[..., t, :] = v
-            stop = meta.done_mask(nxt, batch) | ends[..., t]
+                    st.select(nb, t).copy_(v)
+            stop = meta.done_mask(nxt, batch) | ends[t]
             if not all_active:
                 stop = stop & active
             if bool(stop.any()):
@@ -678,7 +683,8 @@ class LatentActionTransform(Transform):
                     break
                 all_active = False
             cur = parent.step_mdp(out)
-            cur.pop("_step", None)
+        k = len(step_rewards)
+        rewards.narrow(nb, 0, k).copy_(torch.stack(step_rewards, dim=nb))
         return executed
 
     def _run_step_chunk(
@@ -813,7 +819,10 @@ class _ParentMeta:
 
     def done_mask(self, td: TensorDictBase, batch: torch.Size) -> Tensor:
         if self.done_keys == ["done"]:
-            return td.get("done").reshape(*batch, -1).any(-1)
+            done = td.get("done")
+            if done.shape[len(batch) :] == (1,):
+                return done.squeeze(-1)
+            return done.reshape(*batch, -1).any(-1)
         done = None
         for key in self.done_keys:
             v = td.get(key, None)
