@@ -209,6 +209,9 @@ def main(argv: list[str] | None = None) -> None:
     parser.add_argument("--quick", action="store_true", help="a short smoke run")
     parser.add_argument("--chunk", type=int, default=10, help="chunk length (default 10)")
     parser.add_argument("--fetch-steps", type=int, default=3000, help="primitive steps per timing")
+    parser.add_argument(
+        "--parallel-steps", type=int, default=1000, help="primitive steps per timing (ParallelEnv)"
+    )
     parser.add_argument("--cw-outer", type=int, default=40, help="macro steps per timing (CW)")
     parser.add_argument("--repeats", type=int, default=3, help="timings per entry (best kept)")
     parser.add_argument("--skip-parallel", action="store_true", help="skip ParallelEnv of 2")
@@ -216,7 +219,7 @@ def main(argv: list[str] | None = None) -> None:
     args = parser.parse_args(argv)
     torch.set_num_threads(1)
     if args.quick:
-        args.fetch_steps, args.cw_outer, args.repeats = 200, 4, 1
+        args.fetch_steps, args.parallel_steps, args.cw_outer, args.repeats = 200, 200, 4, 1
 
     sections = [
         ("FetchReach-v4, 1 env", lambda: bench_fetch(1, args.chunk, args.fetch_steps, args.repeats))
@@ -225,7 +228,7 @@ def main(argv: list[str] | None = None) -> None:
         sections.append(
             (
                 "FetchReach-v4, ParallelEnv of 2",
-                lambda: bench_fetch(2, args.chunk, args.fetch_steps, args.repeats),
+                lambda: bench_fetch(2, args.chunk, args.parallel_steps, args.repeats),
             )
         )
     if not args.skip_cw:
