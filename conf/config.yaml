@@ -28,10 +28,14 @@ demos:
   n_episodes: 100
   seed: 0
 
-# keep the default FAVAE fit short enough for a few-minute first run on 2 cores
+# keep the default FAVAE fit short enough for a few-minute first run on 2 cores, and the
+# latent small (ladders [4, 2, 1] = 7 units, the paper's ContinuousWorld size): the 24-unit
+# RobotHand size ([12, 8, 4], conf/decoder's default for 4-D actions) learned nothing on
+# FetchReach within 4,000 env steps in our runs. decoder.model.units=null restores it.
 decoder:
   model:
     epochs: 150
+    units: [4, 2, 1]
 
 hydra:
   job:

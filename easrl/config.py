@@ -77,7 +77,12 @@ class PPOConfig:
 
 @dataclass
 class SACConfig:
-    """SAC (SACLoss, TD(0) target, soft target updates). Lengths are in *policy* steps."""
+    """SAC (SACLoss, TD(0) target, soft target updates).
+
+    ``frames_per_batch``, ``init_random_frames`` count *policy* steps; ``utd_ratio`` is
+    gradient updates per *primitive env step* (so every action space gets the same compute
+    per env step).
+    """
 
     name: str = "sac"
     lr: float = 1e-3
@@ -86,10 +91,10 @@ class SACConfig:
     batch_size: int = 256
     buffer_size: int = 100_000
     memmap_buffer: bool = False
-    init_random_frames: int = 100
+    init_random_frames: int = 50
     frames_per_batch: int = 8
     utd_ratio: float = 1.0
-    alpha_init: float = 1.0
+    alpha_init: float = 0.1
     target_entropy: str = "auto"
     hidden: list[int] = field(default_factory=lambda: [256, 256])
 

@@ -137,6 +137,13 @@ def make_loggers(cfg: Any, run_dir: Path, exp_name: str, wandb_id: str | None = 
             )
         )
     if cfg.logger.tensorboard:
+        try:
+            import tensorboard  # noqa: F401
+        except ImportError as err:
+            raise ImportError(
+                "logger=tensorboard needs the tensorboard package: pip install -e '.[tensorboard]' "
+                "(or use logger=csv / logger=wandb)"
+            ) from err
         from torchrl.record.loggers.tensorboard import TensorboardLogger
 
         loggers.append(TensorboardLogger(exp_name, log_dir=str(run_dir / "tensorboard")))
@@ -412,7 +419,10 @@ class Trainer:
             or len(agent.buffer) < cfg.batch_size
         ):
             return {}
-        self.state["update_carry"] += cfg.utd_ratio * flat.numel()
+        lengths = flat.get(("next", "chunk_length"), None)
+        env_steps = int(lengths.sum()) if lengths is not None else flat.numel()
+        # updates per *primitive* env step: the same compute per env step for every action space
+        self.state["update_carry"] += cfg.utd_ratio * env_steps
         n_updates = int(self.state["update_carry"])
         self.state["update_carry"] -= n_updates
         stats: dict[str, float] = {}

@@ -1,4 +1,5 @@
-# SAC (torchrl.objectives.SACLoss, TD(0) with gamma**k SMDP targets). Lengths in policy steps.
+# SAC (torchrl.objectives.SACLoss, TD(0) with gamma**k SMDP targets).
+# frames_per_batch / init_random_frames / batch sizes count policy steps.
 defaults:
   - base_sac
   - _self_
@@ -9,7 +10,8 @@ tau: 0.05
 batch_size: 256
 buffer_size: 100000
 memmap_buffer: false
-init_random_frames: 100
+init_random_frames: 50     # policy steps of uniform random actions first
 frames_per_batch: 8
-utd_ratio: 1.0
+utd_ratio: 1.0          # gradient updates per primitive env step
+alpha_init: 0.1
 hidden: [256, 256]
