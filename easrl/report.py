@@ -511,8 +511,11 @@ def collect(
         values = sorted({json.dumps(r.value(key)) for r in runs if r.value(key) is not None})
         if values:
             settings[key] = ", ".join(values)
+    decoders = sorted({Path(str((r.metrics.get("decoder") or {}).get("path"))).name
+                       for r in runs if (r.metrics.get("decoder") or {}).get("path")})
     meta = {
         "experiment": name,
+        "decoders": decoders,
         "settings": settings,
         "commands": ([command] if isinstance(command, str) else list(command)) if command
         else commands,
@@ -617,6 +620,8 @@ def _floats(rows: Sequence[Mapping[str, str]], key: str) -> list[float]:
 
 
 def _label(spec: ExperimentSpec, key: tuple[str, ...]) -> str:
+    if len(key) == 1:
+        return f"{LABELS.get(spec.group_by[0], spec.group_by[0])} {key[0]}"
     return " / ".join(key)
 
 
@@ -852,6 +857,13 @@ def _mean_curve(curves: Sequence[Sequence[tuple[float, float]]], points: int = 2
     return grid, mean, half
 
 
+def _steps_label(x: float, _pos: Any = None) -> str:
+    """``1.5M``, ``250k``, ``800`` (tick labels for env steps)."""
+    if abs(x) >= 1e6:
+        return f"{x / 1e6:g}M"
+    return f"{x / 1e3:g}k" if abs(x) >= 1e3 else f"{x:g}"
+
+
 def plot_experiment(rs: ResultSet, path: str | os.PathLike) -> Path | None:
     """Curves of an experiment, mean and 95% CI band over seeds, against env steps."""
     spec = rs.spec
@@ -860,6 +872,7 @@ def plot_experiment(rs: ResultSet, path: str | os.PathLike) -> Path | None:
                   ("eval", "success_rate", "eval success rate")]
     else:
         panels = [("eval", "success_rate", "eval success rate"),
+                  ("train", "success_rate", "train-episode success rate"),
                   ("eval", "return_mean", "eval return")]
     groups = rs.groups()
     if not groups:
@@ -868,8 +881,9 @@ def plot_experiment(rs: ResultSet, path: str | os.PathLike) -> Path | None:
 
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
+    from matplotlib.ticker import FuncFormatter
 
-    fig, axes = plt.subplots(1, len(panels), figsize=(10, 3.6))
+    fig, axes = plt.subplots(1, len(panels), figsize=(3.6 * len(panels), 3.4))
     drawn = False
     for gi, (key, runs) in enumerate(groups.items()):
         color = f"C{gi % 10}"
@@ -885,9 +899,12 @@ def plot_experiment(rs: ResultSet, path: str | os.PathLike) -> Path | None:
     if not drawn:
         plt.close(fig)
         return None
-    for ax in axes:
+    for ax, (_, metric, _) in zip(axes, panels):
         ax.set_xlabel("env steps (primitive)")
+        ax.xaxis.set_major_formatter(FuncFormatter(_steps_label))
         ax.grid(alpha=0.3)
+        if metric == "success_rate":
+            ax.set_ylim(-0.05, 1.05)
     axes[0].legend(fontsize=7)
     fig.suptitle(spec.title, fontsize=9)
     fig.tight_layout()
@@ -946,6 +963,8 @@ def _section(rs: ResultSet | None, spec: ExperimentSpec, docs_dir: Path,
               *([("- settings (values across the runs): " + "; ".join(
                   f"`{k}` {v}" for k, v in meta["settings"].items()))]
                 if meta.get("settings") else []),
+              *(["- decoders (artifacts/decoders/, rebuilt by the command if absent): "
+                 + ", ".join(f"`{d}`" for d in meta["decoders"])] if meta.get("decoders") else []),
               f"- collected: {meta.get('collected_utc', '?')}", "",
               experiment_table(rs), ""]
     found = verdicts(rs)
