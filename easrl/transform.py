@@ -108,6 +108,7 @@ class LatentActionTransform(Transform):
             forcing a fast path that does not apply raises).
         check_bounds: raise :class:`~easrl.errors.SpecMismatchError` (instead of warning)
             when the decoder's action bounds differ from the parent's action spec.
+        in_key: alias of ``latent_key``.
 
     Examples:
         >>> import torch
@@ -140,7 +141,10 @@ class LatentActionTransform(Transform):
         action_key: NestedKey | None = None,
         execution: Literal["auto", "generic", "step_chunk", "gym"] = "auto",
         check_bounds: bool = False,
+        in_key: NestedKey | None = None,
     ) -> None:
+        if in_key is not None:  # the team contract's name for latent_key
+            latent_key = in_key
         if not isinstance(decoder, ActionSequenceDecoder):
             raise TypeError(
                 f"decoder must be an easrl.decoder.ActionSequenceDecoder, got "
