@@ -125,7 +125,7 @@ EXPERIMENTS: dict[str, ExperimentSpec] = {
         ),
         ExperimentSpec(
             "paper_smdp",
-            "5. Semi-MDP discount (gamma**k bootstrap) on vs off",
+            "5. Semi-MDP discount (gamma^k bootstrap) on vs off",
             _cmd("paper_smdp"),
             ("action_space.smdp",),
             "Not tested in the paper (it leaves the discount inside a macro action open); "
@@ -1030,6 +1030,7 @@ def render(results_dir: str | os.PathLike = "results",
     todo = [n for n in EXPERIMENTS if n not in done]
     parts.append("Status: " + (f"run: {', '.join(done)}" if done else "nothing run yet")
                  + (f"; not run yet: {', '.join(todo)}." if todo else ".") + "\n")
+    parts.append(_summary(results) + "\n")
     for name, spec in EXPERIMENTS.items():
         parts.append(_section(results.get(name), spec, docs, link_prefix=""))
     parts.append("## Where our setup differs from the paper's\n\n"
@@ -1038,6 +1039,26 @@ def render(results_dir: str | os.PathLike = "results",
     path.write_text("\n".join(parts).rstrip() + "\n")
     (docs / "results_readme_section.md").write_text(_readme_section(results, done))
     return path
+
+
+def _summary(results: Mapping[str, ResultSet]) -> str:
+    """One row per experiment: seeds, budget, and how our comparisons came out."""
+    rows = []
+    for name, spec in EXPERIMENTS.items():
+        rs = results.get(name)
+        if rs is None or not rs.ok_runs():
+            rows.append([spec.title, "not run yet", "–", "–", "–"])
+            continue
+        found = verdicts(rs)
+        tally = {w: sum(f"**{w}" in v.lower() for v in found)
+                 for w in ("agrees", "disagrees", "inconclusive", "not confirmed")}
+        verdict = ", ".join(f"{w}: {n}" for w, n in tally.items() if n) or "see section"
+        budgets = ", ".join(f"{b:,}" for b in rs.meta.get("total_env_steps", []))
+        rows.append([spec.title, str(len(rs.ok_runs())), str(len(rs.meta.get("seeds") or [])),
+                     budgets, verdict])
+    return "## Summary\n\n" + markdown_table(
+        ["experiment", "finished runs", "seeds", "env steps per run",
+         "comparisons with the paper's finding"], rows)
 
 
 def _readme_section(results: Mapping[str, ResultSet], done: Sequence[str]) -> str:
@@ -1051,7 +1072,8 @@ def _readme_section(results: Mapping[str, ResultSet], done: Sequence[str]) -> st
     seeds = meta.get("seeds") or []
     budgets = ", ".join(f"{b:,}" for b in meta.get("total_env_steps", []))
     lines += [f"**{rs.spec.title}** ({len(seeds)} seeds, {budgets} env steps per run"
-              + (f"; {meta['note']}" if meta.get("note") else "") + "):", "",
+              + (f"; {meta['note']}" if meta.get("note") else "") + f"; {meta.get('hardware')})"
+              + ":", "",
               experiment_table(rs), "",
               f"![{rs.spec.title}](docs/results_{head}.png)", ""]
     found = verdicts(rs)
