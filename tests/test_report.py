@@ -175,9 +175,11 @@ def test_collect_and_render_search(tmp_path, monkeypatch):
     late = format_ci(mean_ci([0.3, 0.4, 0.5]))
     assert f"{late} (n=3) is higher than ppo/primitive 0.00 ± 0.00" in md
     assert "Failed runs:" in md and "RuntimeError: boom" in md
+    title = EXPERIMENTS["paper_search"].title
+    assert f"| {title} | 6 | 3 | 300,000 | agrees: 2 |" in md  # the summary table
     for name in EXPERIMENTS:
         if name != "paper_search":
-            section = md.split(EXPERIMENTS[name].title)[1].split("\n## ")[0]
+            section = md.split("## " + EXPERIMENTS[name].title)[1].split("\n## ")[0]
             assert "**Not run yet.**" in section
             assert f"python scripts/train.py -m experiment={name}" in section
     assert (tmp_path / "docs" / "results_paper_search.png").stat().st_size < 200_000
@@ -208,7 +210,7 @@ def test_time_penalty_table_and_verdict(tmp_path):
     sweep = write_sweep(tmp_path / "tp", ["experiment=paper_time_penalty"], jobs)
     collect("paper_time_penalty", [sweep], tmp_path / "results")
     md = render(tmp_path / "results", tmp_path / "docs").read_text()
-    section = md.split(EXPERIMENTS["paper_time_penalty"].title)[1].split("\n## ")[0]
+    section = md.split("## " + EXPERIMENTS["paper_time_penalty"].title)[1].split("\n## ")[0]
     assert "train chunk length, first 25%" in section
     assert "With the per-step penalty the training chunk length shrinks" in section
     assert "Without the per-step penalty the training chunk length does not change" in section
