@@ -1052,7 +1052,8 @@ def _summary(results: Mapping[str, ResultSet]) -> str:
         found = verdicts(rs)
         tally = {w: sum(f"**{w}" in v.lower() for v in found)
                  for w in ("agrees", "disagrees", "inconclusive", "not confirmed")}
-        verdict = ", ".join(f"{w}: {n}" for w, n in tally.items() if n) or "see section"
+        verdict = (", ".join(f"{w}: {n}" for w, n in tally.items() if n)
+                   or "no paper result to test (see section)")
         budgets = ", ".join(f"{b:,}" for b in rs.meta.get("total_env_steps", []))
         rows.append([spec.title, str(len(rs.ok_runs())), str(len(rs.meta.get("seeds") or [])),
                      budgets, verdict])
@@ -1080,4 +1081,7 @@ def _readme_section(results: Mapping[str, ResultSet], done: Sequence[str]) -> st
     if found:
         lines += [*[f"- {v}" for v in found], ""]
     lines.append("Command: `" + "`, `".join(meta.get("commands") or [rs.spec.command]) + "`.\n")
+    lines.append("All experiments (details, the commands of those not run yet, and where our "
+                 "setup differs from the paper's: [docs/results.md](docs/results.md)):\n")
+    lines.append(_summary(results).split("\n\n", 1)[1] + "\n")
     return "\n".join(lines)
