@@ -50,6 +50,7 @@ from easrl.evaluation import evaluate, plot_learning_curve, success_fn_for
 
 CHECKPOINT_FORMAT = "easrl.train/1"
 CHECKPOINT_NAME = "checkpoint.pt"
+MIN_UPDATE_BATCH = 32  # SAC updates start once the buffer holds this many transitions
 
 
 def to_plain(cfg: Any) -> dict[str, Any]:
@@ -414,9 +415,8 @@ class Trainer:
                 relabelled = self.relabeller.relabel_episode(ep.exclude("collector"))
                 if relabelled.numel():
                     agent.buffer.extend(relabelled)
-        if (
-            self.state["policy_steps"] < cfg.init_random_frames
-            or len(agent.buffer) < cfg.batch_size
+        if self.state["policy_steps"] < cfg.init_random_frames or len(agent.buffer) < min(
+            cfg.batch_size, MIN_UPDATE_BATCH
         ):
             return {}
         lengths = flat.get(("next", "chunk_length"), None)
@@ -427,7 +427,10 @@ class Trainer:
         self.state["update_carry"] -= n_updates
         stats: dict[str, float] = {}
         for _ in range(n_updates):
-            stats = agent.update(agent.buffer.sample().to(self.cfg.device))
+            # long macro actions give few transitions: sample what there is until the
+            # buffer holds a full batch
+            batch_size = min(cfg.batch_size, len(agent.buffer))
+            stats = agent.update(agent.buffer.sample(batch_size).to(self.cfg.device))
             self.state["updates"] += 1
         return {f"train/{k}": v for k, v in stats.items()}
 
