@@ -68,6 +68,7 @@ class ExperimentSpec:
             length early vs late), ``"reach"`` (env steps to ``threshold`` success) or
             ``"transfer"`` (final success by decoder demos x task).
         threshold: success rate for ``kind="reach"``.
+        setup: what the arms are, in words (shown under the finding).
 
     Examples:
         >>> EXPERIMENTS["paper_smdp"].group_by
@@ -81,6 +82,7 @@ class ExperimentSpec:
     finding: str
     kind: str = "final"
     threshold: float = 0.8
+    setup: str = ""
 
 
 def _cmd(preset: str) -> str:
@@ -97,6 +99,11 @@ EXPERIMENTS: dict[str, ExperimentSpec] = {
             ("algo.name", "action_space.name"),
             "EASRL outperforms primitive-action RL and the other baselines on tasks that "
             "need much search.",
+            setup="`latent` = EASRL (FAVAE decoder fitted on the Down&Up demos); `primitive` "
+            "= plain RL; `raw_chunk` = z is a fixed chunk of 4 raw actions; `action_repeat` = "
+            "one action repeated 1..8 times (FiGAR-like); `segment_library` = memorised demo "
+            "segments; `vae` = plain VAE over the same macro actions; `fixed_vae` = "
+            "fixed-length (SPiRL-style) VAE.",
         ),
         ExperimentSpec(
             "paper_transfer",
@@ -106,6 +113,9 @@ EXPERIMENTS: dict[str, ExperimentSpec] = {
             "A decoder carries only the action patterns its demos hold: decoders fitted on "
             "DownOnly / PushedDownOnly demos fail on tasks that need upward moves.",
             kind="transfer",
+            setup="EASRL-PPO; rows: the demo set the decoder was fitted on (`env.demo_env`) "
+            "and the task. DownAndUp / PushedDownAndUp need upward moves in half of their "
+            "episodes; DownOnly / PushedDownOnly never do.",
         ),
         ExperimentSpec(
             "paper_beta",
@@ -122,6 +132,10 @@ EXPERIMENTS: dict[str, ExperimentSpec] = {
             "With a per-step time penalty the executed macro actions get shorter over "
             "training; without it they do not.",
             kind="macro_length",
+            setup="EASRL-PPO on ContinuousWorld-DownAndUp. `sparse reward` False = with the "
+            "per-step penalty -|p - g| (plus +200 at the goal); True = without it (only the "
+            "+200). Chunk length = mean executed macro-action length of the training "
+            "batches (`train/macro_length`), over the first vs the last 25% of env steps.",
         ),
         ExperimentSpec(
             "paper_smdp",
@@ -130,6 +144,8 @@ EXPERIMENTS: dict[str, ExperimentSpec] = {
             ("action_space.smdp",),
             "Not tested in the paper (it leaves the discount inside a macro action open); "
             "the semi-MDP treatment is the principled choice.",
+            setup="EASRL-PPO on ContinuousWorld-WallGap. True = bootstrap with gamma^k (k = "
+            "the executed chunk length); False = a constant gamma per policy step.",
         ),
         ExperimentSpec(
             "paper_fetch",
@@ -701,6 +717,8 @@ def experiment_table(rs: ResultSet) -> str:
                          format_ci(mean_ci(_floats(runs, "success_rate"))),
                          format_ci(mean_ci(_floats(runs, "env_steps")), 0)])
         return markdown_table(header, rows)
+    if spec.kind == "transfer":
+        return _transfer_tables(rs)
     header = [*cols, "seeds", "final eval success", "final eval return", "eval success AUC",
               "train-episode success, last 25%", "eval chunk length", "env steps per run",
               "train wall s per run"]
@@ -720,6 +738,29 @@ def experiment_table(rs: ResultSet) -> str:
         if with_decoder:  # one decoder per setting, shared by its seeds
             rows[-1] += [runs[0].get(k) or "?" for k in DECODER_FIELDS]
     return markdown_table(header, rows)
+
+
+def _transfer_tables(rs: ResultSet) -> str:
+    """Decoder demos (rows) x task (columns): final eval success and training-episode success."""
+    groups = rs.groups()
+    demos = sorted({k[0] for k in groups})
+    tasks = sorted({k[1] for k in groups}, key=lambda t: (t in UP_TASKS, t))
+    short = {t: t.replace("ContinuousWorld-", "") + (" (up)" if t in UP_TASKS else "")
+             for t in tasks}
+    out = []
+    for key, title in (("success_rate", "Final eval success"),
+                       ("train_success_late", "Training-episode success, last 25% of env steps")):
+        rows = []
+        for demo in demos:
+            cells = []
+            for task in tasks:
+                runs = groups.get((demo, task), [])
+                ci = mean_ci(_floats(runs, key))
+                cells.append(f"{format_ci(ci)} (n={ci.n})" if ci.n else "–")
+            rows.append([demo.replace("ContinuousWorld-", ""), *cells])
+        out.append(f"{title} (rows: decoder demos; columns: task, (up) = needs upward moves):"
+                   "\n\n" + markdown_table(["decoder demos", *[short[t] for t in tasks]], rows))
+    return "\n\n".join(out)
 
 
 def _auc(curve: Sequence[tuple[float, float]]) -> float:
@@ -810,6 +851,13 @@ def verdicts(rs: ResultSet) -> list[str]:
             out.append(f"{'With' if penalty else 'Without'} the per-step penalty the training "
                        f"chunk length {word}: change {format_ci(diff)} env steps "
                        f"(n={diff.n}), {tag}.")
+        arms = {k[0]: np.subtract(_floats(v, "train_macro_late"),
+                                  _floats(v, "train_macro_early")) for k, v in groups.items()}
+        if "False" in arms and "True" in arms:
+            d = compare(arms["False"], arms["True"])
+            out.append(f"Between the arms, the change with the penalty is {_WORDS[d]} the "
+                       f"change without it" + (" (so the arms themselves are not told apart "
+                                               "at this n)." if d == "overlap" else "."))
     elif spec.name == "paper_transfer":
         for demo in sorted({k[0] for k in groups}):
             up = [r for k, v in groups.items() if k[0] == demo and k[1] in UP_TASKS for r in v]
@@ -934,6 +982,8 @@ one policy step executes. The paper ran 10 seeds per experiment
 def _section(rs: ResultSet | None, spec: ExperimentSpec, docs_dir: Path,
              link_prefix: str) -> str:
     lines = [f"## {spec.title}", "", f"*Paper's finding:* {spec.finding}", ""]
+    if spec.setup:
+        lines += [f"*Setup:* {spec.setup}", ""]
     preset = f"conf/experiment/{spec.name}.yaml"
     if rs is None or not rs.ok_runs():
         lines += [

@@ -286,3 +286,22 @@ def test_beta_table_shows_each_decoder(tmp_path):
     assert "| 0.1 | 3 | 0.50 ± 0.00 |" in md and "| 10.0 | 3 | 0.10 ± 0.00 |" in md
     assert "[3.30, 0.02, 4.40] | [4.00, 0.57, 4.60] | 0.0065 | 0.925 |" in md
     assert "Best beta by mean final success: 0.1 (0.50)" in md
+
+
+def test_transfer_matrix_and_verdict(tmp_path):
+    jobs = []
+    for demo, up_ok in (("ContinuousWorld-DownOnly", False), ("ContinuousWorld-DownAndUp", True)):
+        for task in ("ContinuousWorld-DownOnly", "ContinuousWorld-DownAndUp"):
+            needs_up = task == "ContinuousWorld-DownAndUp"
+            for i, s in enumerate(SEEDS):
+                sr = 0.9 + 0.05 * i if (up_ok or not needs_up) else 0.1 + 0.05 * i
+                jobs.append(dict(env=task, demo_env=demo, seed=s, success=(0.0, sr)))
+    sweep = write_sweep(tmp_path / "transfer", ["experiment=paper_transfer"], jobs)
+    collect("paper_transfer", [sweep], tmp_path / "results")
+    md = render(tmp_path / "results", tmp_path / "docs").read_text()
+    assert "| decoder demos | DownOnly | DownAndUp (up) |" in md
+    assert "| DownOnly | 0.95 ± 0.12 (n=3) | 0.15 ± 0.12 (n=3) |" in md
+    assert "| DownAndUp | 0.95 ± 0.12 (n=3) | 0.95 ± 0.12 (n=3) |" in md
+    assert ("Decoder from ContinuousWorld-DownOnly: tasks without upward moves 0.95 ± 0.12 "
+            "(n=3), tasks with upward moves 0.15 ± 0.12 (n=3): **agrees** with the paper") in md
+    assert "Decoder from ContinuousWorld-DownAndUp" in md and "consistent with the paper" in md
