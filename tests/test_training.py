@@ -273,3 +273,12 @@ def test_submitit_local_launcher(tmp_path):
     assert out.returncode == 0, out.stderr[-3000:]
     metrics = sorted((tmp_path / "sweep").glob("*/metrics.json"))
     assert [json.loads(p.read_text())["status"] for p in metrics] == ["ok", "ok"]
+
+
+def test_sac_updates_start_before_a_full_batch(tmp_path):
+    """Long macro actions give few transitions: SAC must not wait for a full batch."""
+    cfg = _cfg("ContinuousWorld-DownOnly", "sac", "raw_chunk", tmp_path, steps=300)
+    cfg.action_space.chunk_length = 10
+    cfg.algo.batch_size = 256  # more than the ~30 transitions this budget yields
+    summary = run_from_config(cfg, tmp_path / "run")
+    assert summary["policy_steps"] < 256 and summary["updates"] > 0
