@@ -1,24 +1,30 @@
-"""LatentActionTransform through TorchRL's Hydra config system (group ``transform``)."""
+"""LatentActionTransform through TorchRL's Hydra config system (group ``transform``).
+
+Importing TorchRL's config system fills Hydra's global ConfigStore with TorchRL's groups
+(``logger/wandb``, ``logger/csv``, ``env/gym``...). easrl's own training configs use some of
+the same names, so these tests import it inside a fixture and restore the ConfigStore
+afterwards, keeping the rest of the suite (which composes ``conf/config.yaml``) unaffected.
+"""
 
 from __future__ import annotations
 
 import doctest
+import importlib
+from types import SimpleNamespace
 
 import gymnasium_robotics  # noqa: F401  (registers FetchReach-v4)
 import pytest
 import torch
 from hydra import compose, initialize_config_dir
+from hydra.core.config_store import ConfigStore
 from hydra.core.global_hydra import GlobalHydra
 from hydra.errors import InstantiationException
 from hydra.utils import instantiate
 from torchrl.envs import TransformedEnv
 from torchrl.envs.utils import check_env_specs
-from torchrl.trainers.algorithms.configs import GymEnvConfig, TransformedEnvConfig
 
-import easrl.transform_config as transform_config
 from easrl.decoder import ActionRepeatDecoder, save_decoder
 from easrl.transform import LatentActionTransform
-from easrl.transform_config import LatentActionTransformConfig
 
 YAML = """
 defaults:
@@ -36,6 +42,39 @@ env:
 """
 
 
+def _entries(repo: dict, prefix: tuple = ()) -> set[tuple]:
+    out = set()
+    for key, value in repo.items():
+        if isinstance(value, dict):
+            out |= _entries(value, prefix + (key,))
+        else:
+            out.add(prefix + (key,))
+    return out
+
+
+@pytest.fixture(scope="module")
+def tc():
+    """TorchRL's config classes and easrl.transform_config; their ConfigStore entries are
+    removed again afterwards (only those: Hydra's own plugins stay registered)."""
+    store = ConfigStore.instance()
+    before = _entries(store.repo)
+    configs = importlib.import_module("torchrl.trainers.algorithms.configs")
+    module = importlib.import_module("easrl.transform_config")
+    module.register_configs()
+    added = _entries(store.repo) - before
+    yield SimpleNamespace(
+        module=module,
+        GymEnvConfig=configs.GymEnvConfig,
+        TransformedEnvConfig=configs.TransformedEnvConfig,
+        LatentActionTransformConfig=module.LatentActionTransformConfig,
+    )
+    for path in added:
+        node = store.repo
+        for key in path[:-1]:
+            node = node[key]
+        node.pop(path[-1], None)
+
+
 @pytest.fixture()
 def checkpoint(tmp_path):
     path = tmp_path / "decoder.pt"
@@ -43,7 +82,7 @@ def checkpoint(tmp_path):
     return path
 
 
-def test_yaml_defaults_line_builds_transformed_env(tmp_path, checkpoint):
+def test_yaml_defaults_line_builds_transformed_env(tc, tmp_path, checkpoint):
     (tmp_path / "config.yaml").write_text(YAML.format(checkpoint=checkpoint))
     GlobalHydra.instance().clear()
     with initialize_config_dir(config_dir=str(tmp_path), version_base=None):
@@ -62,22 +101,24 @@ def test_yaml_defaults_line_builds_transformed_env(tmp_path, checkpoint):
     )
 
 
-def test_dataclass_configs_and_spec_check(checkpoint):
-    cfg = TransformedEnvConfig(
-        base_env=GymEnvConfig(env_name="FetchReach-v4"),
-        transform=LatentActionTransformConfig(checkpoint=str(checkpoint), reward_mode="discounted"),
+def test_dataclass_configs_and_spec_check(tc, checkpoint):
+    cfg = tc.TransformedEnvConfig(
+        base_env=tc.GymEnvConfig(env_name="FetchReach-v4"),
+        transform=tc.LatentActionTransformConfig(
+            checkpoint=str(checkpoint), reward_mode="discounted"
+        ),
     )
     env = instantiate(cfg)
     assert env.action_spec.shape == (5,)
-    wrong = TransformedEnvConfig(
-        base_env=GymEnvConfig(env_name="Pendulum-v1"),
-        transform=LatentActionTransformConfig(checkpoint=str(checkpoint)),
+    wrong = tc.TransformedEnvConfig(
+        base_env=tc.GymEnvConfig(env_name="Pendulum-v1"),
+        transform=tc.LatentActionTransformConfig(checkpoint=str(checkpoint)),
     )
     # Hydra wraps the error; the message still says what differs
     with pytest.raises(InstantiationException, match="SpecMismatchError.*size 4.*size 1"):
         instantiate(wrong)
 
 
-def test_module_doctest():
-    result = doctest.testmod(transform_config)
+def test_module_doctest(tc):
+    result = doctest.testmod(tc.module)
     assert result.failed == 0 and result.attempted > 0
