@@ -66,7 +66,8 @@ def make_replay_buffer(cfg: SACConfig, scratch_dir: str | None = None) -> Replay
         storage = LazyMemmapStorage(cfg.buffer_size, scratch_dir=scratch_dir)
     else:
         storage = LazyTensorStorage(cfg.buffer_size)
-    return ReplayBuffer(storage=storage, sampler=RandomSampler(), batch_size=cfg.batch_size)
+    # no batch_size here: the trainer passes one to sample() (smaller while the buffer fills)
+    return ReplayBuffer(storage=storage, sampler=RandomSampler())
 
 
 def make_sac(
