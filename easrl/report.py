@@ -121,8 +121,13 @@ EXPERIMENTS: dict[str, ExperimentSpec] = {
             "paper_beta",
             "3. Beta sweep (FAVAE information bottleneck)",
             _cmd("paper_beta"),
-            ("decoder.model.beta",),
+            ("env.name", "decoder.model.beta"),
             "beta = 0.1 scored best (RobotHand).",
+            setup="EASRL-PPO, FAVAE decoders fitted on the Down&Up demos with each beta; C per "
+            "ladder by the supplement's procedure (`decoder.model.capacity=auto`: a probe fit "
+            "with beta 0.1 and C = 0, its final KL per ladder becomes C). Tasks: WallGap (the "
+            "preset) and DownAndUp (`env=ContinuousWorld-DownAndUp` added to the command; "
+            "same decoders).",
         ),
         ExperimentSpec(
             "paper_time_penalty",
@@ -809,19 +814,28 @@ def verdicts(rs: ResultSet) -> list[str]:
                            f"{_stat(mine, k)} is {_WORDS[d]} {'/'.join(key)} {_stat(runs, k)}: "
                            f"{verdict(d, 'higher')}.")
     elif spec.name == "paper_beta":
-        means = {k[0]: mean_ci(_floats(v, "success_rate")).mean for k, v in groups.items()}
-        if means:
-            best = max(means, key=lambda b: means[b])
-            ref = groups.get(("0.1",))
-            line = f"Best beta by mean final success: {best} ({means[best]:.2f})."
-            if ref and best != "0.1":
-                d = compare(_floats(groups[(best,)], "success_rate"), _floats(ref, "success_rate"))
-                line += (f" beta=0.1 scored {_stat(ref)}; beta={best} is {_WORDS[d]} it: "
-                         + ("**disagrees** with the paper" if d == "higher" else
-                            "**inconclusive** (95% CIs overlap)") + ".")
-            elif best == "0.1":
-                line += " **Agrees** with the paper on the ranking (see the CIs for its strength)."
-            out.append(line)
+        for task in sorted({k[0] for k in groups}):
+            for metric, what in (("success_rate", "final eval success"),
+                                 ("train_success_late", "training-episode success (last 25%)")):
+                sub = {k[1]: v for k, v in groups.items() if k[0] == task}
+                means = {b: mean_ci(_floats(v, metric)).mean for b, v in sub.items()}
+                means = {b: m for b, m in means.items() if not math.isnan(m)}
+                if not means:
+                    continue
+                best = max(means, key=lambda b: (means[b], b == "0.1"))
+                line = f"{task}, {what}: best beta {best} ({means[best]:.2f})"
+                ref = sub.get("0.1")
+                if len(set(means.values())) == 1:
+                    line += "; all betas score the same: **inconclusive**."
+                elif best == "0.1":
+                    line += "; **agrees** with the paper on the ranking (see the CIs)."
+                elif ref:
+                    d = compare(_floats(sub[best], metric), _floats(ref, metric))
+                    line += (f"; beta=0.1 scored {_stat(ref, metric)}, beta={best} "
+                             f"{_stat(sub[best], metric)} is {_WORDS[d]} it: "
+                             + ("**disagrees** with the paper" if d == "higher"
+                                else "**inconclusive** (95% CIs overlap)") + ".")
+                out.append(line)
     elif spec.name == "paper_smdp":
         on, off = groups.get(("True",)), groups.get(("False",))
         if on and off:

@@ -283,9 +283,11 @@ def test_beta_table_shows_each_decoder(tmp_path):
     sweep = write_sweep(tmp_path / "beta", ["experiment=paper_beta"], jobs)
     collect("paper_beta", [sweep], tmp_path / "results")
     md = render(tmp_path / "results", tmp_path / "docs").read_text()
-    assert "| 0.1 | 3 | 0.50 ± 0.00 |" in md and "| 10.0 | 3 | 0.10 ± 0.00 |" in md
+    assert "| ContinuousWorld-WallGap | 0.1 | 3 | 0.50 ± 0.00 |" in md
+    assert "| ContinuousWorld-WallGap | 10.0 | 3 | 0.10 ± 0.00 |" in md
     assert "[3.30, 0.02, 4.40] | [4.00, 0.57, 4.60] | 0.0065 | 0.925 |" in md
-    assert "Best beta by mean final success: 0.1 (0.50)" in md
+    assert ("ContinuousWorld-WallGap, final eval success: best beta 0.1 (0.50); **agrees**"
+            in md)
 
 
 def test_transfer_matrix_and_verdict(tmp_path):
