@@ -113,9 +113,11 @@ EXPERIMENTS: dict[str, ExperimentSpec] = {
             "A decoder carries only the action patterns its demos hold: decoders fitted on "
             "DownOnly / PushedDownOnly demos fail on tasks that need upward moves.",
             kind="transfer",
-            setup="EASRL-PPO; rows: the demo set the decoder was fitted on (`env.demo_env`) "
-            "and the task. DownAndUp / PushedDownAndUp need upward moves in half of their "
-            "episodes; DownOnly / PushedDownOnly never do.",
+            setup="EASRL-PPO; rows: the demo set the decoder was fitted on (`env.demo_env`); "
+            "columns: the task. DownAndUp needs upward moves in half of its episodes (start "
+            "at a bottom corner); DownOnly never does. The Pushed* tasks are the same tasks "
+            "as their plain twins (same start/goal distribution and dynamics: \"Pushed\" "
+            "names the demonstrator's action pattern), so they are not separate columns.",
         ),
         ExperimentSpec(
             "paper_beta",
@@ -478,7 +480,8 @@ def collect(
         note: free text shown under the table (e.g. "reduced budget, CPU shared").
         hardware: default :func:`hardware_info`.
         where: keep only runs whose config values match (dotted key -> value as text,
-            e.g. ``{"action_space.smdp": "True"}``), to reuse runs of another sweep.
+            alternatives separated by ``|``; e.g. ``{"action_space.smdp": "True"}``), to
+            reuse runs of another sweep or drop some.
 
     Returns:
         the experiment's results folder.
@@ -488,7 +491,8 @@ def collect(
     spec = EXPERIMENTS[name]
     runs = find_runs(run_roots)
     where = dict(where or {})
-    runs = [r for r in runs if all(str(r.value(k)) == str(v) for k, v in where.items())]
+    runs = [r for r in runs
+            if all(str(r.value(k)) in str(v).split("|") for k, v in where.items())]
     if not runs:
         raise FileNotFoundError(
             f"no run folder (metrics.json) under {', '.join(map(str, run_roots))}"
@@ -761,7 +765,7 @@ def _transfer_tables(rs: ResultSet) -> str:
             for task in tasks:
                 runs = groups.get((demo, task), [])
                 ci = mean_ci(_floats(runs, key))
-                cells.append(f"{format_ci(ci)} (n={ci.n})" if ci.n else "–")
+                cells.append(f"{format_ci(ci)} (n={ci.n})" if ci.n > 1 else format_ci(ci))
             rows.append([demo.replace("ContinuousWorld-", ""), *cells])
         out.append(f"{title} (rows: decoder demos; columns: task, (up) = needs upward moves):"
                    "\n\n" + markdown_table(["decoder demos", *[short[t] for t in tasks]], rows))
@@ -873,20 +877,25 @@ def verdicts(rs: ResultSet) -> list[str]:
                        f"change without it" + (" (so the arms themselves are not told apart "
                                                "at this n)." if d == "overlap" else "."))
     elif spec.name == "paper_transfer":
-        for demo in sorted({k[0] for k in groups}):
-            up = [r for k, v in groups.items() if k[0] == demo and k[1] in UP_TASKS for r in v]
-            down = [r for k, v in groups.items() if k[0] == demo and k[1] not in UP_TASKS
-                    for r in v]
-            if not (up and down):
-                continue
-            d = compare(_floats(down, "success_rate"), _floats(up, "success_rate"))
-            if "DownOnly" in demo:  # no upward pattern in the demos: up tasks should fail
-                tag = verdict(d, "higher")
-            else:
-                tag = ("consistent with the paper (both kinds of task reachable)"
-                       if d != "higher" else "up tasks lower although the demos hold up moves")
-            out.append(f"Decoder from {demo}: tasks without upward moves {_stat(down)}, "
-                       f"tasks with upward moves {_stat(up)}: {tag}.")
+        up_demos = [d for d in {k[0] for k in groups} if "DownAndUp" in d]
+        down_demos = [d for d in {k[0] for k in groups} if "DownOnly" in d]
+        for metric, what in (("success_rate", "final eval success"),
+                             ("train_success_late", "training-episode success (last 25%)")):
+            for task in sorted({k[1] for k in groups}):
+                with_up = [r for d in sorted(up_demos) for r in groups.get((d, task), [])]
+                without = [r for d in sorted(down_demos) for r in groups.get((d, task), [])]
+                if not (with_up and without):
+                    continue
+                d = compare(_floats(with_up, metric), _floats(without, metric))
+                short = task.replace("ContinuousWorld-", "")
+                if task in UP_TASKS:  # the demos' patterns should matter here
+                    tag = verdict(d, "higher")
+                else:
+                    tag = ("consistent with the paper (no upward moves needed)" if d == "overlap"
+                           else "the decoders differ although the task needs no upward moves")
+                out.append(f"{short} task, {what}: decoders whose demos hold upward moves "
+                           f"{_stat(with_up, metric)} are {_WORDS[d]} decoders whose demos do "
+                           f"not {_stat(without, metric)}: {tag}.")
     elif spec.name == "paper_fetch":
         for task in sorted({k[0] for k in groups}):
             mine, base = groups.get((task, "latent")), groups.get((task, "primitive"))

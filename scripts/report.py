@@ -29,7 +29,7 @@ def main(argv: list[str] | None = None) -> int:
     c.add_argument("--note", default="", help="shown with the table (budget caveats, ...)")
     c.add_argument("--hardware", default=None, help="default: this machine")
     c.add_argument("--where", action="append", default=[], metavar="KEY=VALUE",
-                   help="keep runs whose config KEY (dotted) equals VALUE")
+                   help="keep runs whose config KEY (dotted) equals VALUE (A|B: either)")
     r = sub.add_parser("render", help="results/ -> docs/results.md")
     r.add_argument("--results", default="results")
     r.add_argument("--docs", default="docs")
