@@ -895,7 +895,8 @@ def verdicts(rs: ResultSet) -> list[str]:
                            else "the decoders differ although the task needs no upward moves")
                 out.append(f"{short} task, {what}: decoders whose demos hold upward moves "
                            f"{_stat(with_up, metric)} are {_WORDS[d]} decoders whose demos do "
-                           f"not {_stat(without, metric)}: {tag}.")
+                           f"not {_stat(without, metric)} (runs pooled over "
+                           f"{len(up_demos)} and {len(down_demos)} demo sets): {tag}.")
     elif spec.name == "paper_fetch":
         for task in sorted({k[0] for k in groups}):
             mine, base = groups.get((task, "latent")), groups.get((task, "primitive"))

@@ -305,6 +305,7 @@ def test_transfer_matrix_and_verdict(tmp_path):
     assert "| DownOnly | 0.95 ± 0.12 (n=3) | 0.15 ± 0.12 (n=3) |" in md
     assert "| DownAndUp | 0.95 ± 0.12 (n=3) | 0.95 ± 0.12 (n=3) |" in md
     assert ("DownAndUp task, final eval success: decoders whose demos hold upward moves "
-            "0.95 ± 0.12 (n=3) are higher than decoders whose demos do not 0.15 ± 0.12 (n=3): "
+            "0.95 ± 0.12 (n=3) are higher than decoders whose demos do not 0.15 ± 0.12 (n=3) "
+            "(runs pooled over 1 and 1 demo sets): "
             "**agrees** with the paper") in md
     assert "DownOnly task, final eval success" in md and "consistent with the paper" in md
