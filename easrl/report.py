@@ -548,6 +548,8 @@ def collect(
         "total_env_steps": budgets,
         "n_runs": len(runs),
         "n_failed": sum(r.status != "ok" for r in runs),
+        "wall_time_s_sum": round(sum(float(r.metrics.get("total_wall_time_s") or 0.0)
+                                     for r in runs), 1),
         "hardware": hardware or hardware_info(),
         "collected_utc": datetime.now(UTC).strftime("%Y-%m-%d %H:%M UTC"),
         "sources": [_relative(r) for r in run_roots],
@@ -1032,7 +1034,9 @@ def _section(rs: ResultSet | None, spec: ExperimentSpec, docs_dir: Path,
                  else f"; the paper used 10, full command: `{spec.command}`"),
               f"- budget: {budgets} env steps per run"
               + ("" if not meta.get("note") else f"; {meta['note']}"),
-              f"- runs: {meta.get('n_runs', len(rs.runs))} ({meta.get('n_failed', 0)} failed)",
+              f"- runs: {meta.get('n_runs', len(rs.runs))} ({meta.get('n_failed', 0)} failed)"
+              + (f", {meta['wall_time_s_sum'] / 60:.0f} min of run wall time in all"
+                 if meta.get("wall_time_s_sum") else ""),
               f"- hardware: {meta.get('hardware', '?')}",
               *([("- settings (values across the runs): " + "; ".join(
                   f"`{k}` {v}" for k, v in meta["settings"].items()))]
