@@ -37,6 +37,12 @@ import numpy as np
 PAPER_SEEDS = (894492, 101745, 828267, 782861, 412907, 219180, 489237, 584400, 716014, 734948)
 """The ten seeds of every experiment in the paper (METHOD.md)."""
 
+EVAL_METRICS = ("success_rate", "return_mean", "macro_length_mean")
+"""Evaluation curves kept in ``curves.csv`` (``eval/<name>`` in ``metrics.json``'s history)."""
+
+TRAIN_METRICS = ("success_rate", "macro_length", "episode_reward")
+"""Training curves kept in ``curves.csv`` (``train/<name>`` in the run's CSV logs)."""
+
 TRAIN_CURVE_POINTS = 40  # training curves are binned to at most this many points per run
 
 UP_TASKS = ("ContinuousWorld-DownAndUp", "ContinuousWorld-PushedDownAndUp",
@@ -520,10 +526,12 @@ def collect(
         for i, run in enumerate(runs):
             for row in run.history:
                 for metric, value in row.items():
-                    if metric.startswith("eval/"):
+                    if metric.startswith("eval/") and metric[5:] in EVAL_METRICS:
                         writer.writerow([i, "eval", metric[5:], int(row["env_steps"]),
                                          f"{float(value):.6g}"])
             for metric, points in sorted(run.train_curves.items()):
+                if metric[6:] not in TRAIN_METRICS:
+                    continue
                 for step, value in _bin_curve(points, TRAIN_CURVE_POINTS):
                     writer.writerow([i, "train", metric[6:], round(step), f"{value:.6g}"])
     commands = sorted({c for c in (sweep_command(r) for r in run_roots) if c})
@@ -649,7 +657,7 @@ def _floats(rows: Sequence[Mapping[str, str]], key: str) -> list[float]:
 def _label(spec: ExperimentSpec, key: tuple[str, ...]) -> str:
     if len(key) == 1:
         return f"{LABELS.get(spec.group_by[0], spec.group_by[0])} {key[0]}"
-    return " / ".join(key)
+    return " / ".join(k.replace("ContinuousWorld-", "") for k in key)
 
 
 def markdown_table(header: Sequence[str], rows: Sequence[Sequence[str]]) -> str:
@@ -957,7 +965,8 @@ def plot_experiment(rs: ResultSet, path: str | os.PathLike) -> Path | None:
     import matplotlib.pyplot as plt
     from matplotlib.ticker import FuncFormatter
 
-    fig, axes = plt.subplots(1, len(panels), figsize=(3.6 * len(panels), 3.4))
+    fig, axes = plt.subplots(1, len(panels), figsize=(
+        3.6 * len(panels), 3.4 + (0.25 * math.ceil(len(groups) / 4) if len(groups) > 4 else 0)))
     drawn = False
     for gi, (key, runs) in enumerate(groups.items()):
         color = f"C{gi % 10}"
@@ -979,9 +988,14 @@ def plot_experiment(rs: ResultSet, path: str | os.PathLike) -> Path | None:
         ax.grid(alpha=0.3)
         if metric == "success_rate":
             ax.set_ylim(-0.05, 1.05)
-    axes[0].legend(fontsize=7)
     fig.suptitle(spec.title, fontsize=9)
-    fig.tight_layout()
+    if len(groups) > 4:  # many settings: one legend under the panels
+        handles, labels = axes[0].get_legend_handles_labels()
+        fig.legend(handles, labels, loc="lower center", ncol=min(4, len(labels)), fontsize=7)
+        fig.tight_layout(rect=(0, 0.06 * math.ceil(len(labels) / 4) + 0.02, 1, 1))
+    else:
+        axes[0].legend(fontsize=7)
+        fig.tight_layout()
     path = Path(path)
     path.parent.mkdir(parents=True, exist_ok=True)
     fig.savefig(path, dpi=70)
