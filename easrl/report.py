@@ -75,6 +75,7 @@ class ExperimentSpec:
             ``"transfer"`` (final success by decoder demos x task).
         threshold: success rate for ``kind="reach"``.
         setup: what the arms are, in words (shown under the finding).
+        cost: why it may not have been run here (shown while it is "not run yet").
 
     Examples:
         >>> EXPERIMENTS["paper_smdp"].group_by
@@ -89,6 +90,7 @@ class ExperimentSpec:
     kind: str = "final"
     threshold: float = 0.8
     setup: str = ""
+    cost: str = ""
 
 
 def _cmd(preset: str) -> str:
@@ -168,6 +170,12 @@ EXPERIMENTS: dict[str, ExperimentSpec] = {
             "EASRL (RobotHand in the paper) learns the target tasks faster than "
             "primitive-action RL.",
             kind="reach",
+            setup="EASRL-SAC + macro-level HER vs SAC + HER on primitive actions; sparse "
+            "-1/0 reward; decoder from scripted FetchPickAndPlace demos.",
+            cost="SAC with one gradient update per step plus MuJoCo (about 1.4 ms per step "
+            "through TorchRL here, ARCHITECTURE.md): 60 runs x 200k env steps did not fit the "
+            "2 shared CPU cores of this session (a latent-SAC ContinuousWorld run reached "
+            "only about 25k env steps in 5 minutes here).",
         ),
     )
 }
@@ -1032,6 +1040,8 @@ def _section(rs: ResultSet | None, spec: ExperimentSpec, docs_dir: Path,
             f"then `python scripts/report.py collect {spec.name} multirun/<date>` and "
             f"`python scripts/report.py render`. Preset: `{preset}`.", "",
         ]
+        if spec.cost:
+            lines += [f"*Why not yet:* {spec.cost}", ""]
         if rs is not None and rs.runs:
             lines += [f"({len(rs.runs)} run(s) were collected but none finished: "
                       f"{rs.runs[0].get('error', '')[:160]})", ""]
@@ -1122,6 +1132,17 @@ def render(results_dir: str | os.PathLike = "results",
     todo = [n for n in EXPERIMENTS if n not in done]
     parts.append("Status: " + (f"run: {', '.join(done)}" if done else "nothing run yet")
                  + (f"; not run yet: {', '.join(todo)}." if todo else ".") + "\n")
+    if done:
+        n_seeds = sorted({len(results[n].meta.get("seeds") or []) for n in done})
+        budgets = sorted({b for n in done for b in results[n].meta.get("total_env_steps", [])})
+        hardware = sorted({results[n].meta.get("hardware", "?") for n in done})
+        reduced = max(n_seeds) < len(PAPER_SEEDS)
+        parts.append(
+            ("**These are reduced runs**: " if reduced else "Runs: ")
+            + f"{'/'.join(map(str, n_seeds))} of the paper's {len(PAPER_SEEDS)} seeds, "
+            + f"{' / '.join(f'{b:,}' for b in budgets)} env steps per run, on "
+            + "; ".join(hardware) + ". Small budgets favour whatever learns fastest; read "
+            "the tables as what these budgets show, not as the paper's full-budget numbers.\n")
     parts.append(_summary(results) + "\n")
     for name, spec in EXPERIMENTS.items():
         parts.append(_section(results.get(name), spec, docs, link_prefix=""))
