@@ -156,11 +156,13 @@ EXPERIMENTS: dict[str, ExperimentSpec] = {
             "paper_smdp",
             "5. Semi-MDP discount (gamma^k bootstrap) on vs off",
             _cmd("paper_smdp"),
-            ("action_space.smdp",),
+            ("action_space.smdp", "action_space.reward_mode"),
             "Not tested in the paper (it leaves the discount inside a macro action open); "
             "the semi-MDP treatment is the principled choice.",
-            setup="EASRL-PPO on ContinuousWorld-WallGap. True = bootstrap with gamma^k (k = "
-            "the executed chunk length); False = a constant gamma per policy step.",
+            setup="EASRL-PPO on ContinuousWorld-WallGap. `SMDP discount` True = bootstrap with "
+            "gamma^k (k = the executed chunk length); False = a constant gamma per policy step. "
+            "`reward_mode` discounted = sum_j gamma^j r_j inside a chunk; sum = plain sum "
+            "(the fully non-SMDP arm: `action_space.smdp=false action_space.reward_mode=sum`).",
         ),
         ExperimentSpec(
             "paper_fetch",
@@ -859,15 +861,17 @@ def verdicts(rs: ResultSet) -> list[str]:
                                 else "**inconclusive** (95% CIs overlap)") + ".")
                 out.append(line)
     elif spec.name == "paper_smdp":
-        on, off = groups.get(("True",)), groups.get(("False",))
-        if on and off:
-            d = compare(_floats(on, "success_rate"), _floats(off, "success_rate"))
-            out.append(f"SMDP on {_stat(on)} is {_WORDS[d]} SMDP off {_stat(off)} in final "
-                       "eval success (the paper has no result to compare with).")
-            k = "train_success_late"
-            d = compare(_floats(on, k), _floats(off, k))
-            out.append(f"Training-episode success (last 25%): SMDP on {_stat(on, k)} is "
-                       f"{_WORDS[d]} SMDP off {_stat(off, k)}.")
+        on = groups.get(("True", "discounted"))
+        for off_key, name in ((("False", "discounted"), "SMDP off (bootstrap only)"),
+                              (("False", "sum"), "SMDP off (bootstrap and summed rewards)")):
+            off = groups.get(off_key)
+            if not (on and off):
+                continue
+            for k, what in (("success_rate", "final eval success"),
+                            ("train_success_late", "training-episode success (last 25%)")):
+                d = compare(_floats(on, k), _floats(off, k))
+                out.append(f"{what}: SMDP on {_stat(on, k)} is {_WORDS[d]} {name} "
+                           f"{_stat(off, k)} (the paper has no result to compare with).")
     elif spec.name == "paper_time_penalty":
         for key, runs in groups.items():
             diff = mean_ci(np.subtract(_floats(runs, "train_macro_late"),
@@ -1100,9 +1104,10 @@ GAPS = (
     "Missing: e.g. an `env.time_penalty` (ContinuousWorldEnv + EnvConfig) added per step.",
     "SMDP off (experiment 5): `action_space.smdp=false` changes only the bootstrap (constant "
     "gamma per policy step); the reward inside a chunk stays `sum_j gamma**j r_j` "
-    "(`reward_mode=discounted`). A fully non-SMDP arm also needs "
-    "`action_space.reward_mode=sum` (a separate sweep: the basic sweeper cannot tie two "
-    "keys).",
+    "(`reward_mode=discounted`). The fully non-SMDP arm also sets "
+    "`action_space.reward_mode=sum`; it is a separate sweep (the basic sweeper cannot tie "
+    "two keys): `python scripts/train.py -m experiment=paper_smdp action_space.smdp=false "
+    "action_space.reward_mode=sum`.",
     "Batched worlds: ContinuousWorld runs `env.num_envs` worlds per collector (8, or 32 "
     "for experiment 1, where primitive-action runs are bound by the per-step framework "
     "cost); the paper's setting is not given.",

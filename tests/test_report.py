@@ -50,7 +50,8 @@ def write_run(run_dir: Path, *, env="ContinuousWorld-WallGap", algo="ppo", space
         "env": {"name": env, "max_episode_steps": 400, "sparse": sparse,
                 "goal_conditioned": False, "demo_env": demo_env, "num_envs": 8},
         "algo": {"name": algo, "lr": 3e-4},
-        "action_space": {"name": space, "kind": space, "smdp": smdp},
+        "action_space": {"name": space, "kind": space, "smdp": smdp,
+                         "reward_mode": "discounted"},
         "decoder": {"kind": "favae", "model": {"beta": beta}},
         "seed": seed, "total_env_steps": total,
     }
@@ -200,8 +201,9 @@ def test_where_filter_reuses_another_sweep(tmp_path):
     assert out.name == "paper_search"
     collect("paper_smdp", [sweep], tmp_path / "results")
     md = render(tmp_path / "results", tmp_path / "docs").read_text()
-    assert "| True | 3 |" in md and "| False | 3 |" in md
-    assert "SMDP on 0.20 ± 0.00 (n=3) is lower than SMDP off 0.40 ± 0.00 (n=3)" in md
+    assert "| True | discounted | 3 |" in md and "| False | discounted | 3 |" in md
+    assert ("final eval success: SMDP on 0.20 ± 0.00 (n=3) is lower than SMDP off (bootstrap "
+            "only) 0.40 ± 0.00 (n=3)") in md
 
 
 def test_time_penalty_table_and_verdict(tmp_path):
