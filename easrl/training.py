@@ -75,6 +75,30 @@ def her_enabled(cfg: Any) -> bool:
     return bool(cfg.env.goal_conditioned) if cfg.her is None else bool(cfg.her)
 
 
+def critic_macro_features(cfg: Any, decoder: ActionSequenceDecoder | None) -> bool:
+    """Whether SAC's critics also see each latent's decoded macro action.
+
+    ``algo.critic_macro_features`` (default off) on a learned-decoder action space; see
+    :class:`easrl.agents.networks.MacroFeatures`.
+    """
+    return bool(getattr(cfg.algo, "critic_macro_features", False)) and decoder is not None
+
+
+def value_bounds(cfg: Any) -> tuple[float | None, float | None] | None:
+    """The range every discounted return of the task lies in, or None if not known.
+
+    Fetch rewards are never positive, and the sparse ones are -1 or 0 per primitive step, so
+    returns lie in ``[-1 / (1 - gamma), 0]`` (``(None, 0)`` for dense); SAC clips its TD
+    targets to it (:class:`easrl.agents.sac.BoundedTargetSACLoss`), as the original HER does,
+    when ``algo.clip_targets`` is true (default off: the key is read if the config has it).
+    """
+    if not bool(getattr(cfg.algo, "clip_targets", False)) or not is_fetch(cfg.env.name):
+        return None
+    if cfg.env.sparse:
+        return (-1.0 / (1.0 - float(cfg.algo.gamma)), 0.0)
+    return (None, 0.0)
+
+
 def build_env(
     cfg: Any,
     decoder: ActionSequenceDecoder | None,
@@ -220,7 +244,13 @@ class Trainer:
         smdp = bool(cfg.action_space.smdp)
         if self.algo == "sac":
             self.agent = make_sac(
-                sizes, action_spec, cfg.algo, smdp=smdp, scratch_dir=str(self.run_dir / "buffer")
+                sizes,
+                action_spec,
+                cfg.algo,
+                smdp=smdp,
+                scratch_dir=str(self.run_dir / "buffer"),
+                macro_decoder=decoder if critic_macro_features(cfg, decoder) else None,
+                value_bounds=value_bounds(cfg),
             )
         else:
             self.agent = make_ppo(sizes, action_spec, cfg.algo, smdp=smdp)

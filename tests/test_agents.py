@@ -9,11 +9,12 @@ from torchrl.data import Bounded
 from torchrl.objectives.value import GAE, TD0Estimator
 
 from easrl.agents.her import EpisodeSplitter, HindsightRelabeller
-from easrl.agents.networks import make_actor, make_qvalue
+from easrl.agents.networks import MacroFeatures, make_actor, make_qvalue
 from easrl.agents.ppo import make_ppo
 from easrl.agents.sac import make_sac
 from easrl.agents.smdp import smdp_gae, smdp_td0_target, use_smdp_discount
 from easrl.config import PPOConfig, SACConfig
+from easrl.decoder import ActionRepeatDecoder
 from easrl.envs.fetch import fetch_compute_reward
 
 
@@ -216,3 +217,68 @@ def test_episode_splitter_carries_tails_across_batches():
     assert [e["x"].tolist() for e in eps] == [[0, 1, 2]]
     eps = sp.add(batch([1, 0, 0, 0, 0, 1, 0, 0], 100))
     assert sorted(e["x"].tolist() for e in eps) == [[3, 100], [4, 5, 6, 7, 104, 105]]
+
+
+def test_macro_features_integrate_the_decoded_macro_action():
+    dec = ActionRepeatDecoder(action_dim=2, max_repeat=4)
+    z = torch.tensor([[0.5, -0.25, 10.0], [0.5, -0.25, -10.0]])  # repeat 4x and 1x
+    out = MacroFeatures(dec)(z)
+    assert out.shape == (2, 6)
+    torch.testing.assert_close(out[:, :3], z)
+    torch.testing.assert_close(out[0, 3:], torch.tensor([2.0, -1.0, 1.0]))
+    torch.testing.assert_close(out[1, 3:], torch.tensor([0.5, -0.25, 0.25]))
+
+
+def test_sac_with_macro_features_keeps_the_decoder_frozen_and_trains():
+    dec = ActionRepeatDecoder(action_dim=2, max_repeat=4)
+    spec = Bounded(-3.0, 3.0, shape=(3,))
+    agent = make_sac({"observation": 4}, spec, SACConfig(hidden=[16]), macro_decoder=dec)
+    names = [n for n, _ in agent.loss.named_parameters()]
+    assert not any("decoder" in n for n in names)
+    assert not any("decoder" in k for k in agent.loss.state_dict())
+    B = 16
+    td = TensorDict(
+        {
+            "observation": torch.randn(B, 4),
+            "action": spec.rand((B,)),
+            ("next", "observation"): torch.randn(B, 4),
+            ("next", "reward"): torch.randn(B, 1),
+            ("next", "chunk_length"): torch.randint(1, 5, (B, 1)),
+            ("next", "done"): torch.zeros(B, 1, dtype=torch.bool),
+            ("next", "terminated"): torch.zeros(B, 1, dtype=torch.bool),
+        },
+        [B],
+    )
+    before = [p.detach().clone() for p in agent.loss.parameters()]
+    stats = agent.update(td)
+    assert all(torch.isfinite(torch.tensor(v)) for v in stats.values())
+    changed = [not torch.equal(b, p) for b, p in zip(before, agent.loss.parameters())]
+    assert sum(changed) >= 3
+
+
+def test_sac_targets_are_clipped_to_the_value_bounds():
+    spec = Bounded(-1.0, 1.0, shape=(2,))
+    B = 32
+    td = TensorDict(
+        {
+            "observation": torch.randn(B, 4),
+            "action": spec.rand((B,)),
+            ("next", "observation"): torch.randn(B, 4),
+            ("next", "reward"): torch.linspace(-50.0, 50.0, B)[:, None],
+            ("next", "chunk_length"): torch.randint(1, 5, (B, 1)),
+            ("next", "done"): torch.zeros(B, 1, dtype=torch.bool),
+            ("next", "terminated"): torch.zeros(B, 1, dtype=torch.bool),
+        },
+        [B],
+    )
+    free = make_sac({"observation": 4}, spec, SACConfig(hidden=[16]))
+    bounded = make_sac({"observation": 4}, spec, SACConfig(hidden=[16]), value_bounds=(-20.0, 0.0))
+    t_free = free.loss._compute_target_v2(td.clone())
+    t_bounded = bounded.loss._compute_target_v2(td.clone())
+    assert t_free.max() > 0 and t_free.min() < -20
+    assert t_bounded.max() <= 0 and t_bounded.min() >= -20
+    upper = make_sac({"observation": 4}, spec, SACConfig(hidden=[16]), value_bounds=(None, 0.0))
+    t_upper = upper.loss._compute_target_v2(td.clone())
+    assert t_upper.max() <= 0 and t_upper.min() < -20
+    with pytest.raises(ValueError, match="value_bounds"):
+        make_sac({"observation": 4}, spec, SACConfig(hidden=[16]), value_bounds=(1.0, 0.0))

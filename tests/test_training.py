@@ -282,3 +282,21 @@ def test_sac_updates_start_before_a_full_batch(tmp_path):
     cfg.algo.batch_size = 256  # more than the ~30 transitions this budget yields
     summary = run_from_config(cfg, tmp_path / "run")
     assert summary["policy_steps"] < 256 and summary["updates"] > 0
+
+
+def test_fetch_sac_clips_targets_to_the_return_range(tiny_decoders, tmp_path):
+    from easrl.decoder import load_decoder
+    from easrl.training import Trainer, value_bounds
+
+    cfg = _cfg("FetchReach", "sac", "latent", tmp_path, tiny_decoders["latent", 4])
+    assert value_bounds(cfg) is None  # off unless asked for
+    cfg.algo.clip_targets = True
+    gamma = float(cfg.algo.gamma)
+    assert value_bounds(cfg) == pytest.approx((-1.0 / (1.0 - gamma), 0.0))
+    trainer = Trainer(cfg, tmp_path / "a", decoder=load_decoder(tiny_decoders["latent", 4]))
+    assert trainer.agent.loss.value_bounds == value_bounds(cfg)
+    cfg.env.sparse = False
+    assert value_bounds(cfg) == (None, 0.0)
+    cw = _cfg("ContinuousWorld-DownOnly", "sac", "latent", tmp_path)
+    cw.algo.clip_targets = True
+    assert value_bounds(cw) is None

@@ -140,11 +140,88 @@ def make_actor(
     )
 
 
+class MacroFeatures(nn.Module):
+    """``z -> cat(z, sum_j a_j, k / L_max)``: a latent action plus what its macro action does.
+
+    The decoder's map from a latent ``z`` to its macro action is fixed (trained once on the
+    base task) but nonlinear and entangled with the macro's length, so a critic that sees
+    only ``z`` must relearn it from the few macro transitions RL collects. This module
+    decodes ``z`` (``a_0 .. a_{k-1}``, ``k`` steps) and appends the macro's *integrated
+    command* ``sum_{j<k} a_j`` (env action units x steps: for Fetch position control it is
+    the commanded displacement / 0.05 m) and its relative length ``k / L_max``. Gradients
+    flow through the decoder to ``z`` (the actor's reparameterised gradient), but the
+    decoder's weights stay frozen: it is held outside the module tree, so critic optimisers,
+    target copies and state dicts never see it.
+
+    Args:
+        decoder: the :class:`~easrl.decoder.ActionSequenceDecoder` the env's
+            :class:`~easrl.transform.LatentActionTransform` uses.
+
+    Examples:
+        >>> import torch
+        >>> from easrl.decoder import ActionRepeatDecoder
+        >>> feats = MacroFeatures(ActionRepeatDecoder(action_dim=2, max_repeat=4))
+        >>> feats.out_features
+        6
+        >>> feats(torch.zeros(5, 3)).shape
+        torch.Size([5, 6])
+    """
+
+    def __init__(self, decoder: nn.Module) -> None:
+        super().__init__()
+        # a plain attribute outside nn.Module's registry: frozen, not a critic parameter
+        object.__setattr__(self, "_decoder", decoder)
+        self.latent_dim = int(decoder.latent_dim)
+        self.out_features = self.latent_dim + int(decoder.action_dim) + 1
+
+    @property
+    def decoder(self) -> nn.Module:
+        return self._decoder
+
+    def forward(self, z: Tensor) -> Tensor:
+        dec = self._decoder
+        actions, lengths = dec.decode(z)
+        steps = torch.arange(dec.max_length, device=z.device)
+        valid = (steps < lengths.unsqueeze(-1)).to(actions.dtype)  # [*B, L]
+        integrated = (actions * valid.unsqueeze(-1)).sum(-2)
+        rel_length = lengths.to(actions.dtype).unsqueeze(-1) / dec.max_length
+        return torch.cat([z, integrated.to(z.dtype), rel_length.to(z.dtype)], dim=-1)
+
+
+class _CriticBody(nn.Module):
+    """``(*obs, action) -> Q``, with the action optionally expanded by :class:`MacroFeatures`."""
+
+    def __init__(
+        self,
+        obs_sizes: Mapping[str, int],
+        action_dim: int,
+        hidden: Sequence[int],
+        macro_features: MacroFeatures | None,
+    ) -> None:
+        super().__init__()
+        self.features = macro_features
+        extra = macro_features.out_features if macro_features is not None else action_dim
+        self.body = _Body(obs_sizes, extra, 1, hidden)
+
+    def forward(self, *inputs: Tensor) -> Tensor:
+        *obs, action = inputs
+        if self.features is not None:
+            action = self.features(action)
+        return self.body(*obs, action)
+
+
 def make_qvalue(
-    obs_sizes: Mapping[str, int], action_dim: int, hidden: Sequence[int] = (256, 256)
+    obs_sizes: Mapping[str, int],
+    action_dim: int,
+    hidden: Sequence[int] = (256, 256),
+    macro_features: MacroFeatures | None = None,
 ) -> ValueOperator:
-    """Q(s, a): an MLP over the observation keys and ``"action"``."""
-    net = _Body(obs_sizes, action_dim, 1, hidden)
+    """Q(s, a): an MLP over the observation keys and ``"action"``.
+
+    With ``macro_features`` the critic also sees what the latent action's macro action does
+    (see :class:`MacroFeatures`).
+    """
+    net = _CriticBody(obs_sizes, action_dim, hidden, macro_features)
     return ValueOperator(net, in_keys=[*obs_sizes, "action"])
 
 

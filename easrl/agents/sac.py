@@ -15,6 +15,7 @@ from __future__ import annotations
 
 from collections.abc import Mapping
 from dataclasses import dataclass
+from typing import Any
 
 import torch
 from tensordict import TensorDictBase
@@ -23,7 +24,7 @@ from torchrl.data import LazyMemmapStorage, LazyTensorStorage, ReplayBuffer, Ten
 from torchrl.data.replay_buffers.samplers import RandomSampler
 from torchrl.objectives import SACLoss, SoftUpdate, ValueEstimators
 
-from easrl.agents.networks import make_actor, make_qvalue
+from easrl.agents.networks import MacroFeatures, make_actor, make_qvalue
 from easrl.agents.smdp import use_smdp_discount
 from easrl.config import SACConfig
 
@@ -60,6 +61,49 @@ class SACAgent:
         return {"loss": self.loss}
 
 
+class BoundedTargetSACLoss(SACLoss):
+    """:class:`~torchrl.objectives.SACLoss` whose TD targets are clipped to the task's value range.
+
+    When the per-step reward is known to lie in ``[r_min, r_max]``, every discounted return
+    (semi-MDP ones included: ``sum_j gamma**j r_j + gamma**k V``) lies in
+    ``[r_min / (1 - gamma), r_max / (1 - gamma)]``. Clipping the bootstrapped target to that
+    range (as the original HER implementation does for Fetch, ``[-1 / (1 - gamma), 0]``)
+    stops overestimated Q-values of rarely visited actions from propagating through the
+    targets; it matters most in a latent action box that the replay data covers thinly.
+
+    Args:
+        value_bounds: ``(low, high)``; either may be ``None`` (unbounded on that side).
+        *args, **kwargs: :class:`~torchrl.objectives.SACLoss`'s.
+
+    Examples:
+        >>> from torchrl.data import Bounded
+        >>> from easrl.agents.networks import make_actor, make_qvalue
+        >>> spec = Bounded(-1.0, 1.0, shape=(2,))
+        >>> loss = BoundedTargetSACLoss(make_actor({"observation": 3}, spec, [8]),
+        ...     make_qvalue({"observation": 3}, 2, [8]), value_bounds=(-20.0, 0.0),
+        ...     action_spec=spec)
+        >>> loss.value_bounds
+        (-20.0, 0.0)
+    """
+
+    def __init__(
+        self, *args: Any, value_bounds: tuple[float | None, float | None] | None = None, **kwargs
+    ) -> None:
+        super().__init__(*args, **kwargs)
+        if value_bounds is not None:
+            low, high = value_bounds
+            if low is not None and high is not None and low > high:
+                raise ValueError(f"value_bounds low {low} > high {high}")
+        self.value_bounds = value_bounds
+
+    def _compute_target_v2(self, tensordict: TensorDictBase) -> torch.Tensor:
+        target = super()._compute_target_v2(tensordict)
+        if self.value_bounds is None:
+            return target
+        low, high = self.value_bounds
+        return target.clamp(min=low, max=high)
+
+
 def make_replay_buffer(cfg: SACConfig, scratch_dir: str | None = None) -> ReplayBuffer:
     """A uniform replay buffer over a lazy tensor (or memmap) storage."""
     if cfg.memmap_buffer:
@@ -76,19 +120,26 @@ def make_sac(
     cfg: SACConfig,
     smdp: bool = True,
     scratch_dir: str | None = None,
+    macro_decoder: nn.Module | None = None,
+    value_bounds: tuple[float | None, float | None] | None = None,
 ) -> SACAgent:
     """Build SAC for policies reading ``obs_sizes``' keys and acting in ``action_spec``.
 
     Args:
         smdp: bootstrap with ``gamma ** ("next", "chunk_length")`` (constant gamma if False
             or if the data has no chunk lengths, i.e. primitive actions).
+        macro_decoder: the env's latent decoder: the critics then also see each latent
+            action's decoded macro action (:class:`~easrl.agents.networks.MacroFeatures`;
+            the decoder stays frozen).
+        value_bounds: clip TD targets to ``(low, high)`` (:class:`BoundedTargetSACLoss`).
     """
     actor = make_actor(obs_sizes, action_spec, cfg.hidden)
-    qvalue = make_qvalue(obs_sizes, int(action_spec.shape[-1]), cfg.hidden)
+    features = MacroFeatures(macro_decoder) if macro_decoder is not None else None
+    qvalue = make_qvalue(obs_sizes, int(action_spec.shape[-1]), cfg.hidden, features)
     target_entropy: str | float = cfg.target_entropy
     if target_entropy != "auto":
         target_entropy = float(target_entropy)
-    loss = SACLoss(
+    loss = BoundedTargetSACLoss(
         actor,
         qvalue,
         num_qvalue_nets=2,
@@ -97,6 +148,9 @@ def make_sac(
         action_spec=action_spec,
         target_entropy=target_entropy,
         delay_qvalue=True,
+        # the decoder's input checks are data-dependent control flow, which vmap rejects
+        deactivate_vmap=features is not None,
+        value_bounds=value_bounds,
     )
     loss.make_value_estimator(ValueEstimators.TD0, gamma=cfg.gamma)
     use_smdp_discount(loss.value_estimator, smdp)
