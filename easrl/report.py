@@ -79,7 +79,7 @@ class ExperimentSpec:
 
     Examples:
         >>> EXPERIMENTS["paper_smdp"].group_by
-        ('action_space.smdp',)
+        ('action_space.smdp', 'action_space.reward_mode')
     """
 
     name: str
