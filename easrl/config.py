@@ -82,6 +82,11 @@ class SACConfig:
     ``frames_per_batch``, ``init_random_frames`` count *policy* steps; ``utd_ratio`` is
     gradient updates per *primitive env step* (so every action space gets the same compute
     per env step).
+
+    ``clip_targets`` clips TD targets to the task's return range (Fetch, as the original
+    HER code does); ``critic_macro_features`` also feeds the critic the decoded macro
+    action of ``z`` (its summed actions and relative length). Both are off by default:
+    neither improved latent SAC on FetchReach in our measurements.
     """
 
     name: str = "sac"
@@ -97,6 +102,8 @@ class SACConfig:
     alpha_init: float = 0.1
     target_entropy: str = "auto"
     hidden: list[int] = field(default_factory=lambda: [256, 256])
+    clip_targets: bool = False
+    critic_macro_features: bool = False
 
 
 @dataclass

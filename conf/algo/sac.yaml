@@ -15,3 +15,5 @@ frames_per_batch: 8
 utd_ratio: 1.0          # gradient updates per primitive env step
 alpha_init: 0.1
 hidden: [256, 256]
+clip_targets: false           # clip TD targets to the return range (Fetch)
+critic_macro_features: false  # critic also sees the decoded macro action of z
