@@ -40,6 +40,7 @@ from easrl.envs.continuous_world import (
     ContinuousWorldPhysics,
     check_variant,
 )
+from easrl.envs.noise import SeededGaussianNoise
 
 _PHASES: dict[str, tuple[tuple[str, int, int], ...]] = {
     # name, x coefficient (times sx), y coefficient (times sy)
@@ -129,7 +130,7 @@ class ContinuousWorldExpert(TensorDictModuleBase):
             raise ValueError(f"noise must be >= 0 (a standard deviation), got {noise}")
         self.noise = float(noise)
         self.seed = seed
-        self._generator: torch.Generator | None = None
+        self._noise = SeededGaussianNoise(self.noise, seed)
         self.variant = check_variant(variant)
         self.physics = physics if physics is not None else ContinuousWorldPhysics()
         self.pushed_lead = float(pushed_lead)
@@ -282,14 +283,7 @@ class ContinuousWorldExpert(TensorDictModuleBase):
         return action.reshape(*batch, 2), phase.reshape(batch)
 
     def _add_noise(self, action: torch.Tensor) -> torch.Tensor:
-        if self._generator is None:
-            self._generator = torch.Generator(device="cpu")
-            if self.seed is None:
-                self._generator.seed()
-            else:
-                self._generator.manual_seed(int(self.seed))
-        eps = torch.randn(action.shape, generator=self._generator, dtype=torch.float32)
-        return (action + eps.to(action.device) * self.noise).clamp(-1.0, 1.0)
+        return (action + self._noise(action)).clamp(-1.0, 1.0)
 
     def forward(self, tensordict: TensorDictBase) -> TensorDictBase:
         obs = tensordict.get(self.observation_key, None)

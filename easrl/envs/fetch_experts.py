@@ -42,6 +42,7 @@ from tensordict.nn import TensorDictModuleBase
 from torchrl.envs import EnvBase
 
 from easrl.envs.fetch import OBS_LAYOUT, canonical_fetch_id
+from easrl.envs.noise import SeededGaussianNoise
 from easrl.errors import SpecMismatchError
 
 GAIN = 30.0
@@ -106,7 +107,7 @@ class FetchExpert(TensorDictModuleBase):
         self.layout = OBS_LAYOUT[self.env_id]
         self.in_keys = ["observation", "desired_goal"]
         self.out_keys = ["action", "expert_phase"]
-        self._generator: torch.Generator | None = None
+        self._noise = SeededGaussianNoise(self.noise, seed)
 
     def part(self, obs: torch.Tensor, name: str) -> torch.Tensor:
         """The named slice of the observation (see :data:`easrl.envs.fetch.OBS_LAYOUT`)."""
@@ -115,16 +116,6 @@ class FetchExpert(TensorDictModuleBase):
     def act(self, obs: torch.Tensor, goal: torch.Tensor) -> tuple[torch.Tensor, torch.Tensor]:
         """Return ``(action [..., 4], phase [...])`` for observations ``[..., D]``."""
         raise NotImplementedError
-
-    def _noise_like(self, x: torch.Tensor) -> torch.Tensor:
-        if self._generator is None:
-            self._generator = torch.Generator(device="cpu")
-            if self.seed is None:
-                self._generator.seed()
-            else:
-                self._generator.manual_seed(int(self.seed))
-        eps = torch.randn(x.shape, generator=self._generator, dtype=torch.float32)
-        return eps.to(device=x.device, dtype=x.dtype) * self.noise
 
     def forward(self, tensordict: TensorDictBase) -> TensorDictBase:
         obs = tensordict.get("observation")
@@ -140,7 +131,7 @@ class FetchExpert(TensorDictModuleBase):
         action, phase = self.act(obs, goal)
         if self.noise > 0:
             action = action.clone()
-            action[..., :3] = action[..., :3] + self._noise_like(action[..., :3])
+            action[..., :3] = action[..., :3] + self._noise(action[..., :3])
         tensordict.set("action", action.clamp(-1.0, 1.0).to(torch.float32))
         tensordict.set("expert_phase", phase)
         return tensordict

@@ -1,0 +1,44 @@
+"""Seeded Gaussian action noise for the scripted experts (demo diversity).
+
+Examples:
+    >>> import torch
+    >>> from easrl.envs.noise import SeededGaussianNoise
+    >>> a = SeededGaussianNoise(0.1, seed=0)(torch.zeros(3, 2))
+    >>> b = SeededGaussianNoise(0.1, seed=0)(torch.zeros(3, 2))
+    >>> bool(torch.equal(a, b)), a.shape
+    (True, torch.Size([3, 2]))
+"""
+
+from __future__ import annotations
+
+import torch
+
+
+class SeededGaussianNoise:
+    """``scale * N(0, 1)`` samples shaped like a tensor, from a private CPU generator.
+
+    The generator is created lazily and seeded with ``seed`` (or from system entropy when
+    ``seed`` is None), so an expert's noise is reproducible and independent of torch's
+    global RNG.
+
+    Examples:
+        >>> import torch
+        >>> noise = SeededGaussianNoise(0.5, seed=1)
+        >>> noise(torch.zeros(4)).dtype
+        torch.float32
+    """
+
+    def __init__(self, scale: float, seed: int | None = None) -> None:
+        self.scale = float(scale)
+        self.seed = seed
+        self._generator: torch.Generator | None = None
+
+    def __call__(self, like: torch.Tensor) -> torch.Tensor:
+        if self._generator is None:
+            self._generator = torch.Generator(device="cpu")
+            if self.seed is None:
+                self._generator.seed()
+            else:
+                self._generator.manual_seed(int(self.seed))
+        eps = torch.randn(like.shape, generator=self._generator, dtype=torch.float32)
+        return eps.to(device=like.device, dtype=like.dtype) * self.scale
