@@ -104,6 +104,8 @@ class SACConfig:
     hidden: list[int] = field(default_factory=lambda: [256, 256])
     clip_targets: bool = False
     critic_macro_features: bool = False
+    critic_latent: bool = True
+    sub_macro_samples: int = 0
 
 
 @dataclass

@@ -122,6 +122,17 @@ class ActionSequenceDecoder(nn.Module):
     def forward(self, z: Tensor) -> tuple[Tensor, Tensor]:
         return self.decode(z)
 
+    def decode_with_mask(self, z: Tensor) -> tuple[Tensor, Tensor]:
+        """``(actions [*B, L, A], running [*B, L])``: ``running`` is 1.0 on executed steps.
+
+        For gradient-based users (a critic that scores ``z`` by its macro action): decoders
+        whose length comes from differentiable scores override this so that ``running``
+        carries a gradient (straight-through); the default mask is constant.
+        """
+        actions, lengths = self.decode(z)
+        steps = torch.arange(actions.shape[-2], device=actions.device)
+        return actions, (steps < lengths.unsqueeze(-1)).to(actions.dtype)
+
     def config(self) -> dict[str, Any]:
         """Plain-typed keyword arguments that rebuild this decoder (weights excluded)."""
         raise NotImplementedError

@@ -392,6 +392,24 @@ class FAVAEDecoder(ActionSequenceDecoder):
         actions = self.clip_actions(out[..., :A] * self.action_std + self.action_mean)
         return actions, self.lengths_of(out)
 
+    def decode_with_mask(self, z: Tensor) -> tuple[Tensor, Tensor]:
+        """The executed-step mask, with a straight-through gradient from the on/off logits.
+
+        Forward it is the hard mask of :meth:`decode`'s length; backward it is the soft
+        probability of still running, ``prod_{m <= j} sigmoid(on_m - off_m)`` (step 0
+        always runs), so gradients reach the macro's length as well as its actions.
+        """
+        out = self.decode_raw(z)
+        A = self.action_dim
+        actions = self.clip_actions(out[..., :A] * self.action_std + self.action_mean)
+        lengths = self.lengths_of(out)
+        steps = torch.arange(self.max_length, device=out.device)
+        hard = (steps < lengths.unsqueeze(-1)).to(actions.dtype)
+        p_run = torch.sigmoid(out[..., A] - out[..., A + 1]).to(actions.dtype)
+        p_run = torch.cat([torch.ones_like(p_run[..., :1]), p_run[..., 1:]], dim=-1)
+        soft = torch.cumprod(p_run, dim=-1)
+        return actions, hard + (soft - soft.detach())
+
     def encode(self, sequences: Tensor) -> Tensor:
         """Posterior means ``[N, latent_dim]`` of macro-action sequences ``[N, L, A+2]``."""
         if sequences.shape[-2:] != (self.max_length, self.action_dim + 2):

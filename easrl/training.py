@@ -229,9 +229,9 @@ class Trainer:
         self.algo = cfg.algo.name
         self.her = her_enabled(cfg) and self.algo == "sac"
         self.num_envs = int(cfg.env.num_envs)
-        self.env = build_env(
-            cfg, decoder, self.num_envs, int(cfg.seed), stack_steps=self.her and decoder is not None
-        )
+        self.sub_macro = self._sub_macro_relabeller(cfg, decoder)
+        stack = (self.her or self.sub_macro is not None) and decoder is not None
+        self.env = build_env(cfg, decoder, self.num_envs, int(cfg.seed), stack_steps=stack)
         self.eval_env = build_env(
             cfg,
             decoder,
@@ -250,6 +250,7 @@ class Trainer:
                 smdp=smdp,
                 scratch_dir=str(self.run_dir / "buffer"),
                 macro_decoder=decoder if critic_macro_features(cfg, decoder) else None,
+                precomputed_features=self.sub_macro is not None,
                 value_bounds=value_bounds(cfg),
             )
         else:
@@ -436,15 +437,53 @@ class Trainer:
             out["train/macro_length"] = float(lengths.float().mean())
         return out
 
+    def _sub_macro_relabeller(self, cfg: Any, decoder: ActionSequenceDecoder | None):
+        """The :class:`~easrl.agents.sub_macro.SubMacroRelabeller` of ``algo.sub_macro_samples``."""
+        samples = int(getattr(cfg.algo, "sub_macro_samples", 0) or 0)
+        if samples <= 0 or cfg.algo.name != "sac" or decoder is None:
+            return None
+        if not critic_macro_features(cfg, decoder) or bool(cfg.algo.critic_latent):
+            raise ValueError(
+                f"algo.sub_macro_samples={samples} needs a critic that sees only the macro "
+                "action: add algo.critic_macro_features=true algo.critic_latent=false "
+                "(sub-macro transitions have no latent z of their own)"
+            )
+        from easrl.agents.sub_macro import SubMacroRelabeller
+
+        reward_fn = None
+        if is_fetch(cfg.env.name):
+            from easrl.envs.fetch import fetch_compute_reward
+
+            reward_fn = functools.partial(
+                fetch_compute_reward,
+                FETCH_IDS[cfg.env.name],
+                reward_type="sparse" if cfg.env.sparse else "dense",
+            )
+        return SubMacroRelabeller(
+            decoder,
+            samples=samples,
+            gamma=float(cfg.algo.gamma),
+            reward_mode=cfg.action_space.reward_mode,
+            reward_fn=reward_fn,
+            generator=torch.Generator().manual_seed(int(cfg.seed) + 2),
+        )
+
     def _sac_updates(self, batch: TensorDictBase) -> dict[str, float]:
         agent, cfg = self.agent, self.cfg.algo
         flat = batch.reshape(-1)
-        agent.buffer.extend(flat.exclude("collector"))
+        new = [flat.exclude("collector")]
         if self.relabeller is not None:
             for ep in self.splitter.add(batch):
                 relabelled = self.relabeller.relabel_episode(ep.exclude("collector"))
                 if relabelled.numel():
-                    agent.buffer.extend(relabelled)
+                    new.append(relabelled)
+        if self.sub_macro is not None:
+            # whole macros carry their features; the stacks are not needed once relabelled
+            pieces = [self.sub_macro.relabel(td) for td in new]
+            new = [self.sub_macro.with_features(td.exclude(("next", "chunk"))) for td in new]
+            new += [p for p in pieces if p.numel()]
+        for td in new:
+            agent.buffer.extend(td)
         if self.state["policy_steps"] < cfg.init_random_frames or len(agent.buffer) < min(
             cfg.batch_size, MIN_UPDATE_BATCH
         ):

@@ -17,3 +17,5 @@ alpha_init: 0.1
 hidden: [256, 256]
 clip_targets: false           # clip TD targets to the return range (Fetch)
 critic_macro_features: false  # critic also sees the decoded macro action of z
+critic_latent: true           # with critic_macro_features: false = the critic sees only the macro
+sub_macro_samples: 0          # sub-macro transitions per macro transition (needs the two above: true, false)

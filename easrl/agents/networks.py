@@ -167,12 +167,15 @@ class MacroFeatures(nn.Module):
         torch.Size([5, 6])
     """
 
-    def __init__(self, decoder: nn.Module) -> None:
+    def __init__(self, decoder: nn.Module, include_latent: bool = True) -> None:
         super().__init__()
         # a plain attribute outside nn.Module's registry: frozen, not a critic parameter
         object.__setattr__(self, "_decoder", decoder)
         self.latent_dim = int(decoder.latent_dim)
-        self.out_features = self.latent_dim + int(decoder.action_dim) + 1
+        self.include_latent = bool(include_latent)
+        self.out_features = (
+            self.latent_dim * self.include_latent + int(decoder.action_dim) + 1
+        )
 
     @property
     def decoder(self) -> nn.Module:
@@ -180,16 +183,19 @@ class MacroFeatures(nn.Module):
 
     def forward(self, z: Tensor) -> Tensor:
         dec = self._decoder
-        actions, lengths = dec.decode(z)
-        steps = torch.arange(dec.max_length, device=z.device)
-        valid = (steps < lengths.unsqueeze(-1)).to(actions.dtype)  # [*B, L]
+        actions, valid = dec.decode_with_mask(z)  # valid [*B, L], straight-through if learned
         integrated = (actions * valid.unsqueeze(-1)).sum(-2)
-        rel_length = lengths.to(actions.dtype).unsqueeze(-1) / dec.max_length
-        return torch.cat([z, integrated.to(z.dtype), rel_length.to(z.dtype)], dim=-1)
+        rel_length = valid.sum(-1, keepdim=True) / dec.max_length
+        parts = [integrated.to(z.dtype), rel_length.to(z.dtype)]
+        return torch.cat([z, *parts] if self.include_latent else parts, dim=-1)
 
 
 class _CriticBody(nn.Module):
-    """``(*obs, action) -> Q``, with the action optionally expanded by :class:`MacroFeatures`."""
+    """``(*obs, action[, features]) -> Q``; the action may be expanded by :class:`MacroFeatures`.
+
+    With ``precomputed`` (sub-macro relabelling), a non-``None`` last input holds the
+    macro's features already and is used in place of ``features(action)``.
+    """
 
     def __init__(
         self,
@@ -197,15 +203,22 @@ class _CriticBody(nn.Module):
         action_dim: int,
         hidden: Sequence[int],
         macro_features: MacroFeatures | None,
+        precomputed: bool = False,
     ) -> None:
         super().__init__()
         self.features = macro_features
+        self.precomputed = precomputed
         extra = macro_features.out_features if macro_features is not None else action_dim
         self.body = _Body(obs_sizes, extra, 1, hidden)
 
-    def forward(self, *inputs: Tensor) -> Tensor:
+    def forward(self, *inputs: Tensor | None) -> Tensor:
+        given = None
+        if self.precomputed:
+            *inputs, given = inputs
         *obs, action = inputs
-        if self.features is not None:
+        if given is not None:
+            action = given
+        elif self.features is not None:
             action = self.features(action)
         return self.body(*obs, action)
 
@@ -215,14 +228,23 @@ def make_qvalue(
     action_dim: int,
     hidden: Sequence[int] = (256, 256),
     macro_features: MacroFeatures | None = None,
+    features_key: str | None = None,
 ) -> ValueOperator:
     """Q(s, a): an MLP over the observation keys and ``"action"``.
 
     With ``macro_features`` the critic also sees what the latent action's macro action does
-    (see :class:`MacroFeatures`).
+    (see :class:`MacroFeatures`). With ``features_key`` too, a transition that carries that
+    entry (a sub-macro transition, see :mod:`easrl.agents.sub_macro`) is scored from it
+    instead of from its ``"action"``.
     """
-    net = _CriticBody(obs_sizes, action_dim, hidden, macro_features)
-    return ValueOperator(net, in_keys=[*obs_sizes, "action"])
+    if features_key is not None and (macro_features is None or macro_features.include_latent):
+        raise ValueError(
+            "precomputed macro features need a critic that sees only the macro action "
+            "(MacroFeatures(decoder, include_latent=False)): sub-macro transitions have no z"
+        )
+    net = _CriticBody(obs_sizes, action_dim, hidden, macro_features, features_key is not None)
+    in_keys = [*obs_sizes, "action", *([features_key] if features_key is not None else [])]
+    return ValueOperator(net, in_keys=in_keys)
 
 
 def make_value(obs_sizes: Mapping[str, int], hidden: Sequence[int] = (64, 64)) -> ValueOperator:

@@ -26,6 +26,7 @@ from torchrl.objectives import SACLoss, SoftUpdate, ValueEstimators
 
 from easrl.agents.networks import MacroFeatures, make_actor, make_qvalue
 from easrl.agents.smdp import use_smdp_discount
+from easrl.agents.sub_macro import MACRO_FEATURES_KEY
 from easrl.config import SACConfig
 
 
@@ -96,6 +97,10 @@ class BoundedTargetSACLoss(SACLoss):
                 raise ValueError(f"value_bounds low {low} > high {high}")
         self.value_bounds = value_bounds
 
+    def actor_loss(self, tensordict: TensorDictBase):
+        # the actor scores fresh latents: precomputed sub-macro features must not stand in
+        return super().actor_loss(tensordict.exclude(MACRO_FEATURES_KEY))
+
     def _compute_target_v2(self, tensordict: TensorDictBase) -> torch.Tensor:
         target = super()._compute_target_v2(tensordict)
         if self.value_bounds is None:
@@ -121,6 +126,7 @@ def make_sac(
     smdp: bool = True,
     scratch_dir: str | None = None,
     macro_decoder: nn.Module | None = None,
+    precomputed_features: bool = False,
     value_bounds: tuple[float | None, float | None] | None = None,
 ) -> SACAgent:
     """Build SAC for policies reading ``obs_sizes``' keys and acting in ``action_spec``.
@@ -131,11 +137,22 @@ def make_sac(
         macro_decoder: the env's latent decoder: the critics then also see each latent
             action's decoded macro action (:class:`~easrl.agents.networks.MacroFeatures`;
             the decoder stays frozen).
+        precomputed_features: the critics score a replayed transition from its
+            ``"macro_features"`` entry (sub-macro relabelling; needs ``macro_decoder`` and
+            ``cfg.critic_latent=False``).
         value_bounds: clip TD targets to ``(low, high)`` (:class:`BoundedTargetSACLoss`).
     """
     actor = make_actor(obs_sizes, action_spec, cfg.hidden)
-    features = MacroFeatures(macro_decoder) if macro_decoder is not None else None
-    qvalue = make_qvalue(obs_sizes, int(action_spec.shape[-1]), cfg.hidden, features)
+    features = None
+    if macro_decoder is not None:
+        features = MacroFeatures(macro_decoder, include_latent=cfg.critic_latent)
+    qvalue = make_qvalue(
+        obs_sizes,
+        int(action_spec.shape[-1]),
+        cfg.hidden,
+        features,
+        features_key=MACRO_FEATURES_KEY if precomputed_features else None,
+    )
     target_entropy: str | float = cfg.target_entropy
     if target_entropy != "auto":
         target_entropy = float(target_entropy)
