@@ -46,6 +46,9 @@ class EnvConfig:
         goal_conditioned: observations carry ``achieved_goal`` / ``desired_goal``.
         demo_env: the base task whose expert demonstrations train the decoder.
         num_envs: worlds per collector (ContinuousWorld batches them; Fetch: SerialEnv).
+        position_control: actions command displacements (Fetch's mocap), so a macro
+            action's summed actions say where it goes; SAC's ``critic_input: auto`` then
+            scores latents by their decoded macro action. ``None``: true for Fetch tasks.
     """
 
     name: str = "FetchReach"
@@ -54,6 +57,7 @@ class EnvConfig:
     goal_conditioned: bool = True
     demo_env: str = "FetchPickAndPlace"
     num_envs: int = 1
+    position_control: bool | None = None
 
 
 @dataclass
@@ -84,9 +88,14 @@ class SACConfig:
     per env step).
 
     ``clip_targets`` clips TD targets to the task's return range (Fetch, as the original
-    HER code does); ``critic_macro_features`` also feeds the critic the decoded macro
-    action of ``z`` (its summed actions and relative length). Both are off by default:
-    neither improved latent SAC on FetchReach in our measurements.
+    HER code does; off by default).
+
+    ``critic_input`` is what the critics see of an action with a decoder: ``"latent"``
+    (``z``), ``"latent+macro"`` (``z`` plus its decoded macro action's summed actions and
+    relative length, :class:`~easrl.agents.networks.MacroFeatures`), ``"macro"`` (only the
+    decoded macro action) or ``"auto"`` (``"macro"`` where ``env.position_control``, else
+    ``"latent"``). With ``"macro"``, ``sub_macro_samples`` pieces of each executed macro
+    action are added as critic transitions (:mod:`easrl.agents.sub_macro`; 0 turns it off).
     """
 
     name: str = "sac"
@@ -103,9 +112,8 @@ class SACConfig:
     target_entropy: str = "auto"
     hidden: list[int] = field(default_factory=lambda: [256, 256])
     clip_targets: bool = False
-    critic_macro_features: bool = False
-    critic_latent: bool = True
-    sub_macro_samples: int = 0
+    critic_input: str = "auto"
+    sub_macro_samples: int = 8
 
 
 @dataclass
@@ -212,6 +220,9 @@ def register_configs() -> None:
     cs.store(group="logger", name="base_logger", node=LoggerConfig)
 
 
+CRITIC_INPUTS = ("auto", "latent", "latent+macro", "macro")
+
+
 def validate(cfg: Any) -> None:
     """Checks Hydra's types cannot express; raises ``ValueError`` naming the fix."""
     kind = cfg.action_space.kind
@@ -225,6 +236,11 @@ def validate(cfg: Any) -> None:
         )
     if cfg.algo.name not in ("ppo", "sac"):
         raise ValueError(f"algo.name={cfg.algo.name!r}; use algo=ppo or algo=sac")
+    critic_input = getattr(cfg.algo, "critic_input", "auto")
+    if cfg.algo.name == "sac" and critic_input not in CRITIC_INPUTS:
+        raise ValueError(
+            f"algo.critic_input={critic_input!r} is unknown; pick one of {', '.join(CRITIC_INPUTS)}"
+        )
     if cfg.total_env_steps < 1:
         raise ValueError(f"total_env_steps must be >= 1, got {cfg.total_env_steps}")
     if cfg.logger.mode not in ("offline", "online", "disabled"):

@@ -75,13 +75,22 @@ def her_enabled(cfg: Any) -> bool:
     return bool(cfg.env.goal_conditioned) if cfg.her is None else bool(cfg.her)
 
 
-def critic_macro_features(cfg: Any, decoder: ActionSequenceDecoder | None) -> bool:
-    """Whether SAC's critics also see each latent's decoded macro action.
+def critic_input(cfg: Any, decoder: ActionSequenceDecoder | None) -> str:
+    """What SAC's critics see of an action: ``"latent"``, ``"latent+macro"`` or ``"macro"``.
 
-    ``algo.critic_macro_features`` (default off) on a learned-decoder action space; see
-    :class:`easrl.agents.networks.MacroFeatures`.
+    ``algo.critic_input`` resolved: ``"auto"`` is ``"macro"`` on position-controlled tasks
+    (``env.position_control``: a macro's summed actions are where it goes) and ``"latent"``
+    elsewhere; without a decoder (primitive actions) it is always ``"latent"`` (the action).
+    See :class:`easrl.agents.networks.MacroFeatures`.
     """
-    return bool(getattr(cfg.algo, "critic_macro_features", False)) and decoder is not None
+    choice = str(getattr(cfg.algo, "critic_input", "latent"))
+    if decoder is None:
+        return "latent"
+    if choice == "auto":
+        position = getattr(cfg.env, "position_control", None)
+        position = is_fetch(cfg.env.name) if position is None else bool(position)
+        return "macro" if position else "latent"
+    return choice
 
 
 def value_bounds(cfg: Any) -> tuple[float | None, float | None] | None:
@@ -229,6 +238,7 @@ class Trainer:
         self.algo = cfg.algo.name
         self.her = her_enabled(cfg) and self.algo == "sac"
         self.num_envs = int(cfg.env.num_envs)
+        self.critic_input = critic_input(cfg, decoder) if self.algo == "sac" else "latent"
         self.sub_macro = self._sub_macro_relabeller(cfg, decoder)
         stack = (self.her or self.sub_macro is not None) and decoder is not None
         self.env = build_env(cfg, decoder, self.num_envs, int(cfg.seed), stack_steps=stack)
@@ -249,7 +259,8 @@ class Trainer:
                 cfg.algo,
                 smdp=smdp,
                 scratch_dir=str(self.run_dir / "buffer"),
-                macro_decoder=decoder if critic_macro_features(cfg, decoder) else None,
+                macro_decoder=decoder if self.critic_input != "latent" else None,
+                macro_only=self.critic_input == "macro",
                 precomputed_features=self.sub_macro is not None,
                 value_bounds=value_bounds(cfg),
             )
@@ -440,14 +451,9 @@ class Trainer:
     def _sub_macro_relabeller(self, cfg: Any, decoder: ActionSequenceDecoder | None):
         """The :class:`~easrl.agents.sub_macro.SubMacroRelabeller` of ``algo.sub_macro_samples``."""
         samples = int(getattr(cfg.algo, "sub_macro_samples", 0) or 0)
-        if samples <= 0 or cfg.algo.name != "sac" or decoder is None:
+        # only a critic that sees just the macro action can score a piece (it has no z)
+        if samples <= 0 or self.critic_input != "macro":
             return None
-        if not critic_macro_features(cfg, decoder) or bool(cfg.algo.critic_latent):
-            raise ValueError(
-                f"algo.sub_macro_samples={samples} needs a critic that sees only the macro "
-                "action: add algo.critic_macro_features=true algo.critic_latent=false "
-                "(sub-macro transitions have no latent z of their own)"
-            )
         from easrl.agents.sub_macro import SubMacroRelabeller
 
         reward_fn = None
@@ -475,13 +481,13 @@ class Trainer:
         if self.relabeller is not None:
             for ep in self.splitter.add(batch):
                 relabelled = self.relabeller.relabel_episode(ep.exclude("collector"))
-                if relabelled.numel():
+                if relabelled.shape[0]:  # (an empty TensorDict's numel() is 1)
                     new.append(relabelled)
         if self.sub_macro is not None:
             # whole macros carry their features; the stacks are not needed once relabelled
             pieces = [self.sub_macro.relabel(td) for td in new]
             new = [self.sub_macro.with_features(td.exclude(("next", "chunk"))) for td in new]
-            new += [p for p in pieces if p.numel()]
+            new += [p for p in pieces if p.shape[0]]
         for td in new:
             agent.buffer.extend(td)
         if self.state["policy_steps"] < cfg.init_random_frames or len(agent.buffer) < min(

@@ -139,8 +139,14 @@ def test_whole_macro_features_equal_the_critics_own():
 def test_critic_reads_precomputed_features_and_actor_ignores_them():
     dec = ActionRepeatDecoder(action_dim=2, max_repeat=4)
     spec = Bounded(-3.0, 3.0, shape=(3,))
-    cfg = SACConfig(hidden=[16], critic_macro_features=True, critic_latent=False)
-    agent = make_sac({"observation": 4}, spec, cfg, macro_decoder=dec, precomputed_features=True)
+    agent = make_sac(
+        {"observation": 4},
+        spec,
+        SACConfig(hidden=[16]),
+        macro_decoder=dec,
+        macro_only=True,
+        precomputed_features=True,
+    )
     qnet = agent.loss.qvalue_network
     from tensordict import TensorDict
 
@@ -177,7 +183,7 @@ def test_precomputed_features_need_a_macro_only_critic():
         make_sac(
             {"observation": 4},
             spec,
-            SACConfig(hidden=[16], critic_macro_features=True),
+            SACConfig(hidden=[16]),
             macro_decoder=dec,
             precomputed_features=True,
         )

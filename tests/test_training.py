@@ -300,3 +300,43 @@ def test_fetch_sac_clips_targets_to_the_return_range(tiny_decoders, tmp_path):
     cw = _cfg("ContinuousWorld-DownOnly", "sac", "latent", tmp_path)
     cw.algo.clip_targets = True
     assert value_bounds(cw) is None
+
+
+def test_critic_input_auto_resolves_per_task(tiny_decoders, tmp_path):
+    from easrl.decoder import load_decoder
+    from easrl.training import Trainer, critic_input
+
+    dec = load_decoder(tiny_decoders["latent", 4])
+    fetch = _cfg("FetchReach", "sac", "latent", tmp_path, tiny_decoders["latent", 4])
+    assert critic_input(fetch, dec) == "macro"  # position-controlled: score z by its macro
+    assert critic_input(fetch, None) == "latent"  # primitive actions: the action itself
+    cw = _cfg("ContinuousWorld-DownOnly", "sac", "latent", tmp_path)
+    assert critic_input(cw, dec) == "latent"
+    cw.env.position_control = True
+    assert critic_input(cw, dec) == "macro"
+    trainer = Trainer(fetch, tmp_path / "a", decoder=dec)
+    assert trainer.sub_macro is not None and trainer.sub_macro.samples == 8
+    fetch.algo.critic_input = "latent+macro"  # z too: pieces have no z, so no sub-macro data
+    assert Trainer(fetch, tmp_path / "b", decoder=dec).sub_macro is None
+
+
+@pytest.mark.parametrize("critic", ["macro", "latent+macro"])
+def test_continuous_world_runs_with_macro_critics(critic, tiny_decoders, tmp_path):
+    cfg = _cfg("ContinuousWorld-DownOnly", "sac", "latent", tmp_path, tiny_decoders["latent", 2])
+    cfg.algo.critic_input = critic
+    summary = run_from_config(cfg, tmp_path / "run")
+    _check_run(summary, tmp_path / "run", cfg)
+
+
+def test_fetch_reach_runs_with_a_latent_critic(tiny_decoders, tmp_path):
+    cfg = _cfg("FetchReach", "sac", "latent", tmp_path, tiny_decoders["latent", 4], steps=40)
+    cfg.algo.critic_input = "latent"
+    summary = run_from_config(cfg, tmp_path / "run")
+    _check_run(summary, tmp_path / "run", cfg)
+
+
+def test_unknown_critic_input_is_a_clear_error(tmp_path):
+    cfg = _cfg("FetchReach", "sac", "primitive", tmp_path)
+    cfg.algo.critic_input = "macros"
+    with pytest.raises(ValueError, match="critic_input='macros' is unknown; pick one of auto"):
+        run_from_config(cfg, tmp_path / "run")

@@ -16,6 +16,7 @@ utd_ratio: 1.0          # gradient updates per primitive env step
 alpha_init: 0.1
 hidden: [256, 256]
 clip_targets: false           # clip TD targets to the return range (Fetch)
-critic_macro_features: false  # critic also sees the decoded macro action of z
-critic_latent: true           # with critic_macro_features: false = the critic sees only the macro
-sub_macro_samples: 0          # sub-macro transitions per macro transition (needs the two above: true, false)
+# what the critics see of a latent action: latent | latent+macro | macro | auto
+# (auto: macro on position-controlled tasks, env.position_control, i.e. Fetch; else latent)
+critic_input: auto
+sub_macro_samples: 8          # with critic_input macro: pieces of each executed macro added as critic data

@@ -170,7 +170,9 @@ class MacroFeatures(nn.Module):
     def __init__(self, decoder: nn.Module, include_latent: bool = True) -> None:
         super().__init__()
         # a plain attribute outside nn.Module's registry: frozen, not a critic parameter
+        # (and no weight gradients: backward only goes through it, to z)
         object.__setattr__(self, "_decoder", decoder)
+        decoder.requires_grad_(False)
         self.latent_dim = int(decoder.latent_dim)
         self.include_latent = bool(include_latent)
         self.out_features = (

@@ -126,6 +126,7 @@ def make_sac(
     smdp: bool = True,
     scratch_dir: str | None = None,
     macro_decoder: nn.Module | None = None,
+    macro_only: bool = False,
     precomputed_features: bool = False,
     value_bounds: tuple[float | None, float | None] | None = None,
 ) -> SACAgent:
@@ -137,15 +138,15 @@ def make_sac(
         macro_decoder: the env's latent decoder: the critics then also see each latent
             action's decoded macro action (:class:`~easrl.agents.networks.MacroFeatures`;
             the decoder stays frozen).
+        macro_only: with ``macro_decoder``, the critics see only the macro action, not ``z``.
         precomputed_features: the critics score a replayed transition from its
-            ``"macro_features"`` entry (sub-macro relabelling; needs ``macro_decoder`` and
-            ``cfg.critic_latent=False``).
+            ``"macro_features"`` entry (sub-macro relabelling; needs ``macro_only``).
         value_bounds: clip TD targets to ``(low, high)`` (:class:`BoundedTargetSACLoss`).
     """
     actor = make_actor(obs_sizes, action_spec, cfg.hidden)
     features = None
     if macro_decoder is not None:
-        features = MacroFeatures(macro_decoder, include_latent=cfg.critic_latent)
+        features = MacroFeatures(macro_decoder, include_latent=not macro_only)
     qvalue = make_qvalue(
         obs_sizes,
         int(action_spec.shape[-1]),
@@ -165,8 +166,6 @@ def make_sac(
         action_spec=action_spec,
         target_entropy=target_entropy,
         delay_qvalue=True,
-        # the decoder's input checks are data-dependent control flow, which vmap rejects
-        deactivate_vmap=features is not None,
         value_bounds=value_bounds,
     )
     loss.make_value_estimator(ValueEstimators.TD0, gamma=cfg.gamma)
