@@ -357,6 +357,8 @@ class Trainer:
         if self.algo == "sac":
             ckpt["buffer"] = agent.buffer.state_dict()
             ckpt["her_rng"] = self.her_generator.get_state() if self.her else None
+            if self.sub_macro is not None:
+                ckpt["sub_macro_rng"] = self.sub_macro.generator.get_state()
         return ckpt
 
     def save(self, path: str | os.PathLike | None = None) -> Path:
@@ -375,6 +377,8 @@ class Trainer:
                 self.agent.buffer.load_state_dict(ckpt["buffer"])
                 if self.her and ckpt.get("her_rng") is not None:
                     self.her_generator.set_state(ckpt["her_rng"])
+                if self.sub_macro is not None and ckpt.get("sub_macro_rng") is not None:
+                    self.sub_macro.generator.set_state(ckpt["sub_macro_rng"])
         except (KeyError, RuntimeError, ValueError) as err:
             raise CheckpointError(
                 f"checkpoint {str(path)!r} does not fit this run's config ({type(err).__name__}: "

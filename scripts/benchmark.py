@@ -3,10 +3,11 @@
 Usage:
     python scripts/benchmark.py env [--quick]        # ContinuousWorld N=1/64/1024, FetchReach
     python scripts/benchmark.py transform [--quick]  # transform vs raw gym, GymEnv, MultiAction
+    python scripts/benchmark.py sac                  # SAC update cost per critic input
     python scripts/benchmark.py all [--quick]
 
 Each sub-benchmark is also a script of its own (scripts/benchmark_env.py,
-scripts/benchmark_transform.py) with its own ``--help``.
+scripts/benchmark_transform.py, scripts/benchmark_sac.py) with its own ``--help``.
 """
 
 from __future__ import annotations
@@ -15,7 +16,11 @@ import runpy
 import sys
 from pathlib import Path
 
-SUITES = {"env": "benchmark_env.py", "transform": "benchmark_transform.py"}
+SUITES = {
+    "env": "benchmark_env.py",
+    "transform": "benchmark_transform.py",
+    "sac": "benchmark_sac.py",
+}
 
 
 def _run(script: str, argv: list[str]) -> None:

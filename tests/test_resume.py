@@ -184,3 +184,22 @@ def test_sigkill_then_rerun_continues(tmp_path):
     metrics = json.loads((run / "metrics.json").read_text())
     assert metrics["resumed"] == 1 and metrics["env_steps"] >= target
     assert "resumed" in out.stdout
+
+
+def test_resume_with_sub_macro_relabelling_restores_buffer_and_draws(tmp_path):
+    """The macro critic's sub-macro data (and its random draws) survive a resume."""
+    cfg = _cfg()
+    cfg.env.position_control = True  # critic_input auto -> macro: sub-macro pieces on
+    trainer = Trainer(cfg, tmp_path / "run", _decoder())
+    assert trainer.sub_macro is not None
+    trainer.train()
+    n = len(trainer.agent.buffer)
+    stored = trainer.agent.buffer.storage[:n]
+    assert "macro_features" in stored.keys()
+    # more stored transitions than policy steps: the pieces were added
+    assert n > trainer.state["policy_steps"]
+    fresh = Trainer(cfg, tmp_path / "other", _decoder())
+    fresh.load(tmp_path / "run" / "checkpoint.pt")
+    assert (fresh.agent.buffer.storage[:n] == stored).all()
+    draws = fresh.sub_macro.generator.get_state()
+    assert torch.equal(draws, trainer.sub_macro.generator.get_state())
