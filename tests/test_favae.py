@@ -65,6 +65,19 @@ def test_decode_contract(trained):
     assert torch.allclose(batched.reshape(a1.shape), a1, atol=1e-6)
 
 
+def test_decode_with_mask_is_hard_forward_and_soft_backward(trained):
+    """The executed-step mask equals decode()'s lengths; its gradient reaches z."""
+    _, dec, _ = trained
+    z = (torch.randn(32, dec.latent_dim) * 2).requires_grad_(True)
+    actions, mask = dec.decode_with_mask(z)
+    ref_actions, lengths = dec.decode(z.detach())
+    torch.testing.assert_close(actions.detach(), ref_actions)
+    steps = torch.arange(dec.max_length)
+    assert torch.equal(mask.detach(), (steps < lengths.unsqueeze(-1)).float())
+    mask.sum().backward()  # d(length)/dz through the on/off logits (straight-through)
+    assert z.grad is not None and z.grad.abs().sum() > 0
+
+
 def test_decode_bad_latents(trained):
     _, dec, _ = trained
     with pytest.raises(LatentActionError, match="NaN"):
