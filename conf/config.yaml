@@ -28,14 +28,14 @@ demos:
   n_episodes: 100
   seed: 0
 
-# keep the default FAVAE fit short enough for a few-minute first run on 2 cores, and the
-# latent small (ladders [4, 2, 1] = 7 units, the paper's ContinuousWorld size): the 24-unit
-# RobotHand size ([12, 8, 4], conf/decoder's default for 4-D actions) learned nothing on
-# FetchReach within 4,000 env steps in our runs. decoder.model.units=null restores it.
+# keep the default FAVAE fit short enough for a few-minute first run on 2 cores (the paper
+# trained 10000 epochs; conf/decoder/favae.yaml's own default is 1000). The latent size
+# follows conf/decoder (units null): [4, 2, 1] for 2-D ContinuousWorld actions, the paper's
+# RobotHand [12, 8, 4] for 4-D Fetch actions (with [4, 2, 1] on Fetch, latent SAC failed one
+# of three FetchReach seeds in 4,000 env steps; see README).
 decoder:
   model:
     epochs: 150
-    units: [4, 2, 1]
 
 hydra:
   job:

@@ -1111,6 +1111,11 @@ GAPS = (
     "Batched worlds: ContinuousWorld runs `env.num_envs` worlds per collector (8, or 32 "
     "for experiment 1, where primitive-action runs are bound by the per-step framework "
     "cost); the paper's setting is not given.",
+    "Fetch critic (experiment 6): EASRL-SAC's critics score a latent by its decoded macro "
+    "action (summed actions and length, `algo.critic_input=macro`, the default on "
+    "position-controlled Fetch) and learn from pieces of executed macro actions too "
+    "(`algo.sub_macro_samples=8`); the paper does not describe its critic. "
+    "`algo.critic_input=latent` gives a critic that reads `z` only.",
     "\"Final eval success\" uses the policy's deterministic action (its mean latent); "
     "\"train-episode success\" counts the stochastic policy's training episodes that "
     "reached the goal (the search itself).",
