@@ -29,13 +29,16 @@ demos:
   seed: 0
 
 # keep the default FAVAE fit short enough for a few-minute first run on 2 cores (the paper
-# trained 10000 epochs; conf/decoder/favae.yaml's own default is 1000). The latent size
-# follows conf/decoder (units null): [4, 2, 1] for 2-D ContinuousWorld actions, the paper's
-# RobotHand [12, 8, 4] for 4-D Fetch actions (with [4, 2, 1] on Fetch, latent SAC failed one
-# of three FetchReach seeds in 4,000 env steps; see README).
+# trained 10000 epochs; conf/decoder/favae.yaml's own default is 1000), and the latent small:
+# ladders [4, 2, 1] = 7 units (the paper's ContinuousWorld size). With the RobotHand size
+# [12, 8, 4] (conf/decoder's default for 4-D actions; decoder.model.units=null) latent SAC
+# on FetchReach also reached 1.00 on 4 of 5 seeds, but by picking 1-step macros (mean
+# length 1.0, primitive actions in disguise) at the very end of the 4,000-step budget; with
+# [4, 2, 1] it reaches 1.00 with ~5-step macros, 5 of 6 seeds (README, "Status").
 decoder:
   model:
     epochs: 150
+    units: [4, 2, 1]
 
 hydra:
   job:
