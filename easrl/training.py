@@ -93,6 +93,17 @@ def critic_input(cfg: Any, decoder: ActionSequenceDecoder | None) -> str:
     return choice
 
 
+def goal_reward_fn(cfg: Any):
+    """The task's per-step reward ``(achieved, desired) -> reward`` (Fetch), for relabelling."""
+    from easrl.envs.fetch import fetch_compute_reward
+
+    return functools.partial(
+        fetch_compute_reward,
+        FETCH_IDS[cfg.env.name],
+        reward_type="sparse" if cfg.env.sparse else "dense",
+    )
+
+
 def value_bounds(cfg: Any) -> tuple[float | None, float | None] | None:
     """The range every discounted return of the task lies in, or None if not known.
 
@@ -270,13 +281,7 @@ class Trainer:
         if self.her:
             if not is_fetch(cfg.env.name):
                 raise ValueError("her=true needs a goal-conditioned Fetch env")
-            from easrl.envs.fetch import fetch_compute_reward
-
-            reward_fn = functools.partial(
-                fetch_compute_reward,
-                FETCH_IDS[cfg.env.name],
-                reward_type="sparse" if cfg.env.sparse else "dense",
-            )
+            reward_fn = goal_reward_fn(cfg)
             self.her_generator = torch.Generator().manual_seed(int(cfg.seed) + 1)
             self.relabeller = HindsightRelabeller(
                 reward_fn,
@@ -460,15 +465,7 @@ class Trainer:
             return None
         from easrl.agents.sub_macro import SubMacroRelabeller
 
-        reward_fn = None
-        if is_fetch(cfg.env.name):
-            from easrl.envs.fetch import fetch_compute_reward
-
-            reward_fn = functools.partial(
-                fetch_compute_reward,
-                FETCH_IDS[cfg.env.name],
-                reward_type="sparse" if cfg.env.sparse else "dense",
-            )
+        reward_fn = goal_reward_fn(cfg) if is_fetch(cfg.env.name) else None
         return SubMacroRelabeller(
             decoder,
             samples=samples,
