@@ -42,6 +42,7 @@ from easrl.agents.her import EpisodeSplitter, HindsightRelabeller
 from easrl.agents.networks import GOAL_KEYS, observation_sizes
 from easrl.agents.ppo import make_ppo
 from easrl.agents.sac import make_sac
+from easrl.agents.sub_macro import STACK_KEYS, SubMacroRelabeller
 from easrl.checkpoint import atomic_save, safe_load
 from easrl.decoder import ActionSequenceDecoder
 from easrl.envs import FETCH_IDS, is_fetch, make_env
@@ -463,7 +464,6 @@ class Trainer:
         # only a critic that sees just the macro action can score a piece (it has no z)
         if samples <= 0 or self.critic_input != "macro":
             return None
-        from easrl.agents.sub_macro import SubMacroRelabeller
 
         reward_fn = goal_reward_fn(cfg) if is_fetch(cfg.env.name) else None
         return SubMacroRelabeller(
@@ -487,7 +487,7 @@ class Trainer:
         if self.sub_macro is not None:
             # whole macros carry their features; the stacks are not needed once relabelled
             pieces = [self.sub_macro.relabel(td) for td in new]
-            new = [self.sub_macro.with_features(td.exclude(("next", "chunk"))) for td in new]
+            new = [self.sub_macro.with_features(td.exclude(*STACK_KEYS)) for td in new]
             new += [p for p in pieces if p.shape[0]]
         for td in new:
             agent.buffer.extend(td)

@@ -57,7 +57,7 @@ def test_pieces_match_the_executed_steps(fetch_macros):
     assert (k >= 2).all()
     out = _relabeller(dec).relabel(data)
     assert out.shape[0] == 16 * int((k >= 2).sum())
-    assert ("next", "chunk") not in out.keys(True)
+    assert ("next", "chunk") not in out.keys(True) and "chunk" not in out.keys()
     n = out["next", "chunk_length"].reshape(-1)
     assert (n >= 1).all()
     stacks = data["next", "chunk", "observation"]  # [T, L, obs]

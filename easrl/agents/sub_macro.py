@@ -55,6 +55,8 @@ from torch import Tensor, nn
 from easrl.agents.her import RewardFn
 
 MACRO_FEATURES_KEY = "macro_features"
+STACK_KEYS = ("chunk", ("next", "chunk"))
+"""The transform's per-step stacks (``"chunk"`` is the reset placeholder): not kept in replay."""
 _DONE_KEYS = ("done", "terminated", "truncated")
 
 
@@ -134,12 +136,12 @@ class SubMacroRelabeller:
     def relabel(self, transitions: TensorDictBase) -> TensorDictBase:
         """``samples`` random sub-macro transitions per transition of length >= 2 (flat ``[T]``).
 
-        The result has the input's keys (``("next", "chunk")`` excluded) plus
-        ``"macro_features"``.
+        The result has the input's keys (the per-step stacks ``"chunk"`` and
+        ``("next", "chunk")`` excluded) plus ``"macro_features"``.
         """
         lengths = transitions.get(("next", "chunk_length")).reshape(-1).long()
         src = torch.nonzero(lengths >= 2).flatten().repeat(self.samples)
-        base = transitions.exclude(("next", "chunk"))
+        base = transitions.exclude(*STACK_KEYS)
         if src.numel() == 0:
             return self.with_features(base[:0].clone())
         k = lengths[src]
@@ -161,12 +163,12 @@ class SubMacroRelabeller:
             keep = (start == 0).reshape(-1, *[1] * (first.ndim - 1))
             out.set(key, torch.where(keep, out.get(key), first))
             out.set(("next", key), stack[rows, stop - 1])
-        out.set(("next", "reward"), self._rewards(out, chunk, start, stop).to(
-            out.get(("next", "reward")).dtype
-        ))
-        out.set(("next", "chunk_length"), piece.to(out.get(("next", "chunk_length")).dtype)
-                .reshape(out.get(("next", "chunk_length")).shape))
-        ends = (stop == k).reshape(-1, 1)
+        reward = out.get(("next", "reward"))
+        rewards = self._rewards(out, chunk, start, stop)
+        out.set(("next", "reward"), rewards.to(reward.dtype).reshape(reward.shape))
+        length = out.get(("next", "chunk_length"))
+        out.set(("next", "chunk_length"), piece.to(length.dtype).reshape(length.shape))
+        ends = stop == k  # only a piece that ends with its macro inherits its done flags
         for key in _DONE_KEYS:
             if ("next", key) in out.keys(True):
                 flag = out.get(("next", key))
@@ -180,7 +182,9 @@ class SubMacroRelabeller:
         out.set(MACRO_FEATURES_KEY, feats.to(out.get("action").dtype))
         return out
 
-    def _rewards(self, out: TensorDictBase, chunk: TensorDictBase, start: Tensor, stop: Tensor):
+    def _rewards(
+        self, out: TensorDictBase, chunk: TensorDictBase, start: Tensor, stop: Tensor
+    ) -> Tensor:
         """``sum_{start <= j < stop} w_{j - start} r_j`` as ``[N, 1]``."""
         n, L = chunk.get("mask").shape[:2]
         steps = torch.arange(L)
