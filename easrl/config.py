@@ -90,6 +90,9 @@ class SACConfig:
     ``clip_targets`` clips TD targets to the task's return range (Fetch, as the original
     HER code does; off by default).
 
+    ``target_entropy`` ``"auto"`` is ``-dim`` scaled to the action box
+    (:func:`easrl.agents.sac.box_target_entropy`; ``-dim`` for ``[-1, 1]``), or a number.
+
     ``critic_input`` is what the critics see of an action with a decoder: ``"latent"``
     (``z``), ``"latent+macro"`` (``z`` plus its decoded macro action's summed actions and
     relative length, :class:`~easrl.agents.networks.MacroFeatures`), ``"macro"`` (only the

@@ -282,3 +282,19 @@ def test_sac_targets_are_clipped_to_the_value_bounds():
     assert t_upper.max() <= 0 and t_upper.min() < -20
     with pytest.raises(ValueError, match="value_bounds"):
         make_sac({"observation": 4}, spec, SACConfig(hidden=[16]), value_bounds=(1.0, 0.0))
+
+
+def test_sac_entropy_target_scales_with_the_action_box():
+    """'auto' is TorchRL's -dim on [-1, 1] and -dim + dim*log(3) on a [-3, 3] latent box."""
+    import math
+
+    primitive = make_sac({"observation": 4}, Bounded(-1.0, 1.0, shape=(4,)), SACConfig(hidden=[8]))
+    assert float(primitive.loss.target_entropy) == pytest.approx(-4.0)
+    latent = make_sac({"observation": 4}, Bounded(-3.0, 3.0, shape=(7,)), SACConfig(hidden=[8]))
+    assert float(latent.loss.target_entropy) == pytest.approx(-7.0 + 7 * math.log(3.0), abs=1e-5)
+    fixed = make_sac(
+        {"observation": 4},
+        Bounded(-3.0, 3.0, shape=(7,)),
+        SACConfig(hidden=[8], target_entropy="-2.5"),
+    )
+    assert float(fixed.loss.target_entropy) == pytest.approx(-2.5)

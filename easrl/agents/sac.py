@@ -109,6 +109,26 @@ class BoundedTargetSACLoss(SACLoss):
         return target.clamp(min=low, max=high)
 
 
+def box_target_entropy(action_spec: TensorSpec) -> float:
+    """SAC's entropy target for a box: ``-dim + sum_i log((high_i - low_i) / 2)``.
+
+    TorchRL's ``"auto"`` is ``-dim``, which assumes a ``[-1, 1]`` box. A latent box such as
+    ``[-3, 3]^d`` holds ``d log 3`` more nats at the same *relative* spread, so ``-dim`` asks
+    a latent policy to be about three times narrower than a primitive one. Scaling by the
+    box keeps the heuristic the same in relative terms; for ``[-1, 1]`` it is ``-dim``.
+
+    Examples:
+        >>> from torchrl.data import Bounded
+        >>> box_target_entropy(Bounded(-1.0, 1.0, shape=(4,)))
+        -4.0
+        >>> round(box_target_entropy(Bounded(-3.0, 3.0, shape=(7,))), 2)
+        0.69
+    """
+    low, high = action_spec.space.low, action_spec.space.high
+    half = ((high - low) / 2).reshape(-1)
+    return float(-half.numel() + torch.log(half).sum())
+
+
 def make_replay_buffer(cfg: SACConfig, scratch_dir: str | None = None) -> ReplayBuffer:
     """A uniform replay buffer over a lazy tensor (or memmap) storage."""
     if cfg.memmap_buffer:
@@ -154,9 +174,11 @@ def make_sac(
         features,
         features_key=MACRO_FEATURES_KEY if precomputed_features else None,
     )
-    target_entropy: str | float = cfg.target_entropy
-    if target_entropy != "auto":
-        target_entropy = float(target_entropy)
+    target_entropy = (
+        box_target_entropy(action_spec)
+        if cfg.target_entropy == "auto"
+        else float(cfg.target_entropy)
+    )
     loss = BoundedTargetSACLoss(
         actor,
         qvalue,
