@@ -34,7 +34,7 @@ demos:
 # [12, 8, 4] (conf/decoder's default for 4-D actions; decoder.model.units=null) latent SAC
 # on FetchReach also reached 1.00 on 4 of 5 seeds, but by picking 1-step macros (mean
 # length 1.0, primitive actions in disguise) at the very end of the 4,000-step budget; with
-# [4, 2, 1] it reaches 1.00 with ~5-step macros, 5 of 6 seeds (README, "Status").
+# [4, 2, 1] it reaches 1.00 with ~5-step macros on 6 of 6 seeds (README, "Status").
 decoder:
   model:
     epochs: 150
