@@ -131,7 +131,7 @@ def test_whole_macro_features_equal_the_critics_own():
     z = torch.tensor([[0.5, -0.25, 10.0], [0.1, 0.2, -10.0]])
     _, k = dec.decode(z)
     actions, _ = dec.decode(z)
-    ours = macro_features(actions, torch.zeros_like(k), k, dec.max_length)
+    ours = macro_features(actions, torch.zeros_like(k), k)
     theirs = MacroFeatures(dec, include_latent=False)(z)
     torch.testing.assert_close(ours, theirs)
 

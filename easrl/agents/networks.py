@@ -140,6 +140,23 @@ def make_actor(
     )
 
 
+def summarise_macro(actions: Tensor, running: Tensor) -> Tensor:
+    """``cat(sum_j running_j a_j, sum_j running_j / L)``: what a macro action does.
+
+    Args:
+        actions: ``[*B, L, A]`` decoded (env-unit) actions.
+        running: ``[*B, L]`` 1.0 on the steps that run (may carry a straight-through
+            gradient, see :meth:`~easrl.decoder.ActionSequenceDecoder.decode_with_mask`).
+
+    Examples:
+        >>> import torch
+        >>> summarise_macro(torch.ones(1, 4, 2), torch.tensor([[1.0, 1.0, 0.0, 0.0]]))
+        tensor([[2.0000, 2.0000, 0.5000]])
+    """
+    summed = (actions * running.unsqueeze(-1)).sum(-2)
+    return torch.cat([summed, running.sum(-1, keepdim=True) / running.shape[-1]], dim=-1)
+
+
 class MacroFeatures(nn.Module):
     """``z -> cat(z, sum_j a_j, k / L_max)``: a latent action plus what its macro action does.
 
@@ -185,11 +202,9 @@ class MacroFeatures(nn.Module):
 
     def forward(self, z: Tensor) -> Tensor:
         dec = self._decoder
-        actions, valid = dec.decode_with_mask(z)  # valid [*B, L], straight-through if learned
-        integrated = (actions * valid.unsqueeze(-1)).sum(-2)
-        rel_length = valid.sum(-1, keepdim=True) / dec.max_length
-        parts = [integrated.to(z.dtype), rel_length.to(z.dtype)]
-        return torch.cat([z, *parts] if self.include_latent else parts, dim=-1)
+        actions, running = dec.decode_with_mask(z)  # straight-through if learned
+        macro = summarise_macro(actions, running).to(z.dtype)
+        return torch.cat([z, macro], dim=-1) if self.include_latent else macro
 
 
 class _CriticBody(nn.Module):

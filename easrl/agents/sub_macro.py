@@ -53,6 +53,7 @@ from tensordict import TensorDictBase
 from torch import Tensor, nn
 
 from easrl.agents.her import RewardFn
+from easrl.agents.networks import summarise_macro
 
 MACRO_FEATURES_KEY = "macro_features"
 STACK_KEYS = ("chunk", ("next", "chunk"))
@@ -60,18 +61,16 @@ STACK_KEYS = ("chunk", ("next", "chunk"))
 _DONE_KEYS = ("done", "terminated", "truncated")
 
 
-def macro_features(actions: Tensor, start: Tensor, stop: Tensor, max_length: int) -> Tensor:
-    """``cat(sum_{start <= j < stop} a_j, (stop - start) / max_length)`` per row.
+def macro_features(actions: Tensor, start: Tensor, stop: Tensor) -> Tensor:
+    """:func:`~easrl.agents.networks.summarise_macro` of the steps ``start <= j < stop``.
 
     Args:
         actions: ``[N, L, A]`` decoded (env-unit) actions.
         start, stop: ``[N]`` integer step bounds of each piece.
     """
     steps = torch.arange(actions.shape[-2], device=actions.device)
-    valid = ((steps >= start.unsqueeze(-1)) & (steps < stop.unsqueeze(-1))).to(actions.dtype)
-    summed = (actions * valid.unsqueeze(-1)).sum(-2)
-    rel = (stop - start).to(actions.dtype).unsqueeze(-1) / max_length
-    return torch.cat([summed, rel], dim=-1)
+    running = (steps >= start.unsqueeze(-1)) & (steps < stop.unsqueeze(-1))
+    return summarise_macro(actions, running.to(actions.dtype))
 
 
 class SubMacroRelabeller:
@@ -127,9 +126,7 @@ class SubMacroRelabeller:
         """``transitions`` plus ``"macro_features"`` of each whole executed macro action."""
         lengths = transitions.get(("next", "chunk_length")).reshape(-1)
         actions = self._actions(transitions.get("action"))
-        feats = macro_features(
-            actions, torch.zeros_like(lengths), lengths, int(self.decoder.max_length)
-        )
+        feats = macro_features(actions, torch.zeros_like(lengths), lengths)
         transitions.set(MACRO_FEATURES_KEY, feats.to(transitions.get("action").dtype))
         return transitions
 
@@ -178,7 +175,7 @@ class SubMacroRelabeller:
             out.set(("next", "chunk_discount"), (self.gamma ** piece.to(disc.dtype)).reshape(
                 disc.shape))
         actions = self._actions(transitions.get("action")[src])
-        feats = macro_features(actions, start, stop, int(self.decoder.max_length))
+        feats = macro_features(actions, start, stop)
         out.set(MACRO_FEATURES_KEY, feats.to(out.get("action").dtype))
         return out
 
