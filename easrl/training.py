@@ -42,7 +42,7 @@ from easrl.agents.her import EpisodeSplitter, HindsightRelabeller
 from easrl.agents.networks import GOAL_KEYS, observation_sizes
 from easrl.agents.ppo import make_ppo
 from easrl.agents.sac import make_sac
-from easrl.agents.sub_macro import STACK_KEYS, SubMacroRelabeller
+from easrl.agents.sub_macro import SubMacroRelabeller
 from easrl.checkpoint import atomic_save, safe_load
 from easrl.decoder import ActionSequenceDecoder
 from easrl.envs import FETCH_IDS, is_fetch, make_env
@@ -485,10 +485,9 @@ class Trainer:
                 if relabelled.shape[0]:  # (an empty TensorDict's numel() is 1)
                     new.append(relabelled)
         if self.sub_macro is not None:
-            # whole macros carry their features; the stacks are not needed once relabelled
-            pieces = [self.sub_macro.relabel(td) for td in new]
-            new = [self.sub_macro.with_features(td.exclude(*STACK_KEYS)) for td in new]
-            new += [p for p in pieces if p.shape[0]]
+            # whole macros carry their features, plus their pieces; stacks are not kept
+            parts = [self.sub_macro(td) for td in new]
+            new = [p[0] for p in parts] + [piece for p in parts for piece in p[1:]]
         for td in new:
             agent.buffer.extend(td)
         if self.state["policy_steps"] < cfg.init_random_frames or len(agent.buffer) < min(

@@ -95,22 +95,26 @@ def test_sac_loss_uses_gamma_power_k():
     assert got.flatten().tolist() == [0.5, 0.125]
 
 
-def test_sac_update_changes_actor_and_critic():
-    spec = Bounded(-3.0, 3.0, shape=(5,))
-    agent = make_sac({"observation": 4}, spec, SACConfig(hidden=[16], batch_size=8))
-    B = 16
-    td = TensorDict(
+def _sac_batch(spec, max_length, B=16):
+    """A random batch of macro transitions for one SAC update (4-D observations)."""
+    return TensorDict(
         {
             "observation": torch.randn(B, 4),
             "action": spec.rand((B,)),
             ("next", "observation"): torch.randn(B, 4),
             ("next", "reward"): torch.randn(B, 1),
-            ("next", "chunk_length"): torch.randint(1, 9, (B, 1)),
+            ("next", "chunk_length"): torch.randint(1, max_length + 1, (B, 1)),
             ("next", "done"): torch.zeros(B, 1, dtype=torch.bool),
             ("next", "terminated"): torch.zeros(B, 1, dtype=torch.bool),
         },
         [B],
     )
+
+
+def test_sac_update_changes_actor_and_critic():
+    spec = Bounded(-3.0, 3.0, shape=(5,))
+    agent = make_sac({"observation": 4}, spec, SACConfig(hidden=[16], batch_size=8))
+    td = _sac_batch(spec, max_length=8)
     before = [p.detach().clone() for p in agent.loss.parameters()]
     stats = agent.update(td)
     assert set(stats) >= {"loss_qvalue", "loss_actor", "alpha"}
@@ -236,19 +240,7 @@ def test_sac_with_macro_features_keeps_the_decoder_frozen_and_trains():
     names = [n for n, _ in agent.loss.named_parameters()]
     assert not any("decoder" in n for n in names)
     assert not any("decoder" in k for k in agent.loss.state_dict())
-    B = 16
-    td = TensorDict(
-        {
-            "observation": torch.randn(B, 4),
-            "action": spec.rand((B,)),
-            ("next", "observation"): torch.randn(B, 4),
-            ("next", "reward"): torch.randn(B, 1),
-            ("next", "chunk_length"): torch.randint(1, 5, (B, 1)),
-            ("next", "done"): torch.zeros(B, 1, dtype=torch.bool),
-            ("next", "terminated"): torch.zeros(B, 1, dtype=torch.bool),
-        },
-        [B],
-    )
+    td = _sac_batch(spec, max_length=4)
     before = [p.detach().clone() for p in agent.loss.parameters()]
     stats = agent.update(td)
     assert all(torch.isfinite(torch.tensor(v)) for v in stats.values())

@@ -122,25 +122,44 @@ class SubMacroRelabeller:
         actions, _ = self.decoder.decode(z)
         return actions
 
-    def with_features(self, transitions: TensorDictBase) -> TensorDictBase:
-        """``transitions`` plus ``"macro_features"`` of each whole executed macro action."""
-        lengths = transitions.get(("next", "chunk_length")).reshape(-1)
+    def __call__(self, transitions: TensorDictBase) -> list[TensorDictBase]:
+        """``[whole macros with features, their pieces]`` for replay (stacks dropped).
+
+        Decodes each latent once for both (the decoder is the costly part).
+        """
         actions = self._actions(transitions.get("action"))
+        pieces = self.relabel(transitions, actions)
+        whole = self.with_features(transitions.exclude(*STACK_KEYS), actions)
+        return [whole, pieces] if pieces.shape[0] else [whole]
+
+    def with_features(
+        self, transitions: TensorDictBase, actions: Tensor | None = None
+    ) -> TensorDictBase:
+        """``transitions`` plus ``"macro_features"`` of each whole executed macro action.
+
+        ``actions``: the decoded actions of ``transitions["action"]``, if already at hand.
+        """
+        lengths = transitions.get(("next", "chunk_length")).reshape(-1)
+        if actions is None:
+            actions = self._actions(transitions.get("action"))
         feats = macro_features(actions, torch.zeros_like(lengths), lengths)
         transitions.set(MACRO_FEATURES_KEY, feats.to(transitions.get("action").dtype))
         return transitions
 
-    def relabel(self, transitions: TensorDictBase) -> TensorDictBase:
+    def relabel(
+        self, transitions: TensorDictBase, actions: Tensor | None = None
+    ) -> TensorDictBase:
         """``samples`` random sub-macro transitions per transition of length >= 2 (flat ``[T]``).
 
         The result has the input's keys (the per-step stacks ``"chunk"`` and
-        ``("next", "chunk")`` excluded) plus ``"macro_features"``.
+        ``("next", "chunk")`` excluded) plus ``"macro_features"``. ``actions``: the decoded
+        actions of ``transitions["action"]``, if already at hand.
         """
         lengths = transitions.get(("next", "chunk_length")).reshape(-1).long()
         src = torch.nonzero(lengths >= 2).flatten().repeat(self.samples)
         base = transitions.exclude(*STACK_KEYS)
         if src.numel() == 0:
-            return self.with_features(base[:0].clone())
+            return self.with_features(base[:0].clone(), None if actions is None else actions[:0])
         k = lengths[src]
         u1 = torch.rand(src.shape, generator=self.generator)
         u2 = torch.rand(src.shape, generator=self.generator)
@@ -174,8 +193,9 @@ class SubMacroRelabeller:
             disc = out.get(("next", "chunk_discount"))
             out.set(("next", "chunk_discount"), (self.gamma ** piece.to(disc.dtype)).reshape(
                 disc.shape))
-        actions = self._actions(transitions.get("action")[src])
-        feats = macro_features(actions, start, stop)
+        if actions is None:  # decode each macro once, then pick its pieces
+            actions = self._actions(transitions.get("action"))
+        feats = macro_features(actions[src], start, stop)
         out.set(MACRO_FEATURES_KEY, feats.to(out.get("action").dtype))
         return out
 
