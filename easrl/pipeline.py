@@ -106,6 +106,24 @@ def build_simple_decoder(
     raise ValueError(f"{kind!r} is not a non-learned action space (raw_chunk, action_repeat)")
 
 
+def _resolved_decoder_config(
+    decoder_cfg: Mapping[str, Any], action_dim: int | None
+) -> dict[str, Any]:
+    """A copy of ``decoder_cfg`` with FAVAE's default latent units written out."""
+    decoder_cfg = dict(decoder_cfg)
+    model = decoder_cfg.get("model")
+    if (
+        action_dim is not None
+        and decoder_cfg.get("kind", "favae") == "favae"
+        and isinstance(model, Mapping)
+        and model.get("units") is None
+    ):
+        from easrl.favae import default_units
+
+        decoder_cfg["model"] = {**model, "units": default_units(int(action_dim))}
+    return decoder_cfg
+
+
 def ensure_decoder(
     decoder_cfg: Mapping[str, Any],
     demo_env: str,
@@ -113,6 +131,7 @@ def ensure_decoder(
     demo_seed: int,
     artifacts_dir: str | Path,
     progress: bool = True,
+    action_dim: int | None = None,
 ) -> tuple[ActionSequenceDecoder, dict[str, Any]]:
     """The learned decoder for ``decoder_cfg`` (C's ``conf/decoder`` keys), built once.
 
@@ -120,11 +139,15 @@ def ensure_decoder(
     :func:`easrl.baseline_decoders.build_decoder_from_demos` (segmentation + fit) and
     caches the checkpoint keyed by the demo key and the whole decoder config.
 
+    With ``action_dim`` given, a FAVAE ``model.units`` of ``None`` is first resolved to
+    :func:`easrl.favae.default_units`, so ``units=null`` and the same units written out
+    share one cached decoder.
+
     Returns:
         ``(decoder, info)``; ``info`` has ``path``, ``cached`` (bool), ``build_seconds``,
         ``demos`` and the build ``report`` when it was built now.
     """
-    decoder_cfg = dict(decoder_cfg)
+    decoder_cfg = _resolved_decoder_config(decoder_cfg, action_dim)
     kind = decoder_cfg.get("kind", "favae")
     demo_key = {
         "v": PIPELINE_VERSION,
@@ -209,6 +232,7 @@ def decoder_for_run(
         int(cfg.demos.seed),
         cfg.artifacts_dir,
         progress=progress,
+        action_dim=action_dim,
     )
     if dec.action_dim != action_dim:
         from easrl.errors import SpecMismatchError

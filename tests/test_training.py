@@ -202,6 +202,21 @@ def test_pipeline_builds_once_then_reuses(tmp_path):
     assert info3["path"] != info["path"]
 
 
+def test_pipeline_default_units_share_the_cached_decoder(tmp_path):
+    """``units: null`` and the paper's default units written out are one artifact."""
+    from easrl.favae import default_units
+    from easrl.pipeline import ensure_decoder
+
+    implicit = {"kind": "favae", **TINY_DECODER, "model": {**TINY_DECODER["model"], "units": None}}
+    dec, info = ensure_decoder(
+        implicit, "FetchPickAndPlace", 3, 0, tmp_path, progress=False, action_dim=4
+    )
+    assert not info["cached"] and dec.model.units == default_units(4)
+    explicit = {**implicit, "model": {**implicit["model"], "units": default_units(4)}}
+    _, info2 = ensure_decoder(explicit, "FetchPickAndPlace", 3, 0, tmp_path, progress=False)
+    assert info2["cached"] and info2["path"] == info["path"]
+
+
 def test_crashing_run_writes_its_error(tmp_path):
     cfg = _cfg("ContinuousWorld-DownOnly", "sac", "latent", tmp_path, str(tmp_path / "nope.pt"))
     summary = run_from_config(cfg, tmp_path / "run", catch_errors=True)
