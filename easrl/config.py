@@ -19,6 +19,7 @@ Examples:
 
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass, field
 from typing import Any
 
@@ -43,6 +44,8 @@ class EnvConfig:
         name: an easrl env name (see :data:`easrl.envs.ENV_NAMES`).
         max_episode_steps: episode limit in primitive steps.
         sparse: sparse reward (Fetch: -1/0; ContinuousWorld: no per-step distance term).
+        time_penalty: ContinuousWorld only: a constant cost ``c >= 0`` per primitive step
+            (reward ``-c`` on top of the rest; 0: off).
         goal_conditioned: observations carry ``achieved_goal`` / ``desired_goal``.
         demo_env: the base task whose expert demonstrations train the decoder.
         num_envs: worlds per collector (ContinuousWorld batches them; Fetch: SerialEnv).
@@ -54,6 +57,7 @@ class EnvConfig:
     name: str = "FetchReach"
     max_episode_steps: int = 50
     sparse: bool = True
+    time_penalty: float = 0.0
     goal_conditioned: bool = True
     demo_env: str = "FetchPickAndPlace"
     num_envs: int = 1
@@ -248,10 +252,18 @@ def validate(cfg: Any) -> None:
         raise ValueError(f"total_env_steps must be >= 1, got {cfg.total_env_steps}")
     if cfg.logger.mode not in ("offline", "online", "disabled"):
         raise ValueError(f"logger.mode={cfg.logger.mode!r}; use offline, online or disabled")
-    from easrl.envs import _check_name
+    from easrl.envs import _check_name, is_fetch
 
     _check_name(cfg.env.name)
     _check_name(cfg.env.demo_env)
+    penalty = float(getattr(cfg.env, "time_penalty", 0.0) or 0.0)
+    if penalty and is_fetch(cfg.env.name):
+        raise ValueError(
+            f"env.time_penalty={penalty} is a ContinuousWorld setting; {cfg.env.name} has its "
+            "own reward (sparse -1/0 or dense); drop env.time_penalty"
+        )
+    if not math.isfinite(penalty) or penalty < 0:
+        raise ValueError(f"env.time_penalty must be a finite number >= 0, got {penalty}")
 
 
 def config_from_dict(d: dict[str, Any]) -> TrainConfig:

@@ -49,10 +49,14 @@ UP_TASKS = ("ContinuousWorld-DownAndUp", "ContinuousWorld-PushedDownAndUp",
             "ContinuousWorld-WallGap")
 """Tasks that need upward moves (start at a bottom corner in half the episodes, or WallGap)."""
 
+GROUP_DEFAULTS = {"env.time_penalty": 0.0}
+"""Values of group keys for runs made before the key existed (their behaviour then)."""
+
 LABELS = {
     "env.name": "task",
     "env.demo_env": "decoder demos",
     "env.sparse": "sparse reward",
+    "env.time_penalty": "time penalty",
     "algo.name": "algo",
     "action_space.name": "action space",
     "action_space.smdp": "SMDP discount",
@@ -143,14 +147,17 @@ EXPERIMENTS: dict[str, ExperimentSpec] = {
             "paper_time_penalty",
             "4. Macro-action length with and without a per-step penalty",
             _cmd("paper_time_penalty"),
-            ("env.sparse",),
+            ("env.sparse", "env.time_penalty"),
             "With a per-step time penalty the executed macro actions get shorter over "
             "training; without it they do not.",
             kind="macro_length",
-            setup="EASRL-PPO on ContinuousWorld-DownAndUp. `sparse reward` False = with the "
-            "per-step penalty -|p - g| (plus +200 at the goal); True = without it (only the "
-            "+200). Chunk length = mean executed macro-action length of the training "
-            "batches (`train/macro_length`), over the first vs the last 25% of env steps.",
+            setup="EASRL-PPO on ContinuousWorld-DownAndUp, three arms: `sparse reward` False "
+            "= the distance penalty -|p - g| per step (the form of the paper's RobotHand "
+            "term); `sparse reward` True with `time penalty` c > 0 = a constant -c per "
+            "step (`env.sparse=true env.time_penalty=c`); True with 0 = no per-step term. "
+            "All get +200 at the goal. Chunk length = mean executed macro-action length of "
+            "the training batches (`train/macro_length`), over the first vs the last 25% "
+            "of env steps.",
         ),
         ExperimentSpec(
             "paper_smdp",
@@ -525,7 +532,8 @@ def collect(
         for i, run in enumerate(runs):
             dec = decoder_summary(run)
             writer.writerow([
-                i, *[_fmt_value(run.value(k)) for k in keys], _fmt_value(run.seed), run.status,
+                i, *[_fmt_value(run.value(k, GROUP_DEFAULTS.get(k))) for k in keys],
+                _fmt_value(run.seed), run.status,
                 *[_fmt_value(run.metrics.get(k)) for k in RUN_FIELDS],
                 _fmt_value(run.value("total_env_steps")),
                 *[dec.get(k, "") for k in DECODER_FIELDS], (run.error or "")[:200],
@@ -604,7 +612,8 @@ class ResultSet:
         """Finished runs keyed by their values of the experiment's ``group_by`` keys."""
         out: dict[tuple[str, ...], list[dict[str, str]]] = {}
         for row in self.ok_runs():
-            out.setdefault(tuple(row[k] for k in self.spec.group_by), []).append(row)
+            key = tuple(row.get(k, _fmt_value(GROUP_DEFAULTS.get(k))) for k in self.spec.group_by)
+            out.setdefault(key, []).append(row)
         return dict(sorted(out.items(), key=lambda kv: [_sort_key(v) for v in kv[0]]))
 
     def add_curve_stats(self) -> None:
@@ -664,7 +673,20 @@ def _floats(rows: Sequence[Mapping[str, str]], key: str) -> list[float]:
     return out
 
 
+def _penalty_arm(key: tuple[str, ...]) -> tuple[bool, str]:
+    """Experiment 4: whether the arm ``(env.sparse, env.time_penalty)`` has a per-step
+    penalty, and its name."""
+    sparse, penalty = key[0] == "True", float(key[1] or 0.0) if len(key) > 1 else 0.0
+    if not sparse:
+        return True, "distance penalty -|p - g|" + (f" and -{penalty:g}" if penalty else "")
+    if penalty:
+        return True, f"constant penalty -{penalty:g}"
+    return False, "no per-step penalty"
+
+
 def _label(spec: ExperimentSpec, key: tuple[str, ...]) -> str:
+    if spec.name == "paper_time_penalty":
+        return _penalty_arm(key)[1]
     if len(key) == 1:
         return f"{LABELS.get(spec.group_by[0], spec.group_by[0])} {key[0]}"
     return " / ".join(k.replace("ContinuousWorld-", "") for k in key)
@@ -873,10 +895,12 @@ def verdicts(rs: ResultSet) -> list[str]:
                 out.append(f"{what}: SMDP on {_stat(on, k)} is {_WORDS[d]} {name} "
                            f"{_stat(off, k)} (the paper has no result to compare with).")
     elif spec.name == "paper_time_penalty":
+        changes = {}
         for key, runs in groups.items():
-            diff = mean_ci(np.subtract(_floats(runs, "train_macro_late"),
-                                       _floats(runs, "train_macro_early")))
-            penalty = key[0] == "False"  # dense reward = per-step penalty -|p - g|
+            changes[key] = np.subtract(_floats(runs, "train_macro_late"),
+                                       _floats(runs, "train_macro_early"))
+            diff = mean_ci(changes[key])
+            penalty, arm = _penalty_arm(key)
             if diff.n < 2:
                 word, tag = "cannot be judged", "(fewer than 2 seeds)"
             elif diff.high < 0:
@@ -888,16 +912,16 @@ def verdicts(rs: ResultSet) -> list[str]:
             else:
                 word = "does not change measurably (95% CI covers 0)"
                 tag = ("**not confirmed**" if penalty else "**agrees** with the paper")
-            out.append(f"{'With' if penalty else 'Without'} the per-step penalty the training "
-                       f"chunk length {word}: change {format_ci(diff)} env steps "
-                       f"(n={diff.n}), {tag}.")
-        arms = {k[0]: np.subtract(_floats(v, "train_macro_late"),
-                                  _floats(v, "train_macro_early")) for k, v in groups.items()}
-        if "False" in arms and "True" in arms:
-            d = compare(arms["False"], arms["True"])
-            out.append(f"Between the arms, the change with the penalty is {_WORDS[d]} the "
-                       f"change without it" + (" (so the arms themselves are not told apart "
-                                               "at this n)." if d == "overlap" else "."))
+            out.append(f"{arm[0].upper()}{arm[1:]}: the training chunk length {word}: change "
+                       f"{format_ci(diff)} env steps (n={diff.n}), {tag}.")
+        free = [k for k in changes if not _penalty_arm(k)[0]]
+        for key in changes:
+            if free and _penalty_arm(key)[0]:
+                d = compare(changes[key], changes[free[0]])
+                out.append(f"Between the arms, the change with the {_penalty_arm(key)[1]} is "
+                           f"{_WORDS[d]} the change without a per-step penalty"
+                           + (" (the arms are not told apart at this n)." if d == "overlap"
+                              else "."))
     elif spec.name == "paper_transfer":
         up_demos = [d for d in {k[0] for k in groups} if "DownAndUp" in d]
         down_demos = [d for d in {k[0] for k in groups} if "DownOnly" in d]
@@ -1098,10 +1122,10 @@ GAPS = (
     "Environments: ContinuousWorld is our re-implementation from the paper's description; "
     "WallGap (must move away from the goal, through a gap, and back) is our search-heavy "
     "task. RobotHand is not public: Fetch takes its place (experiment 6).",
-    "Time penalty (experiment 4): there is no knob for a *constant* per-step penalty. The "
-    "arms are `env.sparse=false` (every primitive step costs -|p - g|, the form of the "
-    "paper's RobotHand per-step term) and `env.sparse=true` (only +200 at the goal). "
-    "Missing: e.g. an `env.time_penalty` (ContinuousWorldEnv + EnvConfig) added per step.",
+    "Time penalty (experiment 4): the paper's per-step term is RobotHand's -|b - g|; our "
+    "`env.sparse=false` arm is its ContinuousWorld form (-|p - g|). The constant penalty "
+    "(`env.time_penalty`, ContinuousWorld only) is our addition; the paper gives no value, "
+    "we ran c = 1 (the distance term's order of magnitude: the worlds are 2 x 2).",
     "SMDP off (experiment 5): `action_space.smdp=false` changes only the bootstrap (constant "
     "gamma per policy step); the reward inside a chunk stays `sum_j gamma**j r_j` "
     "(`reward_mode=discounted`). The fully non-SMDP arm also sets "

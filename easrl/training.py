@@ -139,6 +139,7 @@ def build_env(
         device=cfg.device,
         max_episode_steps=cfg.env.max_episode_steps,
         sparse=cfg.env.sparse,
+        time_penalty=float(getattr(cfg.env, "time_penalty", 0.0) or 0.0),
     )
     if cfg.action_space.kind == "primitive":
         return TransformedEnv(base, RewardSum())

@@ -174,6 +174,27 @@ def test_reward_and_termination() -> None:
         assert not out["truncated"].item() and out["done"].item()
 
 
+def test_time_penalty_costs_every_step_the_same() -> None:
+    """``time_penalty=c`` lowers every step's reward by exactly ``c``; nothing else moves."""
+    plain, penalised = _env(n=4, sparse=True), _env(n=4, sparse=True, time_penalty=0.5)
+    actions = torch.rand(15, 4, 2, generator=torch.Generator().manual_seed(0)) * 2 - 1
+
+    def rollout(env):
+        steps = iter(actions)
+        return env.rollout(15, policy=lambda td: td.set("action", next(steps)),
+                           break_when_any_done=False)
+
+    a, b = rollout(plain), rollout(penalised)
+    assert torch.equal(a["next", "observation"], b["next", "observation"])
+    assert torch.allclose(b["next", "reward"], a["next", "reward"] - 0.5)
+    reward, _ = penalised.compute_reward(b["next", "achieved_goal"], b["next", "desired_goal"])
+    assert torch.equal(reward, b["next", "reward"])
+    assert "time_penalty=0.5" in repr(penalised)
+    for bad in (-1.0, float("nan")):
+        with pytest.raises(ValueError, match="time_penalty"):
+            ContinuousWorldEnv("DownOnly", batch_size=[1], time_penalty=bad)
+
+
 def test_truncation() -> None:
     env = _env(n=2, max_episode_steps=7)
     td = env.rollout(7, policy=lambda td: td.set("action", torch.zeros(2, 2)),

@@ -39,7 +39,7 @@ def write_run(run_dir: Path, *, env="ContinuousWorld-WallGap", algo="ppo", space
               seed=0, success=(0.0, 0.5), returns=(-500.0, -100.0), macro=(20.0, 10.0),
               smdp=True, sparse=False, beta=0.1, demo_env="ContinuousWorld-DownAndUp",
               total=300_000, status="ok", overrides=None, train_success=0.5,
-              decoder_path=None) -> Path:
+              decoder_path=None, time_penalty=None) -> Path:
     """A run folder as scripts/train.py leaves it (two evaluations, a train curve)."""
     run_dir.mkdir(parents=True)
     steps = [total // 2, total]
@@ -55,6 +55,8 @@ def write_run(run_dir: Path, *, env="ContinuousWorld-WallGap", algo="ppo", space
         "decoder": {"kind": "favae", "model": {"beta": beta}},
         "seed": seed, "total_env_steps": total,
     }
+    if time_penalty is not None:  # runs made before the key existed have none
+        config["env"]["time_penalty"] = time_penalty
     (hydra / "config.yaml").write_text(yaml.safe_dump(config))
     (hydra / "overrides.yaml").write_text(yaml.safe_dump(
         overrides or [f"seed={seed}", f"algo={algo}", f"action_space={space}"]))
@@ -209,14 +211,24 @@ def test_where_filter_reuses_another_sweep(tmp_path):
 def test_time_penalty_table_and_verdict(tmp_path):
     jobs = [dict(sparse=False, seed=s, macro=(20.0, 8.0 + i)) for i, s in enumerate(SEEDS)]
     jobs += [dict(sparse=True, seed=s, macro=(15.0 + i, 15.0 - i)) for i, s in enumerate(SEEDS)]
-    sweep = write_sweep(tmp_path / "tp", ["experiment=paper_time_penalty"], jobs)
-    collect("paper_time_penalty", [sweep], tmp_path / "results")
+    old = write_sweep(tmp_path / "tp", ["experiment=paper_time_penalty"], jobs)
+    constant = write_sweep(
+        tmp_path / "tp_constant", ["experiment=paper_time_penalty", "env.time_penalty=1"],
+        [dict(sparse=True, time_penalty=1.0, seed=s, macro=(18.0, 9.0 + i))
+         for i, s in enumerate(SEEDS)])
+    collect("paper_time_penalty", [old, constant], tmp_path / "results")
     md = render(tmp_path / "results", tmp_path / "docs").read_text()
     section = md.split("## " + EXPERIMENTS["paper_time_penalty"].title)[1].split("\n## ")[0]
     assert "train chunk length, first 25%" in section
-    assert "With the per-step penalty the training chunk length shrinks" in section
-    assert "Without the per-step penalty the training chunk length does not change" in section
-    assert section.count("**agrees**") == 2
+    assert "| sparse reward | time penalty | seeds |" in section
+    assert "| True | 0.0 | 3 |" in section and "| True | 1.0 | 3 |" in section  # old runs: 0
+    assert "Distance penalty -|p - g|: the training chunk length shrinks" in section
+    assert "No per-step penalty: the training chunk length does not change" in section
+    assert "Constant penalty -1: the training chunk length shrinks" in section
+    assert section.count("**agrees**") == 3
+    assert ("Between the arms, the change with the distance penalty -|p - g| is lower than "
+            "the change without a per-step penalty") in section
+    assert "Between the arms, the change with the constant penalty -1 is" in section
 
 
 def test_fetch_reach_table(tmp_path):

@@ -3,12 +3,14 @@
 # without a per-step penalty, EASRL-PPO on ContinuousWorld-DownAndUp.
 # "With penalty" is env.sparse=false: every primitive step costs -|p - g| (the paper's
 # RobotHand per-step term -|b - g|); "without" is env.sparse=true (only +200 at the goal).
+# A third arm is a *constant* time penalty: env.sparse=true env.time_penalty=1 (every
+# primitive step costs -1; the paper gives no value).
 # The measure is the training log's train/macro_length (mean executed chunk length per
 # collector batch), first vs last quarter of training.
-# (There is no knob for a *constant* per-step time penalty; see docs/results.md.)
 #
-# Full run (the paper's 10 seeds, 20 runs):
+# Full run (the paper's 10 seeds, 20 runs, then 10 for the constant-penalty arm):
 #   python scripts/train.py -m experiment=paper_time_penalty
+#   python scripts/train.py -m experiment=paper_time_penalty env.sparse=true env.time_penalty=1
 # Reduced run (3 seeds):
 #   python scripts/train.py -m experiment=paper_time_penalty seed=894492,101745,828267 \
 #     total_env_steps=300000

@@ -85,6 +85,12 @@ def make_env(
     if name in FETCH_IDS:
         from easrl.envs.fetch import make_fetch_env
 
+        if kwargs.pop("time_penalty", 0.0):
+            raise ValueError(
+                f"time_penalty is a ContinuousWorld setting; {name} has its own reward "
+                "(sparse -1/0 or dense); set env.time_penalty=0"
+            )
+
         return make_fetch_env(
             FETCH_IDS[name],
             num_envs=num_envs,

@@ -18,6 +18,7 @@ clipped (NaN is not checked, for speed).
 
 Reward: ``-|p' - g|`` per step plus ``+200`` on reaching the goal disc (``|p' - g| <=
 goal_radius``), which terminates the episode; ``sparse=True`` drops the per-step term.
+``time_penalty=c`` adds a constant ``-c`` to every step's reward (a pure time penalty).
 ``max_episode_steps`` truncates (``truncated`` is set only when not terminated).
 
 Variants (start ``s`` and goal ``g``; every position gets a small uniform jitter):
@@ -56,6 +57,7 @@ from __future__ import annotations
 
 import dataclasses
 import difflib
+import math
 from collections.abc import Sequence
 from typing import Any
 
@@ -229,6 +231,7 @@ class ContinuousWorldEnv(EnvBase):
         batch_size: ``[N]``, the number of worlds (an int is accepted too).
         max_episode_steps: truncation limit per episode.
         sparse: drop the per-step ``-|p - g|`` reward term (keep only the +200 bonus).
+        time_penalty: a constant ``c >= 0`` subtracted from every step's reward (0: off).
         device: torch device of all tensors.
         world_offset: index of this env's first world in the counter-based RNG (a single
             env with ``world_offset=i`` reproduces world ``i`` of a batched env).
@@ -253,6 +256,7 @@ class ContinuousWorldEnv(EnvBase):
         batch_size: Sequence[int] | int | torch.Size = (1,),
         max_episode_steps: int = 400,
         sparse: bool = False,
+        time_penalty: float = 0.0,
         device: str | torch.device = "cpu",
         world_offset: int = 0,
         **physics: Any,
@@ -267,10 +271,16 @@ class ContinuousWorldEnv(EnvBase):
             )
         if int(max_episode_steps) < 1:
             raise ValueError(f"max_episode_steps must be >= 1, got {max_episode_steps}")
+        if not math.isfinite(float(time_penalty)) or float(time_penalty) < 0:
+            raise ValueError(
+                f"time_penalty must be a finite number >= 0 (the cost of one step), got "
+                f"{time_penalty}"
+            )
         self.physics = ContinuousWorldPhysics.from_kwargs(**physics)
         super().__init__(device=device, batch_size=batch_size)
         self.max_episode_steps = int(max_episode_steps)
         self.sparse = bool(sparse)
+        self.time_penalty = float(time_penalty)
         self.world_offset = int(world_offset)
         self.num_worlds = n = batch_size[0]
         dev = self.device
@@ -295,6 +305,7 @@ class ContinuousWorldEnv(EnvBase):
             "vmax": const(ph.max_speed), "-vmax": const(-ph.max_speed),
             "box": const(ph.box_size), "-box": const(-ph.box_size),
             "radius": const(ph.goal_radius), "bonus": const(200.0),
+            "penalty": const(self.time_penalty),
             "w": const(ph.wall_half_thickness), "-w": const(-ph.wall_half_thickness),
             "gap_low": const(ph.gap_low), "gap_high": const(ph.gap_high),
             "1i": const(1, torch.int64), "0i": const(0, torch.int64),
@@ -468,6 +479,8 @@ class ContinuousWorldEnv(EnvBase):
         reward = terminated * c["bonus"]
         if not self.sparse:
             reward -= dist
+        if self.time_penalty:
+            reward -= c["penalty"]
         truncated = (self._st.steps >= c["max_steps"]).logical_and_(~terminated)
         if mask is not None:
             reward.masked_fill_(~m, c["0"])
@@ -576,8 +589,8 @@ class ContinuousWorldEnv(EnvBase):
         self, achieved_goal: torch.Tensor, desired_goal: torch.Tensor
     ) -> tuple[torch.Tensor, torch.Tensor]:
         """Reward ``[*B, 1]`` and terminated ``[*B, 1]`` for any achieved/desired goals
-        ``[*B, 2]`` (e.g. relabelled ones), with this env's radius and ``sparse`` setting;
-        the same formula as a step.
+        ``[*B, 2]`` (e.g. relabelled ones), with this env's radius, ``sparse`` and
+        ``time_penalty`` settings: the same formula as a step.
 
         Examples:
             >>> env = ContinuousWorldEnv("DownOnly", batch_size=[1])
@@ -595,6 +608,8 @@ class ContinuousWorldEnv(EnvBase):
         reward = terminated * c["bonus"]
         if not self.sparse:
             reward -= dist
+        if self.time_penalty:
+            reward -= c["penalty"]
         return reward, terminated
 
     # ------------------------------------------------------------------ chunks
@@ -755,5 +770,6 @@ class ContinuousWorldEnv(EnvBase):
         return (
             f"{type(self).__name__}(variant={self.variant!r}, batch_size={list(self.batch_size)}, "
             f"max_episode_steps={self.max_episode_steps}, sparse={self.sparse}, "
+            f"time_penalty={self.time_penalty}, "
             f"device={self.device})"
         )
