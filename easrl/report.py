@@ -1188,6 +1188,14 @@ def render(results_dir: str | os.PathLike = "results",
     return path
 
 
+def _seed_range(rs: ResultSet) -> str:
+    """Seeds per compared setting: ``"5"``, or ``"3-5"`` where settings got different counts."""
+    counts = sorted({len(runs) for runs in rs.groups().values()})
+    if not counts:
+        return "0"
+    return str(counts[0]) if len(counts) == 1 else f"{counts[0]}-{counts[-1]}"
+
+
 def _summary(results: Mapping[str, ResultSet]) -> str:
     """One row per experiment: seeds, budget, and how our comparisons came out."""
     rows = []
@@ -1202,10 +1210,9 @@ def _summary(results: Mapping[str, ResultSet]) -> str:
         verdict = (", ".join(f"{w}: {n}" for w, n in tally.items() if n)
                    or "no paper result to test (see section)")
         budgets = ", ".join(f"{b:,}" for b in rs.meta.get("total_env_steps", []))
-        rows.append([spec.title, str(len(rs.ok_runs())), str(len(rs.meta.get("seeds") or [])),
-                     budgets, verdict])
+        rows.append([spec.title, str(len(rs.ok_runs())), _seed_range(rs), budgets, verdict])
     return "## Summary\n\n" + markdown_table(
-        ["experiment", "finished runs", "seeds", "env steps per run",
+        ["experiment", "finished runs", "seeds per setting", "env steps per run",
          "comparisons with the paper's finding"], rows)
 
 

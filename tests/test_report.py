@@ -323,3 +323,14 @@ def test_transfer_matrix_and_verdict(tmp_path):
             "(runs pooled over 1 and 1 demo sets): "
             "**agrees** with the paper") in md
     assert "DownOnly task, final eval success" in md and "consistent with the paper" in md
+
+
+def test_summary_gives_seeds_per_setting(tmp_path):
+    """Settings run with different seed counts show as a range in the summary."""
+    jobs = [dict(space="latent", seed=s) for s in SEEDS]
+    jobs += [dict(space="primitive", seed=s) for s in SEEDS[:2]]
+    collect("paper_search", [write_sweep(tmp_path / "s", ["experiment=paper_search"], jobs)],
+            tmp_path / "results")
+    md = render(tmp_path / "results", tmp_path / "docs").read_text()
+    assert "| experiment | finished runs | seeds per setting |" in md
+    assert f"| {EXPERIMENTS['paper_search'].title} | 5 | 2-3 |" in md
