@@ -1167,13 +1167,14 @@ def render(results_dir: str | os.PathLike = "results",
     parts.append("Status: " + (f"run: {', '.join(done)}" if done else "nothing run yet")
                  + (f"; not run yet: {', '.join(todo)}." if todo else ".") + "\n")
     if done:
-        n_seeds = sorted({len(results[n].meta.get("seeds") or []) for n in done})
+        n_seeds = sorted({len(runs) for n in done for runs in results[n].groups().values()})
         budgets = sorted({b for n in done for b in results[n].meta.get("total_env_steps", [])})
         hardware = sorted({results[n].meta.get("hardware", "?") for n in done})
         reduced = max(n_seeds) < len(PAPER_SEEDS)
         parts.append(
             ("**These are reduced runs**: " if reduced else "Runs: ")
-            + f"{'/'.join(map(str, n_seeds))} of the paper's {len(PAPER_SEEDS)} seeds, "
+            + (f"{n_seeds[0]}" if len(n_seeds) == 1 else f"{n_seeds[0]}-{n_seeds[-1]}")
+            + f" of the paper's {len(PAPER_SEEDS)} seeds per compared setting, "
             + f"{' / '.join(f'{b:,}' for b in budgets)} env steps per run, on "
             + "; ".join(hardware) + ". Small budgets favour whatever learns fastest; read "
             "the tables as what these budgets show, not as the paper's full-budget numbers.\n")
