@@ -1168,13 +1168,13 @@ def render(results_dir: str | os.PathLike = "results",
                  + (f"; not run yet: {', '.join(todo)}." if todo else ".") + "\n")
     if done:
         n_seeds = sorted({len(runs) for n in done for runs in results[n].groups().values()})
+        seeds = _seed_range(*(results[n] for n in done))
         budgets = sorted({b for n in done for b in results[n].meta.get("total_env_steps", [])})
         hardware = sorted({results[n].meta.get("hardware", "?") for n in done})
         reduced = max(n_seeds) < len(PAPER_SEEDS)
         parts.append(
             ("**These are reduced runs**: " if reduced else "Runs: ")
-            + (f"{n_seeds[0]}" if len(n_seeds) == 1 else f"{n_seeds[0]}-{n_seeds[-1]}")
-            + f" of the paper's {len(PAPER_SEEDS)} seeds per compared setting, "
+            + f"{seeds} of the paper's {len(PAPER_SEEDS)} seeds per compared setting, "
             + f"{' / '.join(f'{b:,}' for b in budgets)} env steps per run, on "
             + "; ".join(hardware) + ". Small budgets favour whatever learns fastest; read "
             "the tables as what these budgets show, not as the paper's full-budget numbers.\n")
@@ -1189,9 +1189,9 @@ def render(results_dir: str | os.PathLike = "results",
     return path
 
 
-def _seed_range(rs: ResultSet) -> str:
+def _seed_range(*result_sets: ResultSet) -> str:
     """Seeds per compared setting: ``"5"``, or ``"3-5"`` where settings got different counts."""
-    counts = sorted({len(runs) for runs in rs.groups().values()})
+    counts = sorted({len(runs) for rs in result_sets for runs in rs.groups().values()})
     if not counts:
         return "0"
     return str(counts[0]) if len(counts) == 1 else f"{counts[0]}-{counts[-1]}"
