@@ -189,6 +189,14 @@ def test_time_penalty_costs_every_step_the_same() -> None:
     assert torch.allclose(b["next", "reward"], a["next", "reward"] - 0.5)
     reward, _ = penalised.compute_reward(b["next", "achieved_goal"], b["next", "desired_goal"])
     assert torch.equal(reward, b["next", "reward"])
+    # the macro-action path (what EASRL runs execute) pays it on executed steps only
+    plain, penalised = _env(n=4, sparse=True), _env(n=4, sparse=True, time_penalty=0.5)
+    lengths = torch.tensor([6, 0, 3, 6])
+    chunk = actions[:6].transpose(0, 1)
+    a, b = (env.step_chunk(env.reset(), chunk, lengths) for env in (plain, penalised))
+    assert not a["terminated"].any()  # no goal bonus in the way
+    executed = (torch.arange(6) < lengths.unsqueeze(-1)).reshape(a["chunk_rewards"].shape)
+    assert torch.allclose(b["chunk_rewards"], a["chunk_rewards"] - 0.5 * executed)
     assert "time_penalty=0.5" in repr(penalised)
     for bad in (-1.0, float("nan")):
         with pytest.raises(ValueError, match="time_penalty"):
