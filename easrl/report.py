@@ -52,6 +52,9 @@ UP_TASKS = ("ContinuousWorld-DownAndUp", "ContinuousWorld-PushedDownAndUp",
 GROUP_DEFAULTS = {"env.time_penalty": 0.0}
 """Values of group keys for runs made before the key existed (their behaviour then)."""
 
+ROW_FALLBACKS = {"total_env_steps": "total_env_steps_cfg"}
+"""Where a ``runs.csv`` row written before a group key existed keeps that key's value."""
+
 LABELS = {
     "env.name": "task",
     "env.demo_env": "decoder demos",
@@ -61,6 +64,7 @@ LABELS = {
     "action_space.name": "action space",
     "action_space.smdp": "SMDP discount",
     "decoder.model.beta": "beta",
+    "total_env_steps": "budget (env steps)",
 }
 
 
@@ -175,12 +179,15 @@ EXPERIMENTS: dict[str, ExperimentSpec] = {
             "paper_fetch",
             "6. Fetch: pick-and-place decoder on FetchReach / FetchPush / FetchPickAndPlace",
             _cmd("paper_fetch"),
-            ("env.name", "action_space.name"),
+            ("env.name", "action_space.name", "total_env_steps"),
             "EASRL (RobotHand in the paper) learns the target tasks faster than "
             "primitive-action RL.",
             kind="reach",
             setup="EASRL-SAC + macro-level HER vs SAC + HER on primitive actions; sparse "
-            "-1/0 reward; decoder from scripted FetchPickAndPlace demos.",
+            "-1/0 reward; decoder from scripted FetchPickAndPlace demos. Runs of different "
+            "budgets are separate rows (final success depends on the budget); arms are "
+            "compared at equal budget. The project's goal: EASRL-SAC reaches 0.8 eval "
+            "success on FetchPickAndPlace within 200k env steps.",
             cost="SAC with one gradient update per step plus MuJoCo (about 1.4 ms per step "
             "through TorchRL here, ARCHITECTURE.md): 60 runs x 200k env steps did not fit the "
             "2 shared CPU cores of this session (a latent-SAC ContinuousWorld run reached "
@@ -487,13 +494,16 @@ def collect(
     note: str = "",
     hardware: str | None = None,
     where: Mapping[str, str] | None = None,
+    append: bool = False,
 ) -> Path:
     """Save the small result files of experiment ``name`` from its run folders.
 
     Writes ``<out_dir>/<name>/runs.csv`` (one row per run: group keys, seed, status, final
     metrics), ``curves.csv`` (``run, source, metric, env_steps, value``: every evaluation,
     and the training curves binned to :data:`TRAIN_CURVE_POINTS` points) and ``meta.json``
-    (command, seeds, budget, hardware, note). Replaces any earlier files of ``name``.
+    (command, seeds, budget, hardware, note). Replaces any earlier files of ``name``,
+    unless ``append``: then the new runs are added to those already collected (run folders
+    of earlier sessions or other machines need not exist any more).
 
     Args:
         name: a key of :data:`EXPERIMENTS`.
@@ -505,9 +515,15 @@ def collect(
         where: keep only runs whose config values match (dotted key -> value as text,
             alternatives separated by ``|``; e.g. ``{"action_space.smdp": "True"}``), to
             reuse runs of another sweep or drop some.
+        append: keep the experiment's collected runs and add these (a source already
+            collected is refused, so that no run counts twice).
 
     Returns:
         the experiment's results folder.
+
+    Raises:
+        ValueError: unknown experiment, or with ``append``, a source that is already in
+            the experiment's ``meta.json``.
     """
     if name not in EXPERIMENTS:
         raise ValueError(f"unknown experiment {name!r}; pick one of {', '.join(EXPERIMENTS)}")
@@ -523,35 +539,29 @@ def collect(
             + "; pass the sweep folder that `python scripts/train.py -m ...` printed"
         )
     out = Path(out_dir) / name
-    out.mkdir(parents=True, exist_ok=True)
+    earlier = _earlier_results(out, run_roots) if append else None
     keys = list(spec.group_by)
-    with open(out / "runs.csv", "w", newline="") as f:
-        writer = csv.writer(f)
-        writer.writerow(["run", *keys, "seed", "status", *RUN_FIELDS, "total_env_steps_cfg",
-                         *DECODER_FIELDS, "error"])
-        for i, run in enumerate(runs):
-            dec = decoder_summary(run)
-            writer.writerow([
-                i, *[_fmt_value(run.value(k, GROUP_DEFAULTS.get(k))) for k in keys],
-                _fmt_value(run.seed), run.status,
-                *[_fmt_value(run.metrics.get(k)) for k in RUN_FIELDS],
-                _fmt_value(run.value("total_env_steps")),
-                *[dec.get(k, "") for k in DECODER_FIELDS], (run.error or "")[:200],
-            ])
-    with open(out / "curves.csv", "w", newline="") as f:
-        writer = csv.writer(f)
-        writer.writerow(["run", "source", "metric", "env_steps", "value"])
-        for i, run in enumerate(runs):
-            for row in run.history:
-                for metric, value in row.items():
-                    if metric.startswith("eval/") and metric[5:] in EVAL_METRICS:
-                        writer.writerow([i, "eval", metric[5:], int(row["env_steps"]),
-                                         f"{float(value):.6g}"])
-            for metric, points in sorted(run.train_curves.items()):
-                if metric[6:] not in TRAIN_METRICS:
-                    continue
-                for step, value in _bin_curve(points, TRAIN_CURVE_POINTS):
-                    writer.writerow([i, "train", metric[6:], round(step), f"{value:.6g}"])
+    header = ["run", *keys, "seed", "status", *RUN_FIELDS, "total_env_steps_cfg",
+              *DECODER_FIELDS, "error"]
+    rows: list[dict[str, str]] = list(earlier.runs) if earlier else []
+    curve_rows: list[dict[str, str]] = list(earlier.curves) if earlier else []
+    first_id = 1 + max((int(r["run"]) for r in rows), default=-1)
+    for i, run in enumerate(runs, start=first_id):
+        dec = decoder_summary(run)
+        rows.append(dict(zip(header, [
+            str(i), *[_fmt_value(run.value(k, GROUP_DEFAULTS.get(k))) for k in keys],
+            _fmt_value(run.seed), run.status,
+            *[_fmt_value(run.metrics.get(k)) for k in RUN_FIELDS],
+            _fmt_value(run.value("total_env_steps")),
+            *[dec.get(k, "") for k in DECODER_FIELDS], (run.error or "")[:200],
+        ])))
+        curve_rows += _curve_rows(i, run)
+    out.mkdir(parents=True, exist_ok=True)
+    for row in rows:  # rows collected before a group key existed: fill it in
+        for k in keys:
+            row[k] = _group_value(row, k)
+    _write_csv(out / "runs.csv", header, rows)
+    _write_csv(out / "curves.csv", ["run", "source", "metric", "env_steps", "value"], curve_rows)
     commands = sorted({c for c in (sweep_command(r) for r in run_roots) if c})
     if not commands:  # single runs: their own command lines
         commands = sorted({" ".join(["python scripts/train.py", *r.overrides]) for r in runs})
@@ -582,8 +592,76 @@ def collect(
         "where": where,
         "note": note,
     }
+    if earlier:
+        meta = _merged_meta(earlier.meta, meta)
     (out / "meta.json").write_text(json.dumps(meta, indent=2))
     return out
+
+
+def _earlier_results(out: Path, run_roots: Sequence[str | os.PathLike]) -> ResultSet | None:
+    """The experiment's collected files (for ``collect(append=True)``), or None if none."""
+    if not (out / "runs.csv").is_file():
+        return None
+    meta = json.loads((out / "meta.json").read_text()) if (out / "meta.json").is_file() else {}
+    known = set(meta.get("sources") or [])
+    again = [str(r) for r in run_roots if _relative(r) in known]
+    if again:
+        raise ValueError(
+            f"{', '.join(again)} already collected in {out}/meta.json ('sources'); drop "
+            "--append to collect the experiment afresh from all of its run folders"
+        )
+    curves = _read_csv(out / "curves.csv") if (out / "curves.csv").is_file() else []
+    return ResultSet(out.name, meta, _read_csv(out / "runs.csv"), curves)
+
+
+def _merged_meta(old: Mapping[str, Any], new: Mapping[str, Any]) -> dict[str, Any]:
+    """``meta.json`` of earlier runs and of appended ones, as one."""
+    merged = dict(new)
+    for key in ("decoders", "seeds", "total_env_steps"):
+        merged[key] = sorted({*(old.get(key) or []), *(new.get(key) or [])})
+    for key in ("commands", "sources"):
+        merged[key] = [*(old.get(key) or []),
+                       *[v for v in new.get(key) or [] if v not in (old.get(key) or [])]]
+    settings = dict(old.get("settings") or {})
+    for key, value in (new.get("settings") or {}).items():
+        values = {v.strip() for v in f"{settings.get(key, '')}, {value}".split(", ") if v.strip()}
+        settings[key] = ", ".join(sorted(values))
+    merged["settings"] = settings
+    for key in ("n_runs", "n_failed", "wall_time_s_sum"):
+        merged[key] = round((old.get(key) or 0) + (new.get(key) or 0), 1)
+    merged["n_runs"], merged["n_failed"] = int(merged["n_runs"]), int(merged["n_failed"])
+    notes = [n for n in (old.get("note"), new.get("note")) if n]
+    merged["note"] = " ".join(dict.fromkeys(notes))
+    if old.get("hardware") and old.get("hardware") != new.get("hardware"):
+        merged["hardware"] = f"{old['hardware']}; appended runs: {new.get('hardware')}"
+    if old.get("where") != new.get("where") and (old.get("where") or new.get("where")):
+        merged["where"] = {"earlier": old.get("where") or {}, "appended": new.get("where") or {}}
+    return merged
+
+
+def _curve_rows(run_id: int, run: Run) -> list[dict[str, str]]:
+    """``curves.csv`` rows of one run: every evaluation, and binned training curves."""
+    rows = []
+    for row in run.history:
+        for metric, value in row.items():
+            if metric.startswith("eval/") and metric[5:] in EVAL_METRICS:
+                rows.append({"run": str(run_id), "source": "eval", "metric": metric[5:],
+                             "env_steps": str(int(row["env_steps"])),
+                             "value": f"{float(value):.6g}"})
+    for metric, points in sorted(run.train_curves.items()):
+        if metric[6:] not in TRAIN_METRICS:
+            continue
+        for step, value in _bin_curve(points, TRAIN_CURVE_POINTS):
+            rows.append({"run": str(run_id), "source": "train", "metric": metric[6:],
+                         "env_steps": str(round(step)), "value": f"{value:.6g}"})
+    return rows
+
+
+def _write_csv(path: Path, header: Sequence[str], rows: Sequence[Mapping[str, str]]) -> None:
+    with open(path, "w", newline="") as f:
+        writer = csv.DictWriter(f, fieldnames=list(header), extrasaction="ignore")
+        writer.writeheader()
+        writer.writerows(rows)
 
 
 @dataclass
@@ -612,7 +690,7 @@ class ResultSet:
         """Finished runs keyed by their values of the experiment's ``group_by`` keys."""
         out: dict[tuple[str, ...], list[dict[str, str]]] = {}
         for row in self.ok_runs():
-            key = tuple(row.get(k, _fmt_value(GROUP_DEFAULTS.get(k))) for k in self.spec.group_by)
+            key = tuple(_group_value(row, k) for k in self.spec.group_by)
             out.setdefault(key, []).append(row)
         return dict(sorted(out.items(), key=lambda kv: [_sort_key(v) for v in kv[0]]))
 
@@ -632,6 +710,16 @@ class ResultSet:
         pts = [(float(c["env_steps"]), float(c["value"])) for c in self.curves
                if c["run"] == run and c["source"] == source and c["metric"] == metric]
         return sorted(pts)
+
+
+def _group_value(row: Mapping[str, str], key: str) -> str:
+    """A row's value of group key ``key``; rows written before the key existed fall back
+    to :data:`ROW_FALLBACKS`' column, then to :data:`GROUP_DEFAULTS`."""
+    if row.get(key) not in (None, ""):
+        return row[key]
+    if row.get(ROW_FALLBACKS.get(key, "")) not in (None, ""):
+        return row[ROW_FALLBACKS[key]]
+    return row.get(key, _fmt_value(GROUP_DEFAULTS.get(key)))
 
 
 def _sort_key(value: str) -> tuple[int, float, str]:
@@ -944,13 +1032,49 @@ def verdicts(rs: ResultSet) -> list[str]:
                            f"not {_stat(without, metric)} (runs pooled over "
                            f"{len(up_demos)} and {len(down_demos)} demo sets): {tag}.")
     elif spec.name == "paper_fetch":
-        for task in sorted({k[0] for k in groups}):
-            mine, base = groups.get((task, "latent")), groups.get((task, "primitive"))
+        for task, budget in sorted({(k[0], k[2] if len(k) > 2 else "") for k in groups},
+                                   key=lambda tb: (tb[0], _sort_key(tb[1]))):
+            rest = (budget,) if len(spec.group_by) > 2 else ()
+            mine = groups.get((task, "latent", *rest))
+            base = groups.get((task, "primitive", *rest))
+            at = f" at {int(float(budget)):,} env steps" if budget else ""
             if mine and base:
                 d = compare(_floats(mine, "success_rate"), _floats(base, "success_rate"))
-                out.append(f"{task}: EASRL-SAC final success {_stat(mine)} is {_WORDS[d]} "
-                           f"SAC+HER {_stat(base)}: {verdict(d, 'higher')}.")
+                out.append(f"{task}{at}: EASRL-SAC final success {_stat(mine)} is "
+                           f"{_WORDS[d]} SAC+HER {_stat(base)}: {verdict(d, 'higher')}.")
+                speed = [[first_reach(rs.curve(r["run"], "eval", "success_rate"),
+                                      spec.threshold) for r in runs] for runs in (mine, base)]
+                if all(s is not None for arm in speed for s in arm):  # both always reach it
+                    d = compare(*speed)
+                    out.append(f"{task}{at}: env steps to {spec.threshold:g} success, EASRL-SAC "
+                               f"{format_ci(mean_ci(speed[0]), 0)} are {_WORDS[d]} SAC+HER "
+                               f"{format_ci(mean_ci(speed[1]), 0)}: {verdict(d, 'lower')}.")
+        out += _fetch_goal(rs, groups)
     return out
+
+
+FETCH_GOAL = ("FetchPickAndPlace", 0.8, 200_000)
+"""The project's headline goal: EASRL-SAC reaches this success on this task within this
+many env steps (issue 6)."""
+
+
+def _fetch_goal(rs: ResultSet, groups: Mapping[tuple[str, ...], list[dict[str, str]]]
+                ) -> list[str]:
+    """Whether EASRL-SAC met :data:`FETCH_GOAL` in the runs that had the full budget."""
+    task, threshold, budget = FETCH_GOAL
+    full = [r for key, runs in groups.items() if key[:2] == (task, "latent")
+            for r in runs if float(_group_value(r, "total_env_steps") or 0) >= budget]
+    if not full:
+        return []
+    reached = [first_reach(rs.curve(r["run"], "eval", "success_rate"), threshold)
+               for r in full]
+    hit = [s for s in reached if s is not None and s <= budget]
+    best = max(max((v for _, v in rs.curve(r["run"], "eval", "success_rate")), default=0.0)
+               for r in full)
+    status = (f"**met** in {len(hit)} of {len(full)} runs" if hit
+              else f"**not met** in any of {len(full)} run(s) (best eval success {best:.2f})")
+    return [f"Goal (EASRL-SAC reaches {threshold:g} eval success on {task} within "
+            f"{budget:,} env steps): {status}."]
 
 
 # -- plots ----------------------------------------------------------------------------

@@ -3,6 +3,7 @@
     python scripts/report.py collect paper_smdp multirun/paper_smdp/<date> [--note TEXT]
     python scripts/report.py collect paper_search multirun/paper_smdp/<date> \\
         multirun/paper_search/<date> --where action_space.smdp=True
+    python scripts/report.py collect paper_fetch multirun/paper_fetch/<date> --append
     python scripts/report.py render             # results/ -> docs/results.md (+ PNGs)
 
 See easrl/report.py for the file formats and the statistics (mean ± 95% t CI over seeds).
@@ -30,6 +31,9 @@ def main(argv: list[str] | None = None) -> int:
     c.add_argument("--hardware", default=None, help="default: this machine")
     c.add_argument("--where", action="append", default=[], metavar="KEY=VALUE",
                    help="keep runs whose config KEY (dotted) equals VALUE (A|B: either)")
+    c.add_argument("--append", action="store_true",
+                   help="add these runs to the experiment's collected ones (whose run "
+                        "folders may be gone) instead of replacing them")
     r = sub.add_parser("render", help="results/ -> docs/results.md")
     r.add_argument("--results", default="results")
     r.add_argument("--docs", default="docs")
@@ -43,7 +47,8 @@ def main(argv: list[str] | None = None) -> int:
             where[key] = value
         out = collect(args.experiment, args.runs, args.out,
                       command=args.command,
-                      note=args.note, hardware=args.hardware, where=where)
+                      note=args.note, hardware=args.hardware, where=where,
+                      append=args.append)
         print(f"wrote {out}/runs.csv, curves.csv, meta.json")
     else:
         path = render(args.results, args.docs)

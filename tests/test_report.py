@@ -11,6 +11,7 @@ from __future__ import annotations
 import csv
 import json
 import math
+import shutil
 from pathlib import Path
 
 import pytest
@@ -239,8 +240,61 @@ def test_fetch_reach_table(tmp_path):
     sweep = write_sweep(tmp_path / "fetch", ["experiment=paper_fetch"], jobs)
     collect("paper_fetch", [sweep], tmp_path / "results")
     md = render(tmp_path / "results", tmp_path / "docs").read_text()
-    assert "| FetchReach | latent | 3 | 3/3 | 100000 ± 0 |" in md
-    assert "| FetchReach | primitive | 3 | 1/3 | 200000 (n=1) |" in md
+    assert "| FetchReach | latent | 200000 | 3 | 3/3 | 100000 ± 0 |" in md
+    assert "| FetchReach | primitive | 200000 | 3 | 1/3 | 200000 (n=1) |" in md
+
+
+def test_append_adds_runs_of_another_budget_and_tests_the_goal(tmp_path):
+    short = write_sweep(tmp_path / "short", ["experiment=paper_fetch", "total_env_steps=30000"],
+                        [dict(env="FetchPickAndPlace", algo="sac", space=space, seed=s,
+                              total=30_000, success=(0.0, 0.1)) for space in ("latent",
+                                                                             "primitive")
+                         for s in SEEDS[:2]])
+    results = tmp_path / "results"
+    collect("paper_fetch", [short], results, note="shared CPU.")
+    # a runs.csv from before the budget was a group key: its value is in total_env_steps_cfg
+    runs_csv = results / "paper_fetch" / "runs.csv"
+    with open(runs_csv, newline="") as f:
+        old_rows = list(csv.DictReader(f))
+    with open(runs_csv, "w", newline="") as f:
+        writer = csv.DictWriter(f, [k for k in old_rows[0] if k != "total_env_steps"])
+        writer.writeheader()
+        writer.writerows([{k: v for k, v in r.items() if k != "total_env_steps"}
+                          for r in old_rows])
+    shutil.rmtree(short)  # the earlier run folders are gone (another session's /tmp)
+    long = write_sweep(tmp_path / "long", ["experiment=paper_fetch"],
+                       [dict(env="FetchPickAndPlace", algo="sac", space="latent",
+                             seed=SEEDS[0], total=200_000, success=(0.85, 0.9)),
+                        dict(env="FetchPickAndPlace", algo="sac", space="primitive",
+                             seed=SEEDS[0], total=200_000, success=(0.05, 0.1))])
+    collect("paper_fetch", [long], results, append=True, note="one long seed.")
+    rs = load_results(results)["paper_fetch"]
+    assert sorted(int(r["run"]) for r in rs.runs) == list(range(6))
+    assert {r["total_env_steps"] for r in rs.runs} == {"30000", "200000"}
+    assert rs.meta["total_env_steps"] == [30_000, 200_000] and rs.meta["n_runs"] == 6
+    assert rs.meta["seeds"] == sorted(SEEDS[:2]) and len(rs.meta["sources"]) == 2
+    assert len(rs.meta["commands"]) == 2 and rs.meta["note"] == "shared CPU. one long seed."
+    assert {len(c) for c in rs.groups().values()} == {1, 2}  # budgets are separate rows
+    run4 = [c for c in rs.curves if c["run"] == "4" and c["source"] == "eval"]
+    assert run4 and {c["env_steps"] for c in run4} == {"100000", "200000"}
+    md = render(results, tmp_path / "docs").read_text()
+    assert "| FetchPickAndPlace | latent | 30000 | 2 | 0/2 |" in md
+    assert "| FetchPickAndPlace | latent | 200000 | 1 | 1/1 | 100000 (n=1) |" in md
+    assert "FetchPickAndPlace at 200,000 env steps: EASRL-SAC final success" in md
+    assert ("Goal (EASRL-SAC reaches 0.8 eval success on FetchPickAndPlace within 200,000 "
+            "env steps): **met** in 1 of 1 runs.") in md
+    with pytest.raises(ValueError, match="already collected"):
+        collect("paper_fetch", [long], results, append=True)
+    assert len(load_results(results)["paper_fetch"].runs) == 6  # nothing lost
+
+
+def test_goal_not_met_names_the_best_success(tmp_path):
+    sweep = write_sweep(tmp_path / "pnp", ["experiment=paper_fetch"],
+                        [dict(env="FetchPickAndPlace", algo="sac", space="latent",
+                              seed=SEEDS[0], total=200_000, success=(0.3, 0.2))])
+    collect("paper_fetch", [sweep], tmp_path / "results")
+    md = render(tmp_path / "results", tmp_path / "docs").read_text()
+    assert "**not met** in any of 1 run(s) (best eval success 0.30)" in md
 
 
 def test_errors_name_the_fix(tmp_path):
@@ -334,3 +388,14 @@ def test_summary_gives_seeds_per_setting(tmp_path):
     md = render(tmp_path / "results", tmp_path / "docs").read_text()
     assert "| experiment | finished runs | seeds per setting |" in md
     assert f"| {EXPERIMENTS['paper_search'].title} | 5 | 2-3 |" in md
+
+
+def test_fetch_speed_verdict_when_both_arms_reach(tmp_path):
+    jobs = [dict(env="FetchReach", algo="sac", space=space, seed=s, total=4000,
+                 success=(0.9 if space == "primitive" else 0.2, 1.0))
+            for space in ("latent", "primitive") for s in SEEDS]
+    collect("paper_fetch", [write_sweep(tmp_path / "r", ["experiment=paper_fetch"], jobs)],
+            tmp_path / "results")
+    md = render(tmp_path / "results", tmp_path / "docs").read_text()
+    assert ("FetchReach at 4,000 env steps: env steps to 0.8 success, EASRL-SAC 4000 ± 0 are "
+            "higher than SAC+HER 2000 ± 0: **disagrees** with the paper.") in md
