@@ -515,15 +515,15 @@ def collect(
         where: keep only runs whose config values match (dotted key -> value as text,
             alternatives separated by ``|``; e.g. ``{"action_space.smdp": "True"}``), to
             reuse runs of another sweep or drop some.
-        append: keep the experiment's collected runs and add these (a source already
-            collected is refused, so that no run counts twice).
+        append: keep the experiment's collected runs and add these (a run already
+            collected is refused, so that none counts twice).
 
     Returns:
         the experiment's results folder.
 
     Raises:
-        ValueError: unknown experiment, or with ``append``, a source that is already in
-            the experiment's ``meta.json``.
+        ValueError: unknown experiment, or with ``append``, a run that is already in the
+            experiment's ``runs.csv`` (see :data:`RUN_IDENTITY`).
     """
     if name not in EXPERIMENTS:
         raise ValueError(f"unknown experiment {name!r}; pick one of {', '.join(EXPERIMENTS)}")
@@ -539,7 +539,7 @@ def collect(
             + "; pass the sweep folder that `python scripts/train.py -m ...` printed"
         )
     out = Path(out_dir) / name
-    earlier = _earlier_results(out, run_roots) if append else None
+    earlier = _earlier_results(out) if append else None
     keys = list(spec.group_by)
     header = ["run", *keys, "seed", "status", *RUN_FIELDS, "total_env_steps_cfg",
               *DECODER_FIELDS, "error"]
@@ -556,6 +556,8 @@ def collect(
             *[dec.get(k, "") for k in DECODER_FIELDS], (run.error or "")[:200],
         ])))
         curve_rows += _curve_rows(i, run)
+    if earlier:
+        _refuse_duplicates(earlier.runs, rows[len(earlier.runs):], out)
     out.mkdir(parents=True, exist_ok=True)
     for row in rows:  # rows collected before a group key existed: fill it in
         for k in keys:
@@ -598,20 +600,31 @@ def collect(
     return out
 
 
-def _earlier_results(out: Path, run_roots: Sequence[str | os.PathLike]) -> ResultSet | None:
+def _earlier_results(out: Path) -> ResultSet | None:
     """The experiment's collected files (for ``collect(append=True)``), or None if none."""
     if not (out / "runs.csv").is_file():
         return None
     meta = json.loads((out / "meta.json").read_text()) if (out / "meta.json").is_file() else {}
-    known = set(meta.get("sources") or [])
-    again = [str(r) for r in run_roots if _relative(r) in known]
-    if again:
-        raise ValueError(
-            f"{', '.join(again)} already collected in {out}/meta.json ('sources'); drop "
-            "--append to collect the experiment afresh from all of its run folders"
-        )
     curves = _read_csv(out / "curves.csv") if (out / "curves.csv").is_file() else []
     return ResultSet(out.name, meta, _read_csv(out / "runs.csv"), curves)
+
+
+RUN_IDENTITY = ("seed", "status", "env_steps", "updates", "train_wall_time_s",
+                "total_wall_time_s")
+"""Columns that together tell one finished run from any other (its wall times above all)."""
+
+
+def _refuse_duplicates(old: Sequence[Mapping[str, str]], new: Sequence[Mapping[str, str]],
+                       out: Path) -> None:
+    """Raise if an appended run is already among the collected ones (it would count twice)."""
+    seen = {tuple(r.get(k, "") for k in RUN_IDENTITY) for r in old}
+    again = [r for r in new if tuple(r.get(k, "") for k in RUN_IDENTITY) in seen]
+    if again:
+        raise ValueError(
+            f"{len(again)} of the appended runs (seeds "
+            f"{', '.join(sorted({r['seed'] for r in again}))}) are already collected in "
+            f"{out}/runs.csv; pass only new run folders with --append (nothing was written)"
+        )
 
 
 def _merged_meta(old: Mapping[str, Any], new: Mapping[str, Any]) -> dict[str, Any]:
