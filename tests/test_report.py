@@ -251,7 +251,7 @@ def test_append_adds_runs_of_another_budget_and_tests_the_goal(tmp_path):
                                                                              "primitive")
                          for s in SEEDS[:2]])
     results = tmp_path / "results"
-    collect("paper_fetch", [short], results, note="shared CPU.")
+    collect("paper_fetch", [short], results, note="shared CPU")
     # a runs.csv from before the budget was a group key: its value is in total_env_steps_cfg
     runs_csv = results / "paper_fetch" / "runs.csv"
     with open(runs_csv, newline="") as f:
