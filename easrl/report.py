@@ -637,7 +637,7 @@ def _merged_meta(old: Mapping[str, Any], new: Mapping[str, Any]) -> dict[str, An
                        *[v for v in new.get(key) or [] if v not in (old.get(key) or [])]]
     settings = dict(old.get("settings") or {})
     for key, value in (new.get("settings") or {}).items():
-        values = {v.strip() for v in f"{settings.get(key, '')}, {value}".split(", ") if v.strip()}
+        values = {*_split_values(settings.get(key, "")), *_split_values(value)}
         settings[key] = ", ".join(sorted(values))
     merged["settings"] = settings
     for key in ("n_runs", "n_failed", "wall_time_s_sum"):
@@ -650,6 +650,26 @@ def _merged_meta(old: Mapping[str, Any], new: Mapping[str, Any]) -> dict[str, An
     if old.get("where") != new.get("where") and (old.get("where") or new.get("where")):
         merged["where"] = {"earlier": old.get("where") or {}, "appended": new.get("where") or {}}
     return merged
+
+
+def _split_values(text: str) -> list[str]:
+    """The JSON values of a ``meta.json`` setting (``", "``-joined; lists stay whole).
+
+    Examples:
+        >>> _split_values('"auto", [12.0, 5.5, 3.1]')
+        ['"auto"', '[12.0, 5.5, 3.1]']
+    """
+    out, depth, start = [], 0, 0
+    for i, ch in enumerate(text):
+        if ch in "[{":
+            depth += 1
+        elif ch in "]}":
+            depth -= 1
+        elif depth == 0 and text.startswith(", ", i):
+            out.append(text[start:i])
+            start = i + 2
+    out.append(text[start:])
+    return [v.strip() for v in out if v.strip()]
 
 
 def _curve_rows(run_id: int, run: Run) -> list[dict[str, str]]:

@@ -399,3 +399,12 @@ def test_fetch_speed_verdict_when_both_arms_reach(tmp_path):
     md = render(tmp_path / "results", tmp_path / "docs").read_text()
     assert ("FetchReach at 4,000 env steps: env steps to 0.8 success, EASRL-SAC 4000 ± 0 are "
             "higher than SAC+HER 2000 ± 0: **disagrees** with the paper.") in md
+
+
+def test_docstring_examples_run():
+    import doctest
+
+    import easrl.report
+
+    result = doctest.testmod(easrl.report)
+    assert result.attempted >= 10 and result.failed == 0
