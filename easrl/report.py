@@ -1065,11 +1065,11 @@ def verdicts(rs: ResultSet) -> list[str]:
                            f"not {_stat(without, metric)} (runs pooled over "
                            f"{len(up_demos)} and {len(down_demos)} demo sets): {tag}.")
     elif spec.name == "paper_fetch":
-        for task, budget in sorted({(k[0], k[2] if len(k) > 2 else "") for k in groups},
+        # group keys: (task, action space, budget); arms are compared at equal budget
+        for task, budget in sorted({(k[0], k[2]) for k in groups},
                                    key=lambda tb: (tb[0], _sort_key(tb[1]))):
-            rest = (budget,) if len(spec.group_by) > 2 else ()
-            mine = groups.get((task, "latent", *rest))
-            base = groups.get((task, "primitive", *rest))
+            mine = groups.get((task, "latent", budget))
+            base = groups.get((task, "primitive", budget))
             at = f" at {int(float(budget)):,} env steps" if budget else ""
             if mine and base:
                 d = compare(_floats(mine, "success_rate"), _floats(base, "success_rate"))
@@ -1095,8 +1095,8 @@ def _fetch_goal(rs: ResultSet, groups: Mapping[tuple[str, ...], list[dict[str, s
                 ) -> list[str]:
     """Whether EASRL-SAC met :data:`FETCH_GOAL` in the runs that had the full budget."""
     task, threshold, budget = FETCH_GOAL
-    full = [r for key, runs in groups.items() if key[:2] == (task, "latent")
-            for r in runs if float(_group_value(r, "total_env_steps") or 0) >= budget]
+    full = [r for (t, space, steps), runs in groups.items()
+            if (t, space) == (task, "latent") and float(steps or 0) >= budget for r in runs]
     if not full:
         return []
     reached = [first_reach(rs.curve(r["run"], "eval", "success_rate"), threshold)
