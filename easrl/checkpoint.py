@@ -19,22 +19,23 @@ from __future__ import annotations
 
 import os
 import tempfile
+from collections.abc import Callable
 from pathlib import Path
-from typing import Any
+from typing import Any, BinaryIO
 
 import torch
 
 from easrl.errors import CheckpointError
 
 
-def atomic_save(obj: Any, path: str | os.PathLike) -> Path:
-    """Save ``obj`` with :func:`torch.save` to ``path`` atomically (temp file + rename)."""
+def _atomic_write(path: str | os.PathLike, write: Callable[[BinaryIO], None]) -> Path:
+    """Call ``write`` on a temp file beside ``path``, fsync it, rename it over ``path``."""
     path = Path(path)
     path.parent.mkdir(parents=True, exist_ok=True)
     fd, tmp = tempfile.mkstemp(prefix=f".{path.name}.", suffix=".tmp", dir=path.parent)
     try:
         with os.fdopen(fd, "wb") as fh:
-            torch.save(obj, fh)
+            write(fh)
             fh.flush()
             os.fsync(fh.fileno())
         os.replace(tmp, path)
@@ -43,6 +44,23 @@ def atomic_save(obj: Any, path: str | os.PathLike) -> Path:
             os.unlink(tmp)
         raise
     return path
+
+
+def atomic_save(obj: Any, path: str | os.PathLike) -> Path:
+    """Save ``obj`` with :func:`torch.save` to ``path`` atomically (temp file + rename)."""
+    return _atomic_write(path, lambda fh: torch.save(obj, fh))
+
+
+def atomic_write_text(path: str | os.PathLike, text: str) -> Path:
+    """Write ``text`` (UTF-8) to ``path`` atomically: the old file survives any crash.
+
+    Examples:
+        >>> import tempfile
+        >>> path = atomic_write_text(tempfile.mkdtemp() + "/rows.json", "[1, 2]")
+        >>> path.read_text()
+        '[1, 2]'
+    """
+    return _atomic_write(path, lambda fh: fh.write(text.encode("utf-8")))
 
 
 def safe_load(

@@ -711,6 +711,8 @@ class ResultSet:
     meta: dict[str, Any]
     runs: list[dict[str, str]]
     curves: list[dict[str, str]]
+    ceiling: list[dict[str, Any]] = field(default_factory=list)
+    """Entries of ``decoder_ceiling.json`` (written by ``scripts/decoder_ceiling.py``)."""
 
     @property
     def spec(self) -> ExperimentSpec:
@@ -767,6 +769,10 @@ def _read_csv(path: Path) -> list[dict[str, str]]:
         return list(csv.DictReader(f))
 
 
+CEILING_FILE = "decoder_ceiling.json"
+"""Per experiment folder: the decoder-ceiling diagnostic's entries (one per decoder)."""
+
+
 def load_results(results_dir: str | os.PathLike = "results") -> dict[str, ResultSet]:
     """Every ``<results_dir>/<experiment>/`` written by :func:`collect`, by experiment name."""
     out = {}
@@ -777,7 +783,9 @@ def load_results(results_dir: str | os.PathLike = "results") -> dict[str, Result
             meta = json.loads((folder / "meta.json").read_text()) if (
                 folder / "meta.json").is_file() else {}
             curves = _read_csv(folder / "curves.csv") if (folder / "curves.csv").is_file() else []
-            rs = ResultSet(name, meta, _read_csv(folder / "runs.csv"), curves)
+            ceiling = (json.loads((folder / CEILING_FILE).read_text())
+                       if (folder / CEILING_FILE).is_file() else [])
+            rs = ResultSet(name, meta, _read_csv(folder / "runs.csv"), curves, ceiling)
             rs.add_curve_stats()
             out[name] = rs
     return out
@@ -1260,12 +1268,40 @@ def _section(rs: ResultSet | None, spec: ExperimentSpec, docs_dir: Path,
     png = plot_experiment(rs, docs_dir / f"results_{spec.name}.png")
     if png is not None:
         lines += [f"![{spec.title}]({link_prefix}{png.name})", ""]
+    if rs.ceiling:
+        lines += [_ceiling_section(rs.ceiling), ""]
     failed = [r for r in rs.runs if r["status"] != "ok"]
     if failed:
         lines += ["Failed runs: " + "; ".join(
             f"seed {r['seed']} {' / '.join(r[k] for k in spec.group_by)}: {r['error'][:120]}"
             for r in failed[:5]), ""]
     return "\n".join(lines)
+
+
+def _ceiling_section(entries: Sequence[Mapping[str, Any]]) -> str:
+    """The decoder-ceiling diagnostic (``scripts/decoder_ceiling.py``) as Markdown."""
+    from easrl.ceiling import format_ceiling  # MuJoCo is imported only when needed
+
+    lines = [
+        "**Decoder ceiling** (no RL): the scripted expert plans each macro action in a copy "
+        "of the simulator; the plan is executed as is (*raw*), through its encoded latent "
+        "(*encoded*), or through the latent in the policy's box that best reproduces it "
+        "(*fitted*, found by gradient descent: the best any latent policy could do with "
+        "these plans). Success is the eval rule; 95% Wilson intervals.", "",
+    ]
+    for e in entries:
+        r = e["action_range"]
+        chans = ", ".join(f"[{lo:+.2f}, {hi:+.2f}]" for lo, hi in zip(r["low"], r["high"]))
+        lines += [
+            f"Decoder `{e['decoder']}` (latent units {e['units']}, "
+            f"{e.get('epochs') or '?'} epochs); commandable actions per channel (1st-99th "
+            f"percentile over uniform latents, env bounds [-1, 1]): {chans}; lengths "
+            f"{r['length_low']:.0f}-{r['length_high']:.0f}. Produced by "
+            f"`{e['command']}` ({e.get('wall_time_s', 0) / 60:.0f} min, "
+            f"{e.get('hardware', '?')}):", "",
+            format_ceiling(e["rows"]), "",
+        ]
+    return "\n".join(lines).rstrip()
 
 
 GAPS = (

@@ -297,6 +297,28 @@ def test_goal_not_met_names_the_best_success(tmp_path):
     assert "**not met** in any of 1 run(s) (best eval success 0.30)" in md
 
 
+def test_decoder_ceiling_entries_are_rendered(tmp_path):
+    sweep = write_sweep(tmp_path / "pnp", ["experiment=paper_fetch"],
+                        [dict(env="FetchPickAndPlace", algo="sac", space="latent",
+                              seed=SEEDS[0], total=200_000, success=(0.0, 0.0))])
+    collect("paper_fetch", [sweep], tmp_path / "results")
+    row = dict(env="FetchPickAndPlace-v4", chunk="phase", through="fitted", episodes=20,
+               success=0.05, ci_low=0.01, ci_high=0.24, macro_length=4.4, plan_length=4.1,
+               mse=0.68)
+    entry = dict(decoder="favae-x.pt", units=[4, 2, 1], epochs=150, command="python s.py x",
+                 hardware="2 cores", wall_time_s=120.0, rows=[row],
+                 action_range=dict(low=[-0.25, -0.5, -0.9, -1.0], high=[0.2, 0.6, 0.8, 1.0],
+                                   length_low=4.0, length_high=34.0))
+    (tmp_path / "results" / "paper_fetch" / "decoder_ceiling.json").write_text(
+        json.dumps([entry]))
+    assert load_results(tmp_path / "results")["paper_fetch"].ceiling == [entry]
+    md = render(tmp_path / "results", tmp_path / "docs").read_text()
+    assert "**Decoder ceiling** (no RL)" in md
+    assert ("Decoder `favae-x.pt` (latent units [4, 2, 1], 150 epochs); commandable actions "
+            "per channel") in md and "[-0.25, +0.20]" in md and "`python s.py x` (2 min" in md
+    assert "| FetchPickAndPlace | phase | fitted | 0.05 (0.01-0.24) | 4.4 | 0.6800 |" in md
+
+
 def test_errors_name_the_fix(tmp_path):
     with pytest.raises(ValueError, match="unknown experiment 'paper_nope'"):
         collect("paper_nope", [tmp_path], tmp_path / "r")
