@@ -49,8 +49,12 @@ UP_TASKS = ("ContinuousWorld-DownAndUp", "ContinuousWorld-PushedDownAndUp",
             "ContinuousWorld-WallGap")
 """Tasks that need upward moves (start at a bottom corner in half the episodes, or WallGap)."""
 
-GROUP_DEFAULTS = {"env.time_penalty": 0.0}
+GROUP_DEFAULTS = {"env.time_penalty": 0.0, "decoder.model.epochs": 150}
 """Values of group keys for runs made before the key existed (their behaviour then)."""
+
+NOT_APPLICABLE = {"decoder.model.epochs": ("action_space.name", "primitive")}
+"""Group keys that mean nothing for some runs: ``key: (other key, value)`` gives ``"-"``
+for runs whose ``other key`` has that value (primitive-action runs use no decoder)."""
 
 ROW_FALLBACKS = {"total_env_steps": "total_env_steps_cfg"}
 """Where a ``runs.csv`` row written before a group key existed keeps that key's value."""
@@ -65,6 +69,7 @@ LABELS = {
     "action_space.smdp": "SMDP discount",
     "decoder.model.beta": "beta",
     "total_env_steps": "budget (env steps)",
+    "decoder.model.epochs": "decoder epochs",
 }
 
 
@@ -179,14 +184,16 @@ EXPERIMENTS: dict[str, ExperimentSpec] = {
             "paper_fetch",
             "6. Fetch: pick-and-place decoder on FetchReach / FetchPush / FetchPickAndPlace",
             _cmd("paper_fetch"),
-            ("env.name", "action_space.name", "total_env_steps"),
+            ("env.name", "action_space.name", "total_env_steps", "decoder.model.epochs"),
             "EASRL (RobotHand in the paper) learns the target tasks faster than "
             "primitive-action RL.",
             kind="reach",
             setup="EASRL-SAC + macro-level HER vs SAC + HER on primitive actions; sparse "
             "-1/0 reward; decoder from scripted FetchPickAndPlace demos. Runs of different "
             "budgets are separate rows (final success depends on the budget); arms are "
-            "compared at equal budget. The project's goal: EASRL-SAC reaches 0.8 eval "
+            "compared at equal budget. `decoder epochs` is the FAVAE fit of the EASRL arm's "
+            "decoder (150 before session 5, 1000 since; see the decoder ceiling below). "
+            "The project's goal: EASRL-SAC reaches 0.8 eval "
             "success on FetchPickAndPlace within 200k env steps.",
             cost="SAC with one gradient update per step plus MuJoCo (about 1.4 ms per step "
             "through TorchRL here, ARCHITECTURE.md): 60 runs x 200k env steps did not fit the "
@@ -549,7 +556,7 @@ def collect(
     for i, run in enumerate(runs, start=first_id):
         dec = decoder_summary(run)
         rows.append(dict(zip(header, [
-            str(i), *[_fmt_value(run.value(k, GROUP_DEFAULTS.get(k))) for k in keys],
+            str(i), *[_run_group_value(run, k) for k in keys],
             _fmt_value(run.seed), run.status,
             *[_fmt_value(run.metrics.get(k)) for k in RUN_FIELDS],
             _fmt_value(run.value("total_env_steps")),
@@ -747,9 +754,21 @@ class ResultSet:
         return sorted(pts)
 
 
+def _run_group_value(run: Run, key: str) -> str:
+    """A run's value of group key ``key`` for ``runs.csv`` (see :data:`NOT_APPLICABLE`)."""
+    if key in NOT_APPLICABLE:
+        other, value = NOT_APPLICABLE[key]
+        if _fmt_value(run.value(other)) == value:
+            return "-"
+    return _fmt_value(run.value(key, GROUP_DEFAULTS.get(key)))
+
+
 def _group_value(row: Mapping[str, str], key: str) -> str:
     """A row's value of group key ``key``; rows written before the key existed fall back
-    to :data:`ROW_FALLBACKS`' column, then to :data:`GROUP_DEFAULTS`."""
+    to :data:`ROW_FALLBACKS`' column, then to :data:`GROUP_DEFAULTS` (``"-"`` where
+    :data:`NOT_APPLICABLE`)."""
+    if key in NOT_APPLICABLE and row.get(NOT_APPLICABLE[key][0]) == NOT_APPLICABLE[key][1]:
+        return "-"
     if row.get(key) not in (None, ""):
         return row[key]
     if row.get(ROW_FALLBACKS.get(key, "")) not in (None, ""):
@@ -1073,21 +1092,25 @@ def verdicts(rs: ResultSet) -> list[str]:
                            f"not {_stat(without, metric)} (runs pooled over "
                            f"{len(up_demos)} and {len(down_demos)} demo sets): {tag}.")
     elif spec.name == "paper_fetch":
-        # group keys: (task, action space, budget); arms are compared at equal budget
-        for task, budget in sorted({(k[0], k[2]) for k in groups},
-                                   key=lambda tb: (tb[0], _sort_key(tb[1]))):
-            mine = groups.get((task, "latent", budget))
-            base = groups.get((task, "primitive", budget))
+        # group keys: (task, action space, budget, decoder epochs); each EASRL decoder is
+        # compared with SAC+HER at equal budget
+        decoders = {k[3] for k in groups if k[1] == "latent"}
+        for task, _, budget, epochs in sorted(
+                (k for k in groups if k[1] == "latent"),
+                key=lambda k: (k[0], _sort_key(k[2]), _sort_key(k[3]))):
+            mine = groups[(task, "latent", budget, epochs)]
+            base = groups.get((task, "primitive", budget, "-"))
             at = f" at {int(float(budget)):,} env steps" if budget else ""
-            if mine and base:
+            name = f"EASRL-SAC ({epochs}-epoch decoder)" if len(decoders) > 1 else "EASRL-SAC"
+            if base:
                 d = compare(_floats(mine, "success_rate"), _floats(base, "success_rate"))
-                out.append(f"{task}{at}: EASRL-SAC final success {_stat(mine)} is "
+                out.append(f"{task}{at}: {name} final success {_stat(mine)} is "
                            f"{_WORDS[d]} SAC+HER {_stat(base)}: {verdict(d, 'higher')}.")
                 speed = [[first_reach(rs.curve(r["run"], "eval", "success_rate"),
                                       spec.threshold) for r in runs] for runs in (mine, base)]
                 if all(s is not None for arm in speed for s in arm):  # both always reach it
                     d = compare(*speed)
-                    out.append(f"{task}{at}: env steps to {spec.threshold:g} success, EASRL-SAC "
+                    out.append(f"{task}{at}: env steps to {spec.threshold:g} success, {name} "
                                f"{format_ci(mean_ci(speed[0]), 0)} are {_WORDS[d]} SAC+HER "
                                f"{format_ci(mean_ci(speed[1]), 0)}: {verdict(d, 'lower')}.")
         out += _fetch_goal(rs, groups)
@@ -1101,21 +1124,26 @@ many env steps (issue 6)."""
 
 def _fetch_goal(rs: ResultSet, groups: Mapping[tuple[str, ...], list[dict[str, str]]]
                 ) -> list[str]:
-    """Whether EASRL-SAC met :data:`FETCH_GOAL` in the runs that had the full budget."""
+    """Whether EASRL-SAC met :data:`FETCH_GOAL` in the runs that had the full budget, per
+    decoder (group keys: task, action space, budget, decoder epochs)."""
     task, threshold, budget = FETCH_GOAL
-    full = [r for (t, space, steps), runs in groups.items()
-            if (t, space) == (task, "latent") and float(steps or 0) >= budget for r in runs]
-    if not full:
-        return []
-    reached = [first_reach(rs.curve(r["run"], "eval", "success_rate"), threshold)
-               for r in full]
-    hit = [s for s in reached if s is not None and s <= budget]
-    best = max(max((v for _, v in rs.curve(r["run"], "eval", "success_rate")), default=0.0)
-               for r in full)
-    status = (f"**met** in {len(hit)} of {len(full)} runs" if hit
-              else f"**not met** in any of {len(full)} run(s) (best eval success {best:.2f})")
-    return [f"Goal (EASRL-SAC reaches {threshold:g} eval success on {task} within "
-            f"{budget:,} env steps): {status}."]
+    by_decoder: dict[str, list[dict[str, str]]] = {}
+    for (t, space, steps, epochs), runs in groups.items():
+        if (t, space) == (task, "latent") and float(steps or 0) >= budget:
+            by_decoder.setdefault(epochs, []).extend(runs)
+    out = []
+    for epochs, full in sorted(by_decoder.items(), key=lambda kv: _sort_key(kv[0])):
+        reached = [first_reach(rs.curve(r["run"], "eval", "success_rate"), threshold)
+                   for r in full]
+        hit = [s for s in reached if s is not None and s <= budget]
+        best = max(max((v for _, v in rs.curve(r["run"], "eval", "success_rate")),
+                       default=0.0) for r in full)
+        status = (f"**met** in {len(hit)} of {len(full)} runs" if hit
+                  else f"**not met** in any of {len(full)} run(s) (best eval success "
+                  f"{best:.2f})")
+        out.append(f"Goal (EASRL-SAC reaches {threshold:g} eval success on {task} within "
+                   f"{budget:,} env steps), {epochs}-epoch decoder: {status}.")
+    return out
 
 
 # -- plots ----------------------------------------------------------------------------

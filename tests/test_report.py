@@ -40,7 +40,7 @@ def write_run(run_dir: Path, *, env="ContinuousWorld-WallGap", algo="ppo", space
               seed=0, success=(0.0, 0.5), returns=(-500.0, -100.0), macro=(20.0, 10.0),
               smdp=True, sparse=False, beta=0.1, demo_env="ContinuousWorld-DownAndUp",
               total=300_000, status="ok", overrides=None, train_success=0.5,
-              decoder_path=None, time_penalty=None) -> Path:
+              decoder_path=None, time_penalty=None, decoder_epochs=1000) -> Path:
     """A run folder as scripts/train.py leaves it (two evaluations, a train curve)."""
     run_dir.mkdir(parents=True)
     steps = [total // 2, total]
@@ -53,7 +53,7 @@ def write_run(run_dir: Path, *, env="ContinuousWorld-WallGap", algo="ppo", space
         "algo": {"name": algo, "lr": 3e-4},
         "action_space": {"name": space, "kind": space, "smdp": smdp,
                          "reward_mode": "discounted"},
-        "decoder": {"kind": "favae", "model": {"beta": beta}},
+        "decoder": {"kind": "favae", "model": {"beta": beta, "epochs": decoder_epochs}},
         "seed": seed, "total_env_steps": total,
     }
     if time_penalty is not None:  # runs made before the key existed have none
@@ -240,8 +240,8 @@ def test_fetch_reach_table(tmp_path):
     sweep = write_sweep(tmp_path / "fetch", ["experiment=paper_fetch"], jobs)
     collect("paper_fetch", [sweep], tmp_path / "results")
     md = render(tmp_path / "results", tmp_path / "docs").read_text()
-    assert "| FetchReach | latent | 200000 | 3 | 3/3 | 100000 ± 0 |" in md
-    assert "| FetchReach | primitive | 200000 | 3 | 1/3 | 200000 (n=1) |" in md
+    assert "| FetchReach | latent | 200000 | 1000 | 3 | 3/3 | 100000 ± 0 |" in md
+    assert "| FetchReach | primitive | 200000 | - | 3 | 1/3 | 200000 (n=1) |" in md
 
 
 def test_append_adds_runs_of_another_budget_and_tests_the_goal(tmp_path):
@@ -252,15 +252,16 @@ def test_append_adds_runs_of_another_budget_and_tests_the_goal(tmp_path):
                          for s in SEEDS[:2]])
     results = tmp_path / "results"
     collect("paper_fetch", [short], results, note="shared CPU")
-    # a runs.csv from before the budget was a group key: its value is in total_env_steps_cfg
+    # a runs.csv from before the budget and the decoder epochs were group keys: the budget
+    # is in total_env_steps_cfg, the epochs were 150 (GROUP_DEFAULTS)
     runs_csv = results / "paper_fetch" / "runs.csv"
+    gone = ("total_env_steps", "decoder.model.epochs")
     with open(runs_csv, newline="") as f:
         old_rows = list(csv.DictReader(f))
     with open(runs_csv, "w", newline="") as f:
-        writer = csv.DictWriter(f, [k for k in old_rows[0] if k != "total_env_steps"])
+        writer = csv.DictWriter(f, [k for k in old_rows[0] if k not in gone])
         writer.writeheader()
-        writer.writerows([{k: v for k, v in r.items() if k != "total_env_steps"}
-                          for r in old_rows])
+        writer.writerows([{k: v for k, v in r.items() if k not in gone} for r in old_rows])
     shutil.rmtree(short)  # the earlier run folders are gone (another session's /tmp)
     long = write_sweep(tmp_path / "long", ["experiment=paper_fetch"],
                        [dict(env="FetchPickAndPlace", algo="sac", space="latent",
@@ -271,6 +272,7 @@ def test_append_adds_runs_of_another_budget_and_tests_the_goal(tmp_path):
     rs = load_results(results)["paper_fetch"]
     assert sorted(int(r["run"]) for r in rs.runs) == list(range(6))
     assert {r["total_env_steps"] for r in rs.runs} == {"30000", "200000"}
+    assert [r["decoder.model.epochs"] for r in rs.runs] == ["150", "150", "-", "-", "1000", "-"]
     assert rs.meta["total_env_steps"] == [30_000, 200_000] and rs.meta["n_runs"] == 6
     assert rs.meta["seeds"] == sorted(SEEDS[:2]) and len(rs.meta["sources"]) == 2
     assert len(rs.meta["commands"]) == 2 and rs.meta["note"] == "shared CPU. one long seed."
@@ -278,11 +280,15 @@ def test_append_adds_runs_of_another_budget_and_tests_the_goal(tmp_path):
     run4 = [c for c in rs.curves if c["run"] == "4" and c["source"] == "eval"]
     assert run4 and {c["env_steps"] for c in run4} == {"100000", "200000"}
     md = render(results, tmp_path / "docs").read_text()
-    assert "| FetchPickAndPlace | latent | 30000 | 2 | 0/2 |" in md
-    assert "| FetchPickAndPlace | latent | 200000 | 1 | 1/1 | 100000 (n=1) |" in md
-    assert "FetchPickAndPlace at 200,000 env steps: EASRL-SAC final success" in md
+    assert "| FetchPickAndPlace | latent | 30000 | 150 | 2 | 0/2 |" in md
+    assert "| FetchPickAndPlace | primitive | 30000 | - | 2 | 0/2 |" in md
+    assert "| FetchPickAndPlace | latent | 200000 | 1000 | 1 | 1/1 | 100000 (n=1) |" in md
+    assert ("FetchPickAndPlace at 200,000 env steps: EASRL-SAC (1000-epoch decoder) final "
+            "success") in md
+    assert ("FetchPickAndPlace at 30,000 env steps: EASRL-SAC (150-epoch decoder) final "
+            "success 0.10 ± 0.00 (n=2) is not distinguishable from SAC+HER") in md
     assert ("Goal (EASRL-SAC reaches 0.8 eval success on FetchPickAndPlace within 200,000 "
-            "env steps): **met** in 1 of 1 runs.") in md
+            "env steps), 1000-epoch decoder: **met** in 1 of 1 runs.") in md
     with pytest.raises(ValueError, match="already collected"):
         collect("paper_fetch", [long], results, append=True)
     assert len(load_results(results)["paper_fetch"].runs) == 6  # nothing lost
@@ -294,7 +300,8 @@ def test_goal_not_met_names_the_best_success(tmp_path):
                               seed=SEEDS[0], total=200_000, success=(0.3, 0.2))])
     collect("paper_fetch", [sweep], tmp_path / "results")
     md = render(tmp_path / "results", tmp_path / "docs").read_text()
-    assert "**not met** in any of 1 run(s) (best eval success 0.30)" in md
+    assert ("200,000 env steps), 1000-epoch decoder: **not met** in any of 1 run(s) (best "
+            "eval success 0.30)") in md
 
 
 def test_decoder_ceiling_entries_are_rendered(tmp_path):

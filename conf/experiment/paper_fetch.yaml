@@ -15,6 +15,15 @@ defaults:
   - override /logger: csv
   - _self_
 
+# The FAVAE fit: conf/decoder/favae.yaml's 1000 epochs, not config.yaml's quick-run 150
+# (the paper: 10000). At 150 epochs the Fetch decoder is underfit: no latent in the policy's
+# box commands more than about +-0.25 on the x channel, and the scripted expert acting
+# through its encoded macro actions solves FetchPickAndPlace 0.10-0.15 of the time, against
+# 0.40-0.55 at 1000 epochs (scripts/decoder_ceiling.py, docs/results.md, experiment 6).
+decoder:
+  model:
+    epochs: 1000
+
 total_env_steps: 200000
 eval_every: 5000
 eval_episodes: 20
