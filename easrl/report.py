@@ -49,10 +49,12 @@ UP_TASKS = ("ContinuousWorld-DownAndUp", "ContinuousWorld-PushedDownAndUp",
             "ContinuousWorld-WallGap")
 """Tasks that need upward moves (start at a bottom corner in half the episodes, or WallGap)."""
 
-GROUP_DEFAULTS = {"env.time_penalty": 0.0, "decoder.model.epochs": 150}
+GROUP_DEFAULTS = {"env.time_penalty": 0.0, "decoder.model.epochs": 150,
+                  "decoder.model.units": [4, 2, 1]}
 """Values of group keys for runs made before the key existed (their behaviour then)."""
 
-NOT_APPLICABLE = {"decoder.model.epochs": ("action_space.name", "primitive")}
+NOT_APPLICABLE = {"decoder.model.epochs": ("action_space.name", "primitive"),
+                  "decoder.model.units": ("action_space.name", "primitive")}
 """Group keys that mean nothing for some runs: ``key: (other key, value)`` gives ``"-"``
 for runs whose ``other key`` has that value (primitive-action runs use no decoder)."""
 
@@ -70,6 +72,7 @@ LABELS = {
     "decoder.model.beta": "beta",
     "total_env_steps": "budget (env steps)",
     "decoder.model.epochs": "decoder epochs",
+    "decoder.model.units": "decoder units",
 }
 
 
@@ -184,15 +187,17 @@ EXPERIMENTS: dict[str, ExperimentSpec] = {
             "paper_fetch",
             "6. Fetch: pick-and-place decoder on FetchReach / FetchPush / FetchPickAndPlace",
             _cmd("paper_fetch"),
-            ("env.name", "action_space.name", "total_env_steps", "decoder.model.epochs"),
+            ("env.name", "action_space.name", "total_env_steps", "decoder.model.units",
+             "decoder.model.epochs"),
             "EASRL (RobotHand in the paper) learns the target tasks faster than "
             "primitive-action RL.",
             kind="reach",
             setup="EASRL-SAC + macro-level HER vs SAC + HER on primitive actions; sparse "
             "-1/0 reward; decoder from scripted FetchPickAndPlace demos. Runs of different "
             "budgets are separate rows (final success depends on the budget); arms are "
-            "compared at equal budget. `decoder epochs` is the FAVAE fit of the EASRL arm's "
-            "decoder (150 before session 5, 1000 since; see the decoder ceiling below). "
+            "compared at equal budget. `decoder units` / `decoder epochs`: the EASRL arm's "
+            "FAVAE (latent units per ladder; fit: 150 epochs before session 5, 1000 since; "
+            "see the decoder ceiling below). "
             "The project's goal: EASRL-SAC reaches 0.8 eval "
             "success on FetchPickAndPlace within 200k env steps.",
             cost="SAC with one gradient update per step plus MuJoCo (about 1.4 ms per step "
@@ -1092,16 +1097,17 @@ def verdicts(rs: ResultSet) -> list[str]:
                            f"not {_stat(without, metric)} (runs pooled over "
                            f"{len(up_demos)} and {len(down_demos)} demo sets): {tag}.")
     elif spec.name == "paper_fetch":
-        # group keys: (task, action space, budget, decoder epochs); each EASRL decoder is
-        # compared with SAC+HER at equal budget
-        decoders = {k[3] for k in groups if k[1] == "latent"}
-        for task, _, budget, epochs in sorted(
+        # group keys: (task, action space, budget, decoder units, decoder epochs); each
+        # EASRL decoder is compared with SAC+HER at equal budget
+        decoders = {k[3:] for k in groups if k[1] == "latent"}
+        for task, _, budget, units, epochs in sorted(
                 (k for k in groups if k[1] == "latent"),
-                key=lambda k: (k[0], _sort_key(k[2]), _sort_key(k[3]))):
-            mine = groups[(task, "latent", budget, epochs)]
-            base = groups.get((task, "primitive", budget, "-"))
+                key=lambda k: (k[0], _sort_key(k[2]), k[3], _sort_key(k[4]))):
+            mine = groups[(task, "latent", budget, units, epochs)]
+            base = groups.get((task, "primitive", budget, "-", "-"))
             at = f" at {int(float(budget)):,} env steps" if budget else ""
-            name = f"EASRL-SAC ({epochs}-epoch decoder)" if len(decoders) > 1 else "EASRL-SAC"
+            name = (f"EASRL-SAC (decoder {units} x {epochs} epochs)" if len(decoders) > 1
+                    else "EASRL-SAC")
             if base:
                 d = compare(_floats(mine, "success_rate"), _floats(base, "success_rate"))
                 out.append(f"{task}{at}: {name} final success {_stat(mine)} is "
@@ -1125,14 +1131,15 @@ many env steps (issue 6)."""
 def _fetch_goal(rs: ResultSet, groups: Mapping[tuple[str, ...], list[dict[str, str]]]
                 ) -> list[str]:
     """Whether EASRL-SAC met :data:`FETCH_GOAL` in the runs that had the full budget, per
-    decoder (group keys: task, action space, budget, decoder epochs)."""
+    decoder (group keys: task, action space, budget, decoder units, decoder epochs)."""
     task, threshold, budget = FETCH_GOAL
-    by_decoder: dict[str, list[dict[str, str]]] = {}
-    for (t, space, steps, epochs), runs in groups.items():
+    by_decoder: dict[tuple[str, str], list[dict[str, str]]] = {}
+    for (t, space, steps, units, epochs), runs in groups.items():
         if (t, space) == (task, "latent") and float(steps or 0) >= budget:
-            by_decoder.setdefault(epochs, []).extend(runs)
+            by_decoder.setdefault((units, epochs), []).extend(runs)
     out = []
-    for epochs, full in sorted(by_decoder.items(), key=lambda kv: _sort_key(kv[0])):
+    for (units, epochs), full in sorted(by_decoder.items(),
+                                        key=lambda kv: (kv[0][0], _sort_key(kv[0][1]))):
         reached = [first_reach(rs.curve(r["run"], "eval", "success_rate"), threshold)
                    for r in full]
         hit = [s for s in reached if s is not None and s <= budget]
@@ -1142,7 +1149,7 @@ def _fetch_goal(rs: ResultSet, groups: Mapping[tuple[str, ...], list[dict[str, s
                   else f"**not met** in any of {len(full)} run(s) (best eval success "
                   f"{best:.2f})")
         out.append(f"Goal (EASRL-SAC reaches {threshold:g} eval success on {task} within "
-                   f"{budget:,} env steps), {epochs}-epoch decoder: {status}.")
+                   f"{budget:,} env steps), decoder {units} x {epochs} epochs: {status}.")
     return out
 
 
@@ -1338,8 +1345,10 @@ GAPS = (
     "PPO learning rate: `algo.lr` 3e-4 (conf/algo/ppo.yaml) where the paper used 1e-4 "
     "(its search over 1e-2..1e-5 with primitive actions); `algo.lr=1e-4` on the command "
     "line gives the paper's value.",
-    "FAVAE fit: `decoder.model.epochs` 150 (conf/config.yaml; probe fit for C: "
-    "`probe_epochs`) where the paper trained 10000 epochs, batch 128.",
+    "FAVAE fit: `decoder.model.epochs` 150 for experiments 1-5 (conf/config.yaml; probe "
+    "fit for C: `probe_epochs` 300) and 1000 for experiment 6 since session 5 "
+    "(conf/experiment/paper_fetch.yaml: at 150 the Fetch decoder was underfit, see its "
+    "decoder ceiling), where the paper trained 10000 epochs, batch 128.",
     "Environments: ContinuousWorld is our re-implementation from the paper's description; "
     "WallGap (must move away from the goal, through a gap, and back) is our search-heavy "
     "task. RobotHand is not public: Fetch takes its place (experiment 6).",

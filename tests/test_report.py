@@ -40,7 +40,8 @@ def write_run(run_dir: Path, *, env="ContinuousWorld-WallGap", algo="ppo", space
               seed=0, success=(0.0, 0.5), returns=(-500.0, -100.0), macro=(20.0, 10.0),
               smdp=True, sparse=False, beta=0.1, demo_env="ContinuousWorld-DownAndUp",
               total=300_000, status="ok", overrides=None, train_success=0.5,
-              decoder_path=None, time_penalty=None, decoder_epochs=1000) -> Path:
+              decoder_path=None, time_penalty=None, decoder_epochs=1000,
+              decoder_units=(4, 2, 1)) -> Path:
     """A run folder as scripts/train.py leaves it (two evaluations, a train curve)."""
     run_dir.mkdir(parents=True)
     steps = [total // 2, total]
@@ -53,7 +54,8 @@ def write_run(run_dir: Path, *, env="ContinuousWorld-WallGap", algo="ppo", space
         "algo": {"name": algo, "lr": 3e-4},
         "action_space": {"name": space, "kind": space, "smdp": smdp,
                          "reward_mode": "discounted"},
-        "decoder": {"kind": "favae", "model": {"beta": beta, "epochs": decoder_epochs}},
+        "decoder": {"kind": "favae", "model": {"beta": beta, "epochs": decoder_epochs,
+                                                "units": list(decoder_units)}},
         "seed": seed, "total_env_steps": total,
     }
     if time_penalty is not None:  # runs made before the key existed have none
@@ -240,8 +242,8 @@ def test_fetch_reach_table(tmp_path):
     sweep = write_sweep(tmp_path / "fetch", ["experiment=paper_fetch"], jobs)
     collect("paper_fetch", [sweep], tmp_path / "results")
     md = render(tmp_path / "results", tmp_path / "docs").read_text()
-    assert "| FetchReach | latent | 200000 | 1000 | 3 | 3/3 | 100000 ± 0 |" in md
-    assert "| FetchReach | primitive | 200000 | - | 3 | 1/3 | 200000 (n=1) |" in md
+    assert "| FetchReach | latent | 200000 | [4, 2, 1] | 1000 | 3 | 3/3 | 100000 ± 0 |" in md
+    assert "| FetchReach | primitive | 200000 | - | - | 3 | 1/3 | 200000 (n=1) |" in md
 
 
 def test_append_adds_runs_of_another_budget_and_tests_the_goal(tmp_path):
@@ -255,7 +257,7 @@ def test_append_adds_runs_of_another_budget_and_tests_the_goal(tmp_path):
     # a runs.csv from before the budget and the decoder epochs were group keys: the budget
     # is in total_env_steps_cfg, the epochs were 150 (GROUP_DEFAULTS)
     runs_csv = results / "paper_fetch" / "runs.csv"
-    gone = ("total_env_steps", "decoder.model.epochs")
+    gone = ("total_env_steps", "decoder.model.epochs", "decoder.model.units")
     with open(runs_csv, newline="") as f:
         old_rows = list(csv.DictReader(f))
     with open(runs_csv, "w", newline="") as f:
@@ -280,28 +282,37 @@ def test_append_adds_runs_of_another_budget_and_tests_the_goal(tmp_path):
     run4 = [c for c in rs.curves if c["run"] == "4" and c["source"] == "eval"]
     assert run4 and {c["env_steps"] for c in run4} == {"100000", "200000"}
     md = render(results, tmp_path / "docs").read_text()
-    assert "| FetchPickAndPlace | latent | 30000 | 150 | 2 | 0/2 |" in md
-    assert "| FetchPickAndPlace | primitive | 30000 | - | 2 | 0/2 |" in md
-    assert "| FetchPickAndPlace | latent | 200000 | 1000 | 1 | 1/1 | 100000 (n=1) |" in md
-    assert ("FetchPickAndPlace at 200,000 env steps: EASRL-SAC (1000-epoch decoder) final "
-            "success") in md
-    assert ("FetchPickAndPlace at 30,000 env steps: EASRL-SAC (150-epoch decoder) final "
-            "success 0.10 ± 0.00 (n=2) is not distinguishable from SAC+HER") in md
+    assert "| FetchPickAndPlace | latent | 30000 | [4, 2, 1] | 150 | 2 | 0/2 |" in md
+    assert "| FetchPickAndPlace | primitive | 30000 | - | - | 2 | 0/2 |" in md
+    assert ("| FetchPickAndPlace | latent | 200000 | [4, 2, 1] | 1000 | 1 | 1/1 | 100000 (n=1) |"
+            in md)
+    assert ("FetchPickAndPlace at 200,000 env steps: EASRL-SAC (decoder [4, 2, 1] x 1000 "
+            "epochs) final success") in md
+    assert ("FetchPickAndPlace at 30,000 env steps: EASRL-SAC (decoder [4, 2, 1] x 150 "
+            "epochs) final success 0.10 ± 0.00 (n=2) is not distinguishable from SAC+HER") in md
     assert ("Goal (EASRL-SAC reaches 0.8 eval success on FetchPickAndPlace within 200,000 "
-            "env steps), 1000-epoch decoder: **met** in 1 of 1 runs.") in md
+            "env steps), decoder [4, 2, 1] x 1000 epochs: **met** in 1 of 1 runs.") in md
     with pytest.raises(ValueError, match="already collected"):
         collect("paper_fetch", [long], results, append=True)
     assert len(load_results(results)["paper_fetch"].runs) == 6  # nothing lost
 
 
 def test_goal_not_met_names_the_best_success(tmp_path):
-    sweep = write_sweep(tmp_path / "pnp", ["experiment=paper_fetch"],
-                        [dict(env="FetchPickAndPlace", algo="sac", space="latent",
-                              seed=SEEDS[0], total=200_000, success=(0.3, 0.2))])
+    """Each decoder is its own row and goal line, all compared with the one SAC+HER arm."""
+    pnp = dict(env="FetchPickAndPlace", algo="sac", seed=SEEDS[0], total=200_000)
+    sweep = write_sweep(tmp_path / "pnp", ["experiment=paper_fetch"], [
+        dict(pnp, space="latent", success=(0.3, 0.2)),
+        dict(pnp, space="latent", success=(0.9, 0.85), decoder_units=(12, 8, 4)),
+        dict(pnp, space="primitive", success=(0.1, 0.4), decoder_units=(12, 8, 4)),
+    ])
     collect("paper_fetch", [sweep], tmp_path / "results")
     md = render(tmp_path / "results", tmp_path / "docs").read_text()
-    assert ("200,000 env steps), 1000-epoch decoder: **not met** in any of 1 run(s) (best "
-            "eval success 0.30)") in md
+    assert ("200,000 env steps), decoder [4, 2, 1] x 1000 epochs: **not met** in any of 1 "
+            "run(s) (best eval success 0.30)") in md
+    assert "200,000 env steps), decoder [12, 8, 4] x 1000 epochs: **met** in 1 of 1" in md
+    assert md.count("| FetchPickAndPlace | primitive | 200000 | - | - | 1 |") == 1
+    for units in ("[4, 2, 1]", "[12, 8, 4]"):
+        assert (f"EASRL-SAC (decoder {units} x 1000 epochs) final success") in md
 
 
 def test_decoder_ceiling_entries_are_rendered(tmp_path):
