@@ -1320,9 +1320,12 @@ def _ceiling_section(entries: Sequence[Mapping[str, Any]]) -> str:
     lines = [
         "**Decoder ceiling** (no RL): the scripted expert plans each macro action in a copy "
         "of the simulator; the plan is executed as is (*raw*), through its encoded latent "
-        "(*encoded*), or through the latent in the policy's box that best reproduces it "
-        "(*fitted*, found by gradient descent: the best any latent policy could do with "
-        "these plans). Success is the eval rule; 95% Wilson intervals.", "",
+        "(*encoded*), or, with `--through fitted`, through the latent in the policy's box "
+        "that best reproduces it (*fitted*, found by gradient descent: the best any latent "
+        "policy could do with these plans). Plans end at the expert's phase change "
+        "(*phase*) or after a fixed number of steps; the decoder picks the executed length. "
+        "Success is the eval rule, over the same reset seeds in every row; 95% Wilson "
+        "intervals.", "",
     ]
     for e in entries:
         r = e["action_range"]
