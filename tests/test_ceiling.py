@@ -33,12 +33,18 @@ def tiny_decoder(action_dim: int = 4, max_length: int = 12) -> FAVAEDecoder:
     return FAVAEDecoder(action_dim, max_length, units=[2, 1], channels=8, hidden=16).eval()
 
 
-def test_planning_leaves_the_simulation_untouched() -> None:
-    """A plan is simulated and undone: executing it afterwards reproduces it exactly."""
+@pytest.fixture
+def pick_and_place():
+    """A raw FetchPickAndPlace env with its snapshot helper and expert; closed afterwards."""
     env = _gym().make("FetchPickAndPlace-v4")
     raw = env.unwrapped
-    snapshot = _SimSnapshot(raw.model, raw.data)
-    expert = make_fetch_expert("FetchPickAndPlace-v4")
+    yield env, raw, _SimSnapshot(raw.model, raw.data), make_fetch_expert("FetchPickAndPlace-v4")
+    env.close()
+
+
+def test_planning_leaves_the_simulation_untouched(pick_and_place) -> None:
+    """A plan is simulated and undone: executing it afterwards reproduces it exactly."""
+    env, raw, snapshot, expert = pick_and_place
     obs, _ = env.reset(seed=4)
     before = obs["observation"].copy()
     plan = _plan(raw, snapshot, expert, obs, 8, horizon=20)
@@ -49,14 +55,10 @@ def test_planning_leaves_the_simulation_untouched() -> None:
         replayed.append(expert.act(*ceiling._obs_tensors(obs))[0])
         obs, *_ = raw.step(action.numpy().astype(np.float64))
     torch.testing.assert_close(torch.stack(replayed).clamp(-1, 1), plan)
-    env.close()
 
 
-def test_phase_plans_end_where_the_expert_switches_phase() -> None:
-    env = _gym().make("FetchPickAndPlace-v4")
-    raw = env.unwrapped
-    snapshot = _SimSnapshot(raw.model, raw.data)
-    expert = make_fetch_expert("FetchPickAndPlace-v4")
+def test_phase_plans_end_where_the_expert_switches_phase(pick_and_place) -> None:
+    env, raw, snapshot, expert = pick_and_place
     obs, _ = env.reset(seed=1)
     plan = _plan(raw, snapshot, expert, obs, "phase", horizon=50)
     phases = []
@@ -65,7 +67,6 @@ def test_phase_plans_end_where_the_expert_switches_phase() -> None:
         obs, *_ = raw.step(action.numpy().astype(np.float64))
     assert len(set(phases)) == 1 and 1 <= len(plan) < 50
     assert int(expert.act(*ceiling._obs_tensors(obs))[1]) != phases[0]
-    env.close()
 
 
 @pytest.mark.parametrize("chunk", ["phase", 5])
