@@ -116,17 +116,22 @@ def _fit_latent(
     mask = seq[..., A : A + 1]
     u = torch.atanh((z0 / latent_bound).clamp(-0.999, 0.999)).clone().requires_grad_(True)
     opt = torch.optim.Adam([u], lr=0.05)
+    best, best_loss = z0, float("inf")
     with torch.enable_grad():
-        for _ in range(steps):
-            out = decoder.decode_raw(latent_bound * torch.tanh(u))
+        for _ in range(steps + 1):
+            z = latent_bound * torch.tanh(u)
+            out = decoder.decode_raw(z)
             sq = ((out[..., :A] - seq[..., :A]) ** 2 * mask).sum()
             onoff = torch.nn.functional.binary_cross_entropy_with_logits(
                 out[..., A:], seq[..., A:], reduction="sum"
             )
-            opt.zero_grad()
-            (0.5 * sq + onoff).backward()
+            loss = 0.5 * sq + onoff
+            if float(loss.detach()) < best_loss:  # the start (the encoding) counts too
+                best, best_loss = z.detach(), float(loss.detach())
+            # gradients for the latent only: the decoder's weights stay untouched
+            (u.grad,) = torch.autograd.grad(loss, [u])
             opt.step()
-    return (latent_bound * torch.tanh(u)).detach()
+    return best
 
 
 def _through_decoder(
