@@ -1335,8 +1335,8 @@ def _ceiling_section(entries: Sequence[Mapping[str, Any]]) -> str:
             f"{e.get('epochs') or '?'} epochs); commandable actions per channel (1st-99th "
             f"percentile over uniform latents, env bounds [-1, 1]): {chans}; lengths "
             f"{r['length_low']:.0f}-{r['length_high']:.0f}. Produced by "
-            f"`{e['command']}` ({e.get('wall_time_s', 0) / 60:.0f} min, "
-            f"{e.get('hardware', '?')}):", "",
+            + " and ".join(f"`{c}`" for c in e["commands"])
+            + f" ({e.get('wall_time_s', 0) / 60:.0f} min, {e.get('hardware', '?')}):", "",
             format_ceiling(e["rows"]), "",
         ]
     return "\n".join(lines).rstrip()

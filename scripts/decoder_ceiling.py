@@ -8,8 +8,8 @@ At each decision point the expert plans its next macro action in a copy of the s
 state; the plan is executed as is (``raw``), through its encoded latent (``encoded``), or
 through the latent that best reproduces it (``fitted``: the decoder's expressive ceiling for
 any latent policy). Prints a Markdown table and the decoder's commandable action range;
-``--out`` stores them (one entry per decoder file, replaced on rerun) for
-``scripts/report.py render``. See easrl/ceiling.py.
+``--out`` stores them for ``scripts/report.py render``: one entry per decoder file, whose
+rows measured again are replaced and the others kept. See easrl/ceiling.py.
 """
 
 from __future__ import annotations
@@ -39,6 +39,37 @@ def _chunk(text: str) -> int | str:
     if value < 1:
         raise argparse.ArgumentTypeError(f"{text!r}: a chunk length must be >= 1")
     return value
+
+
+def _row_key(row: dict) -> tuple[str, str, str]:
+    return row["env"], row["chunk"], row["through"]
+
+
+def write_entry(out: Path, decoder_path: str, decoder, reach: dict, rows: list[dict],
+                command: str, seconds: float) -> None:
+    """Add this decoder's rows to ``out`` (atomically): rows measured again replace the
+    old ones, the others stay, and the commands that made them are all kept."""
+    entries = json.loads(out.read_text()) if out.exists() else []
+    name = Path(decoder_path).name
+    old = next((e for e in entries if e.get("decoder") == name), {})
+    fresh = {_row_key(r): r for r in rows}
+    old_rows = old.get("rows", [])
+    merged = [fresh.get(_row_key(r), r) for r in old_rows]
+    merged += [r for r in rows if _row_key(r) not in {_row_key(o) for o in old_rows}]
+    commands = [c for c in old.get("commands", []) if c != command] + [command]
+    model_cfg = getattr(decoder, "checkpoint_meta", {}).get("decoder_config", {}).get("model", {})
+    entry = {
+        "decoder": name,
+        "units": decoder.config().get("units"),
+        "epochs": model_cfg.get("epochs"),
+        "commands": commands,
+        "hardware": hardware_info(),
+        "wall_time_s": round(old.get("wall_time_s", 0.0) + seconds, 1),
+        "action_range": reach,
+        "rows": merged,
+    }
+    entries = [e for e in entries if e.get("decoder") != name] + [entry]
+    atomic_write_text(out, json.dumps(entries, indent=2) + "\n")
 
 
 def main(argv: list[str] | None = None) -> int:
@@ -73,24 +104,11 @@ def main(argv: list[str] | None = None) -> int:
     print(f"commandable actions (1st-99th percentile over uniform latents): low {reach['low']}"
           f", high {reach['high']}; lengths {reach['length_low']:.0f}-{reach['length_high']:.0f}")
     if args.out:
-        model_cfg = decoder.checkpoint_meta.get("decoder_config", {}).get("model", {})
-        entry = {
-            "decoder": Path(args.decoder).name,
-            "units": decoder.config().get("units"),
-            "epochs": model_cfg.get("epochs"),
-            "command": "python scripts/decoder_ceiling.py " + shlex.join(
-                sys.argv[1:] if argv is None else argv),
-            "hardware": hardware_info(),
-            "wall_time_s": round(time.perf_counter() - start, 1),
-            "action_range": reach,
-            "rows": rows,
-        }
-        out = Path(args.out)
-        entries = json.loads(out.read_text()) if out.exists() else []
-        entries = [e for e in entries if e.get("decoder") != entry["decoder"]] + [entry]
-        out.parent.mkdir(parents=True, exist_ok=True)
-        atomic_write_text(out, json.dumps(entries, indent=2) + "\n")
-        print(f"wrote {out}")
+        command = "python scripts/decoder_ceiling.py " + shlex.join(
+            sys.argv[1:] if argv is None else argv)
+        write_entry(Path(args.out), args.decoder, decoder, reach, rows, command,
+                    time.perf_counter() - start)
+        print(f"wrote {args.out}")
     return 0
 
 

@@ -162,11 +162,18 @@ def test_script_writes_and_replaces_its_entry(tmp_path: Path, capsys) -> None:
     args = [str(tmp_path / "dec.pt"), "--env", "FetchReach", "--chunks", "3", "--through",
             "raw", "encoded", "--episodes", "1", "--no-progress", "--out", str(out)]
     assert module.main(args) == 0
-    assert module.main(args) == 0  # a rerun replaces the decoder's entry
+    assert module.main(args) == 0  # a rerun replaces the rows it measures again
     entries = json.loads(out.read_text())
     assert len(entries) == 1 and entries[0]["decoder"] == "dec.pt"
     assert entries[0]["units"] == [2, 1] and len(entries[0]["rows"]) == 2
-    assert entries[0]["command"].startswith("python scripts/decoder_ceiling.py ")
+    assert len(entries[0]["commands"]) == 1
+    assert entries[0]["commands"][0].startswith("python scripts/decoder_ceiling.py ")
+    # another measure of the same decoder adds its rows and keeps the earlier ones
+    more = args[:6] + ["fitted"] + args[8:]
+    assert module.main(more) == 0
+    entry = json.loads(out.read_text())[0]
+    assert [r["through"] for r in entry["rows"]] == ["raw", "encoded", "fitted"]
+    assert len(entry["commands"]) == 2
     printed = capsys.readouterr().out
     assert "| FetchReach | 3 | raw |" in printed and "commandable actions" in printed
     with pytest.raises(SystemExit):

@@ -323,7 +323,7 @@ def test_decoder_ceiling_entries_are_rendered(tmp_path):
     row = dict(env="FetchPickAndPlace-v4", chunk="phase", through="fitted", episodes=20,
                success=0.05, ci_low=0.01, ci_high=0.24, macro_length=4.4, plan_length=4.1,
                mse=0.68)
-    entry = dict(decoder="favae-x.pt", units=[4, 2, 1], epochs=150, command="python s.py x",
+    entry = dict(decoder="favae-x.pt", units=[4, 2, 1], epochs=150, commands=["python s.py x"],
                  hardware="2 cores", wall_time_s=120.0, rows=[row],
                  action_range=dict(low=[-0.25, -0.5, -0.9, -1.0], high=[0.2, 0.6, 0.8, 1.0],
                                    length_low=4.0, length_high=34.0))
