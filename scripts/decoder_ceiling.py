@@ -84,7 +84,8 @@ def main(argv: list[str] | None = None) -> int:
     parser.add_argument("--through", nargs="+", choices=THROUGH, default=list(THROUGH))
     parser.add_argument("--episodes", type=int, default=20, help="episodes per row")
     parser.add_argument("--seed", type=int, default=1000,
-                        help="first reset seed (default 1000: clear of the demos' seeds 0..99)")
+                        help="episode i resets with seed + i (default 1000; the demos come from "
+                             "one env stream seeded with demos.seed=0)")
     parser.add_argument("--latent-bound", type=float, default=3.0,
                         help="latents are clamped to [-B, B] (action_space.latent_high)")
     parser.add_argument("--out", default=None, help="JSON file to add this decoder's rows to")
