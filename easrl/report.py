@@ -842,7 +842,7 @@ def _label(spec: ExperimentSpec, key: tuple[str, ...]) -> str:
         return _penalty_arm(key)[1]
     if len(key) == 1:
         return f"{LABELS.get(spec.group_by[0], spec.group_by[0])} {key[0]}"
-    return " / ".join(k.replace("ContinuousWorld-", "") for k in key)
+    return " / ".join(k.replace("ContinuousWorld-", "") for k in key if k != "-")
 
 
 def markdown_table(header: Sequence[str], rows: Sequence[Sequence[str]]) -> str:
@@ -1227,8 +1227,10 @@ def plot_experiment(rs: ResultSet, path: str | os.PathLike) -> Path | None:
     fig.suptitle(spec.title, fontsize=9)
     if len(groups) > 4:  # many settings: one legend under the panels
         handles, labels = axes[0].get_legend_handles_labels()
-        fig.legend(handles, labels, loc="lower center", ncol=min(4, len(labels)), fontsize=7)
-        fig.tight_layout(rect=(0, 0.06 * math.ceil(len(labels) / 4) + 0.02, 1, 1))
+        # as many columns as fit the figure's width (about 150 characters at this size)
+        ncol = max(1, min(4, len(labels), 150 // max(len(t) for t in labels)))
+        fig.legend(handles, labels, loc="lower center", ncol=ncol, fontsize=7)
+        fig.tight_layout(rect=(0, 0.06 * math.ceil(len(labels) / ncol) + 0.02, 1, 1))
     else:
         axes[0].legend(fontsize=7)
         fig.tight_layout()
