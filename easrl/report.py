@@ -196,8 +196,9 @@ EXPERIMENTS: dict[str, ExperimentSpec] = {
             "-1/0 reward; decoder from scripted FetchPickAndPlace demos. Runs of different "
             "budgets are separate rows (final success depends on the budget); arms are "
             "compared at equal budget. `decoder units` / `decoder epochs`: the EASRL arm's "
-            "FAVAE (latent units per ladder; fit: 150 epochs before session 5, 1000 since; "
-            "see the decoder ceiling below). "
+            "FAVAE (latent units per ladder, fit). Runs before session 5 used [4, 2, 1] x "
+            "150; the preset now uses the paper's RobotHand size [12, 8, 4] x 1000 (see the "
+            "decoder ceiling below). "
             "The project's goal: EASRL-SAC reaches 0.8 eval "
             "success on FetchPickAndPlace within 200k env steps.",
             cost="SAC with one gradient update per step plus MuJoCo (about 1.4 ms per step "
@@ -1352,8 +1353,9 @@ GAPS = (
     "line gives the paper's value.",
     "FAVAE fit: `decoder.model.epochs` 150 for experiments 1-5 (conf/config.yaml; probe "
     "fit for C: `probe_epochs` 300) and 1000 for experiment 6 since session 5 "
-    "(conf/experiment/paper_fetch.yaml: at 150 the Fetch decoder was underfit, see its "
-    "decoder ceiling), where the paper trained 10000 epochs, batch 128.",
+    "(conf/experiment/paper_fetch.yaml, with the paper's RobotHand size [12, 8, 4]: at "
+    "[4, 2, 1] x 150 the Fetch decoder was underfit, see its decoder ceiling), where the "
+    "paper trained 10000 epochs, batch 128.",
     "Environments: ContinuousWorld is our re-implementation from the paper's description; "
     "WallGap (must move away from the goal, through a gap, and back) is our search-heavy "
     "task. RobotHand is not public: Fetch takes its place (experiment 6).",

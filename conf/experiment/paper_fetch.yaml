@@ -15,13 +15,16 @@ defaults:
   - override /logger: csv
   - _self_
 
-# The FAVAE fit: conf/decoder/favae.yaml's 1000 epochs, not config.yaml's quick-run 150
-# (the paper: 10000). At 150 epochs the Fetch decoder is underfit: no latent in the policy's
-# box commands more than about +-0.25 on the x channel, and the scripted expert acting
-# through its encoded macro actions solves FetchPickAndPlace 0.10-0.15 of the time, against
-# 0.40-0.55 at 1000 epochs (scripts/decoder_ceiling.py, docs/results.md, experiment 6).
+# The FAVAE: the paper's RobotHand size, ladders [12, 8, 4], fitted for conf/decoder/favae.yaml's
+# 1000 epochs (config.yaml's quick-run default is [4, 2, 1] x 150; the paper trained 10000).
+# scripts/decoder_ceiling.py (docs/results.md, experiment 6): with the latent that best
+# reproduces each of the scripted expert's macro actions, FetchPickAndPlace is solved in
+# 1.00 of 20 episodes with [12, 8, 4] x 1000, 0.60-0.75 with [4, 2, 1] x 1000 and
+# 0.10-0.15 with [4, 2, 1] x 150 (no latent in the box commands more than about +-0.25 on
+# the x channel). Earlier runs used [4, 2, 1] x 150; the report keeps each decoder apart.
 decoder:
   model:
+    units: [12, 8, 4]
     epochs: 1000
 
 total_env_steps: 200000
