@@ -1316,6 +1316,28 @@ def _section(rs: ResultSet | None, spec: ExperimentSpec, docs_dir: Path,
     return "\n".join(lines)
 
 
+def _ceiling_summary(entries: Sequence[Mapping[str, Any]],
+                     task: str = "FetchPickAndPlace-v4") -> str:
+    """One row per decoder: its x-channel range and its success on ``task`` per
+    (plan end, execution) measured through the decoder."""
+    cols: list[tuple[str, str]] = []
+    for e in entries:
+        for r in e["rows"]:
+            col = (r["chunk"], r["through"])
+            if r["env"] == task and r["through"] != "raw" and col not in cols:
+                cols.append(col)
+    cols.sort(key=lambda c: (c[1] != "encoded", c[0] != "phase", _sort_key(c[0])))
+    rows = []
+    for e in entries:
+        found = {(r["chunk"], r["through"]): r for r in e["rows"] if r["env"] == task}
+        lo, hi = e["action_range"]["low"][0], e["action_range"]["high"][0]
+        rows.append([f"{e['units']} x {e.get('epochs') or '?'}", f"{lo:+.2f}..{hi:+.2f}",
+                     *[f"{found[c]['success']:.2f}" if c in found else "-" for c in cols]])
+    short = task.removesuffix("-v4")
+    return markdown_table(["decoder (units x epochs)", "x channel range",
+                           *[f"{short}: {c[1]}, plans end at {c[0]}" for c in cols]], rows)
+
+
 def _ceiling_section(entries: Sequence[Mapping[str, Any]]) -> str:
     """The decoder-ceiling diagnostic (``scripts/decoder_ceiling.py``) as Markdown."""
     from easrl.ceiling import format_ceiling  # MuJoCo is imported only when needed
@@ -1330,6 +1352,7 @@ def _ceiling_section(entries: Sequence[Mapping[str, Any]]) -> str:
         "Success is the eval rule, over the same reset seeds in every row; 95% Wilson "
         "intervals.", "",
     ]
+    lines += [_ceiling_summary(entries), ""]
     for e in entries:
         r = e["action_range"]
         chans = ", ".join(f"[{lo:+.2f}, {hi:+.2f}]" for lo, hi in zip(r["low"], r["high"]))

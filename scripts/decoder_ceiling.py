@@ -68,7 +68,11 @@ def write_entry(out: Path, decoder_path: str, decoder, reach: dict, rows: list[d
         "action_range": reach,
         "rows": merged,
     }
-    entries = [e for e in entries if e.get("decoder") != name] + [entry]
+    names = [e.get("decoder") for e in entries]
+    if name in names:  # in place: the file keeps the order decoders were first measured in
+        entries[names.index(name)] = entry
+    else:
+        entries.append(entry)
     atomic_write_text(out, json.dumps(entries, indent=2) + "\n")
 
 

@@ -174,6 +174,11 @@ def test_script_writes_and_replaces_its_entry(tmp_path: Path, capsys) -> None:
     entry = json.loads(out.read_text())[0]
     assert [r["through"] for r in entry["rows"]] == ["raw", "encoded", "fitted"]
     assert len(entry["commands"]) == 2
+    # a second decoder is added after it; measuring the first again keeps that order
+    save_decoder(tiny_decoder(max_length=8), tmp_path / "other.pt")
+    assert module.main([str(tmp_path / "other.pt"), *args[1:]]) == 0
+    assert module.main(args) == 0
+    assert [e["decoder"] for e in json.loads(out.read_text())] == ["dec.pt", "other.pt"]
     printed = capsys.readouterr().out
     assert "| FetchReach | 3 | raw |" in printed and "commandable actions" in printed
     with pytest.raises(SystemExit):

@@ -335,6 +335,10 @@ def test_decoder_ceiling_entries_are_rendered(tmp_path):
     assert ("Decoder `favae-x.pt` (latent units [4, 2, 1], 150 epochs); commandable actions "
             "per channel") in md and "[-0.25, +0.20]" in md and "`python s.py x` (2 min" in md
     assert "| FetchPickAndPlace | phase | fitted | 0.05 (0.01-0.24) | 4.4 | 0.6800 |" in md
+    # the summary: one row per decoder, one column per measured (execution, plan end)
+    assert ("| decoder (units x epochs) | x channel range | FetchPickAndPlace: fitted, plans "
+            "end at phase |") in md
+    assert "| [4, 2, 1] x 150 | -0.25..+0.20 | 0.05 |" in md
 
 
 def test_errors_name_the_fix(tmp_path):
