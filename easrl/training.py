@@ -54,6 +54,37 @@ CHECKPOINT_NAME = "checkpoint.pt"
 MIN_UPDATE_BATCH = 32  # SAC updates start once the buffer holds this many transitions
 
 
+RESUMABLE_KEYS = (
+    "total_env_steps", "eval_every", "eval_episodes", "checkpoint_every", "resume",
+    "progress", "plot", "threads", "device", "artifacts_dir", "logger",
+)
+"""Config keys (and groups) a resumed run may change: how long and how it is watched, not
+what is trained. Any other difference from the checkpoint's config refuses the resume."""
+
+
+def config_differences(saved: Any, current: Any, prefix: str = "") -> list[str]:
+    """``"key: saved -> current"`` for every leaf that differs (keys only one side has,
+    e.g. options added to the code later, are not differences), except
+    :data:`RESUMABLE_KEYS`.
+
+    Examples:
+        >>> config_differences({"seed": 1, "algo": {"lr": 0.1}, "total_env_steps": 5},
+        ...                    {"seed": 1, "algo": {"lr": 0.2}, "total_env_steps": 9})
+        ['algo.lr: 0.1 -> 0.2']
+    """
+    out: list[str] = []
+    for key in saved.keys() & current.keys():
+        name = f"{prefix}{key}"
+        if name in RESUMABLE_KEYS:
+            continue
+        a, b = saved[key], current[key]
+        if isinstance(a, dict) and isinstance(b, dict):
+            out += config_differences(a, b, f"{name}.")
+        elif a != b:
+            out.append(f"{name}: {a!r} -> {b!r}")
+    return sorted(out)
+
+
 def to_plain(cfg: Any) -> dict[str, Any]:
     """A config (dataclass or OmegaConf) as plain dicts/lists (for JSON and checkpoints)."""
     if is_dataclass(cfg):
@@ -375,6 +406,15 @@ class Trainer:
     def load(self, path: str | os.PathLike) -> None:
         """Restore everything :meth:`state_dict` saved (weights_only load)."""
         ckpt = safe_load(path, expected_format="easrl.train")
+        changed = config_differences(ckpt.get("config") or {}, to_plain(self.cfg))
+        if changed:
+            raise CheckpointError(
+                f"checkpoint {str(path)!r} does not fit this run's config: it was written "
+                f"with other settings ({'; '.join(changed[:6])}"
+                f"{f'; and {len(changed) - 6} more' if len(changed) > 6 else ''}). Resume "
+                "with the settings it was written with (the values left of '->' as command-"
+                "line overrides) or start a new run folder (resume=false overwrites this one)"
+            )
         try:
             for k, m in self.agent.modules().items():
                 m.load_state_dict(ckpt["modules"][k])

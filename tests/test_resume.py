@@ -127,6 +127,17 @@ def test_checkpoint_of_another_config_is_refused(tmp_path):
         Trainer(other, tmp_path / "run", _decoder()).train()
 
 
+def test_resume_with_other_settings_names_them(tmp_path):
+    """A same-shaped but differently configured run must not silently continue a checkpoint."""
+    Trainer(_cfg(), tmp_path / "run", _decoder()).train()
+    before = (tmp_path / "run" / "checkpoint.pt").read_bytes()
+    other = _cfg(steps=192, seed=3)
+    other.algo.lr = 1e-2
+    with pytest.raises(CheckpointError, match=r"algo\.lr: 0\.001 -> 0\.01; seed: 0 -> 3"):
+        Trainer(other, tmp_path / "run", _decoder()).train()
+    assert (tmp_path / "run" / "checkpoint.pt").read_bytes() == before  # nothing lost
+
+
 CLI = [
     "env=ContinuousWorld-DownOnly",
     "action_space=primitive",
