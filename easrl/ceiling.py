@@ -30,6 +30,7 @@ from typing import Any
 import mujoco
 import numpy as np
 import torch
+from tqdm.auto import tqdm
 
 from easrl.decoder import ActionSequenceDecoder
 from easrl.envs.fetch import DEFAULT_MAX_EPISODE_STEPS, DISTANCE_THRESHOLD, _gym, canonical_fetch_id
@@ -239,7 +240,7 @@ def ceiling_rollout(
 
 
 def decoder_ceiling(
-    decoder: ActionSequenceDecoder,
+    decoder: ActionSequenceDecoder | None,
     env_ids: Sequence[str] = ("FetchReach", "FetchPush", "FetchPickAndPlace"),
     chunks: Sequence[Chunk] = ("phase", 10, 5),
     n_episodes: int = 20,
@@ -260,17 +261,13 @@ def decoder_ceiling(
         >>> rows[0]["through"], rows[0]["success"]
         ('raw', 1.0)
     """
-    from tqdm.auto import tqdm
-
     jobs = [(e, c, w) for e in env_ids for c in chunks for w in through]
     rows: list[dict[str, Any]] = []
     bar = tqdm(total=len(jobs) * n_episodes, disable=not progress, desc="decoder ceiling")
     for env_id, chunk, how in jobs:
         eps = []
         for i in range(n_episodes):
-            eps.append(
-                ceiling_rollout(env_id, decoder, seed + i, chunk, how, latent_bound)
-            )
+            eps.append(ceiling_rollout(env_id, decoder, seed + i, chunk, how, latent_bound))
             bar.update(1)
         k = sum(e["success"] for e in eps)
         low, high = wilson_interval(k, n_episodes)
