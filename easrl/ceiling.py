@@ -42,7 +42,6 @@ __all__ = [
     "ceiling_rollout",
     "decoded_action_range",
     "decoder_ceiling",
-    "format_ceiling",
     "wilson_interval",
 ]
 
@@ -339,19 +338,3 @@ def wilson_interval(successes: int, n: int, z: float = 1.96) -> tuple[float, flo
     centre = (p + z * z / (2 * n)) / denom
     half = z * math.sqrt(p * (1 - p) / n + z * z / (4 * n * n)) / denom
     return max(0.0, centre - half), min(1.0, centre + half)
-
-
-def format_ceiling(rows: Sequence[dict[str, Any]]) -> str:
-    """A Markdown table of :func:`decoder_ceiling` rows."""
-    lines = [
-        "| task | plan ends | executed as | success (95% CI) | mean chunk length | action MSE |",
-        "|---|---|---|---|---:|---:|",
-    ]
-    for r in rows:
-        mse = f"{r['mse']:.4f}" if "mse" in r else "-"
-        lines.append(
-            f"| {r['env'].removesuffix('-v4')} | {r['chunk']} | {r['through']} | "
-            f"{r['success']:.2f} ({r['ci_low']:.2f}-{r['ci_high']:.2f}) | "
-            f"{r['macro_length']:.1f} | {mse} |"
-        )
-    return "\n".join(lines)

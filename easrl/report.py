@@ -26,7 +26,7 @@ import json
 import math
 import os
 import platform
-from collections.abc import Iterable, Mapping, Sequence
+from collections.abc import Callable, Iterable, Mapping, Sequence
 from dataclasses import dataclass, field
 from datetime import UTC, datetime
 from pathlib import Path
@@ -760,12 +760,19 @@ class ResultSet:
         return sorted(pts)
 
 
+def _not_applicable(key: str, value_of: Callable[[str], str]) -> bool:
+    """Whether group key ``key`` means nothing for a run (:data:`NOT_APPLICABLE`), given
+    how to read the run's other values."""
+    if key not in NOT_APPLICABLE:
+        return False
+    other, value = NOT_APPLICABLE[key]
+    return value_of(other) == value
+
+
 def _run_group_value(run: Run, key: str) -> str:
-    """A run's value of group key ``key`` for ``runs.csv`` (see :data:`NOT_APPLICABLE`)."""
-    if key in NOT_APPLICABLE:
-        other, value = NOT_APPLICABLE[key]
-        if _fmt_value(run.value(other)) == value:
-            return "-"
+    """A run's value of group key ``key`` for ``runs.csv``."""
+    if _not_applicable(key, lambda k: _fmt_value(run.value(k))):
+        return "-"
     return _fmt_value(run.value(key, GROUP_DEFAULTS.get(key)))
 
 
@@ -773,7 +780,7 @@ def _group_value(row: Mapping[str, str], key: str) -> str:
     """A row's value of group key ``key``; rows written before the key existed fall back
     to :data:`ROW_FALLBACKS`' column, then to :data:`GROUP_DEFAULTS` (``"-"`` where
     :data:`NOT_APPLICABLE`)."""
-    if key in NOT_APPLICABLE and row.get(NOT_APPLICABLE[key][0]) == NOT_APPLICABLE[key][1]:
+    if _not_applicable(key, lambda k: row.get(k, "")):
         return "-"
     if row.get(key) not in (None, ""):
         return row[key]
@@ -796,6 +803,53 @@ def _read_csv(path: Path) -> list[dict[str, str]]:
 
 CEILING_FILE = "decoder_ceiling.json"
 """Per experiment folder: the decoder-ceiling diagnostic's entries (one per decoder)."""
+
+
+def add_ceiling_entry(path: str | os.PathLike, decoder: str, units: Any, epochs: Any,
+                      action_range: Mapping[str, Any], rows: Sequence[Mapping[str, Any]],
+                      command: str, seconds: float) -> Path:
+    """Add one decoder's :func:`easrl.ceiling.decoder_ceiling` rows to a
+    :data:`CEILING_FILE` (atomically). Rows measured again (same task, plan end and
+    execution) replace the old ones in place, the others stay; every command is kept; a
+    decoder keeps its place in the file.
+
+    Examples:
+        >>> import json, tempfile
+        >>> path = Path(tempfile.mkdtemp()) / CEILING_FILE
+        >>> row = dict(env="FetchReach-v4", chunk="5", through="raw", success=1.0)
+        >>> _ = add_ceiling_entry(path, "d.pt", [4, 2, 1], 150, {}, [row], "cmd a", 1.0)
+        >>> _ = add_ceiling_entry(path, "d.pt", [4, 2, 1], 150, {}, [row], "cmd b", 2.0)
+        >>> entry = json.loads(path.read_text())[0]
+        >>> len(entry["rows"]), entry["commands"], entry["wall_time_s"]
+        (1, ['cmd a', 'cmd b'], 3.0)
+    """
+    path = Path(path)
+    entries = json.loads(path.read_text()) if path.exists() else []
+    names = [e.get("decoder") for e in entries]
+    old = entries[names.index(decoder)] if decoder in names else {}
+
+    def key(r: Mapping[str, Any]) -> tuple[str, str, str]:
+        return r["env"], r["chunk"], r["through"]
+
+    fresh = {key(r): dict(r) for r in rows}
+    merged = [fresh.pop(key(r), r) for r in old.get("rows", [])] + list(fresh.values())
+    entry = {
+        "decoder": decoder,
+        "units": units,
+        "epochs": epochs,
+        "commands": [c for c in old.get("commands", []) if c != command] + [command],
+        "hardware": hardware_info(),
+        "wall_time_s": round(old.get("wall_time_s", 0.0) + seconds, 1),
+        "action_range": dict(action_range),
+        "rows": merged,
+    }
+    if old:
+        entries[names.index(decoder)] = entry
+    else:
+        entries.append(entry)
+    from easrl.checkpoint import atomic_write_text
+
+    return atomic_write_text(path, json.dumps(entries, indent=2) + "\n")
 
 
 def load_results(results_dir: str | os.PathLike = "results") -> dict[str, ResultSet]:
@@ -1338,10 +1392,27 @@ def _ceiling_summary(entries: Sequence[Mapping[str, Any]],
                            *[f"{short}: {c[1]}, plans end at {c[0]}" for c in cols]], rows)
 
 
+def format_ceiling(rows: Sequence[Mapping[str, Any]]) -> str:
+    """A Markdown table of :func:`easrl.ceiling.decoder_ceiling` rows.
+
+    Examples:
+        >>> print(format_ceiling([dict(env="FetchReach-v4", chunk="5", through="raw",
+        ...                            success=1.0, ci_low=0.84, ci_high=1.0, macro_length=5)]))
+        | task | plan ends | executed as | success (95% CI) | mean chunk length | action MSE |
+        |---|---|---|---|---|---|
+        | FetchReach | 5 | raw | 1.00 (0.84-1.00) | 5.0 | - |
+    """
+    return markdown_table(
+        ["task", "plan ends", "executed as", "success (95% CI)", "mean chunk length",
+         "action MSE"],
+        [[r["env"].removesuffix("-v4"), r["chunk"], r["through"],
+          f"{r['success']:.2f} ({r['ci_low']:.2f}-{r['ci_high']:.2f})",
+          f"{r['macro_length']:.1f}", f"{r['mse']:.4f}" if "mse" in r else "-"]
+         for r in rows])
+
+
 def _ceiling_section(entries: Sequence[Mapping[str, Any]]) -> str:
     """The decoder-ceiling diagnostic (``scripts/decoder_ceiling.py``) as Markdown."""
-    from easrl.ceiling import format_ceiling  # MuJoCo is imported only when needed
-
     lines = [
         "**Decoder ceiling** (no RL): the scripted expert plans each macro action in a copy "
         "of the simulator; the plan is executed as is (*raw*), through its encoded latent "

@@ -15,7 +15,6 @@ rows measured again are replaced and the others kept. See easrl/ceiling.py.
 from __future__ import annotations
 
 import argparse
-import json
 import shlex
 import sys
 import time
@@ -23,10 +22,9 @@ from pathlib import Path
 
 import torch
 
-from easrl.ceiling import THROUGH, decoded_action_range, decoder_ceiling, format_ceiling
-from easrl.checkpoint import atomic_write_text
+from easrl.ceiling import THROUGH, decoded_action_range, decoder_ceiling
 from easrl.decoder import load_decoder
-from easrl.report import hardware_info
+from easrl.report import add_ceiling_entry, format_ceiling
 
 
 def _chunk(text: str) -> int | str:
@@ -39,41 +37,6 @@ def _chunk(text: str) -> int | str:
     if value < 1:
         raise argparse.ArgumentTypeError(f"{text!r}: a chunk length must be >= 1")
     return value
-
-
-def _row_key(row: dict) -> tuple[str, str, str]:
-    return row["env"], row["chunk"], row["through"]
-
-
-def write_entry(out: Path, decoder_path: str, decoder, reach: dict, rows: list[dict],
-                command: str, seconds: float) -> None:
-    """Add this decoder's rows to ``out`` (atomically): rows measured again replace the
-    old ones, the others stay, and the commands that made them are all kept."""
-    entries = json.loads(out.read_text()) if out.exists() else []
-    name = Path(decoder_path).name
-    old = next((e for e in entries if e.get("decoder") == name), {})
-    fresh = {_row_key(r): r for r in rows}
-    old_rows = old.get("rows", [])
-    merged = [fresh.get(_row_key(r), r) for r in old_rows]
-    merged += [r for r in rows if _row_key(r) not in {_row_key(o) for o in old_rows}]
-    commands = [c for c in old.get("commands", []) if c != command] + [command]
-    model_cfg = getattr(decoder, "checkpoint_meta", {}).get("decoder_config", {}).get("model", {})
-    entry = {
-        "decoder": name,
-        "units": decoder.config().get("units"),
-        "epochs": model_cfg.get("epochs"),
-        "commands": commands,
-        "hardware": hardware_info(),
-        "wall_time_s": round(old.get("wall_time_s", 0.0) + seconds, 1),
-        "action_range": reach,
-        "rows": merged,
-    }
-    names = [e.get("decoder") for e in entries]
-    if name in names:  # in place: the file keeps the order decoders were first measured in
-        entries[names.index(name)] = entry
-    else:
-        entries.append(entry)
-    atomic_write_text(out, json.dumps(entries, indent=2) + "\n")
 
 
 def main(argv: list[str] | None = None) -> int:
@@ -111,8 +74,10 @@ def main(argv: list[str] | None = None) -> int:
     if args.out:
         command = "python scripts/decoder_ceiling.py " + shlex.join(
             sys.argv[1:] if argv is None else argv)
-        write_entry(Path(args.out), args.decoder, decoder, reach, rows, command,
-                    time.perf_counter() - start)
+        model_cfg = decoder.checkpoint_meta.get("decoder_config", {}).get("model", {})
+        add_ceiling_entry(args.out, Path(args.decoder).name, decoder.config().get("units"),
+                          model_cfg.get("epochs"), reach, rows, command,
+                          time.perf_counter() - start)
         print(f"wrote {args.out}")
     return 0
 

@@ -18,7 +18,6 @@ from easrl.ceiling import (
     ceiling_rollout,
     decoded_action_range,
     decoder_ceiling,
-    format_ceiling,
     wilson_interval,
 )
 from easrl.decoder import save_decoder
@@ -26,6 +25,7 @@ from easrl.envs.fetch import _gym
 from easrl.envs.fetch_experts import make_fetch_expert
 from easrl.errors import SpecMismatchError
 from easrl.favae import FAVAEDecoder
+from easrl.report import format_ceiling
 
 
 def tiny_decoder(action_dim: int = 4, max_length: int = 12) -> FAVAEDecoder:
