@@ -966,14 +966,17 @@ def experiment_table(rs: ResultSet) -> str:
     if spec.kind == "reach":
         header = [*cols, "seeds", f"reached {spec.threshold:g} success",
                   f"env steps to {spec.threshold:g} (reached runs)", "final eval success",
-                  "env steps per run"]
+                  "best eval success", "train chunk length, last 25%", "env steps per run"]
         for key, runs in rs.groups().items():
-            reach = [first_reach(rs.curve(r["run"], "eval", "success_rate"), spec.threshold)
-                     for r in runs]
+            evals = [rs.curve(r["run"], "eval", "success_rate") for r in runs]
+            reach = [first_reach(curve, spec.threshold) for curve in evals]
             hit = [s for s in reach if s is not None]
+            best = [max(v for _, v in curve) for curve in evals if curve]
             rows.append([*key, str(len(runs)), f"{len(hit)}/{len(runs)}",
                          format_ci(mean_ci(hit), 0) if hit else "never",
                          format_ci(mean_ci(_floats(runs, "success_rate"))),
+                         format_ci(mean_ci(best)),
+                         format_ci(mean_ci(_floats(runs, "train_macro_late")), 1),
                          format_ci(mean_ci(_floats(runs, "env_steps")), 0)])
         return markdown_table(header, rows)
     if spec.kind == "transfer":

@@ -445,6 +445,20 @@ def test_fetch_speed_verdict_when_both_arms_reach(tmp_path):
             "higher than SAC+HER 2000 ± 0: **disagrees** with the paper.") in md
 
 
+def test_fetch_table_shows_best_success_and_late_chunk_length(tmp_path):
+    """A run whose final eval is below its best shows both; the EASRL arm shows how long its
+    executed macros were late in training (here 10 -> 2, last 25% about 3)."""
+    jobs = [dict(env="FetchPickAndPlace", algo="sac", space="latent", seed=s, total=200000,
+                 success=(0.3, 0.1), macro=(10.0, 2.0)) for s in SEEDS]
+    collect("paper_fetch", [write_sweep(tmp_path / "p", ["experiment=paper_fetch"], jobs)],
+            tmp_path / "results")
+    md = render(tmp_path / "results", tmp_path / "docs").read_text()
+    assert "| best eval success | train chunk length, last 25% |" in md
+    row = next(line for line in md.splitlines() if line.startswith("| FetchPickAndPlace |"))
+    cells = [c.strip() for c in row.strip("|").split("|")]
+    assert cells[8:11] == ["0.10 ± 0.00", "0.30 ± 0.00", "3.0 ± 0.0"]
+
+
 def test_docstring_examples_run():
     import doctest
 
