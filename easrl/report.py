@@ -34,6 +34,8 @@ from typing import Any
 
 import numpy as np
 
+from easrl.scalar_logs import read_scalar_log
+
 PAPER_SEEDS = (894492, 101745, 828267, 782861, 412907, 219180, 489237, 584400, 716014, 734948)
 """The ten seeds of every experiment in the paper (METHOD.md)."""
 
@@ -331,20 +333,8 @@ def _read_yaml(path: Path) -> Any:
 
 
 def _read_scalar_csvs(scalars: Path) -> dict[str, list[tuple[float, float]]]:
-    curves: dict[str, list[tuple[float, float]]] = {}
-    for file in sorted(scalars.rglob("*.csv")):
-        name = file.relative_to(scalars).with_suffix("").as_posix()
-        rows = []
-        for line in file.read_text().splitlines():
-            parts = line.strip().split(",")
-            if len(parts) != 2:
-                continue
-            try:
-                rows.append((float(parts[0]), float(parts[1])))
-            except ValueError:
-                continue
-        curves[name] = rows
-    return curves
+    return {file.relative_to(scalars).with_suffix("").as_posix(): read_scalar_log(file)
+            for file in sorted(scalars.rglob("*.csv"))}
 
 
 def load_run(run_dir: str | os.PathLike) -> Run:

@@ -48,6 +48,7 @@ from easrl.decoder import ActionSequenceDecoder
 from easrl.envs import FETCH_IDS, is_fetch, make_env
 from easrl.errors import CheckpointError
 from easrl.evaluation import evaluate, plot_learning_curve, success_fn_for
+from easrl.scalar_logs import trim_scalar_logs
 
 CHECKPOINT_FORMAT = "easrl.train/1"
 CHECKPOINT_NAME = "checkpoint.pt"
@@ -559,6 +560,12 @@ class Trainer:
             self.load(path / CHECKPOINT_NAME if path.is_dir() else path)
         elif resume is None and self.checkpoint_path.exists():
             self.load(self.checkpoint_path)
+        # rows logged past the restored step (or by an earlier run in this folder) are redone
+        dropped = trim_scalar_logs(self.run_dir / "logs", self.state["env_steps"])
+        if dropped:
+            print(f"[easrl.training] {self.run_dir / 'logs'}: dropped {dropped} CSV log rows "
+                  f"past env step {self.state['env_steps']} (the run redoes those steps)",
+                  flush=True)
         exp_name = f"{cfg.env.name}-{cfg.algo.name}-{cfg.action_space.name}-seed{cfg.seed}"
         self.loggers = make_loggers(cfg, self.run_dir, exp_name, self.wandb_id)
         for lg in self.loggers:

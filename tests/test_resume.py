@@ -104,6 +104,34 @@ def test_rerun_in_same_folder_continues(tmp_path):
     assert fresh["resumed"] == 0 and fresh["env_steps"] < 96
 
 
+def _train_log_steps(run: Path) -> dict[str, list[float]]:
+    files = sorted((run / "logs").glob("*/scalars/train/*.csv"))
+    assert files, "the run wrote no CSV training logs"
+    return {f.name: [float(line.split(",")[0]) for line in f.read_text().splitlines()]
+            for f in files}
+
+
+def test_resume_after_a_crash_logs_each_step_once(tmp_path):
+    """A run that dies after its last checkpoint logged rows it will redo; the resumed run
+    drops them, so every CSV curve has strictly increasing steps (no overlapping stretch)."""
+    run = tmp_path / "run"
+    Trainer(_cfg(steps=96), run, _decoder()).train()
+    at_checkpoint = safe_load(run / "checkpoint.pt")["state"]["env_steps"]
+    (run / "checkpoint.pt").rename(tmp_path / "kept.pt")
+    Trainer(_cfg(steps=192, resume=str(tmp_path / "kept.pt")), run, _decoder()).train()
+    (tmp_path / "kept.pt").rename(run / "checkpoint.pt")  # as if it died before checkpointing
+    before = _train_log_steps(run)
+    assert max(before["loss_actor.csv"]) > at_checkpoint
+    summary = Trainer(_cfg(steps=192), run, _decoder()).train()
+    assert summary["resumed"] == 1
+    for name, steps in _train_log_steps(run).items():
+        assert steps == sorted(set(steps)), f"{name} logs some steps twice: {steps}"
+        assert steps[-1] <= summary["env_steps"]
+    # starting over in the same folder (resume=false) keeps none of the old rows
+    fresh = Trainer(_cfg(steps=48, resume=False), run, _decoder()).train()
+    assert all(s <= fresh["env_steps"] for steps in _train_log_steps(run).values() for s in steps)
+
+
 def test_corrupt_checkpoint_is_a_clear_error_and_is_kept(tmp_path):
     run = tmp_path / "run"
     run.mkdir()
