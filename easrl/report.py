@@ -647,7 +647,7 @@ def _merged_meta(old: Mapping[str, Any], new: Mapping[str, Any]) -> dict[str, An
         merged[key] = round((old.get(key) or 0) + (new.get(key) or 0), 1)
     merged["n_runs"], merged["n_failed"] = int(merged["n_runs"]), int(merged["n_failed"])
     notes = [n.strip() for n in (old.get("note"), new.get("note")) if n and n.strip()]
-    merged["note"] = " ".join(n if n[-1] in ".!?)" else n + "." for n in dict.fromkeys(notes))
+    merged["note"] = " ".join(n if n[-1] in ".!?" else n + "." for n in dict.fromkeys(notes))
     if old.get("hardware") and old.get("hardware") != new.get("hardware"):
         merged["hardware"] = f"{old['hardware']}; appended runs: {new.get('hardware')}"
     if old.get("where") != new.get("where") and (old.get("where") or new.get("where")):
