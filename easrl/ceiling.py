@@ -296,16 +296,18 @@ def decoded_action_range(
     quantiles: Sequence[float] = (0.01, 0.99),
 ) -> dict[str, list[float]]:
     """What a decoder can command at all: quantiles of its executed actions per channel
-    over latents drawn uniformly from the policy's box, plus the decoded lengths'.
+    over latents drawn uniformly from the policy's box, plus the decoded lengths' (their
+    quantiles, mean, and ``length_short``: the share of latents that decode to 1-2 steps).
 
     A channel whose range is far narrower than the env's bounds (Fetch: [-1, 1]) cannot be
-    driven at full speed by any latent policy.
+    driven at full speed by any latent policy. A policy whose executed macros are much
+    shorter than ``length_mean`` has sought out the decoder's rare short macros.
 
     Examples:
         >>> from easrl.favae import FAVAEDecoder
         >>> r = decoded_action_range(FAVAEDecoder(action_dim=2, max_length=6, units=[2, 1]))
         >>> sorted(r), len(r["low"])
-        (['high', 'length_high', 'length_low', 'low'], 2)
+        (['high', 'length_high', 'length_low', 'length_mean', 'length_short', 'low'], 2)
     """
     gen = torch.Generator().manual_seed(int(seed))
     z = (torch.rand(int(n), decoder.latent_dim, generator=gen) * 2 - 1) * latent_bound
@@ -321,6 +323,8 @@ def decoded_action_range(
         "high": [round(float(x), 3) for x in per_channel[-1]],
         "length_low": float(lengths[0]),
         "length_high": float(lengths[-1]),
+        "length_mean": round(float(length.to(torch.float32).mean()), 2),
+        "length_short": round(float((length <= 2).to(torch.float32).mean()), 4),
     }
 
 

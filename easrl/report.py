@@ -1420,11 +1420,13 @@ def _ceiling_section(entries: Sequence[Mapping[str, Any]]) -> str:
     for e in entries:
         r = e["action_range"]
         chans = ", ".join(f"[{lo:+.2f}, {hi:+.2f}]" for lo, hi in zip(r["low"], r["high"]))
+        short = (f", mean {r['length_mean']:.1f}, {r['length_short']:.0%} of latents decode "
+                 "to 1-2 steps" if "length_mean" in r else "")
         lines += [
             f"Decoder `{e['decoder']}` (latent units {e['units']}, "
             f"{e.get('epochs') or '?'} epochs); commandable actions per channel (1st-99th "
             f"percentile over uniform latents, env bounds [-1, 1]): {chans}; lengths "
-            f"{r['length_low']:.0f}-{r['length_high']:.0f}. Produced by "
+            f"{r['length_low']:.0f}-{r['length_high']:.0f}{short}. Produced by "
             + " and ".join(f"`{c}`" for c in e["commands"])
             + f" ({e.get('wall_time_s', 0) / 60:.0f} min, {e.get('hardware', '?')}):", "",
             format_ceiling(e["rows"]), "",

@@ -70,7 +70,9 @@ def main(argv: list[str] | None = None) -> int:
     reach = decoded_action_range(decoder, args.latent_bound)
     print(format_ceiling(rows))
     print(f"commandable actions (1st-99th percentile over uniform latents): low {reach['low']}"
-          f", high {reach['high']}; lengths {reach['length_low']:.0f}-{reach['length_high']:.0f}")
+          f", high {reach['high']}; lengths {reach['length_low']:.0f}-{reach['length_high']:.0f}"
+          f" (mean {reach['length_mean']:.1f}; {reach['length_short']:.0%} of latents decode to "
+          "1-2 steps)")
     if args.out:
         command = "python scripts/decoder_ceiling.py " + shlex.join(
             sys.argv[1:] if argv is None else argv)

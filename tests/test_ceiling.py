@@ -137,6 +137,7 @@ def test_action_range_sees_a_narrow_channel() -> None:
     assert r["high"][0] - r["low"][0] < 1e-5
     assert r["high"][1] > r["low"][1]
     assert 1 <= r["length_low"] <= r["length_high"] <= dec.max_length
+    assert 1 <= r["length_mean"] <= dec.max_length and 0.0 <= r["length_short"] <= 1.0
 
 
 def test_wilson_interval() -> None:

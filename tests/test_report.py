@@ -326,7 +326,8 @@ def test_decoder_ceiling_entries_are_rendered(tmp_path):
     entry = dict(decoder="favae-x.pt", units=[4, 2, 1], epochs=150, commands=["python s.py x"],
                  hardware="2 cores", wall_time_s=120.0, rows=[row],
                  action_range=dict(low=[-0.25, -0.5, -0.9, -1.0], high=[0.2, 0.6, 0.8, 1.0],
-                                   length_low=4.0, length_high=34.0))
+                                   length_low=4.0, length_high=34.0, length_mean=15.3,
+                                   length_short=0.08))
     (tmp_path / "results" / "paper_fetch" / "decoder_ceiling.json").write_text(
         json.dumps([entry]))
     assert load_results(tmp_path / "results")["paper_fetch"].ceiling == [entry]
@@ -334,6 +335,7 @@ def test_decoder_ceiling_entries_are_rendered(tmp_path):
     assert "**Decoder ceiling** (no RL)" in md
     assert ("Decoder `favae-x.pt` (latent units [4, 2, 1], 150 epochs); commandable actions "
             "per channel") in md and "[-0.25, +0.20]" in md and "`python s.py x` (2 min" in md
+    assert "lengths 4-34, mean 15.3, 8% of latents decode to 1-2 steps. Produced by" in md
     assert "| FetchPickAndPlace | phase | fitted | 0.05 (0.01-0.24) | 4.4 | 0.6800 |" in md
     # the summary: one row per decoder, one column per measured (execution, plan end)
     assert ("| decoder (units x epochs) | x channel range | FetchPickAndPlace: fitted, plans "
