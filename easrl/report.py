@@ -122,7 +122,7 @@ EXPERIMENTS: dict[str, ExperimentSpec] = {
             "paper_search",
             "1. Search-heavy task (ContinuousWorld-WallGap): EASRL vs baselines",
             _cmd("paper_search"),
-            ("algo.name", "action_space.name"),
+            ("algo.name", "action_space.name", "total_env_steps"),
             "EASRL outperforms primitive-action RL and the other baselines on tasks that "
             "need much search.",
             setup="`latent` = EASRL (FAVAE decoder fitted on the Down&Up demos); `primitive` "
@@ -1044,22 +1044,24 @@ def verdicts(rs: ResultSet) -> list[str]:
         return "**agrees** with the paper" if direction == expected else (
             "**disagrees** with the paper")
 
-    if spec.name == "paper_search":
-        for algo in sorted({k[0] for k in groups}):
-            mine = groups.get((algo, "latent"))
+    if spec.name == "paper_search":  # EASRL against each baseline of its algo and budget
+        for algo, budget in sorted({(k[0], k[2]) for k in groups}, key=lambda ab: (
+                ab[0], _sort_key(ab[1]))):
+            mine = groups.get((algo, "latent", budget))
             if not mine:
                 continue
+            at = f"At {int(float(budget)):,} env steps, EASRL-{algo.upper()}"
             for key, runs in groups.items():
-                if key[0] != algo or key == (algo, "latent"):
+                if (key[0], key[2]) != (algo, budget) or key[1] == "latent":
                     continue
+                other = f"{algo}/{key[1]}"
                 d = compare(_floats(mine, "success_rate"), _floats(runs, "success_rate"))
-                out.append(f"EASRL-{algo.upper()} final eval success {_stat(mine)} is "
-                           f"{_WORDS[d]} {'/'.join(key)} {_stat(runs)}: {verdict(d, 'higher')}.")
+                out.append(f"{at} final eval success {_stat(mine)} is {_WORDS[d]} {other} "
+                           f"{_stat(runs)}: {verdict(d, 'higher')}.")
                 k = "train_success_late"
                 d = compare(_floats(mine, k), _floats(runs, k))
-                out.append(f"EASRL-{algo.upper()} training-episode success (last 25%) "
-                           f"{_stat(mine, k)} is {_WORDS[d]} {'/'.join(key)} {_stat(runs, k)}: "
-                           f"{verdict(d, 'higher')}.")
+                out.append(f"{at} training-episode success (last 25%) {_stat(mine, k)} is "
+                           f"{_WORDS[d]} {other} {_stat(runs, k)}: {verdict(d, 'higher')}.")
     elif spec.name == "paper_beta":
         for task in sorted({k[0] for k in groups}):
             for metric, what in (("success_rate", "final eval success"),

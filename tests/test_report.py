@@ -174,12 +174,13 @@ def test_collect_and_render_search(tmp_path, monkeypatch):
     assert "seeds: 3 (the paper's" in md and "the paper used 10" in md
     assert "hardware: TestCPU, 2 cores" in md and "reduced budget" in md
     want = format_ci(mean_ci(latent))
-    assert f"| ppo | latent | 3 | {want} |" in md
-    assert f"| ppo | primitive | 3 | {format_ci(mean_ci(primitive))} |" in md
+    assert f"| ppo | latent | 300000 | 3 | {want} |" in md
+    assert f"| ppo | primitive | 300000 | 3 | {format_ci(mean_ci(primitive))} |" in md
     assert "**agrees** with the paper" in md  # 0.8 ± 0.5 vs 0.05 ± 0.12: CIs apart
     # training-episode success, last 25% of env steps: 0.3, 0.4, 0.5 for latent
     late = format_ci(mean_ci([0.3, 0.4, 0.5]))
-    assert f"{late} (n=3) is higher than ppo/primitive 0.00 ± 0.00" in md
+    assert ("At 300,000 env steps, EASRL-PPO training-episode success (last 25%) "
+            f"{late} (n=3) is higher than ppo/primitive 0.00 ± 0.00") in md
     assert "Failed runs:" in md and "RuntimeError: boom" in md
     title = EXPERIMENTS["paper_search"].title
     assert f"| {title} | 6 | 3 | 300,000 | agrees: 2 |" in md  # the summary table
@@ -192,6 +193,24 @@ def test_collect_and_render_search(tmp_path, monkeypatch):
     readme = (tmp_path / "docs" / "results_readme_section.md").read_text()
     assert readme.startswith("## Results") and "docs/results_paper_search.png" in readme
     assert want in readme and "docs/results.md" in readme
+
+
+def test_search_compares_arms_at_equal_budget(tmp_path):
+    """Runs at two budgets are separate rows, and EASRL meets each baseline at its own."""
+    jobs = [dict(space=space, seed=s, total=total, success=(0.0, sr))
+            for space, total, sr in (("latent", 300_000, 0.0), ("primitive", 300_000, 0.0),
+                                     ("latent", 1_000_000, 0.9), ("primitive", 1_000_000, 0.1))
+            for s in SEEDS]
+    sweep = write_sweep(tmp_path / "s", ["experiment=paper_search"], jobs)
+    collect("paper_search", [sweep], tmp_path / "results")
+    md = render(tmp_path / "results", tmp_path / "docs").read_text()
+    assert "| ppo | latent | 1000000 | 3 | 0.90 ± 0.00 |" in md
+    assert "| ppo | latent | 300000 | 3 | 0.00 ± 0.00 |" in md
+    assert ("At 1,000,000 env steps, EASRL-PPO final eval success 0.90 ± 0.00 (n=3) is higher "
+            "than ppo/primitive 0.10 ± 0.00 (n=3): **agrees** with the paper.") in md
+    assert ("At 300,000 env steps, EASRL-PPO final eval success 0.00 ± 0.00 (n=3) is not "
+            "distinguishable from ppo/primitive 0.00 ± 0.00 (n=3)") in md
+    assert md.count("EASRL-PPO final eval success") == 2
 
 
 def test_where_filter_reuses_another_sweep(tmp_path):
