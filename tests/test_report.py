@@ -107,6 +107,13 @@ def write_sweep(root: Path, task: list[str], jobs: list[dict]) -> Path:
     return root
 
 
+def rendered(tmp_path: Path, experiment: str, jobs: list[dict]) -> str:
+    """docs/results.md after collecting ``jobs`` as one sweep of ``experiment``."""
+    sweep = write_sweep(tmp_path / "sweep", [f"experiment={experiment}"], jobs)
+    collect(experiment, [sweep], tmp_path / "results")
+    return render(tmp_path / "results", tmp_path / "docs").read_text()
+
+
 def test_mean_ci_matches_the_t_distribution():
     values = [0.2, 0.4, 0.9]
     ci = mean_ci(values)
@@ -201,9 +208,7 @@ def test_search_compares_arms_at_equal_budget(tmp_path):
             for space, total, sr in (("latent", 300_000, 0.0), ("primitive", 300_000, 0.0),
                                      ("latent", 1_000_000, 0.9), ("primitive", 1_000_000, 0.1))
             for s in SEEDS]
-    sweep = write_sweep(tmp_path / "s", ["experiment=paper_search"], jobs)
-    collect("paper_search", [sweep], tmp_path / "results")
-    md = render(tmp_path / "results", tmp_path / "docs").read_text()
+    md = rendered(tmp_path, "paper_search", jobs)
     assert "| ppo | latent | 1000000 | 3 | 0.90 ± 0.00 |" in md
     assert "| ppo | latent | 300000 | 3 | 0.00 ± 0.00 |" in md
     assert ("At 1,000,000 env steps, EASRL-PPO final eval success 0.90 ± 0.00 (n=3) is higher "
@@ -258,9 +263,7 @@ def test_fetch_reach_table(tmp_path):
                  success=(0.9, 1.0)) for s in SEEDS]
     jobs += [dict(env="FetchReach", algo="sac", space="primitive", seed=s, total=200_000,
                   success=(0.1, 0.85 if i == 0 else 0.5)) for i, s in enumerate(SEEDS)]
-    sweep = write_sweep(tmp_path / "fetch", ["experiment=paper_fetch"], jobs)
-    collect("paper_fetch", [sweep], tmp_path / "results")
-    md = render(tmp_path / "results", tmp_path / "docs").read_text()
+    md = rendered(tmp_path, "paper_fetch", jobs)
     assert "| FetchReach | latent | 200000 | [4, 2, 1] | 1000 | 3 | 3/3 | 100000 ± 0 |" in md
     assert "| FetchReach | primitive | 200000 | - | - | 3 | 1/3 | 200000 (n=1) |" in md
 
@@ -413,9 +416,7 @@ def test_beta_table_shows_each_decoder(tmp_path):
         }}))
         jobs += [dict(beta=beta, seed=s, success=(0.0, sr), decoder_path=str(dec))
                  for s in SEEDS]
-    sweep = write_sweep(tmp_path / "beta", ["experiment=paper_beta"], jobs)
-    collect("paper_beta", [sweep], tmp_path / "results")
-    md = render(tmp_path / "results", tmp_path / "docs").read_text()
+    md = rendered(tmp_path, "paper_beta", jobs)
     assert "| ContinuousWorld-WallGap | 0.1 | 3 | 0.50 ± 0.00 |" in md
     assert "| ContinuousWorld-WallGap | 10.0 | 3 | 0.10 ± 0.00 |" in md
     assert "[3.30, 0.02, 4.40] | [4.00, 0.57, 4.60] | 0.0065 | 0.925 |" in md
@@ -431,9 +432,7 @@ def test_transfer_matrix_and_verdict(tmp_path):
             for i, s in enumerate(SEEDS):
                 sr = 0.9 + 0.05 * i if (up_ok or not needs_up) else 0.1 + 0.05 * i
                 jobs.append(dict(env=task, demo_env=demo, seed=s, success=(0.0, sr)))
-    sweep = write_sweep(tmp_path / "transfer", ["experiment=paper_transfer"], jobs)
-    collect("paper_transfer", [sweep], tmp_path / "results")
-    md = render(tmp_path / "results", tmp_path / "docs").read_text()
+    md = rendered(tmp_path, "paper_transfer", jobs)
     assert "| decoder demos | DownOnly | DownAndUp (up) |" in md
     assert "| DownOnly | 0.95 ± 0.12 (n=3) | 0.15 ± 0.12 (n=3) |" in md
     assert "| DownAndUp | 0.95 ± 0.12 (n=3) | 0.95 ± 0.12 (n=3) |" in md
@@ -448,9 +447,7 @@ def test_summary_gives_seeds_per_setting(tmp_path):
     """Settings run with different seed counts show as a range in the summary."""
     jobs = [dict(space="latent", seed=s) for s in SEEDS]
     jobs += [dict(space="primitive", seed=s) for s in SEEDS[:2]]
-    collect("paper_search", [write_sweep(tmp_path / "s", ["experiment=paper_search"], jobs)],
-            tmp_path / "results")
-    md = render(tmp_path / "results", tmp_path / "docs").read_text()
+    md = rendered(tmp_path, "paper_search", jobs)
     assert "| experiment | finished runs | seeds per setting |" in md
     assert f"| {EXPERIMENTS['paper_search'].title} | 5 | 2-3 |" in md
 
@@ -459,9 +456,7 @@ def test_fetch_speed_verdict_when_both_arms_reach(tmp_path):
     jobs = [dict(env="FetchReach", algo="sac", space=space, seed=s, total=4000,
                  success=(0.9 if space == "primitive" else 0.2, 1.0))
             for space in ("latent", "primitive") for s in SEEDS]
-    collect("paper_fetch", [write_sweep(tmp_path / "r", ["experiment=paper_fetch"], jobs)],
-            tmp_path / "results")
-    md = render(tmp_path / "results", tmp_path / "docs").read_text()
+    md = rendered(tmp_path, "paper_fetch", jobs)
     assert ("FetchReach at 4,000 env steps: env steps to 0.8 success, EASRL-SAC 4000 ± 0 are "
             "higher than SAC+HER 2000 ± 0: **disagrees** with the paper.") in md
 
@@ -471,9 +466,7 @@ def test_fetch_table_shows_best_success_and_late_chunk_length(tmp_path):
     executed macros were late in training (here 10 -> 2, last 25% about 3)."""
     jobs = [dict(env="FetchPickAndPlace", algo="sac", space="latent", seed=s, total=200000,
                  success=(0.3, 0.1), macro=(10.0, 2.0)) for s in SEEDS]
-    collect("paper_fetch", [write_sweep(tmp_path / "p", ["experiment=paper_fetch"], jobs)],
-            tmp_path / "results")
-    md = render(tmp_path / "results", tmp_path / "docs").read_text()
+    md = rendered(tmp_path, "paper_fetch", jobs)
     assert "| best eval success | train chunk length, last 25% |" in md
     row = next(line for line in md.splitlines() if line.startswith("| FetchPickAndPlace |"))
     cells = [c.strip() for c in row.strip("|").split("|")]
