@@ -1254,8 +1254,9 @@ def plot_experiment(rs: ResultSet, path: str | os.PathLike) -> Path | None:
     fig, axes = plt.subplots(1, len(panels), figsize=(
         3.6 * len(panels), 3.4 + (0.25 * math.ceil(len(groups) / 4) if len(groups) > 4 else 0)))
     drawn = False
+    palette = plt.get_cmap("tab10" if len(groups) <= 10 else "tab20").colors
     for gi, (key, runs) in enumerate(groups.items()):
-        color = f"C{gi % 10}"
+        color = palette[gi % len(palette)]  # no two settings share a colour up to 20
         for ax, (source, metric, ylabel) in zip(axes, panels):
             res = _mean_curve([rs.curve(r["run"], source, metric) for r in runs])
             if res is None:
