@@ -26,8 +26,6 @@ from __future__ import annotations
 import os
 from pathlib import Path
 
-from easrl.checkpoint import atomic_write_text
-
 __all__ = ["read_scalar_log", "superseded_removed", "trim_scalar_logs"]
 
 
@@ -75,6 +73,8 @@ def trim_scalar_logs(log_root: str | os.PathLike, max_step: float) -> int:
     ``max_step=0`` it empties the logs of a run that starts over in the same folder. Each
     file is rewritten atomically. Returns the number of rows dropped.
     """
+    from easrl.checkpoint import atomic_write_text  # torch: readers (the report) skip it
+
     dropped = 0
     root = Path(log_root)
     if not root.is_dir():

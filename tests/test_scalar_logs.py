@@ -27,3 +27,14 @@ def test_trim_keeps_rows_up_to_the_step_and_skips_broken_lines(tmp_path):
     assert (scalars / "eval" / "success_rate.csv").read_text() == "10,0.0\n20,0.5\n"
     assert (scalars / "alpha.csv").read_text() == "5,0.1\n"  # untouched
     assert trim_scalar_logs(tmp_path / "missing", max_step=0) == 0
+
+
+def test_reading_logs_does_not_import_torch():
+    """The report reads run logs; importing it must stay light (no torch, no MuJoCo)."""
+    import subprocess
+    import sys
+
+    code = "import sys, easrl.report; print('torch' in sys.modules)"
+    out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True,
+                         check=True)
+    assert out.stdout.strip() == "False"
