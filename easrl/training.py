@@ -193,8 +193,15 @@ def build_env(
     return env
 
 
-def make_loggers(cfg: Any, run_dir: Path, exp_name: str, wandb_id: str | None = None) -> list:
-    """CSV always; wandb (offline by default) and TensorBoard as configured."""
+def make_loggers(
+    cfg: Any, run_dir: Path, exp_name: str, wandb_id: str | None = None, start_step: int = 0
+) -> list:
+    """CSV always; wandb (offline by default) and TensorBoard as configured.
+
+    ``start_step`` is the env step the run (re)starts from: TensorBoard hides what an
+    earlier run in this folder logged past it (``SummaryWriter(purge_step=...)``), as
+    :func:`easrl.scalar_logs.trim_scalar_logs` does for the CSV logs.
+    """
     from torchrl.record.loggers import CSVLogger
 
     loggers: list = [CSVLogger(exp_name, log_dir=str(run_dir / "logs"))]
@@ -223,10 +230,24 @@ def make_loggers(cfg: Any, run_dir: Path, exp_name: str, wandb_id: str | None = 
                 "logger=tensorboard needs the tensorboard package: pip install -e '.[tensorboard]' "
                 "(or use logger=csv / logger=wandb)"
             ) from err
-        from torchrl.record.loggers.tensorboard import TensorboardLogger
-
-        loggers.append(TensorboardLogger(exp_name, log_dir=str(run_dir / "tensorboard")))
+        loggers.append(
+            _resumable_tensorboard_logger(exp_name, run_dir / "tensorboard", start_step + 1)
+        )
     return loggers
+
+
+def _resumable_tensorboard_logger(exp_name: str, log_dir: Path, purge_step: int) -> Any:
+    """TorchRL's TensorBoard logger whose writer hides earlier events at ``purge_step`` or
+    later (TorchRL's own creates its ``SummaryWriter`` without one)."""
+    from torch.utils.tensorboard import SummaryWriter
+    from torchrl.record.loggers.tensorboard import TensorboardLogger
+
+    class _PurgingTensorboardLogger(TensorboardLogger):
+        def _create_experiment(self) -> SummaryWriter:
+            return SummaryWriter(log_dir=os.path.join(self.log_dir, self.exp_name),
+                                 purge_step=purge_step)
+
+    return _PurgingTensorboardLogger(exp_name, log_dir=str(log_dir))
 
 
 def _rng_state() -> dict[str, Any]:
@@ -567,7 +588,8 @@ class Trainer:
                   f"past env step {self.state['env_steps']} (the run redoes those steps)",
                   flush=True)
         exp_name = f"{cfg.env.name}-{cfg.algo.name}-{cfg.action_space.name}-seed{cfg.seed}"
-        self.loggers = make_loggers(cfg, self.run_dir, exp_name, self.wandb_id)
+        self.loggers = make_loggers(cfg, self.run_dir, exp_name, self.wandb_id,
+                                    start_step=int(self.state["env_steps"]))
         for lg in self.loggers:
             if type(lg).__name__ == "WandbLogger":
                 self.wandb_id = getattr(lg.experiment, "id", None)

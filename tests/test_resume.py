@@ -6,6 +6,7 @@ import signal
 import subprocess
 import sys
 import time
+from functools import partial
 from pathlib import Path
 
 import pytest
@@ -20,7 +21,7 @@ from easrl.training import Trainer
 ROOT = Path(__file__).resolve().parents[1]
 
 
-def _cfg(steps=96, **kw):
+def _cfg(steps=96, logger=None, **kw):
     return TrainConfig(
         env=EnvConfig(
             name="ContinuousWorld-DownOnly",
@@ -36,7 +37,7 @@ def _cfg(steps=96, **kw):
         action_space=ActionSpaceConfig(
             name="raw_chunk", kind="raw_chunk", chunk_length=3, latent_low=-1.0, latent_high=1.0
         ),
-        logger=LoggerConfig(wandb=False),
+        logger=logger or LoggerConfig(wandb=False),
         total_env_steps=steps,
         eval_every=0,
         eval_episodes=2,
@@ -130,6 +131,30 @@ def test_resume_after_a_crash_logs_each_step_once(tmp_path):
     # starting over in the same folder (resume=false) keeps none of the old rows
     fresh = Trainer(_cfg(steps=48, resume=False), run, _decoder()).train()
     assert all(s <= fresh["env_steps"] for steps in _train_log_steps(run).values() for s in steps)
+
+
+def _tensorboard_steps(run: Path, tag: str) -> list[int]:
+    from tensorboard.backend.event_processing.event_accumulator import EventAccumulator
+
+    (log_dir,) = (run / "tensorboard").iterdir()
+    events = EventAccumulator(str(log_dir))
+    events.Reload()  # as TensorBoard reads it: restarts hide what they redo
+    return [e.step for e in events.Scalars(tag)]
+
+
+def test_resume_after_a_crash_hides_redone_tensorboard_events(tmp_path):
+    """The TensorBoard curves of a resumed run show each step once, as the CSV logs do."""
+    pytest.importorskip("tensorboard")
+    cfg = partial(_cfg, logger=LoggerConfig(wandb=False, tensorboard=True))
+    run = tmp_path / "run"
+    Trainer(cfg(steps=96), run, _decoder()).train()
+    (run / "checkpoint.pt").rename(tmp_path / "kept.pt")
+    Trainer(cfg(steps=192, resume=str(tmp_path / "kept.pt")), run, _decoder()).train()
+    (tmp_path / "kept.pt").rename(run / "checkpoint.pt")  # as if it died before checkpointing
+    Trainer(cfg(steps=192), run, _decoder()).train()
+    csv_steps = [int(s) for s in _train_log_steps(run)["loss_actor.csv"]]
+    assert len(list((run / "tensorboard").rglob("events.out.tfevents.*"))) == 3
+    assert _tensorboard_steps(run, "train/loss_actor") == csv_steps
 
 
 def test_corrupt_checkpoint_is_a_clear_error_and_is_kept(tmp_path):
