@@ -47,16 +47,24 @@ TRAIN_METRICS = ("success_rate", "macro_length", "episode_reward")
 
 TRAIN_CURVE_POINTS = 40  # training curves are binned to at most this many points per run
 
-UP_TASKS = ("ContinuousWorld-DownAndUp", "ContinuousWorld-PushedDownAndUp",
-            "ContinuousWorld-WallGap")
+UP_TASKS = (
+    "ContinuousWorld-DownAndUp",
+    "ContinuousWorld-PushedDownAndUp",
+    "ContinuousWorld-WallGap",
+)
 """Tasks that need upward moves (start at a bottom corner in half the episodes, or WallGap)."""
 
-GROUP_DEFAULTS = {"env.time_penalty": 0.0, "decoder.model.epochs": 150,
-                  "decoder.model.units": [4, 2, 1]}
+GROUP_DEFAULTS = {
+    "env.time_penalty": 0.0,
+    "decoder.model.epochs": 150,
+    "decoder.model.units": [4, 2, 1],
+}
 """Values of group keys for runs made before the key existed (their behaviour then)."""
 
-NOT_APPLICABLE = {"decoder.model.epochs": ("action_space.name", "primitive"),
-                  "decoder.model.units": ("action_space.name", "primitive")}
+NOT_APPLICABLE = {
+    "decoder.model.epochs": ("action_space.name", "primitive"),
+    "decoder.model.units": ("action_space.name", "primitive"),
+}
 """Group keys that mean nothing for some runs: ``key: (other key, value)`` gives ``"-"``
 for runs whose ``other key`` has that value (primitive-action runs use no decoder)."""
 
@@ -142,7 +150,7 @@ EXPERIMENTS: dict[str, ExperimentSpec] = {
             setup="EASRL-PPO; rows: the demo set the decoder was fitted on (`env.demo_env`); "
             "columns: the task. DownAndUp needs upward moves in half of its episodes (start "
             "at a bottom corner); DownOnly never does. The Pushed* tasks are the same tasks "
-            "as their plain twins (same start/goal distribution and dynamics: \"Pushed\" "
+            'as their plain twins (same start/goal distribution and dynamics: "Pushed" '
             "names the demonstrator's action pattern), so they are not separate columns.",
         ),
         ExperimentSpec(
@@ -189,8 +197,13 @@ EXPERIMENTS: dict[str, ExperimentSpec] = {
             "paper_fetch",
             "6. Fetch: pick-and-place decoder on FetchReach / FetchPush / FetchPickAndPlace",
             _cmd("paper_fetch"),
-            ("env.name", "action_space.name", "total_env_steps", "decoder.model.units",
-             "decoder.model.epochs"),
+            (
+                "env.name",
+                "action_space.name",
+                "total_env_steps",
+                "decoder.model.units",
+                "decoder.model.epochs",
+            ),
             "EASRL (RobotHand in the paper) learns the target tasks faster than "
             "primitive-action RL.",
             kind="reach",
@@ -333,8 +346,10 @@ def _read_yaml(path: Path) -> Any:
 
 
 def _read_scalar_csvs(scalars: Path) -> dict[str, list[tuple[float, float]]]:
-    return {file.relative_to(scalars).with_suffix("").as_posix(): read_scalar_log(file)
-            for file in sorted(scalars.rglob("*.csv"))}
+    return {
+        file.relative_to(scalars).with_suffix("").as_posix(): read_scalar_log(file)
+        for file in sorted(scalars.rglob("*.csv"))
+    }
 
 
 def load_run(run_dir: str | os.PathLike) -> Run:
@@ -438,15 +453,33 @@ def _bin_curve(points: Sequence[tuple[float, float]], n_bins: int) -> list[tuple
     return [(float(g[:, 0].mean()), float(g[:, 1].mean())) for g in groups if len(g)]
 
 
-SETTING_KEYS = ("algo.lr", "algo.gamma", "algo.frames_per_batch", "algo.epochs",
-                "env.num_envs", "env.max_episode_steps", "env.sparse", "env.demo_env",
-                "action_space.reward_mode", "action_space.smdp", "decoder.model.epochs",
-                "decoder.model.probe_epochs", "decoder.model.beta", "decoder.model.capacity",
-                "demos.n_episodes", "eval_every", "eval_episodes")
+SETTING_KEYS = (
+    "algo.lr",
+    "algo.gamma",
+    "algo.frames_per_batch",
+    "algo.epochs",
+    "env.num_envs",
+    "env.max_episode_steps",
+    "env.sparse",
+    "env.demo_env",
+    "action_space.reward_mode",
+    "action_space.smdp",
+    "decoder.model.epochs",
+    "decoder.model.probe_epochs",
+    "decoder.model.beta",
+    "decoder.model.capacity",
+    "demos.n_episodes",
+    "eval_every",
+    "eval_episodes",
+)
 """Config entries recorded (their values across the runs) in each experiment's meta.json."""
 
-DECODER_FIELDS = ("decoder_capacity", "decoder_val_kl", "decoder_val_mse",
-                  "decoder_val_length_exact")
+DECODER_FIELDS = (
+    "decoder_capacity",
+    "decoder_val_kl",
+    "decoder_val_mse",
+    "decoder_val_length_exact",
+)
 
 
 def decoder_summary(run: Run) -> dict[str, str]:
@@ -474,19 +507,35 @@ def decoder_summary(run: Run) -> dict[str, str]:
             kls = [val[k] for k in sorted(val) if k.startswith("kl_")]
 
             def fmt(x: Any) -> str:
-                return "" if x is None else (
-                    "[" + ", ".join(f"{float(v):.2f}" for v in x) + "]" if isinstance(x, list)
-                    else f"{float(x):.4g}")
+                return (
+                    ""
+                    if x is None
+                    else (
+                        "[" + ", ".join(f"{float(v):.2f}" for v in x) + "]"
+                        if isinstance(x, list)
+                        else f"{float(x):.4g}"
+                    )
+                )
 
-            return {"decoder_capacity": fmt(report.get("capacity")),
-                    "decoder_val_kl": fmt(kls) if kls else "",
-                    "decoder_val_mse": fmt(val.get("mse")),
-                    "decoder_val_length_exact": fmt(val.get("length_exact"))}
+            return {
+                "decoder_capacity": fmt(report.get("capacity")),
+                "decoder_val_kl": fmt(kls) if kls else "",
+                "decoder_val_mse": fmt(val.get("mse")),
+                "decoder_val_length_exact": fmt(val.get("length_exact")),
+            }
     return {}
 
 
-RUN_FIELDS = ("success_rate", "return_mean", "macro_length_mean", "env_steps", "policy_steps",
-              "updates", "train_wall_time_s", "total_wall_time_s")
+RUN_FIELDS = (
+    "success_rate",
+    "return_mean",
+    "macro_length_mean",
+    "env_steps",
+    "policy_steps",
+    "updates",
+    "train_wall_time_s",
+    "total_wall_time_s",
+)
 
 
 def collect(
@@ -533,8 +582,7 @@ def collect(
     spec = EXPERIMENTS[name]
     runs = find_runs(run_roots)
     where = dict(where or {})
-    runs = [r for r in runs
-            if all(str(r.value(k)) in str(v).split("|") for k, v in where.items())]
+    runs = [r for r in runs if all(str(r.value(k)) in str(v).split("|") for k, v in where.items())]
     if not runs:
         raise FileNotFoundError(
             f"no run folder (metrics.json) under {', '.join(map(str, run_roots))}"
@@ -544,23 +592,41 @@ def collect(
     out = Path(out_dir) / name
     earlier = _earlier_results(out) if append else None
     keys = list(spec.group_by)
-    header = ["run", *keys, "seed", "status", *RUN_FIELDS, "total_env_steps_cfg",
-              *DECODER_FIELDS, "error"]
+    header = [
+        "run",
+        *keys,
+        "seed",
+        "status",
+        *RUN_FIELDS,
+        "total_env_steps_cfg",
+        *DECODER_FIELDS,
+        "error",
+    ]
     rows: list[dict[str, str]] = list(earlier.runs) if earlier else []
     curve_rows: list[dict[str, str]] = list(earlier.curves) if earlier else []
     first_id = 1 + max((int(r["run"]) for r in rows), default=-1)
     for i, run in enumerate(runs, start=first_id):
         dec = decoder_summary(run)
-        rows.append(dict(zip(header, [
-            str(i), *[_run_group_value(run, k) for k in keys],
-            _fmt_value(run.seed), run.status,
-            *[_fmt_value(run.metrics.get(k)) for k in RUN_FIELDS],
-            _fmt_value(run.value("total_env_steps")),
-            *[dec.get(k, "") for k in DECODER_FIELDS], (run.error or "")[:200],
-        ])))
+        rows.append(
+            dict(
+                zip(
+                    header,
+                    [
+                        str(i),
+                        *[_run_group_value(run, k) for k in keys],
+                        _fmt_value(run.seed),
+                        run.status,
+                        *[_fmt_value(run.metrics.get(k)) for k in RUN_FIELDS],
+                        _fmt_value(run.value("total_env_steps")),
+                        *[dec.get(k, "") for k in DECODER_FIELDS],
+                        (run.error or "")[:200],
+                    ],
+                )
+            )
+        )
         curve_rows += _curve_rows(i, run)
     if earlier:
-        _refuse_duplicates(earlier.runs, rows[len(earlier.runs):], out)
+        _refuse_duplicates(earlier.runs, rows[len(earlier.runs) :], out)
     out.mkdir(parents=True, exist_ok=True)
     for row in rows:  # rows collected before a group key existed: fill it in
         for k in keys:
@@ -570,27 +636,35 @@ def collect(
     commands = sorted({c for c in (sweep_command(r) for r in run_roots) if c})
     if not commands:  # single runs: their own command lines
         commands = sorted({" ".join(["python scripts/train.py", *r.overrides]) for r in runs})
-    budgets = sorted({int(r.value("total_env_steps")) for r in runs
-                      if r.value("total_env_steps") is not None})
+    budgets = sorted(
+        {int(r.value("total_env_steps")) for r in runs if r.value("total_env_steps") is not None}
+    )
     settings = {}
     for key in SETTING_KEYS:
         values = sorted({json.dumps(r.value(key)) for r in runs if r.value(key) is not None})
         if values:
             settings[key] = ", ".join(values)
-    decoders = sorted({Path(str((r.metrics.get("decoder") or {}).get("path"))).name
-                       for r in runs if (r.metrics.get("decoder") or {}).get("path")})
+    decoders = sorted(
+        {
+            Path(str((r.metrics.get("decoder") or {}).get("path"))).name
+            for r in runs
+            if (r.metrics.get("decoder") or {}).get("path")
+        }
+    )
     meta = {
         "experiment": name,
         "decoders": decoders,
         "settings": settings,
-        "commands": ([command] if isinstance(command, str) else list(command)) if command
+        "commands": ([command] if isinstance(command, str) else list(command))
+        if command
         else commands,
         "seeds": sorted({r.seed for r in runs if r.seed is not None}),
         "total_env_steps": budgets,
         "n_runs": len(runs),
         "n_failed": sum(r.status != "ok" for r in runs),
-        "wall_time_s_sum": round(sum(float(r.metrics.get("total_wall_time_s") or 0.0)
-                                     for r in runs), 1),
+        "wall_time_s_sum": round(
+            sum(float(r.metrics.get("total_wall_time_s") or 0.0) for r in runs), 1
+        ),
         "hardware": hardware or hardware_info(),
         "collected_utc": datetime.now(UTC).strftime("%Y-%m-%d %H:%M UTC"),
         "sources": [_relative(r) for r in run_roots],
@@ -612,13 +686,13 @@ def _earlier_results(out: Path) -> ResultSet | None:
     return ResultSet(out.name, meta, _read_csv(out / "runs.csv"), curves)
 
 
-RUN_IDENTITY = ("seed", "status", "env_steps", "updates", "train_wall_time_s",
-                "total_wall_time_s")
+RUN_IDENTITY = ("seed", "status", "env_steps", "updates", "train_wall_time_s", "total_wall_time_s")
 """Columns that together tell one finished run from any other (its wall times above all)."""
 
 
-def _refuse_duplicates(old: Sequence[Mapping[str, str]], new: Sequence[Mapping[str, str]],
-                       out: Path) -> None:
+def _refuse_duplicates(
+    old: Sequence[Mapping[str, str]], new: Sequence[Mapping[str, str]], out: Path
+) -> None:
     """Raise if an appended run is already among the collected ones (it would count twice)."""
     seen = {tuple(r.get(k, "") for k in RUN_IDENTITY) for r in old}
     again = [r for r in new if tuple(r.get(k, "") for k in RUN_IDENTITY) in seen]
@@ -636,8 +710,10 @@ def _merged_meta(old: Mapping[str, Any], new: Mapping[str, Any]) -> dict[str, An
     for key in ("decoders", "seeds", "total_env_steps"):
         merged[key] = sorted({*(old.get(key) or []), *(new.get(key) or [])})
     for key in ("commands", "sources"):
-        merged[key] = [*(old.get(key) or []),
-                       *[v for v in new.get(key) or [] if v not in (old.get(key) or [])]]
+        merged[key] = [
+            *(old.get(key) or []),
+            *[v for v in new.get(key) or [] if v not in (old.get(key) or [])],
+        ]
     settings = dict(old.get("settings") or {})
     for key, value in (new.get("settings") or {}).items():
         values = {*_split_values(settings.get(key, "")), *_split_values(value)}
@@ -681,15 +757,28 @@ def _curve_rows(run_id: int, run: Run) -> list[dict[str, str]]:
     for row in run.history:
         for metric, value in row.items():
             if metric.startswith("eval/") and metric[5:] in EVAL_METRICS:
-                rows.append({"run": str(run_id), "source": "eval", "metric": metric[5:],
-                             "env_steps": str(int(row["env_steps"])),
-                             "value": f"{float(value):.6g}"})
+                rows.append(
+                    {
+                        "run": str(run_id),
+                        "source": "eval",
+                        "metric": metric[5:],
+                        "env_steps": str(int(row["env_steps"])),
+                        "value": f"{float(value):.6g}",
+                    }
+                )
     for metric, points in sorted(run.train_curves.items()):
         if metric[6:] not in TRAIN_METRICS:
             continue
         for step, value in _bin_curve(points, TRAIN_CURVE_POINTS):
-            rows.append({"run": str(run_id), "source": "train", "metric": metric[6:],
-                         "env_steps": str(round(step)), "value": f"{value:.6g}"})
+            rows.append(
+                {
+                    "run": str(run_id),
+                    "source": "train",
+                    "metric": metric[6:],
+                    "env_steps": str(round(step)),
+                    "value": f"{value:.6g}",
+                }
+            )
     return rows
 
 
@@ -740,13 +829,18 @@ class ResultSet:
         25%)."""
         for row in self.runs:
             _, row["train_success_late"] = early_late(
-                self.curve(row["run"], "train", "success_rate"))
+                self.curve(row["run"], "train", "success_rate")
+            )
             row["train_macro_early"], row["train_macro_late"] = early_late(
-                self.curve(row["run"], "train", "macro_length"))
+                self.curve(row["run"], "train", "macro_length")
+            )
 
     def curve(self, run: str, source: str, metric: str) -> list[tuple[float, float]]:
-        pts = [(float(c["env_steps"]), float(c["value"])) for c in self.curves
-               if c["run"] == run and c["source"] == source and c["metric"] == metric]
+        pts = [
+            (float(c["env_steps"]), float(c["value"]))
+            for c in self.curves
+            if c["run"] == run and c["source"] == source and c["metric"] == metric
+        ]
         return sorted(pts)
 
 
@@ -795,9 +889,16 @@ CEILING_FILE = "decoder_ceiling.json"
 """Per experiment folder: the decoder-ceiling diagnostic's entries (one per decoder)."""
 
 
-def add_ceiling_entry(path: str | os.PathLike, decoder: str, units: Any, epochs: Any,
-                      action_range: Mapping[str, Any], rows: Sequence[Mapping[str, Any]],
-                      command: str, seconds: float) -> Path:
+def add_ceiling_entry(
+    path: str | os.PathLike,
+    decoder: str,
+    units: Any,
+    epochs: Any,
+    action_range: Mapping[str, Any],
+    rows: Sequence[Mapping[str, Any]],
+    command: str,
+    seconds: float,
+) -> Path:
     """Add one decoder's :func:`easrl.ceiling.decoder_ceiling` rows to a
     :data:`CEILING_FILE` (atomically). Rows measured again (same task, plan end and
     execution) replace the old ones in place, the others stay; every command is kept; a
@@ -849,11 +950,17 @@ def load_results(results_dir: str | os.PathLike = "results") -> dict[str, Result
     for name in EXPERIMENTS:
         folder = root / name
         if (folder / "runs.csv").is_file():
-            meta = json.loads((folder / "meta.json").read_text()) if (
-                folder / "meta.json").is_file() else {}
+            meta = (
+                json.loads((folder / "meta.json").read_text())
+                if (folder / "meta.json").is_file()
+                else {}
+            )
             curves = _read_csv(folder / "curves.csv") if (folder / "curves.csv").is_file() else []
-            ceiling = (json.loads((folder / CEILING_FILE).read_text())
-                       if (folder / CEILING_FILE).is_file() else [])
+            ceiling = (
+                json.loads((folder / CEILING_FILE).read_text())
+                if (folder / CEILING_FILE).is_file()
+                else []
+            )
             rs = ResultSet(name, meta, _read_csv(folder / "runs.csv"), curves, ceiling)
             rs.add_curve_stats()
             out[name] = rs
@@ -942,51 +1049,95 @@ def experiment_table(rs: ResultSet) -> str:
     cols = [LABELS.get(k, k) for k in spec.group_by]
     rows = []
     if spec.kind == "macro_length":
-        header = [*cols, "seeds", "train chunk length, first 25%", "last 25%",
-                  "change (last - first)", "final eval success", "final eval return"]
+        header = [
+            *cols,
+            "seeds",
+            "train chunk length, first 25%",
+            "last 25%",
+            "change (last - first)",
+            "final eval success",
+            "final eval return",
+        ]
         for key, runs in rs.groups().items():
             first = _floats(runs, "train_macro_early")
             last = _floats(runs, "train_macro_late")
-            rows.append([*key, str(len(runs)), format_ci(mean_ci(first)),
-                         format_ci(mean_ci(last)),
-                         format_ci(mean_ci(np.subtract(last, first))),
-                         format_ci(mean_ci(_floats(runs, "success_rate"))),
-                         format_ci(mean_ci(_floats(runs, "return_mean")), 1)])
+            rows.append(
+                [
+                    *key,
+                    str(len(runs)),
+                    format_ci(mean_ci(first)),
+                    format_ci(mean_ci(last)),
+                    format_ci(mean_ci(np.subtract(last, first))),
+                    format_ci(mean_ci(_floats(runs, "success_rate"))),
+                    format_ci(mean_ci(_floats(runs, "return_mean")), 1),
+                ]
+            )
         return markdown_table(header, rows)
     if spec.kind == "reach":
-        header = [*cols, "seeds", f"reached {spec.threshold:g} success",
-                  f"env steps to {spec.threshold:g} (reached runs)", "final eval success",
-                  "best eval success", "train chunk length, last 25%", "env steps per run"]
+        header = [
+            *cols,
+            "seeds",
+            f"reached {spec.threshold:g} success",
+            f"env steps to {spec.threshold:g} (reached runs)",
+            "final eval success",
+            "best eval success",
+            "train chunk length, last 25%",
+            "env steps per run",
+        ]
         for key, runs in rs.groups().items():
             evals = [rs.curve(r["run"], "eval", "success_rate") for r in runs]
             reach = [first_reach(curve, spec.threshold) for curve in evals]
             hit = [s for s in reach if s is not None]
             best = [max(v for _, v in curve) for curve in evals if curve]
-            rows.append([*key, str(len(runs)), f"{len(hit)}/{len(runs)}",
-                         format_ci(mean_ci(hit), 0) if hit else "never",
-                         format_ci(mean_ci(_floats(runs, "success_rate"))),
-                         format_ci(mean_ci(best)),
-                         format_ci(mean_ci(_floats(runs, "train_macro_late")), 1),
-                         format_ci(mean_ci(_floats(runs, "env_steps")), 0)])
+            rows.append(
+                [
+                    *key,
+                    str(len(runs)),
+                    f"{len(hit)}/{len(runs)}",
+                    format_ci(mean_ci(hit), 0) if hit else "never",
+                    format_ci(mean_ci(_floats(runs, "success_rate"))),
+                    format_ci(mean_ci(best)),
+                    format_ci(mean_ci(_floats(runs, "train_macro_late")), 1),
+                    format_ci(mean_ci(_floats(runs, "env_steps")), 0),
+                ]
+            )
         return markdown_table(header, rows)
     if spec.kind == "transfer":
         return _transfer_tables(rs)
-    header = [*cols, "seeds", "final eval success", "final eval return", "eval success AUC",
-              "train-episode success, last 25%", "eval chunk length", "env steps per run",
-              "train wall s per run"]
+    header = [
+        *cols,
+        "seeds",
+        "final eval success",
+        "final eval return",
+        "eval success AUC",
+        "train-episode success, last 25%",
+        "eval chunk length",
+        "env steps per run",
+        "train wall s per run",
+    ]
     with_decoder = spec.name == "paper_beta"
     if with_decoder:
-        header += ["decoder C per ladder", "decoder val KL per ladder", "decoder val MSE",
-                   "decoder val exact length"]
+        header += [
+            "decoder C per ladder",
+            "decoder val KL per ladder",
+            "decoder val MSE",
+            "decoder val exact length",
+        ]
     for key, runs in rs.groups().items():
         aucs = [_auc(rs.curve(r["run"], "eval", "success_rate")) for r in runs]
-        rows.append([*key, str(len(runs)), format_ci(mean_ci(_floats(runs, "success_rate"))),
-                     format_ci(mean_ci(_floats(runs, "return_mean")), 1),
-                     format_ci(mean_ci(aucs)),
-                     format_ci(mean_ci(_floats(runs, "train_success_late"))),
-                     format_ci(mean_ci(_floats(runs, "macro_length_mean")), 1),
-                     format_ci(mean_ci(_floats(runs, "env_steps")), 0),
-                     format_ci(mean_ci(_floats(runs, "train_wall_time_s")), 0)])
+        rows.append(
+            [
+                *key,
+                str(len(runs)),
+                format_ci(mean_ci(_floats(runs, "success_rate"))),
+                format_ci(mean_ci(_floats(runs, "return_mean")), 1),
+                format_ci(mean_ci(aucs)),
+                format_ci(mean_ci(_floats(runs, "train_success_late"))),
+                format_ci(mean_ci(_floats(runs, "macro_length_mean")), 1),
+                format_ci(mean_ci(_floats(runs, "env_steps")), 0),
+                format_ci(mean_ci(_floats(runs, "train_wall_time_s")), 0),
+            ]
+        )
         if with_decoder:  # one decoder per setting, shared by its seeds
             rows[-1] += [runs[0].get(k) or "?" for k in DECODER_FIELDS]
     return markdown_table(header, rows)
@@ -997,11 +1148,14 @@ def _transfer_tables(rs: ResultSet) -> str:
     groups = rs.groups()
     demos = sorted({k[0] for k in groups})
     tasks = sorted({k[1] for k in groups}, key=lambda t: (t in UP_TASKS, t))
-    short = {t: t.replace("ContinuousWorld-", "") + (" (up)" if t in UP_TASKS else "")
-             for t in tasks}
+    short = {
+        t: t.replace("ContinuousWorld-", "") + (" (up)" if t in UP_TASKS else "") for t in tasks
+    }
     out = []
-    for key, title in (("success_rate", "Final eval success"),
-                       ("train_success_late", "Training-episode success, last 25% of env steps")):
+    for key, title in (
+        ("success_rate", "Final eval success"),
+        ("train_success_late", "Training-episode success, last 25% of env steps"),
+    ):
         rows = []
         for demo in demos:
             cells = []
@@ -1010,8 +1164,10 @@ def _transfer_tables(rs: ResultSet) -> str:
                 ci = mean_ci(_floats(runs, key))
                 cells.append(f"{format_ci(ci)} (n={ci.n})" if ci.n > 1 else format_ci(ci))
             rows.append([demo.replace("ContinuousWorld-", ""), *cells])
-        out.append(f"{title} (rows: decoder demos; columns: task, (up) = needs upward moves):"
-                   "\n\n" + markdown_table(["decoder demos", *[short[t] for t in tasks]], rows))
+        out.append(
+            f"{title} (rows: decoder demos; columns: task, (up) = needs upward moves):"
+            "\n\n" + markdown_table(["decoder demos", *[short[t] for t in tasks]], rows)
+        )
     return "\n\n".join(out)
 
 
@@ -1041,12 +1197,16 @@ def verdicts(rs: ResultSet) -> list[str]:
     def verdict(direction: str, expected: str) -> str:
         if direction == "overlap":
             return "**inconclusive** (95% CIs overlap)"
-        return "**agrees** with the paper" if direction == expected else (
-            "**disagrees** with the paper")
+        return (
+            "**agrees** with the paper"
+            if direction == expected
+            else ("**disagrees** with the paper")
+        )
 
     if spec.name == "paper_search":  # EASRL against each baseline of its algo and budget
-        for algo, budget in sorted({(k[0], k[2]) for k in groups}, key=lambda ab: (
-                ab[0], _sort_key(ab[1]))):
+        for algo, budget in sorted(
+            {(k[0], k[2]) for k in groups}, key=lambda ab: (ab[0], _sort_key(ab[1]))
+        ):
             mine = groups.get((algo, "latent", budget))
             if not mine:
                 continue
@@ -1056,16 +1216,22 @@ def verdicts(rs: ResultSet) -> list[str]:
                     continue
                 other = f"{algo}/{key[1]}"
                 d = compare(_floats(mine, "success_rate"), _floats(runs, "success_rate"))
-                out.append(f"{at} final eval success {_stat(mine)} is {_WORDS[d]} {other} "
-                           f"{_stat(runs)}: {verdict(d, 'higher')}.")
+                out.append(
+                    f"{at} final eval success {_stat(mine)} is {_WORDS[d]} {other} "
+                    f"{_stat(runs)}: {verdict(d, 'higher')}."
+                )
                 k = "train_success_late"
                 d = compare(_floats(mine, k), _floats(runs, k))
-                out.append(f"{at} training-episode success (last 25%) {_stat(mine, k)} is "
-                           f"{_WORDS[d]} {other} {_stat(runs, k)}: {verdict(d, 'higher')}.")
+                out.append(
+                    f"{at} training-episode success (last 25%) {_stat(mine, k)} is "
+                    f"{_WORDS[d]} {other} {_stat(runs, k)}: {verdict(d, 'higher')}."
+                )
     elif spec.name == "paper_beta":
         for task in sorted({k[0] for k in groups}):
-            for metric, what in (("success_rate", "final eval success"),
-                                 ("train_success_late", "training-episode success (last 25%)")):
+            for metric, what in (
+                ("success_rate", "final eval success"),
+                ("train_success_late", "training-episode success (last 25%)"),
+            ):
                 sub = {k[1]: v for k, v in groups.items() if k[0] == task}
                 means = {b: mean_ci(_floats(v, metric)).mean for b, v in sub.items()}
                 means = {b: m for b, m in means.items() if not math.isnan(m)}
@@ -1080,28 +1246,41 @@ def verdicts(rs: ResultSet) -> list[str]:
                     line += "; **agrees** with the paper on the ranking (see the CIs)."
                 elif ref:
                     d = compare(_floats(sub[best], metric), _floats(ref, metric))
-                    line += (f"; beta=0.1 scored {_stat(ref, metric)}, beta={best} "
-                             f"{_stat(sub[best], metric)} is {_WORDS[d]} it: "
-                             + ("**disagrees** with the paper" if d == "higher"
-                                else "**inconclusive** (95% CIs overlap)") + ".")
+                    line += (
+                        f"; beta=0.1 scored {_stat(ref, metric)}, beta={best} "
+                        f"{_stat(sub[best], metric)} is {_WORDS[d]} it: "
+                        + (
+                            "**disagrees** with the paper"
+                            if d == "higher"
+                            else "**inconclusive** (95% CIs overlap)"
+                        )
+                        + "."
+                    )
                 out.append(line)
     elif spec.name == "paper_smdp":
         on = groups.get(("True", "discounted"))
-        for off_key, name in ((("False", "discounted"), "SMDP off (bootstrap only)"),
-                              (("False", "sum"), "SMDP off (bootstrap and summed rewards)")):
+        for off_key, name in (
+            (("False", "discounted"), "SMDP off (bootstrap only)"),
+            (("False", "sum"), "SMDP off (bootstrap and summed rewards)"),
+        ):
             off = groups.get(off_key)
             if not (on and off):
                 continue
-            for k, what in (("success_rate", "final eval success"),
-                            ("train_success_late", "training-episode success (last 25%)")):
+            for k, what in (
+                ("success_rate", "final eval success"),
+                ("train_success_late", "training-episode success (last 25%)"),
+            ):
                 d = compare(_floats(on, k), _floats(off, k))
-                out.append(f"{what}: SMDP on {_stat(on, k)} is {_WORDS[d]} {name} "
-                           f"{_stat(off, k)} (the paper has no result to compare with).")
+                out.append(
+                    f"{what}: SMDP on {_stat(on, k)} is {_WORDS[d]} {name} "
+                    f"{_stat(off, k)} (the paper has no result to compare with)."
+                )
     elif spec.name == "paper_time_penalty":
         changes = {}
         for key, runs in groups.items():
-            changes[key] = np.subtract(_floats(runs, "train_macro_late"),
-                                       _floats(runs, "train_macro_early"))
+            changes[key] = np.subtract(
+                _floats(runs, "train_macro_late"), _floats(runs, "train_macro_early")
+            )
             diff = mean_ci(changes[key])
             penalty, arm = _penalty_arm(key)
             if diff.n < 2:
@@ -1114,22 +1293,27 @@ def verdicts(rs: ResultSet) -> list[str]:
                 tag = "**disagrees** with the paper" if penalty else "**agrees** with the paper"
             else:
                 word = "does not change measurably (95% CI covers 0)"
-                tag = ("**not confirmed**" if penalty else "**agrees** with the paper")
-            out.append(f"{arm[0].upper()}{arm[1:]}: the training chunk length {word}: change "
-                       f"{format_ci(diff)} env steps (n={diff.n}), {tag}.")
+                tag = "**not confirmed**" if penalty else "**agrees** with the paper"
+            out.append(
+                f"{arm[0].upper()}{arm[1:]}: the training chunk length {word}: change "
+                f"{format_ci(diff)} env steps (n={diff.n}), {tag}."
+            )
         free = [k for k in changes if not _penalty_arm(k)[0]]
         for key in changes:
             if free and _penalty_arm(key)[0]:
                 d = compare(changes[key], changes[free[0]])
-                out.append(f"Between the arms, the change with the {_penalty_arm(key)[1]} is "
-                           f"{_WORDS[d]} the change without a per-step penalty"
-                           + (" (the arms are not told apart at this n)." if d == "overlap"
-                              else "."))
+                out.append(
+                    f"Between the arms, the change with the {_penalty_arm(key)[1]} is "
+                    f"{_WORDS[d]} the change without a per-step penalty"
+                    + (" (the arms are not told apart at this n)." if d == "overlap" else ".")
+                )
     elif spec.name == "paper_transfer":
         up_demos = [d for d in {k[0] for k in groups} if "DownAndUp" in d]
         down_demos = [d for d in {k[0] for k in groups} if "DownOnly" in d]
-        for metric, what in (("success_rate", "final eval success"),
-                             ("train_success_late", "training-episode success (last 25%)")):
+        for metric, what in (
+            ("success_rate", "final eval success"),
+            ("train_success_late", "training-episode success (last 25%)"),
+        ):
             for task in sorted({k[1] for k in groups}):
                 with_up = [r for d in sorted(up_demos) for r in groups.get((d, task), [])]
                 without = [r for d in sorted(down_demos) for r in groups.get((d, task), [])]
@@ -1140,35 +1324,53 @@ def verdicts(rs: ResultSet) -> list[str]:
                 if task in UP_TASKS:  # the demos' patterns should matter here
                     tag = verdict(d, "higher")
                 else:
-                    tag = ("consistent with the paper (no upward moves needed)" if d == "overlap"
-                           else "the decoders differ although the task needs no upward moves")
-                out.append(f"{short} task, {what}: decoders whose demos hold upward moves "
-                           f"{_stat(with_up, metric)} are {_WORDS[d]} decoders whose demos do "
-                           f"not {_stat(without, metric)} (runs pooled over "
-                           f"{len(up_demos)} and {len(down_demos)} demo sets): {tag}.")
+                    tag = (
+                        "consistent with the paper (no upward moves needed)"
+                        if d == "overlap"
+                        else "the decoders differ although the task needs no upward moves"
+                    )
+                out.append(
+                    f"{short} task, {what}: decoders whose demos hold upward moves "
+                    f"{_stat(with_up, metric)} are {_WORDS[d]} decoders whose demos do "
+                    f"not {_stat(without, metric)} (runs pooled over "
+                    f"{len(up_demos)} and {len(down_demos)} demo sets): {tag}."
+                )
     elif spec.name == "paper_fetch":
         # group keys: (task, action space, budget, decoder units, decoder epochs); each
         # EASRL decoder is compared with SAC+HER at equal budget
         decoders = {k[3:] for k in groups if k[1] == "latent"}
         for task, _, budget, units, epochs in sorted(
-                (k for k in groups if k[1] == "latent"),
-                key=lambda k: (k[0], _sort_key(k[2]), k[3], _sort_key(k[4]))):
+            (k for k in groups if k[1] == "latent"),
+            key=lambda k: (k[0], _sort_key(k[2]), k[3], _sort_key(k[4])),
+        ):
             mine = groups[(task, "latent", budget, units, epochs)]
             base = groups.get((task, "primitive", budget, "-", "-"))
             at = f" at {int(float(budget)):,} env steps" if budget else ""
-            name = (f"EASRL-SAC (decoder {units} x {epochs} epochs)" if len(decoders) > 1
-                    else "EASRL-SAC")
+            name = (
+                f"EASRL-SAC (decoder {units} x {epochs} epochs)"
+                if len(decoders) > 1
+                else "EASRL-SAC"
+            )
             if base:
                 d = compare(_floats(mine, "success_rate"), _floats(base, "success_rate"))
-                out.append(f"{task}{at}: {name} final success {_stat(mine)} is "
-                           f"{_WORDS[d]} SAC+HER {_stat(base)}: {verdict(d, 'higher')}.")
-                speed = [[first_reach(rs.curve(r["run"], "eval", "success_rate"),
-                                      spec.threshold) for r in runs] for runs in (mine, base)]
+                out.append(
+                    f"{task}{at}: {name} final success {_stat(mine)} is "
+                    f"{_WORDS[d]} SAC+HER {_stat(base)}: {verdict(d, 'higher')}."
+                )
+                speed = [
+                    [
+                        first_reach(rs.curve(r["run"], "eval", "success_rate"), spec.threshold)
+                        for r in runs
+                    ]
+                    for runs in (mine, base)
+                ]
                 if all(s is not None for arm in speed for s in arm):  # both always reach it
                     d = compare(*speed)
-                    out.append(f"{task}{at}: env steps to {spec.threshold:g} success, {name} "
-                               f"{format_ci(mean_ci(speed[0]), 0)} are {_WORDS[d]} SAC+HER "
-                               f"{format_ci(mean_ci(speed[1]), 0)}: {verdict(d, 'lower')}.")
+                    out.append(
+                        f"{task}{at}: env steps to {spec.threshold:g} success, {name} "
+                        f"{format_ci(mean_ci(speed[0]), 0)} are {_WORDS[d]} SAC+HER "
+                        f"{format_ci(mean_ci(speed[1]), 0)}: {verdict(d, 'lower')}."
+                    )
         out += _fetch_goal(rs, groups)
     return out
 
@@ -1178,8 +1380,7 @@ FETCH_GOAL = ("FetchPickAndPlace", 0.8, 200_000)
 many env steps (issue 6)."""
 
 
-def _fetch_goal(rs: ResultSet, groups: Mapping[tuple[str, ...], list[dict[str, str]]]
-                ) -> list[str]:
+def _fetch_goal(rs: ResultSet, groups: Mapping[tuple[str, ...], list[dict[str, str]]]) -> list[str]:
     """Whether EASRL-SAC met :data:`FETCH_GOAL` in the runs that had the full budget, per
     decoder (group keys: task, action space, budget, decoder units, decoder epochs)."""
     task, threshold, budget = FETCH_GOAL
@@ -1188,18 +1389,24 @@ def _fetch_goal(rs: ResultSet, groups: Mapping[tuple[str, ...], list[dict[str, s
         if (t, space) == (task, "latent") and float(steps or 0) >= budget:
             by_decoder.setdefault((units, epochs), []).extend(runs)
     out = []
-    for (units, epochs), full in sorted(by_decoder.items(),
-                                        key=lambda kv: (kv[0][0], _sort_key(kv[0][1]))):
-        reached = [first_reach(rs.curve(r["run"], "eval", "success_rate"), threshold)
-                   for r in full]
+    for (units, epochs), full in sorted(
+        by_decoder.items(), key=lambda kv: (kv[0][0], _sort_key(kv[0][1]))
+    ):
+        reached = [first_reach(rs.curve(r["run"], "eval", "success_rate"), threshold) for r in full]
         hit = [s for s in reached if s is not None and s <= budget]
-        best = max(max((v for _, v in rs.curve(r["run"], "eval", "success_rate")),
-                       default=0.0) for r in full)
-        status = (f"**met** in {len(hit)} of {len(full)} runs" if hit
-                  else f"**not met** in any of {len(full)} run(s) (best eval success "
-                  f"{best:.2f})")
-        out.append(f"Goal (EASRL-SAC reaches {threshold:g} eval success on {task} within "
-                   f"{budget:,} env steps), decoder {units} x {epochs} epochs: {status}.")
+        best = max(
+            max((v for _, v in rs.curve(r["run"], "eval", "success_rate")), default=0.0)
+            for r in full
+        )
+        status = (
+            f"**met** in {len(hit)} of {len(full)} runs"
+            if hit
+            else f"**not met** in any of {len(full)} run(s) (best eval success {best:.2f})"
+        )
+        out.append(
+            f"Goal (EASRL-SAC reaches {threshold:g} eval success on {task} within "
+            f"{budget:,} env steps), decoder {units} x {epochs} epochs: {status}."
+        )
     return out
 
 
@@ -1236,12 +1443,16 @@ def plot_experiment(rs: ResultSet, path: str | os.PathLike) -> Path | None:
     """Curves of an experiment, mean and 95% CI band over seeds, against env steps."""
     spec = rs.spec
     if spec.kind == "macro_length":
-        panels = [("train", "macro_length", "train chunk length (env steps)"),
-                  ("eval", "success_rate", "eval success rate")]
+        panels = [
+            ("train", "macro_length", "train chunk length (env steps)"),
+            ("eval", "success_rate", "eval success rate"),
+        ]
     else:
-        panels = [("eval", "success_rate", "eval success rate"),
-                  ("train", "success_rate", "train-episode success rate"),
-                  ("eval", "return_mean", "eval return")]
+        panels = [
+            ("eval", "success_rate", "eval success rate"),
+            ("train", "success_rate", "train-episode success rate"),
+            ("eval", "return_mean", "eval return"),
+        ]
     groups = rs.groups()
     if not groups:
         return None
@@ -1251,8 +1462,14 @@ def plot_experiment(rs: ResultSet, path: str | os.PathLike) -> Path | None:
     import matplotlib.pyplot as plt
     from matplotlib.ticker import FuncFormatter
 
-    fig, axes = plt.subplots(1, len(panels), figsize=(
-        3.6 * len(panels), 3.4 + (0.25 * math.ceil(len(groups) / 4) if len(groups) > 4 else 0)))
+    fig, axes = plt.subplots(
+        1,
+        len(panels),
+        figsize=(
+            3.6 * len(panels),
+            3.4 + (0.25 * math.ceil(len(groups) / 4) if len(groups) > 4 else 0),
+        ),
+    )
     drawn = False
     palette = plt.get_cmap("tab10" if len(groups) <= 10 else "tab20").colors
     for gi, (key, runs) in enumerate(groups.items()):
@@ -1308,8 +1525,7 @@ one policy step executes. The paper ran 10 seeds per experiment
 """
 
 
-def _section(rs: ResultSet | None, spec: ExperimentSpec, docs_dir: Path,
-             link_prefix: str) -> str:
+def _section(rs: ResultSet | None, spec: ExperimentSpec, docs_dir: Path, link_prefix: str) -> str:
     lines = [f"## {spec.title}", "", f"*Paper's finding:* {spec.finding}", ""]
     if spec.setup:
         lines += [f"*Setup:* {spec.setup}", ""]
@@ -1317,39 +1533,70 @@ def _section(rs: ResultSet | None, spec: ExperimentSpec, docs_dir: Path,
     if rs is None or not rs.ok_runs():
         lines += [
             "**Not run yet.** Command (the paper's 10 seeds, the preset's full budget):",
-            "", "```bash", spec.command, "```", "",
+            "",
+            "```bash",
+            spec.command,
+            "```",
+            "",
             f"then `python scripts/report.py collect {spec.name} multirun/<date>` and "
-            f"`python scripts/report.py render`. Preset: `{preset}`.", "",
+            f"`python scripts/report.py render`. Preset: `{preset}`.",
+            "",
         ]
         if spec.cost:
             lines += [f"*Why not yet:* {spec.cost}", ""]
         if rs is not None and rs.runs:
-            lines += [f"({len(rs.runs)} run(s) were collected but none finished: "
-                      f"{rs.runs[0].get('error', '')[:160]})", ""]
+            lines += [
+                f"({len(rs.runs)} run(s) were collected but none finished: "
+                f"{rs.runs[0].get('error', '')[:160]})",
+                "",
+            ]
         return "\n".join(lines)
     meta = rs.meta
     seeds = meta.get("seeds") or []
     paper = set(PAPER_SEEDS)
-    which = ("the paper's" if seeds and set(seeds) <= paper else "not the paper's")
+    which = "the paper's" if seeds and set(seeds) <= paper else "not the paper's"
     budgets = ", ".join(f"{b:,}" for b in meta.get("total_env_steps", [])) or "?"
-    lines += ["Produced by:", "", "```bash", *(meta.get("commands") or ["(command not recorded)"]),
-              "```", "",
-              f"- seeds: {len(seeds)} ({which}: {', '.join(map(str, seeds))})"
-              + ("" if len(seeds) >= 10
-                 else f"; the paper used 10, full command: `{spec.command}`"),
-              f"- budget: {budgets} env steps per run"
-              + ("" if not meta.get("note") else f"; {meta['note']}"),
-              f"- runs: {meta.get('n_runs', len(rs.runs))} ({meta.get('n_failed', 0)} failed)"
-              + (f", {meta['wall_time_s_sum'] / 60:.0f} min of run wall time in all"
-                 if meta.get("wall_time_s_sum") else ""),
-              f"- hardware: {meta.get('hardware', '?')}",
-              *([("- settings (values across the runs): " + "; ".join(
-                  f"`{k}` {v}" for k, v in meta["settings"].items()))]
-                if meta.get("settings") else []),
-              *(["- decoders (artifacts/decoders/, rebuilt by the command if absent): "
-                 + ", ".join(f"`{d}`" for d in meta["decoders"])] if meta.get("decoders") else []),
-              f"- collected: {meta.get('collected_utc', '?')}", "",
-              experiment_table(rs), ""]
+    lines += [
+        "Produced by:",
+        "",
+        "```bash",
+        *(meta.get("commands") or ["(command not recorded)"]),
+        "```",
+        "",
+        f"- seeds: {len(seeds)} ({which}: {', '.join(map(str, seeds))})"
+        + ("" if len(seeds) >= 10 else f"; the paper used 10, full command: `{spec.command}`"),
+        f"- budget: {budgets} env steps per run"
+        + ("" if not meta.get("note") else f"; {meta['note']}"),
+        f"- runs: {meta.get('n_runs', len(rs.runs))} ({meta.get('n_failed', 0)} failed)"
+        + (
+            f", {meta['wall_time_s_sum'] / 60:.0f} min of run wall time in all"
+            if meta.get("wall_time_s_sum")
+            else ""
+        ),
+        f"- hardware: {meta.get('hardware', '?')}",
+        *(
+            [
+                (
+                    "- settings (values across the runs): "
+                    + "; ".join(f"`{k}` {v}" for k, v in meta["settings"].items())
+                )
+            ]
+            if meta.get("settings")
+            else []
+        ),
+        *(
+            [
+                "- decoders (artifacts/decoders/, rebuilt by the command if absent): "
+                + ", ".join(f"`{d}`" for d in meta["decoders"])
+            ]
+            if meta.get("decoders")
+            else []
+        ),
+        f"- collected: {meta.get('collected_utc', '?')}",
+        "",
+        experiment_table(rs),
+        "",
+    ]
     found = verdicts(rs)
     if found:
         lines += ["*Ours vs the paper:*", "", *[f"- {v}" for v in found], ""]
@@ -1360,14 +1607,20 @@ def _section(rs: ResultSet | None, spec: ExperimentSpec, docs_dir: Path,
         lines += [_ceiling_section(rs.ceiling), ""]
     failed = [r for r in rs.runs if r["status"] != "ok"]
     if failed:
-        lines += ["Failed runs: " + "; ".join(
-            f"seed {r['seed']} {' / '.join(r[k] for k in spec.group_by)}: {r['error'][:120]}"
-            for r in failed[:5]), ""]
+        lines += [
+            "Failed runs: "
+            + "; ".join(
+                f"seed {r['seed']} {' / '.join(r[k] for k in spec.group_by)}: {r['error'][:120]}"
+                for r in failed[:5]
+            ),
+            "",
+        ]
     return "\n".join(lines)
 
 
-def _ceiling_summary(entries: Sequence[Mapping[str, Any]],
-                     task: str = "FetchPickAndPlace-v4") -> str:
+def _ceiling_summary(
+    entries: Sequence[Mapping[str, Any]], task: str = "FetchPickAndPlace-v4"
+) -> str:
     """One row per decoder: its x-channel range and its success on ``task`` per
     (plan end, execution) measured through the decoder."""
     cols: list[tuple[str, str]] = []
@@ -1381,11 +1634,22 @@ def _ceiling_summary(entries: Sequence[Mapping[str, Any]],
     for e in entries:
         found = {(r["chunk"], r["through"]): r for r in e["rows"] if r["env"] == task}
         lo, hi = e["action_range"]["low"][0], e["action_range"]["high"][0]
-        rows.append([f"{e['units']} x {e.get('epochs') or '?'}", f"{lo:+.2f}..{hi:+.2f}",
-                     *[f"{found[c]['success']:.2f}" if c in found else "-" for c in cols]])
+        rows.append(
+            [
+                f"{e['units']} x {e.get('epochs') or '?'}",
+                f"{lo:+.2f}..{hi:+.2f}",
+                *[f"{found[c]['success']:.2f}" if c in found else "-" for c in cols],
+            ]
+        )
     short = task.removesuffix("-v4")
-    return markdown_table(["decoder (units x epochs)", "x channel range",
-                           *[f"{short}: {c[1]}, plans end at {c[0]}" for c in cols]], rows)
+    return markdown_table(
+        [
+            "decoder (units x epochs)",
+            "x channel range",
+            *[f"{short}: {c[1]}, plans end at {c[0]}" for c in cols],
+        ],
+        rows,
+    )
 
 
 def format_ceiling(rows: Sequence[Mapping[str, Any]]) -> str:
@@ -1399,12 +1663,19 @@ def format_ceiling(rows: Sequence[Mapping[str, Any]]) -> str:
         | FetchReach | 5 | raw | 1.00 (0.84-1.00) | 5.0 | - |
     """
     return markdown_table(
-        ["task", "plan ends", "executed as", "success (95% CI)", "mean chunk length",
-         "action MSE"],
-        [[r["env"].removesuffix("-v4"), r["chunk"], r["through"],
-          f"{r['success']:.2f} ({r['ci_low']:.2f}-{r['ci_high']:.2f})",
-          f"{r['macro_length']:.1f}", f"{r['mse']:.4f}" if "mse" in r else "-"]
-         for r in rows])
+        ["task", "plan ends", "executed as", "success (95% CI)", "mean chunk length", "action MSE"],
+        [
+            [
+                r["env"].removesuffix("-v4"),
+                r["chunk"],
+                r["through"],
+                f"{r['success']:.2f} ({r['ci_low']:.2f}-{r['ci_high']:.2f})",
+                f"{r['macro_length']:.1f}",
+                f"{r['mse']:.4f}" if "mse" in r else "-",
+            ]
+            for r in rows
+        ],
+    )
 
 
 def _ceiling_section(entries: Sequence[Mapping[str, Any]]) -> str:
@@ -1417,22 +1688,28 @@ def _ceiling_section(entries: Sequence[Mapping[str, Any]]) -> str:
         "policy could do with these plans). Plans end at the expert's phase change "
         "(*phase*) or after a fixed number of steps; the decoder picks the executed length. "
         "Success is the eval rule, over the same reset seeds in every row; 95% Wilson "
-        "intervals.", "",
+        "intervals.",
+        "",
     ]
     lines += [_ceiling_summary(entries), ""]
     for e in entries:
         r = e["action_range"]
         chans = ", ".join(f"[{lo:+.2f}, {hi:+.2f}]" for lo, hi in zip(r["low"], r["high"]))
-        short = (f", mean {r['length_mean']:.1f}, {r['length_short']:.0%} of latents decode "
-                 "to 1-2 steps" if "length_mean" in r else "")
+        short = (
+            f", mean {r['length_mean']:.1f}, {r['length_short']:.0%} of latents decode to 1-2 steps"
+            if "length_mean" in r
+            else ""
+        )
         lines += [
             f"Decoder `{e['decoder']}` (latent units {e['units']}, "
             f"{e.get('epochs') or '?'} epochs); commandable actions per channel (1st-99th "
             f"percentile over uniform latents, env bounds [-1, 1]): {chans}; lengths "
             f"{r['length_low']:.0f}-{r['length_high']:.0f}{short}. Produced by "
             + " and ".join(f"`{c}`" for c in e["commands"])
-            + f" ({e.get('wall_time_s', 0) / 60:.0f} min, {e.get('hardware', '?')}):", "",
-            format_ceiling(e["rows"]), "",
+            + f" ({e.get('wall_time_s', 0) / 60:.0f} min, {e.get('hardware', '?')}):",
+            "",
+            format_ceiling(e["rows"]),
+            "",
         ]
     return "\n".join(lines).rstrip()
 
@@ -1469,8 +1746,8 @@ GAPS = (
     "position-controlled Fetch) and learn from pieces of executed macro actions too "
     "(`algo.sub_macro_samples=8`); the paper does not describe its critic. "
     "`algo.critic_input=latent` gives a critic that reads `z` only.",
-    "\"Final eval success\" uses the policy's deterministic action (its mean latent); "
-    "\"train-episode success\" counts the stochastic policy's training episodes that "
+    '"Final eval success" uses the policy\'s deterministic action (its mean latent); '
+    '"train-episode success" counts the stochastic policy\'s training episodes that '
     "reached the goal (the search itself).",
 )
 """Differences between the paper's setup and ours, listed at the end of docs/results.md."""
@@ -1483,8 +1760,9 @@ Reproduced experiments of the paper, each one command (a Hydra multirun over an
 """
 
 
-def render(results_dir: str | os.PathLike = "results",
-           docs_dir: str | os.PathLike = "docs") -> Path:
+def render(
+    results_dir: str | os.PathLike = "results", docs_dir: str | os.PathLike = "docs"
+) -> Path:
     """Write ``docs/results.md``, ``docs/results_<experiment>.png`` and
     ``docs/results_readme_section.md`` from the result files under ``results_dir``."""
     docs = Path(docs_dir)
@@ -1493,8 +1771,12 @@ def render(results_dir: str | os.PathLike = "results",
     parts = [HEADER.format(seeds=", ".join(map(str, PAPER_SEEDS)))]
     done = [n for n in EXPERIMENTS if n in results and results[n].ok_runs()]
     todo = [n for n in EXPERIMENTS if n not in done]
-    parts.append("Status: " + (f"run: {', '.join(done)}" if done else "nothing run yet")
-                 + (f"; not run yet: {', '.join(todo)}." if todo else ".") + "\n")
+    parts.append(
+        "Status: "
+        + (f"run: {', '.join(done)}" if done else "nothing run yet")
+        + (f"; not run yet: {', '.join(todo)}." if todo else ".")
+        + "\n"
+    )
     if done:
         n_seeds = sorted({len(runs) for n in done for runs in results[n].groups().values()})
         seeds = _seed_range(*(results[n] for n in done))
@@ -1505,13 +1787,16 @@ def render(results_dir: str | os.PathLike = "results",
             ("**These are reduced runs**: " if reduced else "Runs: ")
             + f"{seeds} of the paper's {len(PAPER_SEEDS)} seeds per compared setting, "
             + f"{' / '.join(f'{b:,}' for b in budgets)} env steps per run, on "
-            + "; ".join(hardware) + ". Small budgets favour whatever learns fastest; read "
-            "the tables as what these budgets show, not as the paper's full-budget numbers.\n")
+            + "; ".join(hardware)
+            + ". Small budgets favour whatever learns fastest; read "
+            "the tables as what these budgets show, not as the paper's full-budget numbers.\n"
+        )
     parts.append(_summary(results) + "\n")
     for name, spec in EXPERIMENTS.items():
         parts.append(_section(results.get(name), spec, docs, link_prefix=""))
-    parts.append("## Where our setup differs from the paper's\n\n"
-                 + "\n".join(f"- {g}" for g in GAPS) + "\n")
+    parts.append(
+        "## Where our setup differs from the paper's\n\n" + "\n".join(f"- {g}" for g in GAPS) + "\n"
+    )
     path = docs / "results.md"
     path.write_text("\n".join(parts).rstrip() + "\n")
     (docs / "results_readme_section.md").write_text(_readme_section(results, done))
@@ -1535,15 +1820,26 @@ def _summary(results: Mapping[str, ResultSet]) -> str:
             rows.append([spec.title, "not run yet", "–", "–", "–"])
             continue
         found = verdicts(rs)
-        tally = {w: sum(f"**{w}" in v.lower() for v in found)
-                 for w in ("agrees", "disagrees", "inconclusive", "not confirmed")}
-        verdict = (", ".join(f"{w}: {n}" for w, n in tally.items() if n)
-                   or "no paper result to test (see section)")
+        tally = {
+            w: sum(f"**{w}" in v.lower() for v in found)
+            for w in ("agrees", "disagrees", "inconclusive", "not confirmed")
+        }
+        verdict = (
+            ", ".join(f"{w}: {n}" for w, n in tally.items() if n)
+            or "no paper result to test (see section)"
+        )
         budgets = ", ".join(f"{b:,}" for b in rs.meta.get("total_env_steps", []))
         rows.append([spec.title, str(len(rs.ok_runs())), _seed_range(rs), budgets, verdict])
     return "## Summary\n\n" + markdown_table(
-        ["experiment", "finished runs", "seeds per setting", "env steps per run",
-         "comparisons with the paper's finding"], rows)
+        [
+            "experiment",
+            "finished runs",
+            "seeds per setting",
+            "env steps per run",
+            "comparisons with the paper's finding",
+        ],
+        rows,
+    )
 
 
 def _readme_section(results: Mapping[str, ResultSet], done: Sequence[str]) -> str:
@@ -1556,16 +1852,24 @@ def _readme_section(results: Mapping[str, ResultSet], done: Sequence[str]) -> st
     meta = rs.meta
     seeds = meta.get("seeds") or []
     budgets = ", ".join(f"{b:,}" for b in meta.get("total_env_steps", []))
-    lines += [f"**{rs.spec.title}** ({len(seeds)} seeds, {budgets} env steps per run"
-              + (f"; {meta['note']}" if meta.get("note") else "") + f"; {meta.get('hardware')})"
-              + ":", "",
-              experiment_table(rs), "",
-              f"![{rs.spec.title}](docs/results_{head}.png)", ""]
+    lines += [
+        f"**{rs.spec.title}** ({len(seeds)} seeds, {budgets} env steps per run"
+        + (f"; {meta['note']}" if meta.get("note") else "")
+        + f"; {meta.get('hardware')})"
+        + ":",
+        "",
+        experiment_table(rs),
+        "",
+        f"![{rs.spec.title}](docs/results_{head}.png)",
+        "",
+    ]
     found = verdicts(rs)
     if found:
         lines += [*[f"- {v}" for v in found], ""]
     lines.append("Command: `" + "`, `".join(meta.get("commands") or [rs.spec.command]) + "`.\n")
-    lines.append("All experiments (details, the commands of those not run yet, and where our "
-                 "setup differs from the paper's: [docs/results.md](docs/results.md)):\n")
+    lines.append(
+        "All experiments (details, the commands of those not run yet, and where our "
+        "setup differs from the paper's: [docs/results.md](docs/results.md)):\n"
+    )
     lines.append(_summary(results).split("\n\n", 1)[1] + "\n")
     return "\n".join(lines)

@@ -56,8 +56,17 @@ MIN_UPDATE_BATCH = 32  # SAC updates start once the buffer holds this many trans
 
 
 RESUMABLE_KEYS = (
-    "total_env_steps", "eval_every", "eval_episodes", "checkpoint_every", "resume",
-    "progress", "plot", "threads", "device", "artifacts_dir", "logger",
+    "total_env_steps",
+    "eval_every",
+    "eval_episodes",
+    "checkpoint_every",
+    "resume",
+    "progress",
+    "plot",
+    "threads",
+    "device",
+    "artifacts_dir",
+    "logger",
 )
 """Config keys (and groups) a resumed run may change: how long and how it is watched, not
 what is trained. Any other difference from the checkpoint's config refuses the resume."""
@@ -244,8 +253,9 @@ def _resumable_tensorboard_logger(exp_name: str, log_dir: Path, purge_step: int)
 
     class _PurgingTensorboardLogger(TensorboardLogger):
         def _create_experiment(self) -> SummaryWriter:
-            return SummaryWriter(log_dir=os.path.join(self.log_dir, self.exp_name),
-                                 purge_step=purge_step)
+            return SummaryWriter(
+                log_dir=os.path.join(self.log_dir, self.exp_name), purge_step=purge_step
+            )
 
     return _PurgingTensorboardLogger(exp_name, log_dir=str(log_dir))
 
@@ -584,12 +594,15 @@ class Trainer:
         # rows logged past the restored step (or by an earlier run in this folder) are redone
         dropped = trim_scalar_logs(self.run_dir / "logs", self.state["env_steps"])
         if dropped:
-            print(f"[easrl.training] {self.run_dir / 'logs'}: dropped {dropped} CSV log rows "
-                  f"past env step {self.state['env_steps']} (the run redoes those steps)",
-                  flush=True)
+            print(
+                f"[easrl.training] {self.run_dir / 'logs'}: dropped {dropped} CSV log rows "
+                f"past env step {self.state['env_steps']} (the run redoes those steps)",
+                flush=True,
+            )
         exp_name = f"{cfg.env.name}-{cfg.algo.name}-{cfg.action_space.name}-seed{cfg.seed}"
-        self.loggers = make_loggers(cfg, self.run_dir, exp_name, self.wandb_id,
-                                    start_step=int(self.state["env_steps"]))
+        self.loggers = make_loggers(
+            cfg, self.run_dir, exp_name, self.wandb_id, start_step=int(self.state["env_steps"])
+        )
         for lg in self.loggers:
             if type(lg).__name__ == "WandbLogger":
                 self.wandb_id = getattr(lg.experiment, "id", None)

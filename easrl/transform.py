@@ -562,13 +562,27 @@ class LatentActionTransform(Transform):
             if L > 1 and bool(active.any()):
                 if meta.path == "step_chunk":
                     executed = self._run_step_chunk(
-                        meta, tensordict, next_tensordict, actions, lengths, active, executed,
-                        rewards, stacks,
+                        meta,
+                        tensordict,
+                        next_tensordict,
+                        actions,
+                        lengths,
+                        active,
+                        executed,
+                        rewards,
+                        stacks,
                     )
                 else:
                     executed = self._run_generic(
-                        meta, tensordict, next_tensordict, actions, lengths, active, executed,
-                        rewards, stacks,
+                        meta,
+                        tensordict,
+                        next_tensordict,
+                        actions,
+                        lengths,
+                        active,
+                        executed,
+                        rewards,
+                        stacks,
                     )
         self._write_outputs(next_tensordict, meta.reward_key, rewards, executed, stacks, batch, L)
         return next_tensordict
@@ -635,7 +649,15 @@ class LatentActionTransform(Transform):
         return k
 
     def _run_generic(
-        self, meta, tensordict, next_tensordict, actions, lengths, active, executed, rewards,
+        self,
+        meta,
+        tensordict,
+        next_tensordict,
+        actions,
+        lengths,
+        active,
+        executed,
+        rewards,
         stacks,
     ) -> Tensor:
         """Per primitive step: ``parent.step`` + ``parent.step_mdp``, "_step" masks.
@@ -692,7 +714,15 @@ class LatentActionTransform(Transform):
         return executed
 
     def _run_step_chunk(
-        self, meta, tensordict, next_tensordict, actions, lengths, active, executed, rewards,
+        self,
+        meta,
+        tensordict,
+        next_tensordict,
+        actions,
+        lengths,
+        active,
+        executed,
+        rewards,
         stacks,
     ) -> Tensor:
         """The parent's native ``step_chunk`` runs the chunk's remainder in one call.

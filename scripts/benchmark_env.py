@@ -147,12 +147,20 @@ def run_benchmarks(
     if fetch:
         steps = 100 if quick else 1000
         rows.append(
-            dict(env="FetchReach-v4", method="TorchRL GymEnv rollout", N=1,
-                 steps_per_s=fetch_gymenv_rate(steps, repeats))
+            dict(
+                env="FetchReach-v4",
+                method="TorchRL GymEnv rollout",
+                N=1,
+                steps_per_s=fetch_gymenv_rate(steps, repeats),
+            )
         )
         rows.append(
-            dict(env="FetchReach-v4", method="raw gymnasium, by hand", N=1,
-                 steps_per_s=fetch_raw_rate(steps, repeats))
+            dict(
+                env="FetchReach-v4",
+                method="raw gymnasium, by hand",
+                N=1,
+                steps_per_s=fetch_raw_rate(steps, repeats),
+            )
         )
     return rows
 
@@ -193,14 +201,16 @@ def main(argv: Sequence[str] | None = None) -> list[dict]:
     parser = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
     parser.add_argument("--quick", action="store_true", help="short smoke run (seconds)")
     parser.add_argument("--variant", default="DownAndUp", help="ContinuousWorld variant")
-    parser.add_argument("--sizes", type=int, nargs="+", default=[1, 64, 1024],
-                        help="numbers of worlds N")
+    parser.add_argument(
+        "--sizes", type=int, nargs="+", default=[1, 64, 1024], help="numbers of worlds N"
+    )
     parser.add_argument("--chunk", type=int, default=20, help="step_chunk length L")
     parser.add_argument("--no-fetch", action="store_true", help="skip FetchReach")
     parser.add_argument("--json", default=None, help="also write the rows to this JSON file")
     parser.add_argument("--threads", type=int, default=1, help="torch threads (default 1)")
-    parser.add_argument("--experts", action="store_true",
-                        help="also print the scripted experts' success rates")
+    parser.add_argument(
+        "--experts", action="store_true", help="also print the scripted experts' success rates"
+    )
     parser.add_argument("--episodes", type=int, default=100, help="episodes per expert")
     parser.add_argument("--seed", type=int, default=0, help="seed of the expert episodes")
     args = parser.parse_args(argv)

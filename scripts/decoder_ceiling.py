@@ -44,17 +44,31 @@ def main(argv: list[str] | None = None) -> int:
         description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter
     )
     parser.add_argument("decoder", help="a decoder checkpoint with an encoder (FAVAE, VAE)")
-    parser.add_argument("--env", nargs="+",
-                        default=["FetchReach", "FetchPush", "FetchPickAndPlace"])
-    parser.add_argument("--chunks", nargs="+", type=_chunk, default=["phase", 10, 5],
-                        help="where plans end: 'phase' (expert phase change) or a length")
+    parser.add_argument(
+        "--env", nargs="+", default=["FetchReach", "FetchPush", "FetchPickAndPlace"]
+    )
+    parser.add_argument(
+        "--chunks",
+        nargs="+",
+        type=_chunk,
+        default=["phase", 10, 5],
+        help="where plans end: 'phase' (expert phase change) or a length",
+    )
     parser.add_argument("--through", nargs="+", choices=THROUGH, default=list(THROUGH))
     parser.add_argument("--episodes", type=int, default=20, help="episodes per row")
-    parser.add_argument("--seed", type=int, default=1000,
-                        help="episode i resets with seed + i (default 1000; the demos come from "
-                             "one env stream seeded with demos.seed=0)")
-    parser.add_argument("--latent-bound", type=float, default=3.0,
-                        help="latents are clamped to [-B, B] (action_space.latent_high)")
+    parser.add_argument(
+        "--seed",
+        type=int,
+        default=1000,
+        help="episode i resets with seed + i (default 1000; the demos come from "
+        "one env stream seeded with demos.seed=0)",
+    )
+    parser.add_argument(
+        "--latent-bound",
+        type=float,
+        default=3.0,
+        help="latents are clamped to [-B, B] (action_space.latent_high)",
+    )
     parser.add_argument("--out", default=None, help="JSON file to add this decoder's rows to")
     parser.add_argument("--no-progress", action="store_true")
     args = parser.parse_args(argv)
@@ -64,22 +78,38 @@ def main(argv: list[str] | None = None) -> int:
     decoder = load_decoder(args.decoder)
     start = time.perf_counter()
     rows = decoder_ceiling(
-        decoder, args.env, args.chunks, args.episodes, args.seed, args.latent_bound,
-        args.through, progress=not args.no_progress,
+        decoder,
+        args.env,
+        args.chunks,
+        args.episodes,
+        args.seed,
+        args.latent_bound,
+        args.through,
+        progress=not args.no_progress,
     )
     reach = decoded_action_range(decoder, args.latent_bound)
     print(format_ceiling(rows))
-    print(f"commandable actions (1st-99th percentile over uniform latents): low {reach['low']}"
-          f", high {reach['high']}; lengths {reach['length_low']:.0f}-{reach['length_high']:.0f}"
-          f" (mean {reach['length_mean']:.1f}; {reach['length_short']:.0%} of latents decode to "
-          "1-2 steps)")
+    print(
+        f"commandable actions (1st-99th percentile over uniform latents): low {reach['low']}"
+        f", high {reach['high']}; lengths {reach['length_low']:.0f}-{reach['length_high']:.0f}"
+        f" (mean {reach['length_mean']:.1f}; {reach['length_short']:.0%} of latents decode to "
+        "1-2 steps)"
+    )
     if args.out:
         command = "python scripts/decoder_ceiling.py " + shlex.join(
-            sys.argv[1:] if argv is None else argv)
+            sys.argv[1:] if argv is None else argv
+        )
         model_cfg = decoder.checkpoint_meta.get("decoder_config", {}).get("model", {})
-        add_ceiling_entry(args.out, Path(args.decoder).name, decoder.config().get("units"),
-                          model_cfg.get("epochs"), reach, rows, command,
-                          time.perf_counter() - start)
+        add_ceiling_entry(
+            args.out,
+            Path(args.decoder).name,
+            decoder.config().get("units"),
+            model_cfg.get("epochs"),
+            reach,
+            rows,
+            command,
+            time.perf_counter() - start,
+        )
         print(f"wrote {args.out}")
     return 0
 

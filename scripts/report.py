@@ -18,22 +18,35 @@ from easrl.report import EXPERIMENTS, collect, render
 
 
 def main(argv: list[str] | None = None) -> int:
-    parser = argparse.ArgumentParser(description=__doc__,
-                                     formatter_class=argparse.RawDescriptionHelpFormatter)
+    parser = argparse.ArgumentParser(
+        description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter
+    )
     sub = parser.add_subparsers(dest="cmd", required=True)
     c = sub.add_parser("collect", help="run folders -> results/<experiment>/")
     c.add_argument("experiment", choices=sorted(EXPERIMENTS))
     c.add_argument("runs", nargs="+", help="sweep folders (or run folders)")
     c.add_argument("--out", default="results")
-    c.add_argument("--command", action="append", default=None,
-                   help="the command that made the runs (default: from multirun.yaml)")
+    c.add_argument(
+        "--command",
+        action="append",
+        default=None,
+        help="the command that made the runs (default: from multirun.yaml)",
+    )
     c.add_argument("--note", default="", help="shown with the table (budget caveats, ...)")
     c.add_argument("--hardware", default=None, help="default: this machine")
-    c.add_argument("--where", action="append", default=[], metavar="KEY=VALUE",
-                   help="keep runs whose config KEY (dotted) equals VALUE (A|B: either)")
-    c.add_argument("--append", action="store_true",
-                   help="add these runs to the experiment's collected ones (whose run "
-                        "folders may be gone) instead of replacing them")
+    c.add_argument(
+        "--where",
+        action="append",
+        default=[],
+        metavar="KEY=VALUE",
+        help="keep runs whose config KEY (dotted) equals VALUE (A|B: either)",
+    )
+    c.add_argument(
+        "--append",
+        action="store_true",
+        help="add these runs to the experiment's collected ones (whose run "
+        "folders may be gone) instead of replacing them",
+    )
     r = sub.add_parser("render", help="results/ -> docs/results.md")
     r.add_argument("--results", default="results")
     r.add_argument("--docs", default="docs")
@@ -45,10 +58,16 @@ def main(argv: list[str] | None = None) -> int:
                 parser.error(f"--where {item!r}: use KEY=VALUE, e.g. action_space.smdp=True")
             key, value = item.split("=", 1)
             where[key] = value
-        out = collect(args.experiment, args.runs, args.out,
-                      command=args.command,
-                      note=args.note, hardware=args.hardware, where=where,
-                      append=args.append)
+        out = collect(
+            args.experiment,
+            args.runs,
+            args.out,
+            command=args.command,
+            note=args.note,
+            hardware=args.hardware,
+            where=where,
+            append=args.append,
+        )
         print(f"wrote {out}/runs.csv, curves.csv, meta.json")
     else:
         path = render(args.results, args.docs)

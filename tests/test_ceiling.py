@@ -120,7 +120,10 @@ def test_decoder_ceiling_rows_and_table() -> None:
         tiny_decoder(), ["FetchReach"], ["phase", 4], n_episodes=2, through=("raw", "encoded")
     )
     assert [(r["chunk"], r["through"]) for r in rows] == [
-        ("phase", "raw"), ("phase", "encoded"), ("4", "raw"), ("4", "encoded")
+        ("phase", "raw"),
+        ("phase", "encoded"),
+        ("4", "raw"),
+        ("4", "encoded"),
     ]
     assert rows[0]["success"] == 1.0 and rows[0]["ci_low"] < 1.0 == rows[0]["ci_high"]
     assert "mse" in rows[1] and "mse" not in rows[0]
@@ -160,8 +163,21 @@ def test_script_writes_and_replaces_its_entry(tmp_path: Path, capsys) -> None:
     spec.loader.exec_module(module)
     save_decoder(tiny_decoder(), tmp_path / "dec.pt")
     out = tmp_path / "results" / "ceiling.json"
-    args = [str(tmp_path / "dec.pt"), "--env", "FetchReach", "--chunks", "3", "--through",
-            "raw", "encoded", "--episodes", "1", "--no-progress", "--out", str(out)]
+    args = [
+        str(tmp_path / "dec.pt"),
+        "--env",
+        "FetchReach",
+        "--chunks",
+        "3",
+        "--through",
+        "raw",
+        "encoded",
+        "--episodes",
+        "1",
+        "--no-progress",
+        "--out",
+        str(out),
+    ]
     assert module.main(args) == 0
     assert module.main(args) == 0  # a rerun replaces the rows it measures again
     entries = json.loads(out.read_text())

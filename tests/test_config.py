@@ -72,8 +72,12 @@ def test_validate_catches_bad_values_with_a_fix():
 def test_time_penalty_reaches_continuous_world_and_is_refused_on_fetch():
     from easrl.training import build_env
 
-    cfg = _compose("env=ContinuousWorld-DownOnly", "action_space=primitive", "algo=ppo",
-                   "env.time_penalty=0.25")
+    cfg = _compose(
+        "env=ContinuousWorld-DownOnly",
+        "action_space=primitive",
+        "algo=ppo",
+        "env.time_penalty=0.25",
+    )
     validate(cfg)
     assert build_env(cfg, None, num_envs=2, seed=0).base_env.time_penalty == 0.25
     with pytest.raises(ValueError, match="env.time_penalty=1.0 is a ContinuousWorld setting"):

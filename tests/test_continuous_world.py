@@ -132,8 +132,9 @@ def test_partial_step_mask() -> None:
 def test_all_masked_step_keeps_state() -> None:
     env = _env(n=2)
     start = env.reset()
-    out = env.step(TensorDict(action=torch.ones(2, 2), _step=torch.zeros(2, dtype=torch.bool),
-                              batch_size=[2]))["next"]
+    out = env.step(
+        TensorDict(action=torch.ones(2, 2), _step=torch.zeros(2, dtype=torch.bool), batch_size=[2])
+    )["next"]
     assert torch.equal(out["observation"], start["observation"])
     assert (out["reward"] == 0).all() and not out["done"].any()
 
@@ -159,8 +160,9 @@ def test_reward_and_termination() -> None:
         env.reset_to(pos, goal, velocity=torch.tensor([[0.5, 0.0]]))
         rewards, terms = [], []
         for _ in range(3):
-            out = env.step(TensorDict(action=torch.ones(1, 2) * torch.tensor([1.0, 0.0]),
-                                      batch_size=[1]))["next"]
+            out = env.step(
+                TensorDict(action=torch.ones(1, 2) * torch.tensor([1.0, 0.0]), batch_size=[1])
+            )["next"]
             rewards.append(out["reward"].item())
             terms.append(out["terminated"].item())
             dist = (out["achieved_goal"] - out["desired_goal"]).norm().item()
@@ -181,8 +183,9 @@ def test_time_penalty_costs_every_step_the_same() -> None:
 
     def rollout(env):
         steps = iter(actions)
-        return env.rollout(15, policy=lambda td: td.set("action", next(steps)),
-                           break_when_any_done=False)
+        return env.rollout(
+            15, policy=lambda td: td.set("action", next(steps)), break_when_any_done=False
+        )
 
     a, b = rollout(plain), rollout(penalised)
     assert torch.equal(a["next", "observation"], b["next", "observation"])
@@ -205,8 +208,9 @@ def test_time_penalty_costs_every_step_the_same() -> None:
 
 def test_truncation() -> None:
     env = _env(n=2, max_episode_steps=7)
-    td = env.rollout(7, policy=lambda td: td.set("action", torch.zeros(2, 2)),
-                     break_when_any_done=False)
+    td = env.rollout(
+        7, policy=lambda td: td.set("action", torch.zeros(2, 2)), break_when_any_done=False
+    )
     assert not td["next", "done"][:, :6].any()
     assert td["next", "truncated"][:, 6].all() and not td["next", "terminated"].any()
 

@@ -92,9 +92,7 @@ def test_dataset_action_patterns(rollout) -> None:
 
 def test_stateless_and_batched() -> None:
     expert = make_continuous_world_expert("DownAndUp")
-    obs = torch.tensor(
-        [[-0.8, 0.8, 0.0, 0.0, 0.8, -0.9], [0.8, -0.8, 0.0, 0.0, -0.8, 0.9]]
-    )
+    obs = torch.tensor([[-0.8, 0.8, 0.0, 0.0, 0.8, -0.9], [0.8, -0.8, 0.0, 0.0, -0.8, 0.9]])
     action, phase = expert.act(obs)
     assert action.tolist() == [[0.0, -1.0], [0.0, 1.0]] and phase.tolist() == [0, 0]
     a3, p3 = expert.act(obs.expand(3, 2, 6))  # extra leading dims
@@ -149,7 +147,10 @@ def test_expert_in_collector() -> None:
     env = make_env("ContinuousWorld-PushedDownOnly", num_envs=4, seed=2)
     expert = make_expert("ContinuousWorld-PushedDownOnly", env)
     collector = Collector(
-        env, expert, frames_per_batch=4 * 120, total_frames=4 * 120,
+        env,
+        expert,
+        frames_per_batch=4 * 120,
+        total_frames=4 * 120,
         auto_register_policy_transforms=False,  # a stateless expert needs no InitTracker
     )
     batch = next(iter(collector))

@@ -36,12 +36,29 @@ from easrl.report import (
 SEEDS = PAPER_SEEDS[:3]
 
 
-def write_run(run_dir: Path, *, env="ContinuousWorld-WallGap", algo="ppo", space="latent",
-              seed=0, success=(0.0, 0.5), returns=(-500.0, -100.0), macro=(20.0, 10.0),
-              smdp=True, sparse=False, beta=0.1, demo_env="ContinuousWorld-DownAndUp",
-              total=300_000, status="ok", overrides=None, train_success=0.5,
-              decoder_path=None, time_penalty=None, decoder_epochs=1000,
-              decoder_units=(4, 2, 1)) -> Path:
+def write_run(
+    run_dir: Path,
+    *,
+    env="ContinuousWorld-WallGap",
+    algo="ppo",
+    space="latent",
+    seed=0,
+    success=(0.0, 0.5),
+    returns=(-500.0, -100.0),
+    macro=(20.0, 10.0),
+    smdp=True,
+    sparse=False,
+    beta=0.1,
+    demo_env="ContinuousWorld-DownAndUp",
+    total=300_000,
+    status="ok",
+    overrides=None,
+    train_success=0.5,
+    decoder_path=None,
+    time_penalty=None,
+    decoder_epochs=1000,
+    decoder_units=(4, 2, 1),
+) -> Path:
     """A run folder as scripts/train.py leaves it (two evaluations, a train curve)."""
     run_dir.mkdir(parents=True)
     steps = [total // 2, total]
@@ -49,37 +66,77 @@ def write_run(run_dir: Path, *, env="ContinuousWorld-WallGap", algo="ppo", space
     hydra = run_dir / ".hydra"
     hydra.mkdir()
     config = {
-        "env": {"name": env, "max_episode_steps": 400, "sparse": sparse,
-                "goal_conditioned": False, "demo_env": demo_env, "num_envs": 8},
+        "env": {
+            "name": env,
+            "max_episode_steps": 400,
+            "sparse": sparse,
+            "goal_conditioned": False,
+            "demo_env": demo_env,
+            "num_envs": 8,
+        },
         "algo": {"name": algo, "lr": 3e-4},
-        "action_space": {"name": space, "kind": space, "smdp": smdp,
-                         "reward_mode": "discounted"},
-        "decoder": {"kind": "favae", "model": {"beta": beta, "epochs": decoder_epochs,
-                                                "units": list(decoder_units)}},
-        "seed": seed, "total_env_steps": total,
+        "action_space": {"name": space, "kind": space, "smdp": smdp, "reward_mode": "discounted"},
+        "decoder": {
+            "kind": "favae",
+            "model": {"beta": beta, "epochs": decoder_epochs, "units": list(decoder_units)},
+        },
+        "seed": seed,
+        "total_env_steps": total,
     }
     if time_penalty is not None:  # runs made before the key existed have none
         config["env"]["time_penalty"] = time_penalty
     (hydra / "config.yaml").write_text(yaml.safe_dump(config))
-    (hydra / "overrides.yaml").write_text(yaml.safe_dump(
-        overrides or [f"seed={seed}", f"algo={algo}", f"action_space={space}"]))
+    (hydra / "overrides.yaml").write_text(
+        yaml.safe_dump(overrides or [f"seed={seed}", f"algo={algo}", f"action_space={space}"])
+    )
     if status != "ok":
-        (run_dir / "metrics.json").write_text(json.dumps({
-            "status": "error", "error": "RuntimeError: boom", "traceback": "...",
-            "total_wall_time_s": 1.0, "run_dir": str(run_dir)}))
+        (run_dir / "metrics.json").write_text(
+            json.dumps(
+                {
+                    "status": "error",
+                    "error": "RuntimeError: boom",
+                    "traceback": "...",
+                    "total_wall_time_s": 1.0,
+                    "run_dir": str(run_dir),
+                }
+            )
+        )
         return run_dir
-    history = [{"env_steps": s, "policy_steps": s // 10, "eval/success_rate": sr,
-                "eval/return_mean": r, "eval/return_std": 1.0, "eval/macro_length_mean": 9.0,
-                "eval/episode_env_steps_mean": 300.0, "eval/episodes": 20}
-               for s, sr, r in zip(steps, success, returns)]
+    history = [
+        {
+            "env_steps": s,
+            "policy_steps": s // 10,
+            "eval/success_rate": sr,
+            "eval/return_mean": r,
+            "eval/return_std": 1.0,
+            "eval/macro_length_mean": 9.0,
+            "eval/episode_env_steps_mean": 300.0,
+            "eval/episodes": 20,
+        }
+        for s, sr, r in zip(steps, success, returns)
+    ]
     metrics = {
-        "status": "ok", "env": env, "algo": algo, "action_space": space, "seed": seed,
-        "success_rate": success[-1], "return_mean": returns[-1], "macro_length_mean": 9.0,
-        "env_steps": total + 7, "policy_steps": total // 10, "updates": 40, "resumed": 0,
-        "train_wall_time_s": 12.5, "run_dir": str(run_dir), "checkpoint": "c.pt",
-        "logs": str(run_dir / "logs"), "learning_curve": None,
+        "status": "ok",
+        "env": env,
+        "algo": algo,
+        "action_space": space,
+        "seed": seed,
+        "success_rate": success[-1],
+        "return_mean": returns[-1],
+        "macro_length_mean": 9.0,
+        "env_steps": total + 7,
+        "policy_steps": total // 10,
+        "updates": 40,
+        "resumed": 0,
+        "train_wall_time_s": 12.5,
+        "run_dir": str(run_dir),
+        "checkpoint": "c.pt",
+        "logs": str(run_dir / "logs"),
+        "learning_curve": None,
         "decoder": {"path": decoder_path, "cached": True, "kind": "favae"} if decoder_path else {},
-        "history": history, "total_wall_time_s": 20.0, "config": config,
+        "history": history,
+        "total_wall_time_s": 20.0,
+        "config": config,
     }
     (run_dir / "metrics.json").write_text(json.dumps(metrics, indent=2))
     scalars = run_dir / "logs" / exp / "scalars"
@@ -100,8 +157,9 @@ def write_run(run_dir: Path, *, env="ContinuousWorld-WallGap", algo="ppo", space
 
 def write_sweep(root: Path, task: list[str], jobs: list[dict]) -> Path:
     root.mkdir(parents=True)
-    (root / "multirun.yaml").write_text(yaml.safe_dump(
-        {"hydra": {"overrides": {"hydra": ["hydra.mode=MULTIRUN"], "task": task}}}))
+    (root / "multirun.yaml").write_text(
+        yaml.safe_dump({"hydra": {"overrides": {"hydra": ["hydra.mode=MULTIRUN"], "task": task}}})
+    )
     for i, job in enumerate(jobs):
         write_run(root / f"{i}-job", **job)
     return root
@@ -144,31 +202,53 @@ def test_compare_and_curve_helpers():
 
 def test_collect_and_render_search(tmp_path, monkeypatch):
     monkeypatch.chdir(tmp_path)
-    task = ["experiment=paper_search", "algo=ppo", "action_space=latent,primitive",
-            "seed=" + ",".join(map(str, SEEDS)), "total_env_steps=300000"]
+    task = [
+        "experiment=paper_search",
+        "algo=ppo",
+        "action_space=latent,primitive",
+        "seed=" + ",".join(map(str, SEEDS)),
+        "total_env_steps=300000",
+    ]
     latent = [0.6, 0.8, 1.0]
     primitive = [0.0, 0.05, 0.1]
-    jobs = [dict(space="latent", seed=s, success=(0.1, sr), train_success=0.3 + 0.1 * i)
-            for i, (s, sr) in enumerate(zip(SEEDS, latent))]
-    jobs += [dict(space="primitive", seed=s, success=(0.0, sr), train_success=0.0)
-             for s, sr in zip(SEEDS, primitive)]
+    jobs = [
+        dict(space="latent", seed=s, success=(0.1, sr), train_success=0.3 + 0.1 * i)
+        for i, (s, sr) in enumerate(zip(SEEDS, latent))
+    ]
+    jobs += [
+        dict(space="primitive", seed=s, success=(0.0, sr), train_success=0.0)
+        for s, sr in zip(SEEDS, primitive)
+    ]
     jobs.append(dict(space="primitive", seed=SEEDS[0], status="error"))
     sweep = write_sweep(tmp_path / "multirun" / "paper_search" / "d", task, jobs)
     assert len(find_runs([sweep])) == 7
 
-    out = collect("paper_search", [sweep], tmp_path / "results", note="reduced budget",
-                  hardware="TestCPU, 2 cores")
+    out = collect(
+        "paper_search",
+        [sweep],
+        tmp_path / "results",
+        note="reduced budget",
+        hardware="TestCPU, 2 cores",
+    )
     with open(out / "runs.csv") as f:
         rows = list(csv.DictReader(f))
     assert len(rows) == 7 and sum(r["status"] == "error" for r in rows) == 1
     assert {r["action_space.name"] for r in rows} == {"latent", "primitive"}
     with open(out / "curves.csv") as f:
         curves = list(csv.DictReader(f))
-    train = [c for c in curves if c["run"] == "0" and c["source"] == "train"
-             and c["metric"] == "macro_length"]
+    train = [
+        c
+        for c in curves
+        if c["run"] == "0" and c["source"] == "train" and c["metric"] == "macro_length"
+    ]
     assert 0 < len(train) <= 40  # 100 logged rows, binned
-    assert sum(c["source"] == "eval" and c["metric"] == "success_rate" and c["run"] == "0"
-               for c in curves) == 2
+    assert (
+        sum(
+            c["source"] == "eval" and c["metric"] == "success_rate" and c["run"] == "0"
+            for c in curves
+        )
+        == 2
+    )
     meta = json.loads((out / "meta.json").read_text())
     assert meta["commands"] == ["python scripts/train.py -m " + " ".join(task)]
     assert meta["seeds"] == sorted(SEEDS) and meta["total_env_steps"] == [300000]
@@ -186,8 +266,10 @@ def test_collect_and_render_search(tmp_path, monkeypatch):
     assert "**agrees** with the paper" in md  # 0.8 ± 0.5 vs 0.05 ± 0.12: CIs apart
     # training-episode success, last 25% of env steps: 0.3, 0.4, 0.5 for latent
     late = format_ci(mean_ci([0.3, 0.4, 0.5]))
-    assert ("At 300,000 env steps, EASRL-PPO training-episode success (last 25%) "
-            f"{late} (n=3) is higher than ppo/primitive 0.00 ± 0.00") in md
+    assert (
+        "At 300,000 env steps, EASRL-PPO training-episode success (last 25%) "
+        f"{late} (n=3) is higher than ppo/primitive 0.00 ± 0.00"
+    ) in md
     assert "Failed runs:" in md and "RuntimeError: boom" in md
     title = EXPERIMENTS["paper_search"].title
     assert f"| {title} | 6 | 3 | 300,000 | agrees: 2 |" in md  # the summary table
@@ -204,26 +286,40 @@ def test_collect_and_render_search(tmp_path, monkeypatch):
 
 def test_search_compares_arms_at_equal_budget(tmp_path):
     """Runs at two budgets are separate rows, and EASRL meets each baseline at its own."""
-    jobs = [dict(space=space, seed=s, total=total, success=(0.0, sr))
-            for space, total, sr in (("latent", 300_000, 0.0), ("primitive", 300_000, 0.0),
-                                     ("latent", 1_000_000, 0.9), ("primitive", 1_000_000, 0.1))
-            for s in SEEDS]
+    jobs = [
+        dict(space=space, seed=s, total=total, success=(0.0, sr))
+        for space, total, sr in (
+            ("latent", 300_000, 0.0),
+            ("primitive", 300_000, 0.0),
+            ("latent", 1_000_000, 0.9),
+            ("primitive", 1_000_000, 0.1),
+        )
+        for s in SEEDS
+    ]
     md = rendered(tmp_path, "paper_search", jobs)
     assert "| ppo | latent | 1000000 | 3 | 0.90 ± 0.00 |" in md
     assert "| ppo | latent | 300000 | 3 | 0.00 ± 0.00 |" in md
-    assert ("At 1,000,000 env steps, EASRL-PPO final eval success 0.90 ± 0.00 (n=3) is higher "
-            "than ppo/primitive 0.10 ± 0.00 (n=3): **agrees** with the paper.") in md
-    assert ("At 300,000 env steps, EASRL-PPO final eval success 0.00 ± 0.00 (n=3) is not "
-            "distinguishable from ppo/primitive 0.00 ± 0.00 (n=3)") in md
+    assert (
+        "At 1,000,000 env steps, EASRL-PPO final eval success 0.90 ± 0.00 (n=3) is higher "
+        "than ppo/primitive 0.10 ± 0.00 (n=3): **agrees** with the paper."
+    ) in md
+    assert (
+        "At 300,000 env steps, EASRL-PPO final eval success 0.00 ± 0.00 (n=3) is not "
+        "distinguishable from ppo/primitive 0.00 ± 0.00 (n=3)"
+    ) in md
     assert md.count("EASRL-PPO final eval success") == 2
 
 
 def test_where_filter_reuses_another_sweep(tmp_path):
-    jobs = [dict(smdp=smdp, seed=s, success=(0.0, 0.2 if smdp else 0.4))
-            for smdp in (True, False) for s in SEEDS]
+    jobs = [
+        dict(smdp=smdp, seed=s, success=(0.0, 0.2 if smdp else 0.4))
+        for smdp in (True, False)
+        for s in SEEDS
+    ]
     sweep = write_sweep(tmp_path / "smdp", ["experiment=paper_smdp"], jobs)
-    out = collect("paper_search", [sweep], tmp_path / "results",
-                  where={"action_space.smdp": "True"})
+    out = collect(
+        "paper_search", [sweep], tmp_path / "results", where={"action_space.smdp": "True"}
+    )
     rs = load_results(tmp_path / "results")["paper_search"]
     assert len(rs.runs) == 3 and rs.meta["where"] == {"action_space.smdp": "True"}
     assert all(float(r["success_rate"]) == 0.2 for r in rs.runs)
@@ -231,8 +327,10 @@ def test_where_filter_reuses_another_sweep(tmp_path):
     collect("paper_smdp", [sweep], tmp_path / "results")
     md = render(tmp_path / "results", tmp_path / "docs").read_text()
     assert "| True | discounted | 3 |" in md and "| False | discounted | 3 |" in md
-    assert ("final eval success: SMDP on 0.20 ± 0.00 (n=3) is lower than SMDP off (bootstrap "
-            "only) 0.40 ± 0.00 (n=3)") in md
+    assert (
+        "final eval success: SMDP on 0.20 ± 0.00 (n=3) is lower than SMDP off (bootstrap "
+        "only) 0.40 ± 0.00 (n=3)"
+    ) in md
 
 
 def test_time_penalty_table_and_verdict(tmp_path):
@@ -240,9 +338,13 @@ def test_time_penalty_table_and_verdict(tmp_path):
     jobs += [dict(sparse=True, seed=s, macro=(15.0 + i, 15.0 - i)) for i, s in enumerate(SEEDS)]
     old = write_sweep(tmp_path / "tp", ["experiment=paper_time_penalty"], jobs)
     constant = write_sweep(
-        tmp_path / "tp_constant", ["experiment=paper_time_penalty", "env.time_penalty=1"],
-        [dict(sparse=True, time_penalty=1.0, seed=s, macro=(18.0, 9.0 + i))
-         for i, s in enumerate(SEEDS)])
+        tmp_path / "tp_constant",
+        ["experiment=paper_time_penalty", "env.time_penalty=1"],
+        [
+            dict(sparse=True, time_penalty=1.0, seed=s, macro=(18.0, 9.0 + i))
+            for i, s in enumerate(SEEDS)
+        ],
+    )
     collect("paper_time_penalty", [old, constant], tmp_path / "results")
     md = render(tmp_path / "results", tmp_path / "docs").read_text()
     section = md.split("## " + EXPERIMENTS["paper_time_penalty"].title)[1].split("\n## ")[0]
@@ -253,27 +355,53 @@ def test_time_penalty_table_and_verdict(tmp_path):
     assert "No per-step penalty: the training chunk length does not change" in section
     assert "Constant penalty -1: the training chunk length shrinks" in section
     assert section.count("**agrees**") == 3
-    assert ("Between the arms, the change with the distance penalty -|p - g| is lower than "
-            "the change without a per-step penalty") in section
+    assert (
+        "Between the arms, the change with the distance penalty -|p - g| is lower than "
+        "the change without a per-step penalty"
+    ) in section
     assert "Between the arms, the change with the constant penalty -1 is" in section
 
 
 def test_fetch_reach_table(tmp_path):
-    jobs = [dict(env="FetchReach", algo="sac", space="latent", seed=s, total=200_000,
-                 success=(0.9, 1.0)) for s in SEEDS]
-    jobs += [dict(env="FetchReach", algo="sac", space="primitive", seed=s, total=200_000,
-                  success=(0.1, 0.85 if i == 0 else 0.5)) for i, s in enumerate(SEEDS)]
+    jobs = [
+        dict(
+            env="FetchReach", algo="sac", space="latent", seed=s, total=200_000, success=(0.9, 1.0)
+        )
+        for s in SEEDS
+    ]
+    jobs += [
+        dict(
+            env="FetchReach",
+            algo="sac",
+            space="primitive",
+            seed=s,
+            total=200_000,
+            success=(0.1, 0.85 if i == 0 else 0.5),
+        )
+        for i, s in enumerate(SEEDS)
+    ]
     md = rendered(tmp_path, "paper_fetch", jobs)
     assert "| FetchReach | latent | 200000 | [4, 2, 1] | 1000 | 3 | 3/3 | 100000 ± 0 |" in md
     assert "| FetchReach | primitive | 200000 | - | - | 3 | 1/3 | 200000 (n=1) |" in md
 
 
 def test_append_adds_runs_of_another_budget_and_tests_the_goal(tmp_path):
-    short = write_sweep(tmp_path / "short", ["experiment=paper_fetch", "total_env_steps=30000"],
-                        [dict(env="FetchPickAndPlace", algo="sac", space=space, seed=s,
-                              total=30_000, success=(0.0, 0.1)) for space in ("latent",
-                                                                             "primitive")
-                         for s in SEEDS[:2]])
+    short = write_sweep(
+        tmp_path / "short",
+        ["experiment=paper_fetch", "total_env_steps=30000"],
+        [
+            dict(
+                env="FetchPickAndPlace",
+                algo="sac",
+                space=space,
+                seed=s,
+                total=30_000,
+                success=(0.0, 0.1),
+            )
+            for space in ("latent", "primitive")
+            for s in SEEDS[:2]
+        ],
+    )
     results = tmp_path / "results"
     collect("paper_fetch", [short], results, note="shared CPU")
     # a runs.csv from before the budget and the decoder epochs were group keys: the budget
@@ -287,11 +415,28 @@ def test_append_adds_runs_of_another_budget_and_tests_the_goal(tmp_path):
         writer.writeheader()
         writer.writerows([{k: v for k, v in r.items() if k not in gone} for r in old_rows])
     shutil.rmtree(short)  # the earlier run folders are gone (another session's /tmp)
-    long = write_sweep(tmp_path / "long", ["experiment=paper_fetch"],
-                       [dict(env="FetchPickAndPlace", algo="sac", space="latent",
-                             seed=SEEDS[0], total=200_000, success=(0.85, 0.9)),
-                        dict(env="FetchPickAndPlace", algo="sac", space="primitive",
-                             seed=SEEDS[0], total=200_000, success=(0.05, 0.1))])
+    long = write_sweep(
+        tmp_path / "long",
+        ["experiment=paper_fetch"],
+        [
+            dict(
+                env="FetchPickAndPlace",
+                algo="sac",
+                space="latent",
+                seed=SEEDS[0],
+                total=200_000,
+                success=(0.85, 0.9),
+            ),
+            dict(
+                env="FetchPickAndPlace",
+                algo="sac",
+                space="primitive",
+                seed=SEEDS[0],
+                total=200_000,
+                success=(0.05, 0.1),
+            ),
+        ],
+    )
     collect("paper_fetch", [long], results, append=True, note="one long seed.")
     rs = load_results(results)["paper_fetch"]
     assert sorted(int(r["run"]) for r in rs.runs) == list(range(6))
@@ -306,14 +451,21 @@ def test_append_adds_runs_of_another_budget_and_tests_the_goal(tmp_path):
     md = render(results, tmp_path / "docs").read_text()
     assert "| FetchPickAndPlace | latent | 30000 | [4, 2, 1] | 150 | 2 | 0/2 |" in md
     assert "| FetchPickAndPlace | primitive | 30000 | - | - | 2 | 0/2 |" in md
-    assert ("| FetchPickAndPlace | latent | 200000 | [4, 2, 1] | 1000 | 1 | 1/1 | 100000 (n=1) |"
-            in md)
-    assert ("FetchPickAndPlace at 200,000 env steps: EASRL-SAC (decoder [4, 2, 1] x 1000 "
-            "epochs) final success") in md
-    assert ("FetchPickAndPlace at 30,000 env steps: EASRL-SAC (decoder [4, 2, 1] x 150 "
-            "epochs) final success 0.10 ± 0.00 (n=2) is not distinguishable from SAC+HER") in md
-    assert ("Goal (EASRL-SAC reaches 0.8 eval success on FetchPickAndPlace within 200,000 "
-            "env steps), decoder [4, 2, 1] x 1000 epochs: **met** in 1 of 1 runs.") in md
+    assert (
+        "| FetchPickAndPlace | latent | 200000 | [4, 2, 1] | 1000 | 1 | 1/1 | 100000 (n=1) |" in md
+    )
+    assert (
+        "FetchPickAndPlace at 200,000 env steps: EASRL-SAC (decoder [4, 2, 1] x 1000 "
+        "epochs) final success"
+    ) in md
+    assert (
+        "FetchPickAndPlace at 30,000 env steps: EASRL-SAC (decoder [4, 2, 1] x 150 "
+        "epochs) final success 0.10 ± 0.00 (n=2) is not distinguishable from SAC+HER"
+    ) in md
+    assert (
+        "Goal (EASRL-SAC reaches 0.8 eval success on FetchPickAndPlace within 200,000 "
+        "env steps), decoder [4, 2, 1] x 1000 epochs: **met** in 1 of 1 runs."
+    ) in md
     with pytest.raises(ValueError, match="already collected"):
         collect("paper_fetch", [long], results, append=True)
     assert len(load_results(results)["paper_fetch"].runs) == 6  # nothing lost
@@ -322,15 +474,21 @@ def test_append_adds_runs_of_another_budget_and_tests_the_goal(tmp_path):
 def test_goal_not_met_names_the_best_success(tmp_path):
     """Each decoder is its own row and goal line, all compared with the one SAC+HER arm."""
     pnp = dict(env="FetchPickAndPlace", algo="sac", seed=SEEDS[0], total=200_000)
-    sweep = write_sweep(tmp_path / "pnp", ["experiment=paper_fetch"], [
-        dict(pnp, space="latent", success=(0.3, 0.2)),
-        dict(pnp, space="latent", success=(0.9, 0.85), decoder_units=(12, 8, 4)),
-        dict(pnp, space="primitive", success=(0.1, 0.4), decoder_units=(12, 8, 4)),
-    ])
+    sweep = write_sweep(
+        tmp_path / "pnp",
+        ["experiment=paper_fetch"],
+        [
+            dict(pnp, space="latent", success=(0.3, 0.2)),
+            dict(pnp, space="latent", success=(0.9, 0.85), decoder_units=(12, 8, 4)),
+            dict(pnp, space="primitive", success=(0.1, 0.4), decoder_units=(12, 8, 4)),
+        ],
+    )
     collect("paper_fetch", [sweep], tmp_path / "results")
     md = render(tmp_path / "results", tmp_path / "docs").read_text()
-    assert ("200,000 env steps), decoder [4, 2, 1] x 1000 epochs: **not met** in any of 1 "
-            "run(s) (best eval success 0.30)") in md
+    assert (
+        "200,000 env steps), decoder [4, 2, 1] x 1000 epochs: **not met** in any of 1 "
+        "run(s) (best eval success 0.30)"
+    ) in md
     assert "200,000 env steps), decoder [12, 8, 4] x 1000 epochs: **met** in 1 of 1" in md
     assert md.count("| FetchPickAndPlace | primitive | 200000 | - | - | 1 |") == 1
     for units in ("[4, 2, 1]", "[12, 8, 4]"):
@@ -338,30 +496,70 @@ def test_goal_not_met_names_the_best_success(tmp_path):
 
 
 def test_decoder_ceiling_entries_are_rendered(tmp_path):
-    sweep = write_sweep(tmp_path / "pnp", ["experiment=paper_fetch"],
-                        [dict(env="FetchPickAndPlace", algo="sac", space="latent",
-                              seed=SEEDS[0], total=200_000, success=(0.0, 0.0))])
+    sweep = write_sweep(
+        tmp_path / "pnp",
+        ["experiment=paper_fetch"],
+        [
+            dict(
+                env="FetchPickAndPlace",
+                algo="sac",
+                space="latent",
+                seed=SEEDS[0],
+                total=200_000,
+                success=(0.0, 0.0),
+            )
+        ],
+    )
     collect("paper_fetch", [sweep], tmp_path / "results")
-    row = dict(env="FetchPickAndPlace-v4", chunk="phase", through="fitted", episodes=20,
-               success=0.05, ci_low=0.01, ci_high=0.24, macro_length=4.4, plan_length=4.1,
-               mse=0.68)
-    entry = dict(decoder="favae-x.pt", units=[4, 2, 1], epochs=150, commands=["python s.py x"],
-                 hardware="2 cores", wall_time_s=120.0, rows=[row],
-                 action_range=dict(low=[-0.25, -0.5, -0.9, -1.0], high=[0.2, 0.6, 0.8, 1.0],
-                                   length_low=4.0, length_high=34.0, length_mean=15.3,
-                                   length_short=0.08))
-    (tmp_path / "results" / "paper_fetch" / "decoder_ceiling.json").write_text(
-        json.dumps([entry]))
+    row = dict(
+        env="FetchPickAndPlace-v4",
+        chunk="phase",
+        through="fitted",
+        episodes=20,
+        success=0.05,
+        ci_low=0.01,
+        ci_high=0.24,
+        macro_length=4.4,
+        plan_length=4.1,
+        mse=0.68,
+    )
+    entry = dict(
+        decoder="favae-x.pt",
+        units=[4, 2, 1],
+        epochs=150,
+        commands=["python s.py x"],
+        hardware="2 cores",
+        wall_time_s=120.0,
+        rows=[row],
+        action_range=dict(
+            low=[-0.25, -0.5, -0.9, -1.0],
+            high=[0.2, 0.6, 0.8, 1.0],
+            length_low=4.0,
+            length_high=34.0,
+            length_mean=15.3,
+            length_short=0.08,
+        ),
+    )
+    (tmp_path / "results" / "paper_fetch" / "decoder_ceiling.json").write_text(json.dumps([entry]))
     assert load_results(tmp_path / "results")["paper_fetch"].ceiling == [entry]
     md = render(tmp_path / "results", tmp_path / "docs").read_text()
     assert "**Decoder ceiling** (no RL)" in md
-    assert ("Decoder `favae-x.pt` (latent units [4, 2, 1], 150 epochs); commandable actions "
-            "per channel") in md and "[-0.25, +0.20]" in md and "`python s.py x` (2 min" in md
+    assert (
+        (
+            "Decoder `favae-x.pt` (latent units [4, 2, 1], 150 epochs); commandable actions "
+            "per channel"
+        )
+        in md
+        and "[-0.25, +0.20]" in md
+        and "`python s.py x` (2 min" in md
+    )
     assert "lengths 4-34, mean 15.3, 8% of latents decode to 1-2 steps. Produced by" in md
     assert "| FetchPickAndPlace | phase | fitted | 0.05 (0.01-0.24) | 4.4 | 0.6800 |" in md
     # the summary: one row per decoder, one column per measured (execution, plan end)
-    assert ("| decoder (units x epochs) | x channel range | FetchPickAndPlace: fitted, plans "
-            "end at phase |") in md
+    assert (
+        "| decoder (units x epochs) | x channel range | FetchPickAndPlace: fitted, plans "
+        "end at phase |"
+    ) in md
     assert "| [4, 2, 1] x 150 | -0.25..+0.20 | 0.05 |" in md
 
 
@@ -385,12 +583,24 @@ def test_real_training_run_folder_is_read(tmp_path):
     from easrl.training import run_from_config
 
     cfg = TrainConfig(
-        env=EnvConfig(name="ContinuousWorld-DownOnly", max_episode_steps=50, sparse=False,
-                      goal_conditioned=False, demo_env="ContinuousWorld-DownOnly", num_envs=4),
+        env=EnvConfig(
+            name="ContinuousWorld-DownOnly",
+            max_episode_steps=50,
+            sparse=False,
+            goal_conditioned=False,
+            demo_env="ContinuousWorld-DownOnly",
+            num_envs=4,
+        ),
         algo=PPOConfig(frames_per_batch=64, minibatch_size=32, epochs=1, hidden=[8]),
         action_space=ActionSpaceConfig(name="action_repeat", kind="action_repeat", max_repeat=4),
-        logger=LoggerConfig(wandb=False), seed=SEEDS[0], total_env_steps=192,
-        eval_every=64, eval_episodes=2, checkpoint_every=0, progress=False, plot=False,
+        logger=LoggerConfig(wandb=False),
+        seed=SEEDS[0],
+        total_env_steps=192,
+        eval_every=64,
+        eval_episodes=2,
+        checkpoint_every=0,
+        progress=False,
+        plot=False,
         artifacts_dir=str(tmp_path / "artifacts"),
     )
     run_dir = tmp_path / "sweep" / "0-run"
@@ -410,18 +620,28 @@ def test_beta_table_shows_each_decoder(tmp_path):
     for beta, sr in ((0.1, 0.5), (10.0, 0.1)):
         dec = tmp_path / "artifacts" / f"favae-{beta}.pt"
         dec.parent.mkdir(exist_ok=True)
-        dec.with_suffix(".json").write_text(json.dumps({"report": {
-            "capacity": [3.3, 0.02, 4.4],
-            "val": {"kl_0": 4.0, "kl_1": 0.57, "kl_2": 4.6, "mse": 0.0065, "length_exact": 0.925},
-        }}))
-        jobs += [dict(beta=beta, seed=s, success=(0.0, sr), decoder_path=str(dec))
-                 for s in SEEDS]
+        dec.with_suffix(".json").write_text(
+            json.dumps(
+                {
+                    "report": {
+                        "capacity": [3.3, 0.02, 4.4],
+                        "val": {
+                            "kl_0": 4.0,
+                            "kl_1": 0.57,
+                            "kl_2": 4.6,
+                            "mse": 0.0065,
+                            "length_exact": 0.925,
+                        },
+                    }
+                }
+            )
+        )
+        jobs += [dict(beta=beta, seed=s, success=(0.0, sr), decoder_path=str(dec)) for s in SEEDS]
     md = rendered(tmp_path, "paper_beta", jobs)
     assert "| ContinuousWorld-WallGap | 0.1 | 3 | 0.50 ± 0.00 |" in md
     assert "| ContinuousWorld-WallGap | 10.0 | 3 | 0.10 ± 0.00 |" in md
     assert "[3.30, 0.02, 4.40] | [4.00, 0.57, 4.60] | 0.0065 | 0.925 |" in md
-    assert ("ContinuousWorld-WallGap, final eval success: best beta 0.1 (0.50); **agrees**"
-            in md)
+    assert "ContinuousWorld-WallGap, final eval success: best beta 0.1 (0.50); **agrees**" in md
 
 
 def test_transfer_matrix_and_verdict(tmp_path):
@@ -436,10 +656,12 @@ def test_transfer_matrix_and_verdict(tmp_path):
     assert "| decoder demos | DownOnly | DownAndUp (up) |" in md
     assert "| DownOnly | 0.95 ± 0.12 (n=3) | 0.15 ± 0.12 (n=3) |" in md
     assert "| DownAndUp | 0.95 ± 0.12 (n=3) | 0.95 ± 0.12 (n=3) |" in md
-    assert ("DownAndUp task, final eval success: decoders whose demos hold upward moves "
-            "0.95 ± 0.12 (n=3) are higher than decoders whose demos do not 0.15 ± 0.12 (n=3) "
-            "(runs pooled over 1 and 1 demo sets): "
-            "**agrees** with the paper") in md
+    assert (
+        "DownAndUp task, final eval success: decoders whose demos hold upward moves "
+        "0.95 ± 0.12 (n=3) are higher than decoders whose demos do not 0.15 ± 0.12 (n=3) "
+        "(runs pooled over 1 and 1 demo sets): "
+        "**agrees** with the paper"
+    ) in md
     assert "DownOnly task, final eval success" in md and "consistent with the paper" in md
 
 
@@ -453,19 +675,40 @@ def test_summary_gives_seeds_per_setting(tmp_path):
 
 
 def test_fetch_speed_verdict_when_both_arms_reach(tmp_path):
-    jobs = [dict(env="FetchReach", algo="sac", space=space, seed=s, total=4000,
-                 success=(0.9 if space == "primitive" else 0.2, 1.0))
-            for space in ("latent", "primitive") for s in SEEDS]
+    jobs = [
+        dict(
+            env="FetchReach",
+            algo="sac",
+            space=space,
+            seed=s,
+            total=4000,
+            success=(0.9 if space == "primitive" else 0.2, 1.0),
+        )
+        for space in ("latent", "primitive")
+        for s in SEEDS
+    ]
     md = rendered(tmp_path, "paper_fetch", jobs)
-    assert ("FetchReach at 4,000 env steps: env steps to 0.8 success, EASRL-SAC 4000 ± 0 are "
-            "higher than SAC+HER 2000 ± 0: **disagrees** with the paper.") in md
+    assert (
+        "FetchReach at 4,000 env steps: env steps to 0.8 success, EASRL-SAC 4000 ± 0 are "
+        "higher than SAC+HER 2000 ± 0: **disagrees** with the paper."
+    ) in md
 
 
 def test_fetch_table_shows_best_success_and_late_chunk_length(tmp_path):
     """A run whose final eval is below its best shows both; the EASRL arm shows how long its
     executed macros were late in training (here 10 -> 2, last 25% about 3)."""
-    jobs = [dict(env="FetchPickAndPlace", algo="sac", space="latent", seed=s, total=200000,
-                 success=(0.3, 0.1), macro=(10.0, 2.0)) for s in SEEDS]
+    jobs = [
+        dict(
+            env="FetchPickAndPlace",
+            algo="sac",
+            space="latent",
+            seed=s,
+            total=200000,
+            success=(0.3, 0.1),
+            macro=(10.0, 2.0),
+        )
+        for s in SEEDS
+    ]
     md = rendered(tmp_path, "paper_fetch", jobs)
     assert "| best eval success | train chunk length, last 25% |" in md
     row = next(line for line in md.splitlines() if line.startswith("| FetchPickAndPlace |"))

@@ -108,8 +108,9 @@ def test_rerun_in_same_folder_continues(tmp_path):
 def _train_log_steps(run: Path) -> dict[str, list[float]]:
     files = sorted((run / "logs").glob("*/scalars/train/*.csv"))
     assert files, "the run wrote no CSV training logs"
-    return {f.name: [float(line.split(",")[0]) for line in f.read_text().splitlines()]
-            for f in files}
+    return {
+        f.name: [float(line.split(",")[0]) for line in f.read_text().splitlines()] for f in files
+    }
 
 
 def test_resume_after_a_crash_logs_each_step_once(tmp_path):

@@ -35,6 +35,5 @@ def test_reading_logs_does_not_import_torch():
     import sys
 
     code = "import sys, easrl.report; print('torch' in sys.modules)"
-    out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True,
-                         check=True)
+    out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=True)
     assert out.stdout.strip() == "False"

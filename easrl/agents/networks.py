@@ -192,9 +192,7 @@ class MacroFeatures(nn.Module):
         decoder.requires_grad_(False)
         self.latent_dim = int(decoder.latent_dim)
         self.include_latent = bool(include_latent)
-        self.out_features = (
-            self.latent_dim * self.include_latent + int(decoder.action_dim) + 1
-        )
+        self.out_features = self.latent_dim * self.include_latent + int(decoder.action_dim) + 1
 
     @property
     def decoder(self) -> nn.Module:

@@ -146,9 +146,7 @@ class SubMacroRelabeller:
         transitions.set(MACRO_FEATURES_KEY, feats.to(transitions.get("action").dtype))
         return transitions
 
-    def relabel(
-        self, transitions: TensorDictBase, actions: Tensor | None = None
-    ) -> TensorDictBase:
+    def relabel(self, transitions: TensorDictBase, actions: Tensor | None = None) -> TensorDictBase:
         """``samples`` random sub-macro transitions per transition of length >= 2 (flat ``[T]``).
 
         The result has the input's keys (the per-step stacks ``"chunk"`` and
@@ -191,8 +189,9 @@ class SubMacroRelabeller:
                 out.set(("next", key), flag & ends.reshape(flag.shape))
         if ("next", "chunk_discount") in out.keys(True):
             disc = out.get(("next", "chunk_discount"))
-            out.set(("next", "chunk_discount"), (self.gamma ** piece.to(disc.dtype)).reshape(
-                disc.shape))
+            out.set(
+                ("next", "chunk_discount"), (self.gamma ** piece.to(disc.dtype)).reshape(disc.shape)
+            )
         if actions is None:  # decode each macro once, then pick its pieces
             actions = self._actions(transitions.get("action"))
         feats = macro_features(actions[src], start, stop)

@@ -170,8 +170,7 @@ def check_variant(variant: str) -> str:
     close = difflib.get_close_matches(str(variant), VARIANTS, n=1)
     hint = f" Did you mean {close[0]!r}?" if close else ""
     raise UnknownEnvError(
-        f"unknown ContinuousWorld variant {variant!r}.{hint} Valid variants: "
-        f"{', '.join(VARIANTS)}"
+        f"unknown ContinuousWorld variant {variant!r}.{hint} Valid variants: {', '.join(VARIANTS)}"
     )
 
 
@@ -300,15 +299,25 @@ class ContinuousWorldEnv(EnvBase):
             return torch.tensor(value, dtype=dtype, device=dev)
 
         self._c = {
-            "decay": const(ph.decay), "dv": const(self._dv), "dt": const(ph.dt),
-            "1": const(1.0), "-1": const(-1.0), "0": const(0.0),
-            "vmax": const(ph.max_speed), "-vmax": const(-ph.max_speed),
-            "box": const(ph.box_size), "-box": const(-ph.box_size),
-            "radius": const(ph.goal_radius), "bonus": const(200.0),
+            "decay": const(ph.decay),
+            "dv": const(self._dv),
+            "dt": const(ph.dt),
+            "1": const(1.0),
+            "-1": const(-1.0),
+            "0": const(0.0),
+            "vmax": const(ph.max_speed),
+            "-vmax": const(-ph.max_speed),
+            "box": const(ph.box_size),
+            "-box": const(-ph.box_size),
+            "radius": const(ph.goal_radius),
+            "bonus": const(200.0),
             "penalty": const(self.time_penalty),
-            "w": const(ph.wall_half_thickness), "-w": const(-ph.wall_half_thickness),
-            "gap_low": const(ph.gap_low), "gap_high": const(ph.gap_high),
-            "1i": const(1, torch.int64), "0i": const(0, torch.int64),
+            "w": const(ph.wall_half_thickness),
+            "-w": const(-ph.wall_half_thickness),
+            "gap_low": const(ph.gap_low),
+            "gap_high": const(ph.gap_high),
+            "1i": const(1, torch.int64),
+            "0i": const(0, torch.int64),
             "max_steps": const(self.max_episode_steps, torch.int64),
         }
         corner = ph.box_size - ph.corner_inset
@@ -417,13 +426,15 @@ class ContinuousWorldEnv(EnvBase):
         shape = self._action_shape
         for name, val in (("position", position), ("goal", goal), ("velocity", velocity)):
             if val is not None and tuple(val.shape) != tuple(shape):
-                raise ValueError(f"reset_to: {name} must have shape {list(shape)}, got "
-                                 f"{list(val.shape)}")
+                raise ValueError(
+                    f"reset_to: {name} must have shape {list(shape)}, got {list(val.shape)}"
+                )
         dev = self.device
         self._st.pos = position.to(dev, torch.float32).clone()
         self._st.goal = goal.to(dev, torch.float32).clone()
         self._st.vel = (
-            torch.zeros_like(self._st.pos) if velocity is None
+            torch.zeros_like(self._st.pos)
+            if velocity is None
             else velocity.to(dev, torch.float32).clone()
         )
         self._st.steps = torch.zeros_like(self._st.steps)
@@ -442,8 +453,13 @@ class ContinuousWorldEnv(EnvBase):
         """
         st = self._st
         return TensorDict(
-            position=st.pos, velocity=st.vel, goal=st.goal, step_count=st.steps,
-            episode=st.episodes, batch_size=self.batch_size, device=self.device,
+            position=st.pos,
+            velocity=st.vel,
+            goal=st.goal,
+            step_count=st.steps,
+            episode=st.episodes,
+            batch_size=self.batch_size,
+            device=self.device,
         ).clone()
 
     # ------------------------------------------------------------------ physics
@@ -602,7 +618,8 @@ class ContinuousWorldEnv(EnvBase):
         dev = self.device
         dist = torch.linalg.vector_norm(
             achieved_goal.to(dev, torch.float32) - desired_goal.to(dev, torch.float32),
-            dim=-1, keepdim=True,
+            dim=-1,
+            keepdim=True,
         )
         terminated = dist <= c["radius"]
         reward = terminated * c["bonus"]
@@ -652,15 +669,18 @@ class ContinuousWorldEnv(EnvBase):
                 f"step_chunk: actions must have shape [N={n}, L, 2], got {list(actions.shape)}"
             )
         if lengths.shape != (n,):
-            raise ValueError(f"step_chunk: lengths must have shape [{n}], got "
-                             f"{list(lengths.shape)}")
+            raise ValueError(
+                f"step_chunk: lengths must have shape [{n}], got {list(lengths.shape)}"
+            )
         if lengths.dtype.is_floating_point or lengths.dtype == torch.bool:
             raise TypeError(f"step_chunk: lengths must be an integer tensor, got {lengths.dtype}")
         big_l = actions.shape[1]
         lengths = lengths.to(self.device, torch.int64)
         if bool((lengths < 0).any()) or bool((lengths > big_l).any()):
-            raise ValueError(f"step_chunk: lengths must lie in [0, L={big_l}], got "
-                             f"min {int(lengths.min())}, max {int(lengths.max())}")
+            raise ValueError(
+                f"step_chunk: lengths must lie in [0, L={big_l}], got "
+                f"min {int(lengths.min())}, max {int(lengths.max())}"
+            )
         actions = actions.to(self.device, torch.float32)
         dev = self.device
         # which (world, t) may run, before early stops; per-step work below avoids Python
@@ -712,9 +732,7 @@ class ContinuousWorldEnv(EnvBase):
         return out
 
     # ------------------------------------------------------------------ render
-    def render(
-        self, index: int | None = 0, size: int = 128, mode: str = "rgb_array"
-    ) -> np.ndarray:
+    def render(self, index: int | None = 0, size: int = 128, mode: str = "rgb_array") -> np.ndarray:
         """Draw world ``index`` (or all worlds when ``None``) as an RGB uint8 image.
 
         Returns ``[size, size, 3]`` (or ``[N, size, size, 3]``): white box, grey wall
@@ -740,9 +758,7 @@ class ContinuousWorldEnv(EnvBase):
         border = max(1, size // 64)
         img[:border], img[-border:], img[:, :border], img[:, -border:] = 0, 0, 0, 0
         if self._has_wall:
-            wall = (np.abs(xx) < ph.wall_half_thickness) & (
-                (yy < ph.gap_low) | (yy > ph.gap_high)
-            )
+            wall = (np.abs(xx) < ph.wall_half_thickness) & ((yy < ph.gap_low) | (yy > ph.gap_high))
             img[wall] = (110, 110, 110)
         gx, gy = self._st.goal[index].tolist()
         img[(xx - gx) ** 2 + (yy - gy) ** 2 <= ph.goal_radius**2] = (60, 190, 80)

@@ -161,11 +161,19 @@ class ContinuousWorldExpert(TensorDictModuleBase):
             ph = self.physics
             d = self._decay
             values = {
-                "decay": d, "dv": self._dv, "dt": ph.dt, "thr": self._thr, "-tol": -self._tol,
+                "decay": d,
+                "dv": self._dv,
+                "dt": ph.dt,
+                "thr": self._thr,
+                "-tol": -self._tol,
                 "coast": ph.dt * (d / (1 - d)) if d < 1 else float("inf"),
-                "margin": self.coast_margin, "coast_speed": self.coast_speed,
-                "lead": self.pushed_lead, "gap_y": (ph.gap_low + ph.gap_high) / 2,
-                "0": 0.0, "1": 1.0, "-1": -1.0,
+                "margin": self.coast_margin,
+                "coast_speed": self.coast_speed,
+                "lead": self.pushed_lead,
+                "gap_y": (ph.gap_low + ph.gap_high) / 2,
+                "0": 0.0,
+                "1": 1.0,
+                "-1": -1.0,
             }
             consts: dict[str, Any] = {
                 k: torch.tensor(v, dtype=torch.float32, device=device) for k, v in values.items()
@@ -254,7 +262,11 @@ class ContinuousWorldExpert(TensorDictModuleBase):
             v_go, v_brake = self._axis(y, vy, gy, sy)
             h_go, h_coast, h_brake = self._axis_coast(x, vx, gx, sx)
             phase = chain(
-                (v_go, i[0]), (v_brake, i[1]), (h_go, i[2]), (h_coast, i[3]), (h_brake, i[4]),
+                (v_go, i[0]),
+                (v_brake, i[1]),
+                (h_go, i[2]),
+                (h_coast, i[3]),
+                (h_brake, i[4]),
                 last=i[5],
             )
         elif pattern == "DownOnly":
