@@ -97,6 +97,12 @@ class SACConfig:
     ``target_entropy`` ``"auto"`` is ``-dim`` scaled to the action box
     (:func:`easrl.agents.sac.box_target_entropy`; ``-dim`` for ``[-1, 1]``), or a number.
 
+    ``q_init`` sets the critics' initial output (their last layer's bias); ``None`` keeps
+    PyTorch's initialisation (outputs near 0). With a sparse -1/0 reward, 0 is optimistic:
+    a macro action's own reward counts its length in full while the bootstrap adds almost
+    nothing, so an untrained critic ranks macros by length. At ``-1 / (1 - gamma)`` (the
+    value of never reaching the goal; -20 for gamma 0.95) every macro length scores alike.
+
     ``critic_input`` is what the critics see of an action with a decoder: ``"latent"``
     (``z``), ``"latent+macro"`` (``z`` plus its decoded macro action's summed actions and
     relative length, :class:`~easrl.agents.networks.MacroFeatures`), ``"macro"`` (only the
@@ -119,6 +125,7 @@ class SACConfig:
     target_entropy: str = "auto"
     hidden: list[int] = field(default_factory=lambda: [256, 256])
     clip_targets: bool = False
+    q_init: float | None = None
     critic_input: str = "auto"
     sub_macro_samples: int = 8
 

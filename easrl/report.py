@@ -58,8 +58,11 @@ GROUP_DEFAULTS = {
     "env.time_penalty": 0.0,
     "decoder.model.epochs": 150,
     "decoder.model.units": [4, 2, 1],
+    "algo.clip_targets": False,
+    "algo.q_init": "default",
 }
-"""Values of group keys for runs made before the key existed (their behaviour then)."""
+"""Values of group keys for runs made before the key existed (their behaviour then), and
+for keys set to ``None`` (``algo.q_init``: PyTorch's initialisation)."""
 
 NOT_APPLICABLE = {
     "decoder.model.epochs": ("action_space.name", "primitive"),
@@ -83,6 +86,8 @@ LABELS = {
     "total_env_steps": "budget (env steps)",
     "decoder.model.epochs": "decoder epochs",
     "decoder.model.units": "decoder units",
+    "algo.clip_targets": "TD targets clipped",
+    "algo.q_init": "critic init",
 }
 
 
@@ -203,6 +208,8 @@ EXPERIMENTS: dict[str, ExperimentSpec] = {
                 "total_env_steps",
                 "decoder.model.units",
                 "decoder.model.epochs",
+                "algo.clip_targets",
+                "algo.q_init",
             ),
             "EASRL (RobotHand in the paper) learns the target tasks faster than "
             "primitive-action RL.",
@@ -213,7 +220,10 @@ EXPERIMENTS: dict[str, ExperimentSpec] = {
             "compared at equal budget. `decoder units` / `decoder epochs`: the EASRL arm's "
             "FAVAE (latent units per ladder, fit). Runs before session 5 used [4, 2, 1] x "
             "150; the preset now uses the paper's RobotHand size [12, 8, 4] x 1000 (see the "
-            "decoder ceiling below). "
+            "decoder ceiling below). `TD targets clipped` / `critic init`: the critic "
+            "ablation of the macro-length diagnosis (`algo.clip_targets=true algo.q_init=-20`: "
+            "targets bounded to the return range [-20, 0], critics started at -20); the "
+            "preset keeps both off. "
             "The project's goal: EASRL-SAC reaches 0.8 eval "
             "success on FetchPickAndPlace within 200k env steps.",
             cost="SAC with one gradient update per step plus MuJoCo (about 1.4 ms per step "
@@ -857,7 +867,8 @@ def _run_group_value(run: Run, key: str) -> str:
     """A run's value of group key ``key`` for ``runs.csv``."""
     if _not_applicable(key, lambda k: _fmt_value(run.value(k))):
         return "-"
-    return _fmt_value(run.value(key, GROUP_DEFAULTS.get(key)))
+    value = run.value(key, GROUP_DEFAULTS.get(key))
+    return _fmt_value(GROUP_DEFAULTS.get(key) if value is None else value)
 
 
 def _group_value(row: Mapping[str, str], key: str) -> str:
@@ -994,7 +1005,34 @@ def _label(spec: ExperimentSpec, key: tuple[str, ...]) -> str:
         return _penalty_arm(key)[1]
     if len(key) == 1:
         return f"{LABELS.get(spec.group_by[0], spec.group_by[0])} {key[0]}"
-    return " / ".join(k.replace("ContinuousWorld-", "") for k in key if k != "-")
+    parts = [
+        f"{LABELS.get(name, name)} {value}" if name in SHOWN_WHEN_SET else value
+        for name, value in zip(spec.group_by, key)
+        if value != "-" and not _is_unset(name, value)
+    ]
+    return " / ".join(k.replace("ContinuousWorld-", "") for k in parts)
+
+
+SHOWN_WHEN_SET = ("algo.clip_targets", "algo.q_init")
+"""Group keys of ablations: their columns (and plot labels) appear only once a run sets
+them (to a value other than :data:`GROUP_DEFAULTS`')."""
+
+
+def _is_unset(key: str, value: str) -> bool:
+    return key in SHOWN_WHEN_SET and value == _fmt_value(GROUP_DEFAULTS[key])
+
+
+def _without_default_columns(
+    spec: ExperimentSpec, header: list[str], rows: list[list[str]]
+) -> tuple[list[str], list[list[str]]]:
+    """``header`` and ``rows`` without the :data:`SHOWN_WHEN_SET` columns no run sets."""
+    drop = {
+        i
+        for i, key in enumerate(spec.group_by)
+        if key in SHOWN_WHEN_SET and all(_is_unset(key, row[i]) for row in rows)
+    }
+    keep = [i for i in range(len(header)) if i not in drop]
+    return [header[i] for i in keep], [[row[i] for i in keep] for row in rows]
 
 
 def markdown_table(header: Sequence[str], rows: Sequence[Sequence[str]]) -> str:
@@ -1101,7 +1139,7 @@ def experiment_table(rs: ResultSet) -> str:
                     format_ci(mean_ci(_floats(runs, "env_steps")), 0),
                 ]
             )
-        return markdown_table(header, rows)
+        return markdown_table(*_without_default_columns(spec, header, rows))
     if spec.kind == "transfer":
         return _transfer_tables(rs)
     header = [
@@ -1336,21 +1374,18 @@ def verdicts(rs: ResultSet) -> list[str]:
                     f"{len(up_demos)} and {len(down_demos)} demo sets): {tag}."
                 )
     elif spec.name == "paper_fetch":
-        # group keys: (task, action space, budget, decoder units, decoder epochs); each
-        # EASRL decoder is compared with SAC+HER at equal budget
-        decoders = {k[3:] for k in groups if k[1] == "latent"}
-        for task, _, budget, units, epochs in sorted(
+        # group keys: (task, action space, budget, decoder units, decoder epochs, *critic
+        # ablation); each EASRL setting is compared with default SAC+HER at equal budget
+        settings = {k[3:] for k in groups if k[1] == "latent"}
+        for key in sorted(
             (k for k in groups if k[1] == "latent"),
-            key=lambda k: (k[0], _sort_key(k[2]), k[3], _sort_key(k[4])),
+            key=lambda k: (k[0], _sort_key(k[2]), k[3], _sort_key(k[4]), k[5:]),
         ):
-            mine = groups[(task, "latent", budget, units, epochs)]
-            base = groups.get((task, "primitive", budget, "-", "-"))
+            task, _, budget = key[:3]
+            mine = groups[key]
+            base = groups.get((task, "primitive", budget, "-", "-", *_FETCH_DEFAULT_CRITIC))
             at = f" at {int(float(budget)):,} env steps" if budget else ""
-            name = (
-                f"EASRL-SAC (decoder {units} x {epochs} epochs)"
-                if len(decoders) > 1
-                else "EASRL-SAC"
-            )
+            name = f"EASRL-SAC ({_fetch_setting(key)})" if len(settings) > 1 else "EASRL-SAC"
             if base:
                 d = compare(_floats(mine, "success_rate"), _floats(base, "success_rate"))
                 out.append(
@@ -1379,19 +1414,37 @@ FETCH_GOAL = ("FetchPickAndPlace", 0.8, 200_000)
 """The project's headline goal: EASRL-SAC reaches this success on this task within this
 many env steps (issue 6)."""
 
+_FETCH_DEFAULT_CRITIC = ("False", "default")
+"""``(algo.clip_targets, algo.q_init)`` of the preset: the critic ablation's off values."""
+
+
+def _fetch_setting(key: tuple[str, ...]) -> str:
+    """An EASRL Fetch row's decoder and, where it is not the preset's, its critic.
+
+    Examples:
+        >>> _fetch_setting(("FetchReach", "latent", "4000", "[12, 8, 4]", "1000", "True", "-20.0"))
+        'decoder [12, 8, 4] x 1000 epochs, TD targets clipped, critic init -20.0'
+    """
+    units, epochs, clip, q_init = key[3:7]
+    parts = [f"decoder {units} x {epochs} epochs"]
+    if clip != _FETCH_DEFAULT_CRITIC[0]:
+        parts.append("TD targets clipped")
+    if q_init != _FETCH_DEFAULT_CRITIC[1]:
+        parts.append(f"critic init {q_init}")
+    return ", ".join(parts)
+
 
 def _fetch_goal(rs: ResultSet, groups: Mapping[tuple[str, ...], list[dict[str, str]]]) -> list[str]:
     """Whether EASRL-SAC met :data:`FETCH_GOAL` in the runs that had the full budget, per
-    decoder (group keys: task, action space, budget, decoder units, decoder epochs)."""
+    setting (group keys: task, action space, budget, decoder units, decoder epochs, critic
+    ablation)."""
     task, threshold, budget = FETCH_GOAL
-    by_decoder: dict[tuple[str, str], list[dict[str, str]]] = {}
-    for (t, space, steps, units, epochs), runs in groups.items():
-        if (t, space) == (task, "latent") and float(steps or 0) >= budget:
-            by_decoder.setdefault((units, epochs), []).extend(runs)
+    by_setting: dict[tuple[str, ...], list[dict[str, str]]] = {}
+    for key, runs in groups.items():
+        if key[:2] == (task, "latent") and float(key[2] or 0) >= budget:
+            by_setting.setdefault(key, []).extend(runs)
     out = []
-    for (units, epochs), full in sorted(
-        by_decoder.items(), key=lambda kv: (kv[0][0], _sort_key(kv[0][1]))
-    ):
+    for key, full in sorted(by_setting.items(), key=lambda kv: (kv[0][3], _sort_key(kv[0][4]))):
         reached = [first_reach(rs.curve(r["run"], "eval", "success_rate"), threshold) for r in full]
         hit = [s for s in reached if s is not None and s <= budget]
         best = max(
@@ -1405,7 +1458,7 @@ def _fetch_goal(rs: ResultSet, groups: Mapping[tuple[str, ...], list[dict[str, s
         )
         out.append(
             f"Goal (EASRL-SAC reaches {threshold:g} eval success on {task} within "
-            f"{budget:,} env steps), decoder {units} x {epochs} epochs: {status}."
+            f"{budget:,} env steps), {_fetch_setting(key)}: {status}."
         )
     return out
 

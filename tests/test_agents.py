@@ -276,6 +276,25 @@ def test_sac_targets_are_clipped_to_the_value_bounds():
         make_sac({"observation": 4}, spec, SACConfig(hidden=[16]), value_bounds=(1.0, 0.0))
 
 
+def test_sac_q_init_sets_what_the_untrained_critics_score():
+    """``q_init`` starts both critics (and their targets) at that value for every action."""
+    spec = Bounded(-3.0, 3.0, shape=(3,))
+    td = _sac_batch(spec, max_length=4)
+    dec = ActionRepeatDecoder(action_dim=2, max_repeat=4)
+    for q_init in (None, -20.0):
+        agent = make_sac({"observation": 4}, spec, SACConfig(hidden=[16], q_init=q_init),
+                         macro_decoder=dec, macro_only=True)
+        scored = agent.loss.qvalue_network(td.select("observation", "action").clone())
+        q = scored["state_action_value"]
+        target_bias = agent.loss.target_qvalue_network_params.flatten_keys()
+        out_bias = [v for k, v in target_bias.items() if k.endswith("bias") and v.shape[-1] == 1]
+        if q_init is None:
+            assert q.abs().max() < 5
+        else:
+            assert torch.allclose(q, torch.full_like(q, q_init), atol=5)
+            assert torch.equal(out_bias[0], torch.full_like(out_bias[0], q_init))
+
+
 def test_sac_entropy_target_scales_with_the_action_box():
     """'auto' is TorchRL's -dim on [-1, 1] and -dim + dim*log(3) on a [-3, 3] latent box."""
     import math

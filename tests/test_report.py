@@ -58,6 +58,7 @@ def write_run(
     time_penalty=None,
     decoder_epochs=1000,
     decoder_units=(4, 2, 1),
+    algo_extra=None,
 ) -> Path:
     """A run folder as scripts/train.py leaves it (two evaluations, a train curve)."""
     run_dir.mkdir(parents=True)
@@ -74,7 +75,7 @@ def write_run(
             "demo_env": demo_env,
             "num_envs": 8,
         },
-        "algo": {"name": algo, "lr": 3e-4},
+        "algo": {"name": algo, "lr": 3e-4, **(algo_extra or {})},
         "action_space": {"name": space, "kind": space, "smdp": smdp, "reward_mode": "discounted"},
         "decoder": {
             "kind": "favae",
@@ -383,6 +384,30 @@ def test_fetch_reach_table(tmp_path):
     md = rendered(tmp_path, "paper_fetch", jobs)
     assert "| FetchReach | latent | 200000 | [4, 2, 1] | 1000 | 3 | 3/3 | 100000 ± 0 |" in md
     assert "| FetchReach | primitive | 200000 | - | - | 3 | 1/3 | 200000 (n=1) |" in md
+
+
+def test_fetch_critic_ablation_gets_its_own_rows_and_verdicts(tmp_path):
+    """Runs that set the critic ablation (``algo.clip_targets``, ``algo.q_init``) are kept
+    apart from the preset's and named in the verdicts; without them the columns stay out."""
+    ablation = {"clip_targets": True, "q_init": -20.0}
+    jobs = [
+        dict(env="FetchReach", algo="sac", space=space, seed=s, total=4000, algo_extra=extra)
+        for space, extra in (("latent", None), ("latent", ablation), ("primitive", None))
+        for s in SEEDS
+    ]
+    md = rendered(tmp_path, "paper_fetch", jobs)
+    assert "| decoder epochs | TD targets clipped | critic init | seeds |" in md
+    assert "| FetchReach | latent | 4000 | [4, 2, 1] | 1000 | True | -20.0 | 3 |" in md
+    assert "| FetchReach | latent | 4000 | [4, 2, 1] | 1000 | False | default | 3 |" in md
+    assert "| FetchReach | primitive | 4000 | - | - | False | default | 3 |" in md
+    assert (
+        "FetchReach at 4,000 env steps: EASRL-SAC (decoder [4, 2, 1] x 1000 epochs, "
+        "TD targets clipped, critic init -20.0) final success"
+    ) in md
+    assert "FetchReach at 4,000 env steps: EASRL-SAC (decoder [4, 2, 1] x 1000 epochs) final" in md
+    without = rendered(tmp_path / "preset", "paper_fetch", [j for j in jobs if not j["algo_extra"]])
+    assert "| TD targets clipped |" not in without and "critic init -20" not in without
+    assert "| FetchReach | latent | 4000 | [4, 2, 1] | 1000 | 3 |" in without
 
 
 def test_append_adds_runs_of_another_budget_and_tests_the_goal(tmp_path):

@@ -16,6 +16,7 @@ utd_ratio: 1.0          # gradient updates per primitive env step
 alpha_init: 0.1
 hidden: [256, 256]
 clip_targets: false           # clip TD targets to the return range (Fetch)
+q_init: null                  # critics' initial output; -1/(1-gamma) = -20: no length bias at init (sparse)
 # what the critics see of a latent action: latent | latent+macro | macro | auto
 # (auto: macro on position-controlled tasks, env.position_control, i.e. Fetch; else latent)
 critic_input: auto

@@ -244,8 +244,12 @@ def make_qvalue(
     hidden: Sequence[int] = (256, 256),
     macro_features: MacroFeatures | None = None,
     features_key: str | None = None,
+    init_value: float | None = None,
 ) -> ValueOperator:
     """Q(s, a): an MLP over the observation keys and ``"action"``.
+
+    ``init_value`` sets the output layer's bias, so the untrained critic scores every
+    action about that much (``None``: PyTorch's initialisation, outputs near 0).
 
     With ``macro_features`` the critic also sees what the latent action's macro action does
     (see :class:`MacroFeatures`). With ``features_key`` too, a transition that carries that
@@ -258,6 +262,9 @@ def make_qvalue(
             "(MacroFeatures(decoder, include_latent=False)): sub-macro transitions have no z"
         )
     net = _CriticBody(obs_sizes, action_dim, hidden, macro_features, features_key is not None)
+    if init_value is not None:
+        last = [m for m in net.body.modules() if isinstance(m, nn.Linear)][-1]
+        nn.init.constant_(last.bias, float(init_value))
     in_keys = [*obs_sizes, "action", *([features_key] if features_key is not None else [])]
     return ValueOperator(net, in_keys=in_keys)
 

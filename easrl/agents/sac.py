@@ -173,6 +173,7 @@ def make_sac(
         cfg.hidden,
         features,
         features_key=MACRO_FEATURES_KEY if precomputed_features else None,
+        init_value=cfg.q_init,
     )
     target_entropy = (
         box_target_entropy(action_spec)
