@@ -101,7 +101,8 @@ class SACConfig:
     PyTorch's initialisation (outputs near 0). With a sparse -1/0 reward, 0 is optimistic:
     a macro action's own reward counts its length in full while the bootstrap adds almost
     nothing, so an untrained critic ranks macros by length. At ``-1 / (1 - gamma)`` (the
-    value of never reaching the goal; -20 for gamma 0.95) every macro length scores alike.
+    value of never reaching the goal; -20 for gamma 0.95) the first targets score every
+    macro length alike. An ablation, off in the presets (docs/results.md, experiment 6).
 
     ``critic_input`` is what the critics see of an action with a decoder: ``"latent"``
     (``z``), ``"latent+macro"`` (``z`` plus its decoded macro action's summed actions and
