@@ -1515,14 +1515,13 @@ def plot_experiment(rs: ResultSet, path: str | os.PathLike) -> Path | None:
     import matplotlib.pyplot as plt
     from matplotlib.ticker import FuncFormatter
 
-    fig, axes = plt.subplots(
-        1,
-        len(panels),
-        figsize=(
-            3.6 * len(panels),
-            3.4 + (0.25 * math.ceil(len(groups) / 4) if len(groups) > 4 else 0),
-        ),
-    )
+    labels = {key: f"{_label(spec, key)} (n={len(runs)})" for key, runs in groups.items()}
+    # many settings: one legend under the panels, as many columns as fit the figure's
+    # width (about 150 characters at this size), and the figure grows by its rows
+    shared_legend = len(groups) > 4
+    ncol = max(1, min(4, len(labels), 150 // max(len(t) for t in labels.values())))
+    legend_h = 0.17 * math.ceil(len(labels) / ncol) + 0.15 if shared_legend else 0.0
+    fig, axes = plt.subplots(1, len(panels), figsize=(3.6 * len(panels), 3.4 + legend_h))
     drawn = False
     palette = plt.get_cmap("tab10" if len(groups) <= 10 else "tab20").colors
     for gi, (key, runs) in enumerate(groups.items()):
@@ -1532,7 +1531,7 @@ def plot_experiment(rs: ResultSet, path: str | os.PathLike) -> Path | None:
             if res is None:
                 continue
             grid, mean, half = res
-            ax.plot(grid, mean, color=color, label=f"{_label(spec, key)} (n={len(runs)})")
+            ax.plot(grid, mean, color=color, label=labels[key])
             ax.fill_between(grid, mean - half, mean + half, color=color, alpha=0.15)
             ax.set_ylabel(ylabel)
             drawn = True
@@ -1546,12 +1545,10 @@ def plot_experiment(rs: ResultSet, path: str | os.PathLike) -> Path | None:
         if metric == "success_rate":
             ax.set_ylim(-0.05, 1.05)
     fig.suptitle(spec.title, fontsize=9)
-    if len(groups) > 4:  # many settings: one legend under the panels
-        handles, labels = axes[0].get_legend_handles_labels()
-        # as many columns as fit the figure's width (about 150 characters at this size)
-        ncol = max(1, min(4, len(labels), 150 // max(len(t) for t in labels)))
-        fig.legend(handles, labels, loc="lower center", ncol=ncol, fontsize=7)
-        fig.tight_layout(rect=(0, 0.06 * math.ceil(len(labels) / ncol) + 0.02, 1, 1))
+    if shared_legend:
+        handles, drawn_labels = axes[0].get_legend_handles_labels()
+        fig.legend(handles, drawn_labels, loc="lower center", ncol=ncol, fontsize=7)
+        fig.tight_layout(rect=(0, legend_h / (3.4 + legend_h), 1, 1))
     else:
         axes[0].legend(fontsize=7)
         fig.tight_layout()
