@@ -282,8 +282,13 @@ def test_sac_q_init_sets_what_the_untrained_critics_score():
     td = _sac_batch(spec, max_length=4)
     dec = ActionRepeatDecoder(action_dim=2, max_repeat=4)
     for q_init in (None, -20.0):
-        agent = make_sac({"observation": 4}, spec, SACConfig(hidden=[16], q_init=q_init),
-                         macro_decoder=dec, macro_only=True)
+        agent = make_sac(
+            {"observation": 4},
+            spec,
+            SACConfig(hidden=[16], q_init=q_init),
+            macro_decoder=dec,
+            macro_only=True,
+        )
         scored = agent.loss.qvalue_network(td.select("observation", "action").clone())
         q = scored["state_action_value"]
         target_bias = agent.loss.target_qvalue_network_params.flatten_keys()
