@@ -560,30 +560,18 @@ class LatentActionTransform(Transform):
             active = started & (lengths > 1) & ~meta.done_mask(next_tensordict, batch)
             executed = started.long()
             if L > 1 and bool(active.any()):
-                if meta.path == "step_chunk":
-                    executed = self._run_step_chunk(
-                        meta,
-                        tensordict,
-                        next_tensordict,
-                        actions,
-                        lengths,
-                        active,
-                        executed,
-                        rewards,
-                        stacks,
-                    )
-                else:
-                    executed = self._run_generic(
-                        meta,
-                        tensordict,
-                        next_tensordict,
-                        actions,
-                        lengths,
-                        active,
-                        executed,
-                        rewards,
-                        stacks,
-                    )
+                run = self._run_step_chunk if meta.path == "step_chunk" else self._run_generic
+                executed = run(
+                    meta,
+                    tensordict,
+                    next_tensordict,
+                    actions,
+                    lengths,
+                    active,
+                    executed,
+                    rewards,
+                    stacks,
+                )
         self._write_outputs(next_tensordict, meta.reward_key, rewards, executed, stacks, batch, L)
         return next_tensordict
 
