@@ -79,17 +79,16 @@ def critic_length_profile(
     if summed.shape != (action_dim,):
         raise ValueError(f"summed_action must have {action_dim} entries, got {summed.shape}")
     latent_dim = int(loss.actor_network.spec["action"].shape[-1])
+    batch = states.select(*[key for key in qnet.in_keys if key in states.keys()]).clone()
+    batch["action"] = torch.zeros(n, latent_dim)  # ignored: the features stand for it
     profile: dict[int, float] = {}
     with torch.no_grad():
         for k in lengths:
-            features = torch.cat([summed, torch.tensor([k / max_length])]).expand(n, -1)
-            batch = states.select(*[key for key in qnet.in_keys if key in states.keys()])
-            batch = batch.clone()
-            batch["action"] = torch.zeros(n, latent_dim)
-            batch[MACRO_FEATURES_KEY] = features.to(torch.float32)
+            length = torch.tensor([k / max_length], dtype=summed.dtype)
+            batch[MACRO_FEATURES_KEY] = torch.cat([summed, length]).float().expand(n, -1)
             scores = []
             for params in loss.qvalue_network_params.unbind(0):
                 with params.to_module(qnet):
-                    scores.append(qnet(batch.clone())["state_action_value"])
+                    scores.append(qnet(batch)["state_action_value"].clone())
             profile[int(k)] = float(torch.stack(scores).min(0).values.mean())
     return profile
