@@ -8,12 +8,13 @@ from pathlib import Path
 import pytest
 import torch
 from tensordict import TensorDict
+from tiny_runs import tiny_decoder, tiny_sac_config
 from torchrl.data import Bounded
 
 from easrl.agents.sac import make_sac
-from easrl.config import ActionSpaceConfig, EnvConfig, LoggerConfig, SACConfig, TrainConfig
+from easrl.config import SACConfig
 from easrl.critic_probe import critic_length_profile
-from easrl.decoder import ActionRepeatDecoder, RawChunkDecoder
+from easrl.decoder import ActionRepeatDecoder
 from easrl.training import Trainer
 
 ROOT = Path(__file__).resolve().parents[1]
@@ -56,36 +57,8 @@ def test_profile_refuses_what_it_cannot_score():
 
 
 def test_script_reads_a_trained_runs_checkpoint(tmp_path):
-    cfg = TrainConfig(
-        env=EnvConfig(
-            name="ContinuousWorld-DownOnly",
-            max_episode_steps=30,
-            sparse=False,
-            goal_conditioned=False,
-            demo_env="ContinuousWorld-DownOnly",
-            num_envs=2,
-        ),
-        algo=SACConfig(
-            hidden=[16],
-            batch_size=16,
-            init_random_frames=8,
-            frames_per_batch=8,
-            buffer_size=1000,
-            critic_input="macro",
-        ),
-        action_space=ActionSpaceConfig(
-            name="raw_chunk", kind="raw_chunk", chunk_length=3, latent_low=-1.0, latent_high=1.0
-        ),
-        logger=LoggerConfig(wandb=False),
-        total_env_steps=96,
-        eval_every=0,
-        eval_episodes=2,
-        checkpoint_every=96,
-        progress=False,
-        plot=False,
-    )
-    decoder = RawChunkDecoder(action_dim=2, chunk_length=3)
-    Trainer(cfg, tmp_path / "run", decoder).train()
+    cfg = tiny_sac_config(steps=96, checkpoint_every=96, critic_input="macro")
+    Trainer(cfg, tmp_path / "run", tiny_decoder()).train()
     out = subprocess.run(
         [
             sys.executable,

@@ -11,45 +11,15 @@ from pathlib import Path
 
 import pytest
 import torch
+from tiny_runs import tiny_decoder as _decoder
+from tiny_runs import tiny_sac_config as _cfg
 
 from easrl.checkpoint import safe_load
-from easrl.config import ActionSpaceConfig, EnvConfig, LoggerConfig, SACConfig, TrainConfig
-from easrl.decoder import RawChunkDecoder
+from easrl.config import LoggerConfig
 from easrl.errors import CheckpointError
 from easrl.training import Trainer
 
 ROOT = Path(__file__).resolve().parents[1]
-
-
-def _cfg(steps=96, logger=None, **kw):
-    return TrainConfig(
-        env=EnvConfig(
-            name="ContinuousWorld-DownOnly",
-            max_episode_steps=30,
-            sparse=False,
-            goal_conditioned=False,
-            demo_env="ContinuousWorld-DownOnly",
-            num_envs=2,
-        ),
-        algo=SACConfig(
-            hidden=[16], batch_size=16, init_random_frames=8, frames_per_batch=8, buffer_size=1000
-        ),
-        action_space=ActionSpaceConfig(
-            name="raw_chunk", kind="raw_chunk", chunk_length=3, latent_low=-1.0, latent_high=1.0
-        ),
-        logger=logger or LoggerConfig(wandb=False),
-        total_env_steps=steps,
-        eval_every=0,
-        eval_episodes=2,
-        checkpoint_every=48,
-        progress=False,
-        plot=False,
-        **kw,
-    )
-
-
-def _decoder():
-    return RawChunkDecoder(action_dim=2, chunk_length=3)
 
 
 def _flat(sd, prefix=""):
