@@ -52,6 +52,11 @@ class EnvConfig:
         position_control: actions command displacements (Fetch's mocap), so a macro
             action's summed actions say where it goes; SAC's ``critic_input: auto`` then
             scores latents by their decoded macro action. ``None``: true for Fetch tasks.
+
+    Examples:
+        >>> from easrl.config import EnvConfig
+        >>> EnvConfig(name="FetchPush").max_episode_steps
+        50
     """
 
     name: str = "FetchReach"
@@ -66,7 +71,13 @@ class EnvConfig:
 
 @dataclass
 class PPOConfig:
-    """PPO (ClipPPOLoss + GAE), the paper's choice. Lengths are in *policy* steps."""
+    """PPO (ClipPPOLoss + GAE), the paper's choice. Lengths are in *policy* steps.
+
+    Examples:
+        >>> from easrl.config import PPOConfig
+        >>> PPOConfig(epochs=4).name
+        'ppo'
+    """
 
     name: str = "ppo"
     lr: float = 3e-4
@@ -110,6 +121,12 @@ class SACConfig:
     decoded macro action) or ``"auto"`` (``"macro"`` where ``env.position_control``, else
     ``"latent"``). With ``"macro"``, ``sub_macro_samples`` pieces of each executed macro
     action are added as critic transitions (:mod:`easrl.agents.sub_macro`; 0 turns it off).
+
+    Examples:
+        >>> from easrl.config import SACConfig
+        >>> cfg = SACConfig(q_init=-20.0)
+        >>> cfg.name, cfg.critic_input, cfg.q_init
+        ('sac', 'auto', -20.0)
     """
 
     name: str = "sac"
@@ -145,6 +162,11 @@ class ActionSpaceConfig:
         chunk_length: ``raw_chunk``: the fixed chunk length.
         max_repeat: ``action_repeat``: the longest repetition.
         decoder_path: use this decoder checkpoint instead of building one.
+
+    Examples:
+        >>> from easrl.config import ActionSpaceConfig
+        >>> ActionSpaceConfig(name="raw_chunk", kind="raw_chunk", chunk_length=5).smdp
+        True
     """
 
     name: str = "latent"
@@ -160,7 +182,13 @@ class ActionSpaceConfig:
 
 @dataclass
 class DemosConfig:
-    """The base-task demonstrations a learned decoder is fitted on (``env.demo_env``'s expert)."""
+    """The base-task demonstrations a learned decoder is fitted on (``env.demo_env``'s expert).
+
+    Examples:
+        >>> from easrl.config import DemosConfig
+        >>> DemosConfig(n_episodes=20).n_episodes
+        20
+    """
 
     n_episodes: int = 100
     seed: int = 0
@@ -168,7 +196,13 @@ class DemosConfig:
 
 @dataclass
 class LoggerConfig:
-    """Loggers (torchrl.record.loggers): CSV always, plus wandb and/or TensorBoard."""
+    """Loggers (torchrl.record.loggers): CSV always, plus wandb and/or TensorBoard.
+
+    Examples:
+        >>> from easrl.config import LoggerConfig
+        >>> LoggerConfig(wandb=False, tensorboard=True).wandb
+        False
+    """
 
     wandb: bool = True
     mode: str = "offline"  # wandb mode: offline | online | disabled
@@ -199,6 +233,12 @@ class TrainConfig:
         device: torch device.
         progress: tqdm progress bars.
         threads: torch threads (``torch.set_num_threads``).
+
+    Examples:
+        >>> from easrl.config import SACConfig, TrainConfig
+        >>> cfg = TrainConfig(algo=SACConfig(), total_env_steps=4000)
+        >>> cfg.algo.name, cfg.total_env_steps, cfg.action_space.name
+        ('sac', 4000, 'latent')
     """
 
     env: EnvConfig = field(default_factory=EnvConfig)

@@ -155,6 +155,14 @@ class SegmentationResult:
         train_seconds: wall time of the autoencoder training.
         batch_size: the batch size actually used (see ``max_updates``).
         config: the settings used.
+
+    Examples:
+        >>> import torch
+        >>> from easrl.segmentation import SegmentationConfig, segment_episodes
+        >>> a = torch.zeros(40, 2); a[20:, 0] = 1.0
+        >>> res = segment_episodes([a], SegmentationConfig(epochs=5), progress=False)
+        >>> len(res.cut_points), res.distances[0].shape, len(res.losses)
+        (1, torch.Size([40]), 5)
     """
 
     cut_points: list[list[int]]

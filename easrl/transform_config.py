@@ -85,6 +85,18 @@ class LatentActionTransformConfig(TransformConfig):
 
     Fields mirror the transform's keyword arguments; ``checkpoint`` is the decoder file
     (``easrl.decoder.save_decoder``) and ``decoder_device`` where the decoder lives.
+
+    Examples:
+        >>> import tempfile
+        >>> from hydra.utils import instantiate
+        >>> from easrl.decoder import ActionRepeatDecoder, save_decoder
+        >>> from easrl.transform_config import LatentActionTransformConfig
+        >>> path = tempfile.mkdtemp() + "/repeat.pt"
+        >>> save_decoder(ActionRepeatDecoder(action_dim=4, max_repeat=8), path)
+        >>> t = instantiate(LatentActionTransformConfig(checkpoint=path, latent_low=-1.0,
+        ...                                             latent_high=1.0))
+        >>> t.decoder.latent_dim, t.decoder.max_length
+        (5, 8)
     """
 
     checkpoint: str = MISSING

@@ -1,8 +1,8 @@
 """How a trained EASRL-SAC macro critic scores macro length (easrl.critic_probe).
 
-Loads a run's checkpoint, takes the observations of its last --states replayed
-transitions, and prints the critics' Q for a macro action of each length with the same
-summed actions (zeros by default). A profile that falls with length, or sits above the
+Loads a run's checkpoint, takes the observations of the last --states transitions
+written to its replay buffer, and prints the critics' Q for a macro action of each length
+with the same summed actions (zeros by default). A profile that falls with length, or sits above the
 task's return bound (0 for sparse Fetch), is what drives the policy to short macros.
 
 python scripts/critic_probe.py runs/FetchPickAndPlace/sac-latent/<date> [--states 256]
@@ -18,6 +18,7 @@ os.environ.setdefault("MUJOCO_GL", "egl")
 
 import torch  # noqa: E402
 
+from easrl.agents.sac import latest_transitions  # noqa: E402
 from easrl.critic_probe import critic_length_profile  # noqa: E402
 from easrl.training import Trainer  # noqa: E402
 
@@ -39,7 +40,7 @@ def main() -> None:
     buffer = trainer.agent.buffer
     if len(buffer) == 0:
         raise SystemExit(f"{args.run}: the checkpoint's replay buffer is empty")
-    stored = buffer.storage[max(0, len(buffer) - args.states) : len(buffer)]
+    stored = latest_transitions(buffer, args.states)
     profile = critic_length_profile(
         trainer.agent.loss,
         stored,

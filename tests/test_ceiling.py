@@ -2,7 +2,6 @@
 
 from __future__ import annotations
 
-import doctest
 import importlib.util
 import json
 from pathlib import Path
@@ -149,11 +148,6 @@ def test_wilson_interval() -> None:
     assert low < 0.5 < high
     with pytest.raises(ValueError):
         wilson_interval(0, 0)
-
-
-def test_module_doctests() -> None:
-    result = doctest.testmod(ceiling)
-    assert result.attempted >= 3 and result.failed == 0
 
 
 def test_script_writes_and_replaces_its_entry(tmp_path: Path, capsys) -> None:

@@ -739,12 +739,3 @@ def test_fetch_table_shows_best_success_and_late_chunk_length(tmp_path):
     row = next(line for line in md.splitlines() if line.startswith("| FetchPickAndPlace |"))
     cells = [c.strip() for c in row.strip("|").split("|")]
     assert cells[8:11] == ["0.10 ± 0.00", "0.30 ± 0.00", "3.0 ± 0.0"]
-
-
-def test_docstring_examples_run():
-    import doctest
-
-    import easrl.report
-
-    result = doctest.testmod(easrl.report)
-    assert result.attempted >= 10 and result.failed == 0

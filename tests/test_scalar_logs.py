@@ -1,14 +1,6 @@
 """CSV scalar logs across resumes: trimming past the restored step, last write wins."""
 
-import doctest
-
-import easrl.scalar_logs as scalar_logs
 from easrl.scalar_logs import read_scalar_log, trim_scalar_logs
-
-
-def test_module_doctests():
-    result = doctest.testmod(scalar_logs)
-    assert result.attempted >= 3 and result.failed == 0
 
 
 def test_overlapping_stretch_of_an_untrimmed_resume_reads_once(tmp_path):

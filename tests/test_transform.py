@@ -399,12 +399,3 @@ def test_readme_section_runs(tmp_path, monkeypatch):
     namespace: dict = {}
     exec(compile(blocks[0], "transform_readme_section.md", "exec"), namespace)  # noqa: S102
     assert namespace["data"]["next", "chunk_length"].ndim == 2
-
-
-def test_docstring_examples():
-    import doctest
-
-    import easrl.transform as mod
-
-    result = doctest.testmod(mod, optionflags=doctest.ELLIPSIS)
-    assert result.failed == 0 and result.attempted > 0

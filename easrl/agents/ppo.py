@@ -28,7 +28,17 @@ from easrl.config import PPOConfig
 
 @dataclass
 class PPOAgent:
-    """The PPO policy, critic, loss, advantage module and optimiser."""
+    """The PPO policy, critic, loss, advantage module and optimiser.
+
+    Examples:
+        >>> from torchrl.data import Bounded
+        >>> from easrl.agents.ppo import make_ppo
+        >>> from easrl.config import PPOConfig
+        >>> agent = make_ppo({"observation": 4}, Bounded(-1.0, 1.0, shape=(2,)),
+        ...                  PPOConfig(hidden=[8]))
+        >>> type(agent.actor).__name__, type(agent.loss).__name__
+        ('ProbabilisticActor', 'ClipPPOLoss')
+    """
 
     actor: nn.Module
     critic: nn.Module

@@ -32,7 +32,24 @@ from easrl.config import SACConfig
 
 @dataclass
 class SACAgent:
-    """Everything SAC trains: the policy, the loss (critics, alpha), optimisers, buffer."""
+    """Everything SAC trains: the policy, the loss (critics, alpha), optimisers, buffer.
+
+    Examples:
+        >>> import torch
+        >>> from tensordict import TensorDict
+        >>> from torchrl.data import Bounded
+        >>> from easrl.agents.sac import make_sac
+        >>> from easrl.config import SACConfig
+        >>> agent = make_sac({"observation": 3}, Bounded(-1.0, 1.0, shape=(2,)),
+        ...                  SACConfig(hidden=[8]))
+        >>> batch = TensorDict({"observation": torch.zeros(4, 3), "action": torch.zeros(4, 2),
+        ...     ("next", "observation"): torch.zeros(4, 3),
+        ...     ("next", "reward"): -torch.ones(4, 1),
+        ...     ("next", "done"): torch.zeros(4, 1, dtype=torch.bool),
+        ...     ("next", "terminated"): torch.zeros(4, 1, dtype=torch.bool)}, [4])
+        >>> sorted(agent.update(batch))
+        ['alpha', 'entropy', 'loss_actor', 'loss_qvalue']
+    """
 
     actor: nn.Module
     loss: SACLoss
@@ -137,6 +154,28 @@ def make_replay_buffer(cfg: SACConfig, scratch_dir: str | None = None) -> Replay
         storage = LazyTensorStorage(cfg.buffer_size)
     # no batch_size here: the trainer passes one to sample() (smaller while the buffer fills)
     return ReplayBuffer(storage=storage, sampler=RandomSampler())
+
+
+def latest_transitions(buffer: ReplayBuffer, count: int) -> TensorDictBase:
+    """The ``count`` transitions written last to ``buffer`` (oldest first), also once its
+    storage has wrapped around; fewer if it holds fewer.
+
+    Examples:
+        >>> import torch
+        >>> from tensordict import TensorDict
+        >>> from torchrl.data import LazyTensorStorage, ReplayBuffer
+        >>> rb = ReplayBuffer(storage=LazyTensorStorage(5))
+        >>> _ = rb.extend(TensorDict({"x": torch.arange(7.0)}, [7]))  # 0, 1 overwritten
+        >>> latest_transitions(rb, 3)["x"].tolist()
+        [4.0, 5.0, 6.0]
+    """
+    held = len(buffer)
+    if held == 0 or count < 1:
+        raise ValueError(f"asked for the latest {count} of {held} transitions in the replay buffer")
+    count = min(int(count), held)
+    first = buffer.write_count - count
+    index = (torch.arange(first, first + count) % held).tolist()
+    return buffer.storage[index]
 
 
 def make_sac(
