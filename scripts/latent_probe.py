@@ -36,6 +36,9 @@ def main() -> None:
     parser.add_argument("--states", type=int, default=1024, help="latest replayed states to use")
     parser.add_argument("--units", type=int, default=6, help="length units to list (most first)")
     parser.add_argument("--samples", type=int, default=1000, help="prior draws per unit value")
+    parser.add_argument(
+        "--values", type=float, nargs="+", help="unit values to score (default: low, 0, high)"
+    )
     parser.add_argument("--json", action="store_true", help="print JSON instead of a table")
     args = parser.parse_args()
     torch.set_num_threads(1)
@@ -53,7 +56,8 @@ def main() -> None:
         latents = trainer.agent.actor(states.clone())["action"]
     space = trainer.env.action_spec_unbatched.space
     low, high = float(space.low.min()), float(space.high.max())
-    profile = length_by_unit(decoder, (low, 0.0, high), samples=args.samples)
+    values = args.values or (low, 0.0, high)
+    profile = length_by_unit(decoder, values, samples=args.samples)
     spread = {u: max(v.values()) - min(v.values()) for u, v in profile.items()}
     ranked = sorted(spread, key=spread.get, reverse=True)[: args.units]
     at_edge = edge_fraction(latents, low, high)
@@ -90,7 +94,8 @@ def main() -> None:
         f"{args.run}: deterministic policy on the latest {result['states']} replayed states "
         f"({result['env_steps']} env steps), latent box [{low:g}, {high:g}]"
     )
-    print(f"  unit  length at {low:+g} / 0 / {high:+g}   policy mean   policy near the edge")
+    header = " / ".join(f"{v:+g}" for v in values)
+    print(f"  unit  length at {header}   policy mean   policy near the edge")
     for row in result["units"]:
         at = "  ".join(f"{m:5.1f}" for m in row["length_at"].values())
         print(
