@@ -34,6 +34,7 @@ from typing import Any
 
 import numpy as np
 
+from easrl.probe_records import PROBES_FILE, format_probes, load_probe_entries
 from easrl.scalar_logs import read_scalar_log
 
 PAPER_SEEDS = (894492, 101745, 828267, 782861, 412907, 219180, 489237, 584400, 716014, 734948)
@@ -815,6 +816,8 @@ class ResultSet:
     curves: list[dict[str, str]]
     ceiling: list[dict[str, Any]] = field(default_factory=list)
     """Entries of ``decoder_ceiling.json`` (written by ``scripts/decoder_ceiling.py``)."""
+    probes: list[dict[str, Any]] = field(default_factory=list)
+    """Entries of ``macro_length_probes.json`` (:mod:`easrl.probe_records`)."""
 
     @property
     def spec(self) -> ExperimentSpec:
@@ -972,7 +975,8 @@ def load_results(results_dir: str | os.PathLike = "results") -> dict[str, Result
                 if (folder / CEILING_FILE).is_file()
                 else []
             )
-            rs = ResultSet(name, meta, _read_csv(folder / "runs.csv"), curves, ceiling)
+            probes = load_probe_entries(folder / PROBES_FILE)
+            rs = ResultSet(name, meta, _read_csv(folder / "runs.csv"), curves, ceiling, probes)
             rs.add_curve_stats()
             out[name] = rs
     return out
@@ -1655,6 +1659,8 @@ def _section(rs: ResultSet | None, spec: ExperimentSpec, docs_dir: Path, link_pr
         lines += [f"![{spec.title}]({link_prefix}{png.name})", ""]
     if rs.ceiling:
         lines += [_ceiling_section(rs.ceiling), ""]
+    if rs.probes:
+        lines += [format_probes(rs.probes), ""]
     failed = [r for r in rs.runs if r["status"] != "ok"]
     if failed:
         lines += [

@@ -13,6 +13,7 @@ from __future__ import annotations
 import argparse
 import json
 import os
+import sys
 
 os.environ.setdefault("MUJOCO_GL", "egl")
 
@@ -20,6 +21,7 @@ import torch  # noqa: E402
 
 from easrl.agents.sac import latest_transitions  # noqa: E402
 from easrl.critic_probe import critic_length_profile  # noqa: E402
+from easrl.probe_records import record_probe  # noqa: E402
 from easrl.training import Trainer  # noqa: E402
 
 
@@ -34,6 +36,11 @@ def main() -> None:
         "--lengths", type=int, nargs="+", default=[1, 2, 4, 8, 15, 25], help="macro lengths k"
     )
     parser.add_argument("--json", action="store_true", help="print JSON instead of a table")
+    parser.add_argument(
+        "--out",
+        help="also add the result to this probe record (results/paper_fetch/"
+        "macro_length_probes.json, rendered by scripts/report.py)",
+    )
     args = parser.parse_args()
     torch.set_num_threads(1)
     trainer = Trainer.from_checkpoint(args.run)
@@ -48,6 +55,20 @@ def main() -> None:
         max_length=int(trainer.decoder.max_length),
         lengths=args.lengths,
     )
+    result = {
+        "states": int(stored.shape[0]),
+        "q_by_length": {str(k): q for k, q in profile.items()},
+    }
+    if args.out:
+        record_probe(
+            args.out,
+            "critic",
+            trainer.cfg,
+            trainer.state["env_steps"],
+            result,
+            [a for a in sys.argv[1:] if a != args.run],
+        )
+        print(f"recorded in {args.out}", file=sys.stderr)
     if args.json:
         print(json.dumps({"run": args.run, "states": stored.shape[0], "q_by_length": profile}))
         return

@@ -16,6 +16,7 @@ from __future__ import annotations
 import argparse
 import json
 import os
+import sys
 
 os.environ.setdefault("MUJOCO_GL", "egl")
 
@@ -24,6 +25,7 @@ from torchrl.envs.utils import ExplorationType, set_exploration_type  # noqa: E4
 
 from easrl.agents.sac import latest_transitions  # noqa: E402
 from easrl.latent_probe import decoded_lengths, edge_fraction, length_by_unit  # noqa: E402
+from easrl.probe_records import record_probe  # noqa: E402
 from easrl.training import Trainer  # noqa: E402
 
 
@@ -40,6 +42,11 @@ def main() -> None:
         "--values", type=float, nargs="+", help="unit values to score (default: low, 0, high)"
     )
     parser.add_argument("--json", action="store_true", help="print JSON instead of a table")
+    parser.add_argument(
+        "--out",
+        help="also add the result to this probe record (results/paper_fetch/"
+        "macro_length_probes.json, rendered by scripts/report.py)",
+    )
     args = parser.parse_args()
     torch.set_num_threads(1)
     trainer = Trainer.from_checkpoint(args.run)
@@ -87,6 +94,17 @@ def main() -> None:
         "prior_length_mean": round(float(prior_length.mean()), 3),
         "prior_length_le2": round(float((prior_length <= 2).float().mean()), 3),
     }
+    if args.out:
+        recorded = {k: v for k, v in result.items() if k != "run"}
+        record_probe(
+            args.out,
+            "latent",
+            trainer.cfg,
+            trainer.state["env_steps"],
+            recorded,
+            [a for a in sys.argv[1:] if a != args.run],
+        )
+        print(f"recorded in {args.out}", file=sys.stderr)
     if args.json:
         print(json.dumps(result))
         return

@@ -15,6 +15,7 @@ from easrl.agents.sac import make_sac
 from easrl.config import SACConfig
 from easrl.critic_probe import critic_length_profile
 from easrl.decoder import ActionRepeatDecoder
+from easrl.probe_records import load_probe_entries
 from easrl.training import Trainer
 
 ROOT = Path(__file__).resolve().parents[1]
@@ -68,6 +69,8 @@ def test_script_reads_a_trained_runs_checkpoint(tmp_path):
             "1",
             "3",
             "--json",
+            "--out",
+            str(tmp_path / "probes.json"),
         ],
         capture_output=True,
         text=True,
@@ -77,3 +80,6 @@ def test_script_reads_a_trained_runs_checkpoint(tmp_path):
     result = json.loads(out.stdout.strip().splitlines()[-1])
     assert set(result["q_by_length"]) == {"1", "3"}
     assert all(isinstance(q, float) for q in result["q_by_length"].values())
+    (entry,) = load_probe_entries(tmp_path / "probes.json")
+    assert entry["probe"] == "critic" and entry["run"]["setting"] == "algo.critic_input=macro"
+    assert entry["result"]["q_by_length"] == {str(k): q for k, q in result["q_by_length"].items()}

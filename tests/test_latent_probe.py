@@ -14,6 +14,7 @@ from torchrl.data import LazyTensorStorage, ReplayBuffer
 from easrl.agents.sac import latest_transitions
 from easrl.decoder import ActionRepeatDecoder, RawChunkDecoder
 from easrl.latent_probe import decoded_lengths, edge_fraction, length_by_unit
+from easrl.probe_records import load_probe_entries
 from easrl.training import Trainer
 
 ROOT = Path(__file__).resolve().parents[1]
@@ -80,6 +81,8 @@ def test_script_reads_a_trained_runs_checkpoint(tmp_path):
             "2",
             "--samples",
             "16",
+            "--out",
+            str(tmp_path / "probes.json"),
             "--json",
         ],
         capture_output=True,
@@ -92,3 +95,9 @@ def test_script_reads_a_trained_runs_checkpoint(tmp_path):
     assert len(result["units"]) == 2
     assert all(0.0 <= row["policy_at_edge"] <= 1.0 for row in result["units"])
     assert result["policy_length_mean"] == 3.0 == result["prior_length_mean"]  # raw 3-step chunks
+    (entry,) = load_probe_entries(tmp_path / "probes.json")
+    assert entry["probe"] == "latent" and entry["run"]["env"] == "ContinuousWorld-DownOnly"
+    assert entry["result"]["policy_length_mean"] == 3.0
+    assert entry["commands"] == [
+        "python scripts/latent_probe.py <run> --units 2 --samples 16 --json"
+    ]
