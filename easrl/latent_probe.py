@@ -31,13 +31,16 @@ Examples:
 from __future__ import annotations
 
 from collections.abc import Sequence
+from typing import Any
 
 import torch
+from tensordict import TensorDictBase
 from torch import Tensor
+from torchrl.envs.utils import ExplorationType, set_exploration_type
 
 from easrl.decoder import ActionSequenceDecoder
 
-__all__ = ["length_by_unit", "edge_fraction", "decoded_lengths"]
+__all__ = ["length_by_unit", "edge_fraction", "decoded_lengths", "latent_usage"]
 
 
 def decoded_lengths(decoder: ActionSequenceDecoder, latents: Tensor) -> Tensor:
@@ -88,3 +91,53 @@ def edge_fraction(latents: Tensor, low: float, high: float, edge: float = 0.8) -
     centre, half = (high + low) / 2, (high - low) / 2
     far = (latents.reshape(-1, latents.shape[-1]) - centre).abs() > edge * half
     return far.float().mean(0)
+
+
+def latent_usage(
+    actor: torch.nn.Module,
+    decoder: ActionSequenceDecoder,
+    states: TensorDictBase,
+    low: float,
+    high: float,
+    values: Sequence[float] | None = None,
+    units: int = 6,
+    samples: int = 1000,
+) -> dict[str, Any]:
+    """Where a SAC policy puts the length units, for ``scripts/latent_probe.py``.
+
+    Runs ``actor`` deterministically on ``states`` and returns (rounded, JSON-ready): the
+    ``units`` latent units whose :func:`length_by_unit` sweep over ``values`` (default:
+    ``low``, 0, ``high``) moves the length most, each with the policy's mean value and
+    :func:`edge_fraction`; the edge fraction over all units; and the decoded length of the
+    policy's latents against latents drawn from the prior (clamped to the box).
+    """
+    with torch.no_grad(), set_exploration_type(ExplorationType.DETERMINISTIC):
+        latents = actor(states.clone())["action"]
+    values = tuple(values) if values else (low, 0.0, high)
+    profile = length_by_unit(decoder, values, samples=samples)
+    spread = {u: max(v.values()) - min(v.values()) for u, v in profile.items()}
+    ranked = sorted(spread, key=spread.get, reverse=True)[:units]
+    at_edge = edge_fraction(latents, low, high)
+    policy_length = decoded_lengths(decoder, latents)
+    generator = torch.Generator().manual_seed(0)
+    prior = torch.randn(samples, decoder.latent_dim, generator=generator).clamp(low, high)
+    prior_length = decoded_lengths(decoder, prior)
+    return {
+        "states": int(latents.shape[0]),
+        "box": [low, high],
+        "units": [
+            {
+                "unit": u,
+                "length_at": {str(v): round(m, 3) for v, m in profile[u].items()},
+                "policy_mean": round(float(latents[:, u].mean()), 3),
+                "policy_at_edge": round(float(at_edge[u]), 3),
+            }
+            for u in ranked
+        ],
+        "policy_at_edge_all_units": round(float(at_edge.mean()), 3),
+        "policy_length_mean": round(float(policy_length.mean()), 3),
+        "policy_length_le2": round(float((policy_length <= 2).float().mean()), 3),
+        "prior_at_edge_all_units": round(float(edge_fraction(prior, low, high).mean()), 3),
+        "prior_length_mean": round(float(prior_length.mean()), 3),
+        "prior_length_le2": round(float((prior_length <= 2).float().mean()), 3),
+    }

@@ -1,4 +1,5 @@
-"""Recorded results of the macro-length probes, for ``docs/results.md``.
+"""Recorded results of the macro-length probes, for ``docs/results.md``, and what the
+probe scripts share (loading the probed run, ``--out``).
 
 ``scripts/critic_probe.py`` and ``scripts/latent_probe.py`` read one run's checkpoint.
 With ``--out results/<experiment>/macro_length_probes.json`` they add their result to that
@@ -11,6 +12,9 @@ Examples:
     >>> import json, tempfile
     >>> from pathlib import Path
     >>> from easrl.config import SACConfig, TrainConfig
+
+if TYPE_CHECKING:
+    from easrl.training import Trainer
     >>> cfg = TrainConfig(algo=SACConfig(q_init=-20.0), seed=7)
     >>> run = probe_run_identity(cfg, env_steps=6000)
     >>> run["setting"], run["env_steps"]
@@ -24,14 +28,21 @@ Examples:
 
 from __future__ import annotations
 
+import argparse
 import json
 import os
+import sys
 from collections.abc import Mapping, Sequence
 from pathlib import Path
-from typing import Any
+from typing import TYPE_CHECKING, Any
+
+from tensordict import TensorDictBase
 
 from easrl.checkpoint import atomic_write_text
 from easrl.config import SACConfig, TrainConfig
+
+if TYPE_CHECKING:
+    from easrl.training import Trainer
 
 __all__ = [
     "PROBES_FILE",
@@ -39,6 +50,9 @@ __all__ = [
     "probe_run_identity",
     "add_probe_entry",
     "record_probe",
+    "add_out_argument",
+    "load_probed_run",
+    "record_from_cli",
     "load_probe_entries",
     "format_probes",
 ]
@@ -137,6 +151,44 @@ def record_probe(
         args.append(arg)
     command = " ".join(["python", f"scripts/{probe}_probe.py", "<run>", *args])
     return add_probe_entry(path, probe, probe_run_identity(cfg, env_steps), result, command)
+
+
+def add_out_argument(parser: argparse.ArgumentParser) -> None:
+    """The probe scripts' ``--out PATH`` option (see :func:`record_from_cli`)."""
+    parser.add_argument(
+        "--out",
+        help="also add the result to this probe record (results/paper_fetch/"
+        f"{PROBES_FILE}, rendered by scripts/report.py)",
+    )
+
+
+def load_probed_run(run: str, states: int) -> tuple[Trainer, TensorDictBase]:
+    """A probe script's run: the SAC :class:`~easrl.training.Trainer` rebuilt from ``run``
+    (a folder or checkpoint) and the latest ``states`` transitions of its replay buffer.
+    Exits with a message naming the run when it is not a SAC run or its buffer is empty."""
+    from easrl.agents.sac import latest_transitions
+    from easrl.training import Trainer
+
+    trainer = Trainer.from_checkpoint(run)
+    if trainer.cfg.algo.name != "sac":
+        raise SystemExit(
+            f"{run}: the probes read a SAC run's critics, actor and replay buffer; this run "
+            f"is algo={trainer.cfg.algo.name}"
+        )
+    if len(trainer.agent.buffer) == 0:
+        raise SystemExit(f"{run}: the checkpoint's replay buffer is empty")
+    return trainer, latest_transitions(trainer.agent.buffer, states)
+
+
+def record_from_cli(
+    args: argparse.Namespace, probe: str, trainer: Trainer, result: Mapping[str, Any]
+) -> None:
+    """With ``--out``: :func:`record_probe` this script run (``sys.argv`` less the run)."""
+    if not args.out:
+        return
+    script_args = [a for a in sys.argv[1:] if a != args.run]
+    record_probe(args.out, probe, trainer.cfg, trainer.state["env_steps"], result, script_args)
+    print(f"recorded in {args.out}", file=sys.stderr)
 
 
 def load_probe_entries(path: str | os.PathLike) -> list[dict[str, Any]]:

@@ -13,16 +13,13 @@ from __future__ import annotations
 import argparse
 import json
 import os
-import sys
 
 os.environ.setdefault("MUJOCO_GL", "egl")
 
 import torch  # noqa: E402
 
-from easrl.agents.sac import latest_transitions  # noqa: E402
 from easrl.critic_probe import critic_length_profile  # noqa: E402
-from easrl.probe_records import record_probe  # noqa: E402
-from easrl.training import Trainer  # noqa: E402
+from easrl.probe_records import add_out_argument, load_probed_run, record_from_cli  # noqa: E402
 
 
 def main() -> None:
@@ -31,23 +28,15 @@ def main() -> None:
         epilog="Needs a run with algo.critic_input=macro (the Fetch preset's critic).",
     )
     parser.add_argument("run", help="a run folder or its checkpoint.pt")
-    parser.add_argument("--states", type=int, default=256, help="replayed states to average")
+    parser.add_argument("--states", type=int, default=256, help="latest replayed states to use")
     parser.add_argument(
         "--lengths", type=int, nargs="+", default=[1, 2, 4, 8, 15, 25], help="macro lengths k"
     )
     parser.add_argument("--json", action="store_true", help="print JSON instead of a table")
-    parser.add_argument(
-        "--out",
-        help="also add the result to this probe record (results/paper_fetch/"
-        "macro_length_probes.json, rendered by scripts/report.py)",
-    )
+    add_out_argument(parser)
     args = parser.parse_args()
     torch.set_num_threads(1)
-    trainer = Trainer.from_checkpoint(args.run)
-    buffer = trainer.agent.buffer
-    if len(buffer) == 0:
-        raise SystemExit(f"{args.run}: the checkpoint's replay buffer is empty")
-    stored = latest_transitions(buffer, args.states)
+    trainer, stored = load_probed_run(args.run, args.states)
     profile = critic_length_profile(
         trainer.agent.loss,
         stored,
@@ -55,26 +44,19 @@ def main() -> None:
         max_length=int(trainer.decoder.max_length),
         lengths=args.lengths,
     )
-    result = {
-        "states": int(stored.shape[0]),
-        "q_by_length": {str(k): q for k, q in profile.items()},
-    }
-    if args.out:
-        record_probe(
-            args.out,
-            "critic",
-            trainer.cfg,
-            trainer.state["env_steps"],
-            result,
-            [a for a in sys.argv[1:] if a != args.run],
-        )
-        print(f"recorded in {args.out}", file=sys.stderr)
+    states = int(stored.shape[0])
+    record_from_cli(
+        args,
+        "critic",
+        trainer,
+        {"states": states, "q_by_length": {str(k): q for k, q in profile.items()}},
+    )
     if args.json:
-        print(json.dumps({"run": args.run, "states": stored.shape[0], "q_by_length": profile}))
+        print(json.dumps({"run": args.run, "states": states, "q_by_length": profile}))
         return
     print(f"{args.run}: critics' min Q for a macro with zero summed actions")
     steps = trainer.state["env_steps"]
-    print(f"(mean over the last {stored.shape[0]} replayed states, {steps} env steps)")
+    print(f"(mean over the last {states} replayed states, {steps} env steps)")
     for k, q in profile.items():
         print(f"  length {k:3d}: Q {q:8.3f}")
 

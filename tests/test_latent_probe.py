@@ -13,7 +13,7 @@ from torchrl.data import LazyTensorStorage, ReplayBuffer
 
 from easrl.agents.sac import latest_transitions
 from easrl.decoder import ActionRepeatDecoder, RawChunkDecoder
-from easrl.latent_probe import decoded_lengths, edge_fraction, length_by_unit
+from easrl.latent_probe import decoded_lengths, edge_fraction, latent_usage, length_by_unit
 from easrl.probe_records import load_probe_entries
 from easrl.training import Trainer
 
@@ -101,3 +101,19 @@ def test_script_reads_a_trained_runs_checkpoint(tmp_path):
     assert entry["commands"] == [
         "python scripts/latent_probe.py <run> --units 2 --samples 16 --json"
     ]
+
+
+def test_latent_usage_ranks_the_length_unit_first():
+    from torchrl.data import Bounded
+
+    from easrl.agents.sac import make_sac
+    from easrl.config import SACConfig
+
+    decoder = ActionRepeatDecoder(action_dim=2, max_repeat=8)  # unit 2 sets the length
+    agent = make_sac({"observation": 4}, Bounded(-3.0, 3.0, shape=(3,)), SACConfig(hidden=[8]))
+    states = TensorDict({"observation": torch.randn(50, 4)}, [50])
+    usage = latent_usage(agent.actor, decoder, states, -3.0, 3.0, units=2, samples=32)
+    assert usage["states"] == 50 and [u["unit"] for u in usage["units"]][0] == 2
+    assert usage["units"][0]["length_at"]["-3.0"] < usage["units"][0]["length_at"]["3.0"]
+    assert 1.0 <= usage["policy_length_mean"] <= 8.0 and usage["box"] == [-3.0, 3.0]
+    json.dumps(usage)  # JSON-ready for the probe record
