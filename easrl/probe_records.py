@@ -167,9 +167,13 @@ def load_probed_run(run: str, states: int) -> tuple[Trainer, TensorDictBase]:
     (a folder or checkpoint) and the latest ``states`` transitions of its replay buffer.
     Exits with a message naming the run when it is not a SAC run or its buffer is empty."""
     from easrl.agents.sac import latest_transitions
+    from easrl.errors import CheckpointError
     from easrl.training import Trainer
 
-    trainer = Trainer.from_checkpoint(run)
+    try:
+        trainer = Trainer.from_checkpoint(run)
+    except CheckpointError as err:
+        raise SystemExit(f"error: {err}") from err
     if trainer.cfg.algo.name != "sac":
         raise SystemExit(
             f"{run}: the probes read a SAC run's critics, actor and replay buffer; this run "

@@ -117,3 +117,14 @@ def test_latent_usage_ranks_the_length_unit_first():
     assert usage["units"][0]["length_at"]["-3.0"] < usage["units"][0]["length_at"]["3.0"]
     assert 1.0 <= usage["policy_length_mean"] <= 8.0 and usage["box"] == [-3.0, 3.0]
     json.dumps(usage)  # JSON-ready for the probe record
+
+
+def test_a_missing_run_is_named_without_a_traceback(tmp_path):
+    out = subprocess.run(
+        [sys.executable, str(ROOT / "scripts" / "latent_probe.py"), str(tmp_path / "nope")],
+        capture_output=True,
+        text=True,
+        cwd=ROOT,
+    )
+    assert out.returncode != 0 and "Traceback" not in out.stderr
+    assert "does not exist" in out.stderr and "nope" in out.stderr
