@@ -175,7 +175,7 @@ EXPERIMENTS: dict[str, ExperimentSpec] = {
             "paper_time_penalty",
             "4. Macro-action length with and without a per-step penalty",
             _cmd("paper_time_penalty"),
-            ("env.sparse", "env.time_penalty"),
+            ("env.sparse", "env.time_penalty", "total_env_steps"),
             "With a per-step time penalty the executed macro actions get shorter over "
             "training; without it they do not.",
             kind="macro_length",
@@ -994,8 +994,8 @@ def _floats(rows: Sequence[Mapping[str, str]], key: str) -> list[float]:
 
 
 def _penalty_arm(key: tuple[str, ...]) -> tuple[bool, str]:
-    """Experiment 4: whether the arm ``(env.sparse, env.time_penalty)`` has a per-step
-    penalty, and its name."""
+    """Experiment 4: whether the arm ``(env.sparse, env.time_penalty[, budget])`` has a
+    per-step penalty, and its name."""
     sparse, penalty = key[0] == "True", float(key[1] or 0.0) if len(key) > 1 else 0.0
     if not sparse:
         return True, "distance penalty -|p - g|" + (f" and -{penalty:g}" if penalty else "")
@@ -1004,9 +1004,18 @@ def _penalty_arm(key: tuple[str, ...]) -> tuple[bool, str]:
     return False, "no per-step penalty"
 
 
+def _budget(value: str) -> str:
+    """``"300000"`` -> ``"300,000 env steps"`` (a budget group value)."""
+    try:
+        return f"{int(float(value)):,} env steps"
+    except ValueError:
+        return f"{value} env steps"
+
+
 def _label(spec: ExperimentSpec, key: tuple[str, ...]) -> str:
     if spec.name == "paper_time_penalty":
-        return _penalty_arm(key)[1]
+        arm = _penalty_arm(key)[1]
+        return f"{arm}, {_budget(key[2])}" if len(key) > 2 else arm
     if len(key) == 1:
         return f"{LABELS.get(spec.group_by[0], spec.group_by[0])} {key[0]}"
     parts = [
@@ -1336,16 +1345,19 @@ def verdicts(rs: ResultSet) -> list[str]:
             else:
                 word = "does not change measurably (95% CI covers 0)"
                 tag = "**not confirmed**" if penalty else "**agrees** with the paper"
+            at = f" ({_budget(key[2])} per run)" if len(key) > 2 else ""
             out.append(
-                f"{arm[0].upper()}{arm[1:]}: the training chunk length {word}: change "
+                f"{arm[0].upper()}{arm[1:]}{at}: the training chunk length {word}: change "
                 f"{format_ci(diff)} env steps (n={diff.n}), {tag}."
             )
-        free = [k for k in changes if not _penalty_arm(k)[0]]
         for key in changes:
+            # the arm without a per-step term, at the same budget
+            free = [k for k in changes if not _penalty_arm(k)[0] and k[2:] == key[2:]]
             if free and _penalty_arm(key)[0]:
                 d = compare(changes[key], changes[free[0]])
+                at = f"At {_budget(key[2])}, b" if len(key) > 2 else "B"
                 out.append(
-                    f"Between the arms, the change with the {_penalty_arm(key)[1]} is "
+                    f"{at}etween the arms, the change with the {_penalty_arm(key)[1]} is "
                     f"{_WORDS[d]} the change without a per-step penalty"
                     + (" (the arms are not told apart at this n)." if d == "overlap" else ".")
                 )

@@ -350,17 +350,35 @@ def test_time_penalty_table_and_verdict(tmp_path):
     md = render(tmp_path / "results", tmp_path / "docs").read_text()
     section = md.split("## " + EXPERIMENTS["paper_time_penalty"].title)[1].split("\n## ")[0]
     assert "train chunk length, first 25%" in section
-    assert "| sparse reward | time penalty | seeds |" in section
-    assert "| True | 0.0 | 3 |" in section and "| True | 1.0 | 3 |" in section  # old runs: 0
-    assert "Distance penalty -|p - g|: the training chunk length shrinks" in section
-    assert "No per-step penalty: the training chunk length does not change" in section
-    assert "Constant penalty -1: the training chunk length shrinks" in section
+    assert "| sparse reward | time penalty | budget (env steps) | seeds |" in section
+    assert "| True | 0.0 | 300000 | 3 |" in section and "| True | 1.0 | 300000 | 3 |" in section
+    at = "(300,000 env steps per run)"
+    assert f"Distance penalty -|p - g| {at}: the training chunk length shrinks" in section
+    assert f"No per-step penalty {at}: the training chunk length does not change" in section
+    assert f"Constant penalty -1 {at}: the training chunk length shrinks" in section
     assert section.count("**agrees**") == 3
     assert (
-        "Between the arms, the change with the distance penalty -|p - g| is lower than "
-        "the change without a per-step penalty"
+        "At 300,000 env steps, between the arms, the change with the distance penalty "
+        "-|p - g| is lower than the change without a per-step penalty"
     ) in section
-    assert "Between the arms, the change with the constant penalty -1 is" in section
+    assert "At 300,000 env steps, between the arms, the change with the constant penalty" in section
+    # a longer budget is its own set of arms, compared among themselves
+    longer = write_sweep(
+        tmp_path / "tp_1m",
+        ["experiment=paper_time_penalty"],
+        [
+            dict(sparse=True, seed=s, total=1_000_000, macro=(15.0, 5.0 - i))
+            for i, s in enumerate(SEEDS)
+        ],
+    )
+    collect("paper_time_penalty", [longer], tmp_path / "results", append=True)
+    md = render(tmp_path / "results", tmp_path / "docs").read_text()
+    section = md.split("## " + EXPERIMENTS["paper_time_penalty"].title)[1].split("\n## ")[0]
+    assert "| True | 0.0 | 1000000 | 3 |" in section and "| True | 0.0 | 300000 | 3 |" in section
+    assert (
+        "No per-step penalty (1,000,000 env steps per run): the training chunk length shrinks"
+    ) in section
+    assert "At 1,000,000 env steps, between the arms" not in section  # no penalty arm there
 
 
 def test_fetch_reach_table(tmp_path):
