@@ -36,12 +36,11 @@ from collections.abc import Mapping, Sequence
 from pathlib import Path
 from typing import TYPE_CHECKING, Any
 
-from tensordict import TensorDictBase
-
-from easrl.checkpoint import atomic_write_text
 from easrl.config import SACConfig, TrainConfig
 
-if TYPE_CHECKING:
+if TYPE_CHECKING:  # the report imports this module: no torch at import time
+    from tensordict import TensorDictBase
+
     from easrl.training import Trainer
 
 __all__ = [
@@ -126,6 +125,8 @@ def add_probe_entry(
         entries[keys.index(key)] = entry
     else:
         entries.append(entry)
+    from easrl.checkpoint import atomic_write_text
+
     return atomic_write_text(path, json.dumps(entries, indent=2) + "\n")
 
 
