@@ -757,3 +757,19 @@ def test_fetch_table_shows_best_success_and_late_chunk_length(tmp_path):
     row = next(line for line in md.splitlines() if line.startswith("| FetchPickAndPlace |"))
     cells = [c.strip() for c in row.strip("|").split("|")]
     assert cells[8:11] == ["0.10 ± 0.00", "0.30 ± 0.00", "3.0 ± 0.0"]
+
+
+def test_the_committed_results_page_is_what_the_committed_results_render(tmp_path):
+    """docs/results.md must be regenerated (scripts/report.py render) whenever results/ or
+    the report's code change."""
+    root = Path(__file__).resolve().parents[1]
+    page = render(root / "results", tmp_path / "docs")
+    for name in ("results.md", "results_readme_section.md"):
+        committed = (root / "docs" / name).read_text()
+        assert (tmp_path / "docs" / name).read_text() == committed, (
+            f"docs/{name} is stale: run python scripts/report.py render"
+        )
+    summary = page.read_text().split("## Summary", 1)[1].split("\n## ", 1)[0]
+    rows = [line for line in summary.splitlines() if line.startswith("| ")]
+    readme = (root / "README.md").read_text()
+    assert rows and all(row in readme for row in rows), "README's Results table is stale"
