@@ -191,7 +191,7 @@ EXPERIMENTS: dict[str, ExperimentSpec] = {
             "paper_smdp",
             "5. Semi-MDP discount (gamma^k bootstrap) on vs off",
             _cmd("paper_smdp"),
-            ("action_space.smdp", "action_space.reward_mode"),
+            ("action_space.smdp", "action_space.reward_mode", "total_env_steps"),
             "Not tested in the paper (it leaves the discount inside a macro action open); "
             "the semi-MDP treatment is the principled choice.",
             setup="EASRL-PPO on ContinuousWorld-WallGap. `SMDP discount` True = bootstrap with "
@@ -1309,23 +1309,26 @@ def verdicts(rs: ResultSet) -> list[str]:
                     )
                 out.append(line)
     elif spec.name == "paper_smdp":
-        on = groups.get(("True", "discounted"))
-        for off_key, name in (
-            (("False", "discounted"), "SMDP off (bootstrap only)"),
-            (("False", "sum"), "SMDP off (bootstrap and summed rewards)"),
-        ):
-            off = groups.get(off_key)
-            if not (on and off):
-                continue
-            for k, what in (
-                ("success_rate", "final eval success"),
-                ("train_success_late", "training-episode success (last 25%)"),
+        for budget in sorted({k[2:] for k in groups}, key=lambda b: float(b[0]) if b else 0):
+            on = groups.get(("True", "discounted", *budget))
+            at = f"at {_budget(budget[0])}, " if budget else ""
+            for off_key, name in (
+                (("False", "discounted", *budget), "SMDP off (bootstrap only)"),
+                (("False", "sum", *budget), "SMDP off (bootstrap and summed rewards)"),
             ):
-                d = compare(_floats(on, k), _floats(off, k))
-                out.append(
-                    f"{what}: SMDP on {_stat(on, k)} is {_WORDS[d]} {name} "
-                    f"{_stat(off, k)} (the paper has no result to compare with)."
-                )
+                off = groups.get(off_key)
+                if not (on and off):
+                    continue
+                for k, what in (
+                    ("success_rate", "final eval success"),
+                    ("train_success_late", "training-episode success (last 25%)"),
+                ):
+                    d = compare(_floats(on, k), _floats(off, k))
+                    text = (
+                        f"{at}{what}: SMDP on {_stat(on, k)} is {_WORDS[d]} {name} "
+                        f"{_stat(off, k)} (the paper has no result to compare with)."
+                    )
+                    out.append(text[0].upper() + text[1:])
     elif spec.name == "paper_time_penalty":
         changes = {}
         for key, runs in groups.items():

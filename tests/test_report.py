@@ -327,11 +327,31 @@ def test_where_filter_reuses_another_sweep(tmp_path):
     assert out.name == "paper_search"
     collect("paper_smdp", [sweep], tmp_path / "results")
     md = render(tmp_path / "results", tmp_path / "docs").read_text()
-    assert "| True | discounted | 3 |" in md and "| False | discounted | 3 |" in md
     assert (
-        "final eval success: SMDP on 0.20 ± 0.00 (n=3) is lower than SMDP off (bootstrap "
-        "only) 0.40 ± 0.00 (n=3)"
+        "| True | discounted | 300000 | 3 |" in md and "| False | discounted | 300000 | 3 |" in md
+    )
+    assert (
+        "At 300,000 env steps, final eval success: SMDP on 0.20 ± 0.00 (n=3) is lower than "
+        "SMDP off (bootstrap only) 0.40 ± 0.00 (n=3)"
     ) in md
+    # runs at another budget are compared among themselves
+    jobs = [
+        dict(smdp=smdp, seed=s, total=1_000_000, success=(0.0, 0.5 if smdp else 0.1))
+        for smdp in (True, False)
+        for s in SEEDS
+    ]
+    collect(
+        "paper_smdp",
+        [write_sweep(tmp_path / "smdp_1m", ["experiment=paper_smdp"], jobs)],
+        tmp_path / "results",
+        append=True,
+    )
+    md = render(tmp_path / "results", tmp_path / "docs").read_text()
+    assert (
+        "At 1,000,000 env steps, final eval success: SMDP on 0.50 ± 0.00 (n=3) is higher than "
+        "SMDP off (bootstrap only) 0.10 ± 0.00 (n=3)"
+    ) in md
+    assert "At 300,000 env steps, final eval success: SMDP on 0.20 ± 0.00 (n=3) is lower" in md
 
 
 def test_time_penalty_table_and_verdict(tmp_path):
