@@ -111,7 +111,7 @@ class ExperimentSpec:
 
     Examples:
         >>> EXPERIMENTS["paper_smdp"].group_by
-        ('action_space.smdp', 'action_space.reward_mode')
+        ('action_space.smdp', 'action_space.reward_mode', 'total_env_steps')
     """
 
     name: str
