@@ -1261,7 +1261,7 @@ def verdicts(rs: ResultSet) -> list[str]:
             mine = groups.get((algo, "latent", budget))
             if not mine:
                 continue
-            at = f"At {int(float(budget)):,} env steps, EASRL-{algo.upper()}"
+            at = f"At {_budget(budget)}, EASRL-{algo.upper()}"
             for key, runs in groups.items():
                 if (key[0], key[2]) != (algo, budget) or key[1] == "latent":
                     continue
@@ -1403,7 +1403,7 @@ def verdicts(rs: ResultSet) -> list[str]:
             task, _, budget = key[:3]
             mine = groups[key]
             base = groups.get((task, "primitive", budget, "-", "-", *_FETCH_DEFAULT_CRITIC))
-            at = f" at {int(float(budget)):,} env steps" if budget else ""
+            at = f" at {_budget(budget)}" if budget else ""
             name = f"EASRL-SAC ({_fetch_setting(key)})" if len(settings) > 1 else "EASRL-SAC"
             if base:
                 d = compare(_floats(mine, "success_rate"), _floats(base, "success_rate"))
