@@ -149,7 +149,7 @@ EXPERIMENTS: dict[str, ExperimentSpec] = {
             "paper_transfer",
             "2. Transfer: one decoder per demo dataset, tasks with and without upward moves",
             _cmd("paper_transfer"),
-            ("env.demo_env", "env.name"),
+            ("env.demo_env", "env.name", "total_env_steps"),
             "A decoder carries only the action patterns its demos hold: decoders fitted on "
             "DownOnly / PushedDownOnly demos fail on tasks that need upward moves.",
             kind="transfer",
@@ -163,7 +163,7 @@ EXPERIMENTS: dict[str, ExperimentSpec] = {
             "paper_beta",
             "3. Beta sweep (FAVAE information bottleneck)",
             _cmd("paper_beta"),
-            ("env.name", "decoder.model.beta"),
+            ("env.name", "decoder.model.beta", "total_env_steps"),
             "beta = 0.1 scored best (RobotHand).",
             setup="EASRL-PPO, FAVAE decoders fitted on the Down&Up demos with each beta; C per "
             "ladder by the supplement's procedure (`decoder.model.capacity=auto`: a probe fit "
@@ -1195,30 +1195,34 @@ def experiment_table(rs: ResultSet) -> str:
 
 
 def _transfer_tables(rs: ResultSet) -> str:
-    """Decoder demos (rows) x task (columns): final eval success and training-episode success."""
+    """Decoder demos (rows) x task (columns), one pair of tables per budget: final eval
+    success and training-episode success."""
     groups = rs.groups()
-    demos = sorted({k[0] for k in groups})
-    tasks = sorted({k[1] for k in groups}, key=lambda t: (t in UP_TASKS, t))
-    short = {
-        t: t.replace("ContinuousWorld-", "") + (" (up)" if t in UP_TASKS else "") for t in tasks
-    }
     out = []
-    for key, title in (
-        ("success_rate", "Final eval success"),
-        ("train_success_late", "Training-episode success, last 25% of env steps"),
-    ):
-        rows = []
-        for demo in demos:
-            cells = []
-            for task in tasks:
-                runs = groups.get((demo, task), [])
-                ci = mean_ci(_floats(runs, key))
-                cells.append(f"{format_ci(ci)} (n={ci.n})" if ci.n > 1 else format_ci(ci))
-            rows.append([demo.replace("ContinuousWorld-", ""), *cells])
-        out.append(
-            f"{title} (rows: decoder demos; columns: task, (up) = needs upward moves):"
-            "\n\n" + markdown_table(["decoder demos", *[short[t] for t in tasks]], rows)
-        )
+    for budget in sorted({k[2:] for k in groups}, key=lambda b: _sort_key(b[0]) if b else 0):
+        at = f" at {_budget(budget[0])} per run" if budget else ""
+        sub = {k[:2]: v for k, v in groups.items() if k[2:] == budget}
+        demos = sorted({k[0] for k in sub})
+        tasks = sorted({k[1] for k in sub}, key=lambda t: (t in UP_TASKS, t))
+        short = {
+            t: t.replace("ContinuousWorld-", "") + (" (up)" if t in UP_TASKS else "")
+            for t in tasks
+        }
+        for key, title in (
+            ("success_rate", "Final eval success"),
+            ("train_success_late", "Training-episode success, last 25% of env steps"),
+        ):
+            rows = []
+            for demo in demos:
+                cells = []
+                for task in tasks:
+                    ci = mean_ci(_floats(sub.get((demo, task), []), key))
+                    cells.append(f"{format_ci(ci)} (n={ci.n})" if ci.n > 1 else format_ci(ci))
+                rows.append([demo.replace("ContinuousWorld-", ""), *cells])
+            out.append(
+                f"{title}{at} (rows: decoder demos; columns: task, (up) = needs upward "
+                "moves):\n\n" + markdown_table(["decoder demos", *[short[t] for t in tasks]], rows)
+            )
     return "\n\n".join(out)
 
 
@@ -1278,18 +1282,22 @@ def verdicts(rs: ResultSet) -> list[str]:
                     f"{_WORDS[d]} {other} {_stat(runs, k)}: {verdict(d, 'higher')}."
                 )
     elif spec.name == "paper_beta":
-        for task in sorted({k[0] for k in groups}):
+        for task, *budget in sorted(
+            {(k[0], *k[2:]) for k in groups},
+            key=lambda tb: (tb[0], _sort_key(tb[1]) if len(tb) > 1 else 0),
+        ):
+            at = f" at {_budget(budget[0])}" if budget else ""
             for metric, what in (
                 ("success_rate", "final eval success"),
                 ("train_success_late", "training-episode success (last 25%)"),
             ):
-                sub = {k[1]: v for k, v in groups.items() if k[0] == task}
+                sub = {k[1]: v for k, v in groups.items() if (k[0], *k[2:]) == (task, *budget)}
                 means = {b: mean_ci(_floats(v, metric)).mean for b, v in sub.items()}
                 means = {b: m for b, m in means.items() if not math.isnan(m)}
                 if not means:
                     continue
                 best = max(means, key=lambda b: (means[b], b == "0.1"))
-                line = f"{task}, {what}: best beta {best} ({means[best]:.2f})"
+                line = f"{task}{at}, {what}: best beta {best} ({means[best]:.2f})"
                 ref = sub.get("0.1")
                 if len(set(means.values())) == 1:
                     line += "; all betas score the same: **inconclusive**."
@@ -1365,33 +1373,36 @@ def verdicts(rs: ResultSet) -> list[str]:
                     + (" (the arms are not told apart at this n)." if d == "overlap" else ".")
                 )
     elif spec.name == "paper_transfer":
-        up_demos = [d for d in {k[0] for k in groups} if "DownAndUp" in d]
-        down_demos = [d for d in {k[0] for k in groups} if "DownOnly" in d]
-        for metric, what in (
-            ("success_rate", "final eval success"),
-            ("train_success_late", "training-episode success (last 25%)"),
-        ):
-            for task in sorted({k[1] for k in groups}):
-                with_up = [r for d in sorted(up_demos) for r in groups.get((d, task), [])]
-                without = [r for d in sorted(down_demos) for r in groups.get((d, task), [])]
-                if not (with_up and without):
-                    continue
-                d = compare(_floats(with_up, metric), _floats(without, metric))
-                short = task.replace("ContinuousWorld-", "")
-                if task in UP_TASKS:  # the demos' patterns should matter here
-                    tag = verdict(d, "higher")
-                else:
-                    tag = (
-                        "consistent with the paper (no upward moves needed)"
-                        if d == "overlap"
-                        else "the decoders differ although the task needs no upward moves"
+        up_demos = sorted({k[0] for k in groups if "DownAndUp" in k[0]})
+        down_demos = sorted({k[0] for k in groups if "DownOnly" in k[0]})
+        for budget in sorted({k[2:] for k in groups}, key=lambda b: _sort_key(b[0]) if b else 0):
+            at = f"At {_budget(budget[0])}, " if budget else ""
+            for metric, what in (
+                ("success_rate", "final eval success"),
+                ("train_success_late", "training-episode success (last 25%)"),
+            ):
+                for task in sorted({k[1] for k in groups if k[2:] == budget}):
+                    with_up = [r for d in up_demos for r in groups.get((d, task, *budget), [])]
+                    without = [r for d in down_demos for r in groups.get((d, task, *budget), [])]
+                    if not (with_up and without):
+                        continue
+                    d = compare(_floats(with_up, metric), _floats(without, metric))
+                    short = task.replace("ContinuousWorld-", "")
+                    if task in UP_TASKS:  # the demos' patterns should matter here
+                        tag = verdict(d, "higher")
+                    else:
+                        tag = (
+                            "consistent with the paper (no upward moves needed)"
+                            if d == "overlap"
+                            else "the decoders differ although the task needs no upward moves"
+                        )
+                    text = (
+                        f"{at}{short} task, {what}: decoders whose demos hold upward moves "
+                        f"{_stat(with_up, metric)} are {_WORDS[d]} decoders whose demos do "
+                        f"not {_stat(without, metric)} (runs pooled over "
+                        f"{len(up_demos)} and {len(down_demos)} demo sets): {tag}."
                     )
-                out.append(
-                    f"{short} task, {what}: decoders whose demos hold upward moves "
-                    f"{_stat(with_up, metric)} are {_WORDS[d]} decoders whose demos do "
-                    f"not {_stat(without, metric)} (runs pooled over "
-                    f"{len(up_demos)} and {len(down_demos)} demo sets): {tag}."
-                )
+                    out.append(text[0].upper() + text[1:])
     elif spec.name == "paper_fetch":
         # group keys: (task, action space, budget, decoder units, decoder epochs, *critic
         # ablation); each EASRL setting is compared with default SAC+HER at equal budget

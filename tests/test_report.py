@@ -701,10 +701,13 @@ def test_beta_table_shows_each_decoder(tmp_path):
         )
         jobs += [dict(beta=beta, seed=s, success=(0.0, sr), decoder_path=str(dec)) for s in SEEDS]
     md = rendered(tmp_path, "paper_beta", jobs)
-    assert "| ContinuousWorld-WallGap | 0.1 | 3 | 0.50 ± 0.00 |" in md
-    assert "| ContinuousWorld-WallGap | 10.0 | 3 | 0.10 ± 0.00 |" in md
+    assert "| ContinuousWorld-WallGap | 0.1 | 300000 | 3 | 0.50 ± 0.00 |" in md
+    assert "| ContinuousWorld-WallGap | 10.0 | 300000 | 3 | 0.10 ± 0.00 |" in md
     assert "[3.30, 0.02, 4.40] | [4.00, 0.57, 4.60] | 0.0065 | 0.925 |" in md
-    assert "ContinuousWorld-WallGap, final eval success: best beta 0.1 (0.50); **agrees**" in md
+    assert (
+        "ContinuousWorld-WallGap at 300,000 env steps, final eval success: best beta 0.1 "
+        "(0.50); **agrees**"
+    ) in md
 
 
 def test_transfer_matrix_and_verdict(tmp_path):
@@ -726,6 +729,22 @@ def test_transfer_matrix_and_verdict(tmp_path):
         "**agrees** with the paper"
     ) in md
     assert "DownOnly task, final eval success" in md and "consistent with the paper" in md
+    # a longer budget is its own pair of tables and verdicts, not pooled with the first
+    longer = [dict(job, total=500_000, success=(0.0, 0.5)) for job in jobs]
+    collect(
+        "paper_transfer",
+        [write_sweep(tmp_path / "longer", ["experiment=paper_transfer"], longer)],
+        tmp_path / "results",
+        append=True,
+    )
+    md = render(tmp_path / "results", tmp_path / "docs").read_text()
+    assert "Final eval success at 500,000 env steps per run" in md
+    assert "| DownOnly | 0.50 ± 0.00 (n=3) | 0.50 ± 0.00 (n=3) |" in md
+    assert (
+        "At 500,000 env steps, DownAndUp task, final eval success: decoders whose demos hold "
+        "upward moves 0.50 ± 0.00 (n=3) are not distinguishable from"
+    ) in md
+    assert "At 300,000 env steps, DownAndUp task, final eval success" in md
 
 
 def test_summary_gives_seeds_per_setting(tmp_path):
