@@ -1205,8 +1205,7 @@ def _transfer_tables(rs: ResultSet) -> str:
         demos = sorted({k[0] for k in sub})
         tasks = sorted({k[1] for k in sub}, key=lambda t: (t in UP_TASKS, t))
         short = {
-            t: t.replace("ContinuousWorld-", "") + (" (up)" if t in UP_TASKS else "")
-            for t in tasks
+            t: t.replace("ContinuousWorld-", "") + (" (up)" if t in UP_TASKS else "") for t in tasks
         }
         for key, title in (
             ("success_rate", "Final eval success"),
