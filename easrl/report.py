@@ -1300,8 +1300,16 @@ def verdicts(rs: ResultSet) -> list[str]:
                 ref = sub.get("0.1")
                 if len(set(means.values())) == 1:
                     line += "; all betas score the same: **inconclusive**."
-                elif best == "0.1":
-                    line += "; **agrees** with the paper on the ranking (see the CIs)."
+                elif best == "0.1":  # best only if it beats the runner-up beyond the CIs
+                    runner = max((b for b in means if b != best), key=lambda b: means[b])
+                    d = compare(_floats(sub[best], metric), _floats(sub[runner], metric))
+                    line += (
+                        "; **agrees** with the paper: it is higher than the runner-up, "
+                        f"beta={runner} {_stat(sub[runner], metric)}."
+                        if d == "higher"
+                        else f"; beta={runner} {_stat(sub[runner], metric)} is level with it "
+                        "(95% CIs overlap): **inconclusive**."
+                    )
                 elif ref:
                     d = compare(_floats(sub[best], metric), _floats(ref, metric))
                     line += (
@@ -1521,6 +1529,28 @@ def _steps_label(x: float, _pos: Any = None) -> str:
     return f"{x / 1e3:g}k" if abs(x) >= 1e3 else f"{x:g}"
 
 
+def _longest_budget_groups(
+    spec: ExperimentSpec, groups: Mapping[tuple[str, ...], list[dict[str, str]]]
+) -> dict[tuple[str, ...], list[dict[str, str]]]:
+    """The groups to plot: of a setting run at several budgets, only its longest runs.
+
+    A shorter run's curve is, in expectation, the start of the longer one's, so drawing
+    both only doubles the lines; the tables keep every budget.
+    """
+    if "total_env_steps" not in spec.group_by:
+        return dict(groups)
+    at = spec.group_by.index("total_env_steps")
+
+    def setting(key: tuple[str, ...]) -> tuple[str, ...]:
+        return key[:at] + key[at + 1 :]
+
+    longest: dict[tuple[str, ...], float] = {}
+    for key in groups:
+        budget = _sort_key(key[at])[1]
+        longest[setting(key)] = max(longest.get(setting(key), budget), budget)
+    return {k: v for k, v in groups.items() if _sort_key(k[at])[1] == longest[setting(k)]}
+
+
 def plot_experiment(rs: ResultSet, path: str | os.PathLike) -> Path | None:
     """Curves of an experiment, mean and 95% CI band over seeds, against env steps."""
     spec = rs.spec
@@ -1535,7 +1565,7 @@ def plot_experiment(rs: ResultSet, path: str | os.PathLike) -> Path | None:
             ("train", "success_rate", "train-episode success rate"),
             ("eval", "return_mean", "eval return"),
         ]
-    groups = rs.groups()
+    groups = _longest_budget_groups(spec, rs.groups())
     if not groups:
         return None
     import matplotlib
@@ -1573,7 +1603,10 @@ def plot_experiment(rs: ResultSet, path: str | os.PathLike) -> Path | None:
         ax.grid(alpha=0.3)
         if metric == "success_rate":
             ax.set_ylim(-0.05, 1.05)
-    fig.suptitle(spec.title, fontsize=9)
+    dropped = len(groups) < len(rs.groups())
+    fig.suptitle(
+        spec.title + (" (each setting at its longest budget)" if dropped else ""), fontsize=9
+    )
     if shared_legend:
         handles, drawn_labels = axes[0].get_legend_handles_labels()
         fig.legend(handles, drawn_labels, loc="lower center", ncol=ncol, fontsize=7)

@@ -21,6 +21,7 @@ from scipy import stats
 from easrl.report import (
     EXPERIMENTS,
     PAPER_SEEDS,
+    _longest_budget_groups,
     collect,
     compare,
     early_late,
@@ -710,6 +711,15 @@ def test_beta_table_shows_each_decoder(tmp_path):
     ) in md
 
 
+def test_beta_0_1_tied_with_another_beta_is_inconclusive(tmp_path):
+    jobs = [dict(beta=beta, seed=s, success=(0.0, 1.0)) for beta in (0.1, 1.0, 10.0) for s in SEEDS]
+    jobs += [dict(beta=0.0, seed=s, success=(0.0, 0.2)) for s in SEEDS]
+    md = rendered(tmp_path, "paper_beta", jobs)
+    line = next(x for x in md.splitlines() if x.startswith("- ContinuousWorld-WallGap at"))
+    assert "best beta 0.1 (1.00)" in line and "is level with it" in line
+    assert line.endswith("**inconclusive**.") and "agrees" not in line
+
+
 def test_transfer_matrix_and_verdict(tmp_path):
     jobs = []
     for demo, up_ok in (("ContinuousWorld-DownOnly", False), ("ContinuousWorld-DownAndUp", True)):
@@ -745,6 +755,23 @@ def test_transfer_matrix_and_verdict(tmp_path):
         "upward moves 0.50 ± 0.00 (n=3) are not distinguishable from"
     ) in md
     assert "At 300,000 env steps, DownAndUp task, final eval success" in md
+
+
+def test_plots_draw_each_setting_at_its_longest_budget_only():
+    spec = EXPERIMENTS["paper_smdp"]  # group keys: (smdp, reward mode, budget)
+    groups = {
+        ("True", "discounted", "300000"): [{}],
+        ("True", "discounted", "1000000"): [{}],
+        ("False", "sum", "300000"): [{}],
+    }
+    kept = _longest_budget_groups(spec, groups)
+    assert list(kept) == [("True", "discounted", "1000000"), ("False", "sum", "300000")]
+    fetch = EXPERIMENTS["paper_fetch"]  # the budget sits inside the key: (task, space, budget, ...)
+    reach = ("FetchReach", "latent", "4000", "[12, 8, 4]", "1000", "False", "default")
+    short = ("FetchPickAndPlace", "latent", "30000", "[12, 8, 4]", "1000", "False", "default")
+    full = ("FetchPickAndPlace", "latent", "200000", "[12, 8, 4]", "1000", "False", "default")
+    kept = _longest_budget_groups(fetch, {reach: [{}], short: [{}], full: [{}]})
+    assert list(kept) == [reach, full]
 
 
 def test_summary_gives_seeds_per_setting(tmp_path):
