@@ -1194,12 +1194,23 @@ def experiment_table(rs: ResultSet) -> str:
     return markdown_table(header, rows)
 
 
+def _budget_tails(groups: Mapping[tuple[str, ...], Any], start: int) -> list[tuple[str, ...]]:
+    """The distinct ``key[start:]`` of the groups, shortest budget first: ``(budget,)`` where
+    the experiment groups by budget last, ``()`` where it does not.
+
+    Examples:
+        >>> _budget_tails({("a", "x", "1000000"): [], ("b", "x", "300000"): []}, 2)
+        [('300000',), ('1000000',)]
+    """
+    return sorted({k[start:] for k in groups}, key=lambda b: _sort_key(b[0]) if b else (0, 0.0, ""))
+
+
 def _transfer_tables(rs: ResultSet) -> str:
     """Decoder demos (rows) x task (columns), one pair of tables per budget: final eval
     success and training-episode success."""
     groups = rs.groups()
     out = []
-    for budget in sorted({k[2:] for k in groups}, key=lambda b: _sort_key(b[0]) if b else 0):
+    for budget in _budget_tails(groups, 2):
         at = f" at {_budget(budget[0])} per run" if budget else ""
         sub = {k[:2]: v for k, v in groups.items() if k[2:] == budget}
         demos = sorted({k[0] for k in sub})
@@ -1324,7 +1335,7 @@ def verdicts(rs: ResultSet) -> list[str]:
                     )
                 out.append(line)
     elif spec.name == "paper_smdp":
-        for budget in sorted({k[2:] for k in groups}, key=lambda b: float(b[0]) if b else 0):
+        for budget in _budget_tails(groups, 2):
             on = groups.get(("True", "discounted", *budget))
             at = f"at {_budget(budget[0])}, " if budget else ""
             for off_key, name in (
@@ -1382,7 +1393,7 @@ def verdicts(rs: ResultSet) -> list[str]:
     elif spec.name == "paper_transfer":
         up_demos = sorted({k[0] for k in groups if "DownAndUp" in k[0]})
         down_demos = sorted({k[0] for k in groups if "DownOnly" in k[0]})
-        for budget in sorted({k[2:] for k in groups}, key=lambda b: _sort_key(b[0]) if b else 0):
+        for budget in _budget_tails(groups, 2):
             at = f"At {_budget(budget[0])}, " if budget else ""
             for metric, what in (
                 ("success_rate", "final eval success"),
