@@ -174,6 +174,14 @@ def rendered(tmp_path: Path, experiment: str, jobs: list[dict]) -> str:
     return render(tmp_path / "results", tmp_path / "docs").read_text()
 
 
+def rendered_after_appending(tmp_path: Path, experiment: str, sweep: str, jobs: list[dict]) -> str:
+    """docs/results.md after appending ``jobs``, as the sweep folder ``sweep``, to the
+    experiment's already collected runs (``rendered`` or ``collect`` first)."""
+    folder = write_sweep(tmp_path / sweep, [f"experiment={experiment}"], jobs)
+    collect(experiment, [folder], tmp_path / "results", append=True)
+    return render(tmp_path / "results", tmp_path / "docs").read_text()
+
+
 def test_mean_ci_matches_the_t_distribution():
     values = [0.2, 0.4, 0.9]
     ci = mean_ci(values)
@@ -341,13 +349,7 @@ def test_where_filter_reuses_another_sweep(tmp_path):
         for smdp in (True, False)
         for s in SEEDS
     ]
-    collect(
-        "paper_smdp",
-        [write_sweep(tmp_path / "smdp_1m", ["experiment=paper_smdp"], jobs)],
-        tmp_path / "results",
-        append=True,
-    )
-    md = render(tmp_path / "results", tmp_path / "docs").read_text()
+    md = rendered_after_appending(tmp_path, "paper_smdp", "smdp_1m", jobs)
     assert (
         "At 1,000,000 env steps, final eval success: SMDP on 0.50 ± 0.00 (n=3) is higher than "
         "SMDP off (bootstrap only) 0.10 ± 0.00 (n=3)"
@@ -384,16 +386,11 @@ def test_time_penalty_table_and_verdict(tmp_path):
     ) in section
     assert "At 300,000 env steps, between the arms, the change with the constant penalty" in section
     # a longer budget is its own set of arms, compared among themselves
-    longer = write_sweep(
-        tmp_path / "tp_1m",
-        ["experiment=paper_time_penalty"],
-        [
-            dict(sparse=True, seed=s, total=1_000_000, macro=(15.0, 5.0 - i))
-            for i, s in enumerate(SEEDS)
-        ],
-    )
-    collect("paper_time_penalty", [longer], tmp_path / "results", append=True)
-    md = render(tmp_path / "results", tmp_path / "docs").read_text()
+    longer = [
+        dict(sparse=True, seed=s, total=1_000_000, macro=(15.0, 5.0 - i))
+        for i, s in enumerate(SEEDS)
+    ]
+    md = rendered_after_appending(tmp_path, "paper_time_penalty", "tp_1m", longer)
     section = md.split("## " + EXPERIMENTS["paper_time_penalty"].title)[1].split("\n## ")[0]
     assert "| True | 0.0 | 1000000 | 3 |" in section and "| True | 0.0 | 300000 | 3 |" in section
     assert (
@@ -741,13 +738,7 @@ def test_transfer_matrix_and_verdict(tmp_path):
     assert "DownOnly task, final eval success" in md and "consistent with the paper" in md
     # a longer budget is its own pair of tables and verdicts, not pooled with the first
     longer = [dict(job, total=500_000, success=(0.0, 0.5)) for job in jobs]
-    collect(
-        "paper_transfer",
-        [write_sweep(tmp_path / "longer", ["experiment=paper_transfer"], longer)],
-        tmp_path / "results",
-        append=True,
-    )
-    md = render(tmp_path / "results", tmp_path / "docs").read_text()
+    md = rendered_after_appending(tmp_path, "paper_transfer", "longer", longer)
     assert "Final eval success at 500,000 env steps per run" in md
     assert "| DownOnly | 0.50 ± 0.00 (n=3) | 0.50 ± 0.00 (n=3) |" in md
     assert (
