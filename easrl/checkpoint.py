@@ -74,7 +74,7 @@ def safe_load(
         path: the file to read.
         map_location: where tensors go (default CPU).
         expected_format: if given, the dict's ``"format"`` entry must start with it
-            (e.g. ``"easrl.decoder"``); otherwise a :class:`CheckpointError` says what the
+            (e.g. ``"easrl.decoders.base"``); otherwise a :class:`CheckpointError` says what the
             file is instead.
 
     Raises:

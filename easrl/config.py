@@ -20,15 +20,15 @@ Examples:
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass, field
+from dataclasses import asdict, dataclass, field, is_dataclass
 from typing import Any
 
-# Action-space kinds and whether they need a learned decoder (built by easrl.pipeline).
+# Action-space kinds and whether they need a learned decoder (built by easrl.decoders.build).
 ACTION_SPACE_KINDS = (
     "latent",  # EASRL: the FAVAE decoder (decoder group)
     "primitive",  # plain RL on primitive actions, no transform
-    "action_repeat",  # FiGAR-like: easrl.decoder.ActionRepeatDecoder
-    "raw_chunk",  # fixed-length chunks of raw actions: easrl.decoder.RawChunkDecoder
+    "action_repeat",  # FiGAR-like: easrl.decoders.base.ActionRepeatDecoder
+    "raw_chunk",  # fixed-length chunks of raw actions: easrl.decoders.base.RawChunkDecoder
     "segment_library",  # memorised demo segments (C's baseline decoders)
     "vae",  # plain VAE over macro actions (C)
     "fixed_vae",  # fixed-length, SPiRL-style VAE (C)
@@ -300,10 +300,10 @@ def validate(cfg: Any) -> None:
         raise ValueError(f"total_env_steps must be >= 1, got {cfg.total_env_steps}")
     if cfg.logger.mode not in ("offline", "online", "disabled"):
         raise ValueError(f"logger.mode={cfg.logger.mode!r}; use offline, online or disabled")
-    from easrl.envs import _check_name, is_fetch
+    from easrl.envs import check_env_name, is_fetch
 
-    _check_name(cfg.env.name)
-    _check_name(cfg.env.demo_env)
+    check_env_name(cfg.env.name)
+    check_env_name(cfg.env.demo_env)
     penalty = float(getattr(cfg.env, "time_penalty", 0.0) or 0.0)
     if penalty and is_fetch(cfg.env.name):
         raise ValueError(
@@ -334,3 +334,55 @@ def config_from_dict(d: dict[str, Any]) -> TrainConfig:
         demos=DemosConfig(**d.pop("demos", {})),
         **d,
     )
+
+
+RESUMABLE_KEYS = (
+    "total_env_steps",
+    "eval_every",
+    "eval_episodes",
+    "checkpoint_every",
+    "resume",
+    "progress",
+    "plot",
+    "threads",
+    "device",
+    "artifacts_dir",
+    "logger",
+)
+"""Config keys (and groups) a resumed run may change: how long and how it is watched, not
+what is trained. Any other difference from the checkpoint's config refuses the resume."""
+
+
+def config_differences(saved: Any, current: Any, prefix: str = "") -> list[str]:
+    """``"key: saved -> current"`` for every leaf that differs (keys only one side has,
+    e.g. options added to the code later, are not differences), except
+    :data:`RESUMABLE_KEYS`.
+
+    Examples:
+        >>> config_differences({"seed": 1, "algo": {"lr": 0.1}, "total_env_steps": 5},
+        ...                    {"seed": 1, "algo": {"lr": 0.2}, "total_env_steps": 9})
+        ['algo.lr: 0.1 -> 0.2']
+    """
+    out: list[str] = []
+    for key in saved.keys() & current.keys():
+        name = f"{prefix}{key}"
+        if name in RESUMABLE_KEYS:
+            continue
+        a, b = saved[key], current[key]
+        if isinstance(a, dict) and isinstance(b, dict):
+            out += config_differences(a, b, f"{name}.")
+        elif a != b:
+            out.append(f"{name}: {a!r} -> {b!r}")
+    return sorted(out)
+
+
+def to_plain(cfg: Any) -> dict[str, Any]:
+    """A config (dataclass or OmegaConf) as plain dicts/lists (for JSON and checkpoints)."""
+    if is_dataclass(cfg):
+        return asdict(cfg)
+    try:
+        from omegaconf import OmegaConf
+
+        return OmegaConf.to_container(cfg, resolve=True)  # type: ignore[return-value]
+    except (ImportError, ValueError):
+        return dict(cfg)

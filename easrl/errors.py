@@ -71,7 +71,7 @@ class LatentActionError(EasrlError, ValueError):
     Examples:
         >>> import torch
         >>> from easrl.errors import LatentActionError
-        >>> from easrl.favae import FAVAEDecoder
+        >>> from easrl.decoders.favae import FAVAEDecoder
         >>> decoder = FAVAEDecoder(action_dim=2, max_length=6, units=[2, 1])
         >>> try:
         ...     decoder.decode(torch.full((1, 3), float("nan")))

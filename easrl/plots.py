@@ -26,7 +26,7 @@ import torch  # noqa: E402
 from matplotlib.figure import Figure  # noqa: E402
 from torch import Tensor  # noqa: E402
 
-from easrl.decoder import ActionSequenceDecoder  # noqa: E402
+from easrl.decoders.base import ActionSequenceDecoder  # noqa: E402
 
 __all__ = ["plot_segmentation", "plot_traversal", "plot_traversal_grid", "ladder_slices"]
 
@@ -164,7 +164,7 @@ def plot_traversal_grid(
     unit changes nothing; a length unit moves the end dots).
 
     Examples:
-        >>> from easrl.favae import FAVAEDecoder
+        >>> from easrl.decoders.favae import FAVAEDecoder
         >>> fig = plot_traversal_grid(FAVAEDecoder(2, 6, [2, 1]), values=[-1.0, 1.0])
         >>> len(fig.axes)
         6

@@ -16,7 +16,7 @@ chunk open-loop on the parent env. One outer step is one macro transition of a s
   ``"achieved_goal"`` for hindsight relabelling) and ``("next", "chunk", "mask")``
   ``[*B, L]`` (True for executed steps; the stacks hold zeros after the stop).
 
-The transform needs only a decoder (:class:`easrl.decoder.ActionSequenceDecoder`) and the
+The transform needs only a decoder (:class:`easrl.decoders.base.ActionSequenceDecoder`) and the
 parent env's specs. It imports neither Hydra nor any easrl training code.
 """
 
@@ -35,7 +35,7 @@ from torch import Tensor
 from torchrl.data.tensor_specs import Bounded, Composite, TensorSpec, Unbounded
 from torchrl.envs.transforms import Transform
 
-from easrl.decoder import ActionSequenceDecoder, load_decoder
+from easrl.decoders.base import ActionSequenceDecoder, load_decoder
 from easrl.errors import LatentActionError, SpecMismatchError
 
 __all__ = ["LatentActionTransform"]
@@ -88,7 +88,7 @@ class LatentActionTransform(Transform):
     primitive step, those after it once per macro step.
 
     Args:
-        decoder: the :class:`~easrl.decoder.ActionSequenceDecoder` (any device; latents
+        decoder: the :class:`~easrl.decoders.base.ActionSequenceDecoder` (any device; latents
             are moved to it and the actions back to the env's device).
 
     Keyword Args:
@@ -113,7 +113,7 @@ class LatentActionTransform(Transform):
     Examples:
         >>> import torch
         >>> from torchrl.envs import GymEnv, TransformedEnv
-        >>> from easrl.decoder import ConstantChunkDecoder
+        >>> from easrl.decoders import ConstantChunkDecoder
         >>> from easrl.transform import LatentActionTransform
         >>> decoder = ConstantChunkDecoder(torch.full((5, 1), 0.5), length=5,
         ...                                latent_dim=3, action_low=-2.0, action_high=2.0)
@@ -147,7 +147,7 @@ class LatentActionTransform(Transform):
             latent_key = in_key
         if not isinstance(decoder, ActionSequenceDecoder):
             raise TypeError(
-                f"decoder must be an easrl.decoder.ActionSequenceDecoder, got "
+                f"decoder must be an easrl.decoders.base.ActionSequenceDecoder, got "
                 f"{type(decoder).__name__}; wrap your module in a subclass implementing decode()"
             )
         if reward_mode not in ("sum", "discounted"):
@@ -200,7 +200,7 @@ class LatentActionTransform(Transform):
         action_key: NestedKey | None = None,
         **kwargs: Any,
     ) -> LatentActionTransform:
-        """Build the transform from a decoder checkpoint (:func:`easrl.decoder.save_decoder`).
+        """Build the transform from a decoder checkpoint (:func:`easrl.decoders.base.save_decoder`).
 
         Args:
             path: the decoder checkpoint file.
@@ -218,7 +218,7 @@ class LatentActionTransform(Transform):
 
         Examples:
             >>> import tempfile, torch
-            >>> from easrl.decoder import RawChunkDecoder, save_decoder
+            >>> from easrl.decoders import RawChunkDecoder, save_decoder
             >>> path = tempfile.mkdtemp() + "/decoder.pt"
             >>> save_decoder(RawChunkDecoder(action_dim=4, chunk_length=3), path)
             >>> t = LatentActionTransform.from_checkpoint(path, latent_low=-1.0, latent_high=1.0)

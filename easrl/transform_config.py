@@ -23,7 +23,7 @@ This is the only easrl module that imports Hydra; :mod:`easrl.transform` itself 
 Examples:
     >>> import tempfile, torch
     >>> from hydra.utils import instantiate
-    >>> from easrl.decoder import RawChunkDecoder, save_decoder
+    >>> from easrl.decoders import RawChunkDecoder, save_decoder
     >>> from easrl.transform_config import LatentActionTransformConfig
     >>> path = tempfile.mkdtemp() + "/decoder.pt"
     >>> save_decoder(RawChunkDecoder(action_dim=2, chunk_length=4), path)
@@ -84,12 +84,12 @@ class LatentActionTransformConfig(TransformConfig):
     """Configuration of :class:`~easrl.transform.LatentActionTransform` (from a checkpoint).
 
     Fields mirror the transform's keyword arguments; ``checkpoint`` is the decoder file
-    (``easrl.decoder.save_decoder``) and ``decoder_device`` where the decoder lives.
+    (``easrl.decoders.base.save_decoder``) and ``decoder_device`` where the decoder lives.
 
     Examples:
         >>> import tempfile
         >>> from hydra.utils import instantiate
-        >>> from easrl.decoder import ActionRepeatDecoder, save_decoder
+        >>> from easrl.decoders import ActionRepeatDecoder, save_decoder
         >>> from easrl.transform_config import LatentActionTransformConfig
         >>> path = tempfile.mkdtemp() + "/repeat.pt"
         >>> save_decoder(ActionRepeatDecoder(action_dim=4, max_repeat=8), path)

@@ -6,8 +6,8 @@ Usage:
     python scripts/benchmark.py sac                  # SAC update cost per critic input
     python scripts/benchmark.py all [--quick]
 
-Each sub-benchmark is also a script of its own (scripts/benchmark_env.py,
-scripts/benchmark_transform.py, scripts/benchmark_sac.py) with its own ``--help``.
+Each sub-benchmark is also a script of its own (benchmarks/env.py,
+benchmarks/transform.py, benchmarks/sac.py) with its own ``--help``.
 """
 
 from __future__ import annotations

@@ -4,8 +4,8 @@
     python scripts/collect_demos.py env=ContinuousWorld-DownOnly      # 100 DownOnly demos, batched
     python scripts/collect_demos.py n_episodes=20 noise=0.1 out=artifacts/demos/pnp_noisy
 
-Writes a dataset folder (``meta.json`` + memory-mapped ``td/``, see :mod:`easrl.data`) at
-``out`` and prints the expert's success rate. The logic lives in :func:`easrl.data.collect_demos`.
+Writes a dataset folder (``meta.json`` + memory-mapped ``td/``, see :mod:`easrl.demos.dataset`) at
+``out`` and prints the expert's success rate (:func:`easrl.demos.dataset.collect_demos`).
 """
 
 from __future__ import annotations
@@ -17,7 +17,7 @@ import torch
 from hydra.utils import to_absolute_path
 from omegaconf import DictConfig
 
-from easrl.data import DemoDataset, collect_demos
+from easrl.demos.dataset import DemoDataset, collect_demos
 from easrl.envs import is_fetch, make_env, make_expert
 
 

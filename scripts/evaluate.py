@@ -13,8 +13,8 @@ os.environ.setdefault("MUJOCO_GL", "egl")
 
 import torch  # noqa: E402
 
-from easrl.evaluation import evaluate  # noqa: E402
-from easrl.training import Trainer  # noqa: E402
+from easrl.train.evaluation import evaluate  # noqa: E402
+from easrl.train.trainer import Trainer  # noqa: E402
 
 
 def main() -> None:

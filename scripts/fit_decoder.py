@@ -5,7 +5,7 @@
 
 Runs segmentation -> macro-action dataset -> training (decoder kinds: favae, vae, fixed_vae,
 segment_library), logs losses (per-ladder KL included) to CSV with TorchRL's CSVLogger, saves
-the decoder with :func:`easrl.decoder.save_decoder` (config, weights, action normalisation,
+the decoder with :func:`easrl.decoders.base.save_decoder` (config, weights, action normalisation,
 action spec; meta: training config, dataset path, final losses and held-out scores), writes a
 latent traversal plot (``traversal_ladder`` / ``traversal_unit``; plus ``*_grid.png`` with every
 unit) and ``<out>.json`` (the full report).
@@ -21,9 +21,9 @@ import torch
 from omegaconf import DictConfig, OmegaConf
 from torchrl.record.loggers.csv import CSVLogger
 
-from easrl.baseline_decoders import build_decoder_from_demos
-from easrl.decoder import save_decoder
-from easrl.segmentation import load_demos
+from easrl.decoders.base import save_decoder
+from easrl.decoders.build import build_decoder_from_demos
+from easrl.demos.segmentation import load_demos
 
 
 @hydra.main(config_path="../conf", config_name="fit_decoder", version_base="1.3")

@@ -17,15 +17,15 @@ import hydra
 import torch
 from omegaconf import DictConfig, OmegaConf
 
-from easrl.macro import build_macro_dataset
-from easrl.segmentation import (
+from easrl.demos.macro import build_macro_dataset
+from easrl.demos.segmentation import (
     SegmentationConfig,
     cut_point_scores,
     load_demos,
-    plot_segmentation,
     segment_episodes,
     switch_points,
 )
+from easrl.plots import plot_segmentation
 
 
 @hydra.main(config_path="../conf", config_name="segment", version_base="1.3")

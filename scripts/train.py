@@ -18,7 +18,7 @@ from hydra.types import RunMode  # noqa: E402
 from omegaconf import DictConfig  # noqa: E402
 
 from easrl.config import register_configs  # noqa: E402
-from easrl.training import format_summary, run_from_config  # noqa: E402
+from easrl.train.run import format_summary, run_from_config  # noqa: E402
 
 register_configs()
 

@@ -65,8 +65,8 @@ def test_arbitrary_objects_are_refused(tmp_path):
 def test_format_check(tmp_path):
     path = tmp_path / "ckpt.pt"
     atomic_save({"format": "easrl.train/1"}, path)
-    with pytest.raises(CheckpointError, match="expected 'easrl.decoder'"):
-        safe_load(path, expected_format="easrl.decoder")
+    with pytest.raises(CheckpointError, match="expected 'easrl.decoders.base'"):
+        safe_load(path, expected_format="easrl.decoders.base")
     atomic_save([1, 2], path)
     with pytest.raises(CheckpointError, match="expected a dict"):
         safe_load(path)

@@ -70,7 +70,7 @@ def test_validate_catches_bad_values_with_a_fix():
 
 
 def test_time_penalty_reaches_continuous_world_and_is_refused_on_fetch():
-    from easrl.training import build_env
+    from easrl.train.trainer import build_env
 
     cfg = _compose(
         "env=ContinuousWorld-DownOnly",

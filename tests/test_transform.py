@@ -24,12 +24,8 @@ from torchrl.envs import (
 )
 from torchrl.envs.utils import check_env_specs
 
-from easrl.decoder import (
-    ActionRepeatDecoder,
-    ConstantChunkDecoder,
-    RawChunkDecoder,
-    save_decoder,
-)
+from easrl.decoders.base import save_decoder
+from easrl.decoders.simple import ActionRepeatDecoder, ConstantChunkDecoder, RawChunkDecoder
 from easrl.envs import make_env
 from easrl.errors import LatentActionError, SpecMismatchError
 from easrl.transform import LatentActionTransform
@@ -369,7 +365,7 @@ def test_from_checkpoint_checks_size_and_bounds(tmp_path):
 
 
 def test_state_dict_carries_decoder():
-    from easrl.decoder import ConstantChunkDecoder as C
+    from easrl.decoders.simple import ConstantChunkDecoder as C
 
     env = TransformedEnv(fetch(), LatentActionTransform(C(_chunk(3, seed=1))))
     other = TransformedEnv(fetch(), LatentActionTransform(C(_chunk(3, seed=2))))

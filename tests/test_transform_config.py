@@ -23,7 +23,8 @@ from hydra.utils import instantiate
 from torchrl.envs import TransformedEnv
 from torchrl.envs.utils import check_env_specs
 
-from easrl.decoder import ActionRepeatDecoder, save_decoder
+from easrl.decoders.base import save_decoder
+from easrl.decoders.simple import ActionRepeatDecoder
 from easrl.transform import LatentActionTransform
 
 YAML = """

@@ -1,6 +1,6 @@
 """Tiny real SAC runs shared by the tests that need a trained run folder.
 
-The run is a real :class:`easrl.training.Trainer` run on ContinuousWorld-DownOnly with a
+The run is a real :class:`easrl.train.trainer.Trainer` run on ContinuousWorld-DownOnly with a
 3-step raw-chunk action space: about a second of CPU time, small enough for every test
 that needs a checkpoint to make its own.
 """
@@ -10,7 +10,7 @@ from __future__ import annotations
 from typing import Any
 
 from easrl.config import ActionSpaceConfig, EnvConfig, LoggerConfig, SACConfig, TrainConfig
-from easrl.decoder import RawChunkDecoder
+from easrl.decoders.simple import RawChunkDecoder
 
 
 def tiny_sac_config(

@@ -1,7 +1,7 @@
 # FAVAE decoder (EASRL): segmentation (Algorithm 1) -> macro actions -> ladder VAE.
-# Keys are the keyword arguments of easrl.baseline_decoders.build_decoder_from_demos.
+# Keys are the keyword arguments of easrl.decoders.baselines.build_decoder_from_demos.
 kind: favae
-segmentation:          # easrl.segmentation.SegmentationConfig (paper's supplement values)
+segmentation:          # easrl.demos.segmentation.SegmentationConfig (paper's supplement values)
   window: 4
   n_features: 4
   hidden: 32
@@ -14,7 +14,7 @@ segmentation:          # easrl.segmentation.SegmentationConfig (paper's suppleme
   min_peak_height: 0.1 # ... and >= 0.1 x the dataset's 95th-percentile episode max
   min_distance: null   # min steps between two cuts; null: window + 1
   refine_radius: 1     # move each cut to the sharpest raw change within ±1 step (0: off)
-model:                 # easrl.favae.FAVAEConfig
+model:                 # easrl.decoders.favae.FAVAEConfig
   units: null          # null: [4, 2, 1] for 2-D actions (ContinuousWorld), [12, 8, 4] otherwise (Fetch)
   channels: 32
   kernel_size: 5

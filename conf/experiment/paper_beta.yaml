@@ -13,7 +13,7 @@
 # The same on an easier task (same decoders, cached), where the policy does learn:
 #   python scripts/train.py -m experiment=paper_beta env=ContinuousWorld-DownAndUp \
 #     seed=894492,101745,828267 total_env_steps=300000
-# Then: python scripts/report.py collect paper_beta multirun/paper_beta/<date> [<date2> ...]
+# Then: python paper/scripts/report.py collect paper_beta multirun/paper_beta/<date> [<date2> ...]
 defaults:
   - override /env: ContinuousWorld-WallGap
   - override /algo: ppo

@@ -8,7 +8,7 @@
 #   python scripts/train.py -m experiment=paper_fetch
 # 5-seed run (where CPU time forces it):
 #   python scripts/train.py -m experiment=paper_fetch seed=894492,101745,828267,782861,412907
-# Then: python scripts/report.py collect paper_fetch multirun/paper_fetch/<date>
+# Then: python paper/scripts/report.py collect paper_fetch multirun/paper_fetch/<date>
 defaults:
   - override /env: FetchReach
   - override /algo: sac
@@ -17,7 +17,7 @@ defaults:
 
 # The FAVAE: the paper's RobotHand size, ladders [12, 8, 4], fitted for conf/decoder/favae.yaml's
 # 1000 epochs (config.yaml's quick-run default is [4, 2, 1] x 150; the paper trained 10000).
-# scripts/decoder_ceiling.py (docs/results.md, experiment 6): with the latent that best
+# paper/scripts/decoder_ceiling.py (docs/results.md, experiment 6): with the latent that best
 # reproduces each of the scripted expert's macro actions, FetchPickAndPlace is solved in
 # 1.00 of 20 episodes with [12, 8, 4] x 1000, 0.60-0.75 with [4, 2, 1] x 1000 and
 # 0.10-0.15 with [4, 2, 1] x 150 (no latent in the box commands more than about +-0.25 on

@@ -11,8 +11,8 @@
 #   python scripts/train.py -m experiment=paper_search algo=ppo \
 #     action_space=latent,primitive,raw_chunk,action_repeat seed=894492,101745,828267 \
 #     total_env_steps=300000
-# Then: python scripts/report.py collect paper_search multirun/paper_search/<date>
-#       python scripts/report.py render
+# Then: python paper/scripts/report.py collect paper_search multirun/paper_search/<date>
+#       python paper/scripts/report.py render
 defaults:
   - override /env: ContinuousWorld-WallGap
   - override /logger: csv

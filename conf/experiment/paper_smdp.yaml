@@ -12,7 +12,7 @@
 # The fully non-SMDP arm (constant gamma and plainly summed rewards inside a chunk):
 #   python scripts/train.py -m experiment=paper_smdp action_space.smdp=false \
 #     action_space.reward_mode=sum seed=894492,101745,828267 total_env_steps=300000
-# Then: python scripts/report.py collect paper_smdp multirun/paper_smdp/<date> [<date2>]
+# Then: python paper/scripts/report.py collect paper_smdp multirun/paper_smdp/<date> [<date2>]
 defaults:
   - override /env: ContinuousWorld-WallGap
   - override /algo: ppo

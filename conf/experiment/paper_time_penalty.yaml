@@ -14,7 +14,7 @@
 # Reduced run (3 seeds):
 #   python scripts/train.py -m experiment=paper_time_penalty seed=894492,101745,828267 \
 #     total_env_steps=300000
-# Then: python scripts/report.py collect paper_time_penalty multirun/paper_time_penalty/<date>
+# Then: python paper/scripts/report.py collect paper_time_penalty multirun/paper_time_penalty/<date>
 defaults:
   - override /env: ContinuousWorld-DownAndUp
   - override /algo: ppo

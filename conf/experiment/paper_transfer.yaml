@@ -12,7 +12,7 @@
 # Reduced run (3 seeds):
 #   python scripts/train.py -m experiment=paper_transfer seed=894492,101745,828267 \
 #     total_env_steps=200000
-# Then: python scripts/report.py collect paper_transfer multirun/paper_transfer/<date>
+# Then: python paper/scripts/report.py collect paper_transfer multirun/paper_transfer/<date>
 #   (--where "env.name=ContinuousWorld-DownAndUp|ContinuousWorld-DownOnly" drops the
 #   duplicate Pushed* task runs of sweeps made with an older, four-task version of this file)
 defaults:

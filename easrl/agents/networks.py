@@ -146,7 +146,7 @@ def summarise_macro(actions: Tensor, running: Tensor) -> Tensor:
     Args:
         actions: ``[*B, L, A]`` decoded (env-unit) actions.
         running: ``[*B, L]`` 1.0 on the steps that run (may carry a straight-through
-            gradient, see :meth:`~easrl.decoder.ActionSequenceDecoder.decode_with_mask`).
+            gradient, see :meth:`~easrl.decoders.base.ActionSequenceDecoder.decode_with_mask`).
 
     Examples:
         >>> import torch
@@ -171,12 +171,12 @@ class MacroFeatures(nn.Module):
     target copies and state dicts never see it.
 
     Args:
-        decoder: the :class:`~easrl.decoder.ActionSequenceDecoder` the env's
+        decoder: the :class:`~easrl.decoders.base.ActionSequenceDecoder` the env's
             :class:`~easrl.transform.LatentActionTransform` uses.
 
     Examples:
         >>> import torch
-        >>> from easrl.decoder import ActionRepeatDecoder
+        >>> from easrl.decoders import ActionRepeatDecoder
         >>> feats = MacroFeatures(ActionRepeatDecoder(action_dim=2, max_repeat=4))
         >>> feats.out_features
         6

@@ -19,7 +19,7 @@ entry for the actor's loss, whose actions are freshly sampled latents.
 Examples:
     >>> import torch
     >>> from tensordict import TensorDict
-    >>> from easrl.decoder import ActionRepeatDecoder
+    >>> from easrl.decoders import ActionRepeatDecoder
     >>> from easrl.agents.sub_macro import SubMacroRelabeller
     >>> dec = ActionRepeatDecoder(action_dim=1, max_repeat=3)
     >>> T, L = 2, dec.max_length
@@ -90,7 +90,7 @@ class SubMacroRelabeller:
         generator: a torch generator for the draws (reproducible).
 
     Examples:
-        >>> from easrl.decoder import ActionRepeatDecoder
+        >>> from easrl.decoders import ActionRepeatDecoder
         >>> SubMacroRelabeller(ActionRepeatDecoder(action_dim=2, max_repeat=4), samples=8).samples
         8
     """

@@ -40,7 +40,7 @@ CONTINUOUS_WORLD_VARIANTS = (
 ENV_NAMES = tuple(FETCH_IDS) + tuple(f"ContinuousWorld-{v}" for v in CONTINUOUS_WORLD_VARIANTS)
 
 
-def _check_name(name: str) -> None:
+def check_env_name(name: str) -> None:
     if name in ENV_NAMES:
         return
     close = difflib.get_close_matches(name, ENV_NAMES, n=1)
@@ -52,7 +52,7 @@ def _check_name(name: str) -> None:
 
 def is_fetch(name: str) -> bool:
     """Whether ``name`` is a (goal-conditioned, MuJoCo) Fetch task."""
-    _check_name(name)
+    check_env_name(name)
     return name in FETCH_IDS
 
 
@@ -81,7 +81,7 @@ def make_env(
             (``True``, the default) or dense reward.
         **kwargs: passed to the underlying builder.
     """
-    _check_name(name)
+    check_env_name(name)
     if name in FETCH_IDS:
         from easrl.envs.fetch import make_fetch_env
 
@@ -124,7 +124,7 @@ def make_expert(name: str, env: EnvBase | None = None, **kwargs: Any):
     and writes ``"action"`` and ``"expert_phase"`` (int64, the ground truth that
     segmentation is scored against). It runs through ``env.rollout`` and collectors.
     """
-    _check_name(name)
+    check_env_name(name)
     if name in FETCH_IDS:
         from easrl.envs.fetch_experts import make_fetch_expert
 

@@ -1,0 +1,111 @@
+"""Benchmark one SAC gradient update per critic input, against the plain latent critic.
+
+A critic that scores a latent by its decoded macro action (``algo.critic_input=macro``, the
+Fetch default) runs the FAVAE decoder inside every update: once for the actor's fresh
+latents (with a backward pass through it) and once for the target's next latents. This
+prints the cost of each critic input relative to the plain ``z`` critic, in the same run.
+
+Usage:
+    python benchmarks/sac.py [--decoder PATH] [--batch 256] [--updates 40] [--threads 1]
+
+Without ``--decoder`` it uses an untrained FAVAE of the FetchReach default's size (4-D
+actions, L_max 50, ladder [4, 2, 1]): the cost does not depend on the weights, and it runs
+on a fresh machine in seconds.
+"""
+
+from __future__ import annotations
+
+import argparse
+import time
+
+import torch
+from tensordict import TensorDict
+from torchrl.data import Bounded
+
+from easrl.agents.sac import make_sac
+from easrl.agents.sub_macro import MACRO_FEATURES_KEY
+from easrl.config import SACConfig
+
+OBS = {"observation": 10, "desired_goal": 3, "achieved_goal": 3}  # FetchReach's keys
+
+
+def _decoder(path: str | None):
+    if path:
+        from easrl.decoders.base import load_decoder
+
+        return load_decoder(path)
+    from easrl.decoders.favae import FAVAEDecoder
+
+    return FAVAEDecoder(
+        action_dim=4,
+        max_length=50,
+        units=[4, 2, 1],
+        channels=32,
+        kernel_size=5,
+        hidden=128,
+        mean=[0.0] * 4,
+        std=[0.5] * 4,
+        action_low=[-1.0] * 4,
+        action_high=[1.0] * 4,
+    )
+
+
+def _batch(spec, batch: int, latent_dim: int) -> TensorDict:
+    g = torch.Generator().manual_seed(0)
+    td = TensorDict({k: torch.randn(batch, n, generator=g) for k, n in OBS.items()}, [batch])
+    td["action"] = (torch.rand(batch, latent_dim, generator=g) * 2 - 1) * 3
+    for k, n in OBS.items():
+        td["next", k] = torch.randn(batch, n, generator=g)
+    td["next", "reward"] = -torch.rand(batch, 1, generator=g)
+    td["next", "chunk_length"] = torch.randint(1, 9, (batch, 1), generator=g)
+    td["next", "done"] = torch.zeros(batch, 1, dtype=torch.bool)
+    td["next", "terminated"] = torch.zeros(batch, 1, dtype=torch.bool)
+    return td
+
+
+def main() -> None:
+    parser = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
+    parser.add_argument("--decoder", default=None, help="a saved decoder (.pt); default: fresh")
+    parser.add_argument("--batch", type=int, default=256)
+    parser.add_argument("--updates", type=int, default=40)
+    parser.add_argument("--threads", type=int, default=1)
+    parser.add_argument("--quick", action="store_true", help="10 timed updates")
+    args = parser.parse_args()
+    if args.quick:
+        args.updates = 10
+    torch.set_num_threads(args.threads)
+    torch.manual_seed(0)
+    dec = _decoder(args.decoder)
+    spec = Bounded(-3.0, 3.0, shape=(dec.latent_dim,))
+    rows = []
+    for name, kwargs in [
+        ("latent (z only)", {}),
+        ("latent+macro", {"macro_decoder": dec}),
+        (
+            "macro + sub-macro data",
+            {"macro_decoder": dec, "macro_only": True, "precomputed_features": True},
+        ),
+    ]:
+        agent = make_sac(OBS, spec, SACConfig(batch_size=args.batch), **kwargs)
+        td = _batch(spec, args.batch, dec.latent_dim)
+        if kwargs.get("precomputed_features"):
+            # replayed transitions carry their macro features (pieces have no z)
+            td[MACRO_FEATURES_KEY] = torch.randn(args.batch, dec.action_dim + 1)
+        for _ in range(3):
+            agent.update(td)
+        start = time.perf_counter()
+        for _ in range(args.updates):
+            agent.update(td)
+        rows.append((name, (time.perf_counter() - start) / args.updates * 1e3))
+    base = rows[0][1]
+    print(
+        f"SAC update, batch {args.batch}, {args.threads} thread(s), "
+        f"latent {dec.latent_dim}, L_max {dec.max_length}"
+    )
+    print(f"{'critic input':<26}{'ms/update':>10}{'vs latent':>11}")
+    for name, ms in rows:
+        print(f"{name:<26}{ms:>10.1f}{ms / base:>10.2f}x")
+
+
+if __name__ == "__main__":
+    main()

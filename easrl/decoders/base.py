@@ -1,0 +1,246 @@
+"""The decoder interface that :class:`~easrl.transform.LatentActionTransform` needs.
+
+A decoder maps a batch of latent actions ``z`` to macro actions::
+
+    actions, length = decoder.decode(z)
+    # z:       [*B, latent_dim]            float
+    # actions: [*B, max_length, action_dim] float, env units, clipped to the action bounds
+    # length:  [*B]                         int64, in [1, max_length]
+
+Every decoder is an ``nn.Module`` (so ``state_dict`` carries it) and is saved to a single
+checkpoint file holding its kind, its constructor config, its weights and the action spec
+it was trained for (see :func:`save_decoder` / :func:`load_decoder`).
+
+This module also holds the simple decoders the baselines need: :class:`RawChunkDecoder`
+(fixed-length chunks of raw actions), :class:`ActionRepeatDecoder` (FiGAR-like action
+repetition) and :class:`ConstantChunkDecoder` (one fixed chunk, for tests and benchmarks).
+Learned decoders (FAVAE and its comparison models) live in :mod:`easrl.decoders.favae` and
+:mod:`easrl.decoders.baselines` and register themselves with :func:`register_decoder`.
+
+Examples:
+    >>> import torch
+    >>> from easrl.decoders import RawChunkDecoder
+    >>> dec = RawChunkDecoder(action_dim=2, chunk_length=3, action_low=-1.0, action_high=1.0)
+    >>> actions, length = dec.decode(torch.zeros(5, dec.latent_dim))
+    >>> actions.shape, length.tolist()
+    (torch.Size([5, 3, 2]), [3, 3, 3, 3, 3])
+"""
+
+from __future__ import annotations
+
+import importlib
+import os
+from typing import Any, ClassVar
+
+import torch
+from torch import Tensor, nn
+
+from easrl.action_bounds import as_bound
+from easrl.checkpoint import atomic_save, safe_load
+from easrl.errors import CheckpointError, SpecMismatchError
+
+DECODER_FORMAT = "easrl.decoders.base/1"
+
+_DECODER_REGISTRY: dict[str, type[ActionSequenceDecoder]] = {}
+# Modules that register learned decoders; imported lazily by load_decoder.
+_DECODER_MODULES = ("easrl.decoders.simple", "easrl.decoders.favae", "easrl.decoders.baselines")
+
+
+def register_decoder(cls: type[ActionSequenceDecoder]) -> type[ActionSequenceDecoder]:
+    """Class decorator: make ``cls`` loadable by :func:`load_decoder` under ``cls.kind``."""
+    if not getattr(cls, "kind", None):
+        raise TypeError(f"{cls.__name__} must set a class attribute 'kind' to be registered")
+    _DECODER_REGISTRY[cls.kind] = cls
+    return cls
+
+
+class ActionSequenceDecoder(nn.Module):
+    """Base class: a module that decodes latent actions into variable-length action chunks.
+
+    Subclasses implement :meth:`decode` and :meth:`config` (the keyword arguments that
+    rebuild them), set a unique class attribute ``kind`` and are decorated with
+    :func:`register_decoder`.
+
+    Args:
+        latent_dim: size of ``z``.
+        action_dim: size of one primitive action.
+        max_length: the longest chunk the decoder can return (``L_max``).
+        action_low, action_high: the env's action bounds (scalars or one per channel);
+            decoded actions are clipped to them.
+
+    Examples:
+        >>> import torch
+        >>> from easrl.decoders import ConstantChunkDecoder
+        >>> dec = ConstantChunkDecoder(torch.ones(4, 2) * 0.5, length=2)
+        >>> actions, length = dec(torch.zeros(3, 1))
+        >>> actions.shape, length.tolist()
+        (torch.Size([3, 4, 2]), [2, 2, 2])
+    """
+
+    kind: ClassVar[str] = ""
+
+    def __init__(
+        self,
+        latent_dim: int,
+        action_dim: int,
+        max_length: int,
+        action_low: float | Tensor | list[float] = -1.0,
+        action_high: float | Tensor | list[float] = 1.0,
+    ) -> None:
+        super().__init__()
+        if latent_dim < 1 or action_dim < 1 or max_length < 1:
+            raise ValueError(
+                f"latent_dim, action_dim and max_length must be >= 1, got "
+                f"{latent_dim}, {action_dim}, {max_length}"
+            )
+        self.latent_dim = int(latent_dim)
+        self.action_dim = int(action_dim)
+        self.max_length = int(max_length)
+        low = as_bound(action_low, action_dim, "action_low")
+        high = as_bound(action_high, action_dim, "action_high")
+        if not bool((low <= high).all()):
+            raise ValueError(f"action_low {low.tolist()} must be <= action_high {high.tolist()}")
+        self.register_buffer("action_low", low)
+        self.register_buffer("action_high", high)
+
+    # -- the interface -------------------------------------------------------------------
+    def decode(self, z: Tensor) -> tuple[Tensor, Tensor]:
+        """Decode ``z [*B, latent_dim]`` into ``(actions [*B, L, A], length [*B])``."""
+        raise NotImplementedError
+
+    def forward(self, z: Tensor) -> tuple[Tensor, Tensor]:
+        return self.decode(z)
+
+    def decode_with_mask(self, z: Tensor) -> tuple[Tensor, Tensor]:
+        """``(actions [*B, L, A], running [*B, L])``: ``running`` is 1.0 on executed steps.
+
+        For gradient-based users (a critic that scores ``z`` by its macro action): decoders
+        whose length comes from differentiable scores override this so that ``running``
+        carries a gradient (straight-through); the default mask is constant.
+        """
+        actions, lengths = self.decode(z)
+        steps = torch.arange(actions.shape[-2], device=actions.device)
+        return actions, (steps < lengths.unsqueeze(-1)).to(actions.dtype)
+
+    def config(self) -> dict[str, Any]:
+        """Plain-typed keyword arguments that rebuild this decoder (weights excluded)."""
+        raise NotImplementedError
+
+    # -- helpers for subclasses ------------------------------------------------------------
+    def clip_actions(self, actions: Tensor) -> Tensor:
+        """Clip ``actions [..., A]`` to the action bounds."""
+        return torch.maximum(torch.minimum(actions, self.action_high), self.action_low)
+
+    def check_latent(self, z: Tensor) -> None:
+        """Raise a clear error when ``z`` does not end with ``latent_dim``."""
+        if z.shape[-1] != self.latent_dim:
+            raise SpecMismatchError(
+                f"{type(self).__name__} expects latents of size {self.latent_dim} in the last "
+                f"dimension, got shape {tuple(z.shape)}"
+            )
+
+    def action_spec_dict(self) -> dict[str, Any]:
+        return {
+            "shape": [self.action_dim],
+            "low": self.action_low.tolist(),
+            "high": self.action_high.tolist(),
+        }
+
+
+def lengths_from_on_off(action_on: Tensor, action_off: Tensor) -> Tensor:
+    """Read macro-action lengths from decoded ``action_on`` / ``action_off`` channels.
+
+    Args:
+        action_on, action_off: ``[*B, L]`` scores (probabilities or logits, the same scale
+            for both). A step is "off" where ``action_off > action_on``.
+
+    Returns:
+        ``[*B]`` int64: the index of the first "off" step (``L`` if none), at least 1.
+
+    Examples:
+        >>> import torch
+        >>> on = torch.tensor([[1., 1., 0., 0.], [0., 0., 0., 0.]])
+        >>> lengths_from_on_off(on, 1 - on).tolist()
+        [2, 1]
+    """
+    off = action_off > action_on
+    L = off.shape[-1]
+    idx = torch.arange(L, device=off.device).expand_as(off)
+    first_off = torch.where(off, idx, torch.full_like(idx, L)).amin(dim=-1)
+    return first_off.clamp(min=1)
+
+
+def save_decoder(
+    decoder: ActionSequenceDecoder, path: str | os.PathLike, meta: dict[str, Any] | None = None
+) -> None:
+    """Write ``decoder`` to one checkpoint file (atomically).
+
+    The file holds ``format``, ``kind``, ``config``, ``state_dict`` (CPU tensors),
+    ``action_spec`` (shape, low, high) and ``meta`` (plain types: training config,
+    dataset, losses...). It loads with ``torch.load(..., weights_only=True)``.
+    """
+    if not decoder.kind or decoder.kind not in _DECODER_REGISTRY:
+        raise TypeError(
+            f"{type(decoder).__name__} is not a registered decoder; use @register_decoder"
+        )
+    state = {k: v.detach().cpu() for k, v in decoder.state_dict().items()}
+    atomic_save(
+        {
+            "format": DECODER_FORMAT,
+            "kind": decoder.kind,
+            "config": decoder.config(),
+            "state_dict": state,
+            "action_spec": decoder.action_spec_dict(),
+            "meta": dict(meta or {}),
+        },
+        path,
+    )
+
+
+def load_decoder(
+    path: str | os.PathLike,
+    map_location: str | torch.device = "cpu",
+    expected_action_dim: int | None = None,
+) -> ActionSequenceDecoder:
+    """Load a decoder written by :func:`save_decoder`.
+
+    Raises:
+        CheckpointError: missing, corrupt or non-decoder file, unknown kind, weights that
+            do not fit the stored config.
+        SpecMismatchError: ``expected_action_dim`` given and different from the file's.
+    """
+    ckpt = safe_load(path, map_location="cpu", expected_format="easrl.decoders.base")
+    for key in ("kind", "config", "state_dict", "action_spec"):
+        if key not in ckpt:
+            raise CheckpointError(
+                f"decoder checkpoint {str(path)!r} lacks the entry {key!r}; rebuild it"
+            )
+    kind = ckpt["kind"]
+    if kind not in _DECODER_REGISTRY:
+        for module in _DECODER_MODULES:
+            try:
+                importlib.import_module(module)
+            except ImportError:
+                pass
+    if kind not in _DECODER_REGISTRY:
+        raise CheckpointError(
+            f"decoder checkpoint {str(path)!r} is of unknown kind {kind!r}; known kinds: "
+            f"{sorted(_DECODER_REGISTRY)}"
+        )
+    file_dim = int(ckpt["action_spec"]["shape"][-1])
+    if expected_action_dim is not None and file_dim != expected_action_dim:
+        raise SpecMismatchError(
+            f"decoder checkpoint {str(path)!r} decodes actions of size {file_dim}, but the "
+            f"environment's actions have size {expected_action_dim}; fit a decoder on demos "
+            "with the same action space (scripts/fit_decoder.py) or pick the matching env"
+        )
+    decoder = _DECODER_REGISTRY[kind](**ckpt["config"])
+    try:
+        decoder.load_state_dict(ckpt["state_dict"])
+    except RuntimeError as err:
+        raise CheckpointError(
+            f"decoder checkpoint {str(path)!r}: weights do not fit its config ({err}); the file "
+            "is corrupt or was edited, rebuild it"
+        ) from err
+    decoder.checkpoint_meta = ckpt.get("meta", {})
+    return decoder.to(map_location).eval()

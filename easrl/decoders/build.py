@@ -1,0 +1,271 @@
+"""Build (or reuse) the decoder a run needs: demos -> segmentation -> fitted decoder.
+
+Each artifact is cached under ``artifacts_dir`` in a folder named after a hash of the
+config that produced it (and of the artifacts it was made from), so a second run with the
+same settings reuses it and a changed setting rebuilds only what depends on it::
+
+    artifacts/demos/<demo_env>-<hash>/          DemoDataset (memmap + meta.json)
+    artifacts/decoders/<kind>-<hash>.pt         decoder checkpoint (easrl.decoders.base format)
+    artifacts/decoders/<kind>-<hash>.json       its build report (segmentation, scores)
+
+Non-learned action spaces (``action_repeat``, ``raw_chunk``) are built directly;
+``primitive`` needs no decoder.
+
+Examples:
+    >>> from easrl.decoders.build import config_hash
+    >>> config_hash({"a": 1, "b": [1, 2]}) == config_hash({"b": [1, 2], "a": 1})
+    True
+"""
+
+from __future__ import annotations
+
+import hashlib
+import json
+import time
+from collections.abc import Callable, Mapping, Sequence
+from dataclasses import asdict
+from pathlib import Path
+from typing import Any
+
+from torch import Tensor
+
+from easrl.decoders.base import ActionSequenceDecoder, load_decoder
+from easrl.decoders.baselines import (
+    build_fixed_window_dataset,
+    build_segment_library,
+    train_fixed_vae,
+    train_vae,
+)
+from easrl.decoders.favae import FAVAEConfig, evaluate_decoder, train_favae
+from easrl.demos.macro import build_macro_dataset
+from easrl.demos.segmentation import SegmentationConfig, check_episodes, segment_episodes
+
+DECODER_KINDS = ("favae", "vae", "fixed_vae", "segment_library")
+"""The learned decoder kinds :func:`build_decoder_from_demos` builds."""
+
+PIPELINE_VERSION = 1  # bump to invalidate every cached artifact
+
+
+def config_hash(obj: Any, n: int = 10) -> str:
+    """A short, order-independent hash of a plain-typed config."""
+    text = json.dumps(obj, sort_keys=True, default=str)
+    return hashlib.sha256(text.encode()).hexdigest()[:n]
+
+
+def _log(msg: str, progress: bool) -> None:
+    if progress:
+        print(f"[easrl.decoders.build] {msg}", flush=True)
+
+
+def ensure_demos(
+    env_name: str,
+    n_episodes: int,
+    seed: int,
+    artifacts_dir: str | Path,
+    expert_kwargs: Mapping[str, Any] | None = None,
+    progress: bool = True,
+):
+    """The demo dataset of ``env_name``'s scripted expert, collected once and cached.
+
+    Returns:
+        ``(DemoDataset, path)``.
+    """
+    from easrl.demos.dataset import DemoDataset, collect_demos
+    from easrl.envs import make_env, make_expert
+
+    key = {
+        "v": PIPELINE_VERSION,
+        "env": env_name,
+        "n_episodes": int(n_episodes),
+        "seed": int(seed),
+        "expert": dict(expert_kwargs or {}),
+    }
+    path = Path(artifacts_dir) / "demos" / f"{env_name}-{config_hash(key)}"
+    if (path / "meta.json").exists():
+        _log(f"reusing demos {path}", progress)
+        return DemoDataset.load(path), path
+    _log(f"collecting {n_episodes} demos of {env_name} -> {path}", progress)
+    env = make_env(env_name, seed=int(seed))
+    expert = make_expert(env_name, env=env, **dict(expert_kwargs or {}))
+    demos = collect_demos(env, expert, int(n_episodes), int(seed), progress=progress)
+    tmp = path.with_name(path.name + ".partial")
+    demos.save(tmp)
+    if path.exists():  # a concurrent run finished first: keep its copy
+        import shutil
+
+        shutil.rmtree(tmp, ignore_errors=True)
+        return DemoDataset.load(path), path
+    tmp.rename(path)
+    env.close()
+    return demos, path
+
+
+def _resolved_decoder_config(
+    decoder_cfg: Mapping[str, Any], action_dim: int | None
+) -> dict[str, Any]:
+    """A copy of ``decoder_cfg`` with FAVAE's default latent units written out."""
+    decoder_cfg = dict(decoder_cfg)
+    model = decoder_cfg.get("model")
+    if (
+        action_dim is not None
+        and decoder_cfg.get("kind", "favae") == "favae"
+        and isinstance(model, Mapping)
+        and model.get("units") is None
+    ):
+        from easrl.decoders.favae import default_units
+
+        decoder_cfg["model"] = {**model, "units": default_units(int(action_dim))}
+    return decoder_cfg
+
+
+def ensure_decoder(
+    decoder_cfg: Mapping[str, Any],
+    demo_env: str,
+    n_demos: int,
+    demo_seed: int,
+    artifacts_dir: str | Path,
+    progress: bool = True,
+    action_dim: int | None = None,
+) -> tuple[ActionSequenceDecoder, dict[str, Any]]:
+    """The learned decoder for ``decoder_cfg`` (C's ``conf/decoder`` keys), built once.
+
+    Collects (or reuses) the demos, then runs
+    :func:`easrl.decoders.baselines.build_decoder_from_demos` (segmentation + fit) and
+    caches the checkpoint keyed by the demo key and the whole decoder config.
+
+    With ``action_dim`` given, a FAVAE ``model.units`` of ``None`` is first resolved to
+    :func:`easrl.decoders.favae.default_units`, so ``units=null`` and the same units written out
+    share one cached decoder.
+
+    Returns:
+        ``(decoder, info)``; ``info`` has ``path``, ``cached`` (bool), ``build_seconds``,
+        ``demos`` and the build ``report`` when it was built now.
+    """
+    decoder_cfg = _resolved_decoder_config(decoder_cfg, action_dim)
+    kind = decoder_cfg.get("kind", "favae")
+    demo_key = {
+        "v": PIPELINE_VERSION,
+        "env": demo_env,
+        "n_episodes": int(n_demos),
+        "seed": int(demo_seed),
+    }
+    key = config_hash({"demos": demo_key, "decoder": decoder_cfg})
+    out = Path(artifacts_dir) / "decoders" / f"{kind}-{demo_env}-{key}.pt"
+    if out.exists():
+        _log(f"reusing decoder {out}", progress)
+        return load_decoder(out), {"path": str(out), "cached": True, "kind": kind}
+    start = time.perf_counter()
+    demos, demo_path = ensure_demos(demo_env, n_demos, demo_seed, artifacts_dir, progress=progress)
+    from easrl.decoders.build import build_decoder_from_demos
+
+    spec = demos.meta.get("action_spec", {})
+    low = demos.meta.get("action_low", spec.get("low", -1.0))
+    high = demos.meta.get("action_high", spec.get("high", 1.0))
+    kwargs = {k: v for k, v in decoder_cfg.items() if k != "kind"}
+    _log(f"fitting a {kind} decoder on {len(demos.action_episodes())} demos -> {out}", progress)
+    decoder, report = build_decoder_from_demos(
+        demos.action_episodes(),
+        kind=kind,
+        action_low=low,
+        action_high=high,
+        true_phases=demos.phase_episodes(),
+        progress=progress,
+        **kwargs,
+    )
+    from easrl.decoders.base import save_decoder
+
+    seconds = time.perf_counter() - start
+    meta = {"demos": str(demo_path), "decoder_config": decoder_cfg, "build_seconds": seconds}
+    save_decoder(decoder, out, meta=meta)
+    out.with_suffix(".json").write_text(
+        json.dumps({**meta, "report": report}, indent=2, default=str)
+    )
+    info = {
+        "path": str(out),
+        "cached": False,
+        "kind": kind,
+        "build_seconds": round(seconds, 2),
+        "demos": str(demo_path),
+    }
+    return decoder, info
+
+
+def build_decoder_from_demos(
+    episodes: Sequence[Tensor],
+    kind: str = "favae",
+    segmentation: SegmentationConfig | Mapping[str, Any] | None = None,
+    model: FAVAEConfig | Mapping[str, Any] | None = None,
+    max_length: int | None = None,
+    window: int = 10,
+    stride: int | None = None,
+    max_segments: int | None = 64,
+    val_fraction: float = 0.1,
+    action_low: float | Sequence[float] | Tensor = -1.0,
+    action_high: float | Sequence[float] | Tensor = 1.0,
+    true_phases: Sequence[Tensor] | None = None,
+    progress: bool = True,
+    log_fn: Callable[[dict[str, float]], None] | None = None,
+) -> tuple[ActionSequenceDecoder, dict[str, Any]]:
+    """Demos -> (segmentation ->) macro dataset -> trained decoder of ``kind``.
+
+    Args:
+        episodes: ``[T_i, A]`` action sequences in env units.
+        kind: ``"favae"``, ``"vae"``, ``"fixed_vae"`` or ``"segment_library"``.
+        segmentation: :class:`SegmentationConfig` or its fields (not used by ``fixed_vae``).
+        model: :class:`FAVAEConfig` or its fields (VAE kinds).
+        max_length: ``L_max`` of the macro dataset (default: longest segment).
+        window, stride: ``fixed_vae`` windows.
+        max_segments: ``segment_library`` size cap (``None``: all segments).
+        val_fraction: share of *demos* held out for the report's ``val`` scores.
+        action_low, action_high: the env's action bounds.
+        true_phases: optional ground-truth phase labels per episode; adds segmentation
+            precision / recall (±3 steps) to the report.
+        progress: tqdm bars.
+        log_fn: training-loss callback (see :func:`~easrl.decoders.favae.train_favae`).
+
+    Returns:
+        ``(decoder, report)``; the report is plain-typed (JSON-able) and holds
+        ``segmentation`` (cut counts, timing, scores), ``dataset`` (summary text),
+        ``train`` / ``val`` scores and ``train_seconds``; ``history`` for VAE kinds.
+    """
+    from easrl.demos.segmentation import cut_point_scores, switch_points
+
+    if kind not in DECODER_KINDS:
+        raise ValueError(f"unknown decoder kind {kind!r}; choose one of {DECODER_KINDS}")
+    seg_cfg = (
+        segmentation
+        if isinstance(segmentation, SegmentationConfig)
+        else SegmentationConfig.from_dict(dict(segmentation or {}))
+    )
+    fa_cfg = model if isinstance(model, FAVAEConfig) else FAVAEConfig.from_dict(dict(model or {}))
+    episodes = check_episodes(episodes)
+    report: dict[str, Any] = {"kind": kind}
+    start = time.perf_counter()
+    if kind == "fixed_vae":
+        dataset = build_fixed_window_dataset(episodes, window, stride, action_low, action_high)
+    else:
+        seg = segment_episodes(episodes, seg_cfg, progress=progress)
+        seg_report = seg.to_json()
+        seg_report.pop("cut_points")
+        seg_report["mean_cuts"] = sum(seg_report.pop("n_cuts")) / len(episodes)
+        seg_report.pop("episode_lengths")
+        if true_phases is not None:
+            truth = [switch_points(p) for p in true_phases]
+            seg_report["scores"] = cut_point_scores(seg.cut_points, truth, tolerance=3)
+        report["segmentation"] = seg_report
+        dataset = build_macro_dataset(episodes, seg.cut_points, max_length, action_low, action_high)
+    report["dataset"] = dataset.summary()
+    if progress:
+        print(report["dataset"])
+    train, val = dataset.split(val_fraction, seed=fa_cfg.seed)
+    if kind == "segment_library":
+        decoder: ActionSequenceDecoder = build_segment_library(train, max_segments, fa_cfg.seed)
+        report["train"] = evaluate_decoder(decoder, train)
+        report["val"] = evaluate_decoder(decoder, val) if len(val) else None
+    else:
+        trainer = {"favae": train_favae, "vae": train_vae, "fixed_vae": train_fixed_vae}[kind]
+        decoder, fit = trainer(train, fa_cfg, progress, log_fn, val)
+        report.update(fit)
+    report["total_seconds"] = time.perf_counter() - start
+    report["segmentation_config"] = asdict(seg_cfg)
+    return decoder, report

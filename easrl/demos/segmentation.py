@@ -1,0 +1,474 @@
+"""Unsupervised segmentation of demonstrations into macro actions (the paper's Algorithm 1).
+
+An autoencoder-based change-point method (after Lee et al. 2018):
+
+1. every demo's action sequence is normalised per channel (dataset mean / std), padded with
+   ``window`` copies of its first and last action (so that switches near the ends show), and
+   cut into sliding windows of ``window`` steps (stride 1);
+2. one small MLP autoencoder is trained on *all* windows of *all* demos; its code (``n_features``
+   numbers) is the window's feature;
+3. the distance curve ``d[t] = || f(a[t-w:t]) - f(a[t:t+w]) ||`` compares the window that ends
+   at ``t`` with the one that starts at ``t``;
+4. its peaks are the cut points: a new macro action starts at step ``t``. Each is then
+   refined to the step within ``±refine_radius`` where the raw windows differ most (the
+   learned features place a sharp switch only to within a step or two).
+
+Peak rule (not specified by the paper; ours, all configurable in :class:`SegmentationConfig`):
+a peak of ``d`` (``scipy.signal.find_peaks``) is a cut point when
+
+* its height is at least ``peak_height`` times the episode's largest distance, **and** at least
+  ``min_peak_height`` times the 95th percentile of the per-episode maxima over the dataset
+  (so an episode with no real change gets no spurious cuts), and
+* it is at least ``min_distance`` steps (default ``window + 1``) from any higher cut.
+
+Defaults (``peak_height=0.1``, ``min_peak_height=0.1``, ``min_distance=window+1``,
+``refine_radius=1``) were chosen on the ContinuousWorld DownOnly demos (precision = recall =
+1.0 against the expert's phase switches, even with 0 steps of tolerance) and checked on Fetch
+pick-and-place (precision 0.95, recall 0.57 at ±3 steps; ``window=2`` gives 0.94 / 0.73 there,
+because that expert has phases only 2 steps long, shorter than the paper's window of 4).
+
+Speed: all windows live in one tensor and mini-batches are drawn by index. The paper's
+schedule (500 epochs of batch 32) means ``500 * n_windows / 32`` optimiser steps, which is
+minutes for long demos on a CPU; ``max_updates`` caps it: when the schedule would exceed it the
+batch size grows so that the 500 epochs fit in ``max_updates`` steps (every epoch still sees
+every window once). ``max_updates=None`` keeps the paper's batch of 32 exactly.
+
+Examples:
+    >>> import torch
+    >>> from easrl.demos.segmentation import SegmentationConfig, segment_episodes
+    >>> a = torch.zeros(60, 2); a[20:40, 0] = 1.0; a[40:, 1] = -1.0
+    >>> res = segment_episodes([a], SegmentationConfig(epochs=60), progress=False)
+    >>> res.cut_points
+    [[20, 40]]
+"""
+
+from __future__ import annotations
+
+import math
+import time
+from collections.abc import Sequence
+from dataclasses import asdict, dataclass, field
+from typing import Any
+
+import numpy as np
+import torch
+from scipy.signal import find_peaks
+from torch import Tensor, nn
+
+from easrl.errors import DatasetError
+
+__all__ = [
+    "SegmentationConfig",
+    "SegmentationResult",
+    "WindowAutoencoder",
+    "check_episodes",
+    "segment_episodes",
+    "pick_peaks",
+    "switch_points",
+    "cut_point_scores",
+    "load_demos",
+]
+
+
+@dataclass
+class SegmentationConfig:
+    """Settings of :func:`segment_episodes` (defaults: the paper's supplement + our peak rule).
+
+    Args:
+        window: window length ``w`` in steps (paper: 4).
+        n_features: autoencoder code size (paper: 4).
+        hidden: width of the autoencoder's hidden layer.
+        lr: Adam learning rate (paper: 1e-3).
+        epochs: passes over all windows (paper: 500).
+        batch_size: mini-batch size (paper: 32); may grow, see ``max_updates``.
+        max_updates: cap on optimiser steps (``None``: no cap, the paper's exact schedule).
+        seed: torch seed of the autoencoder's init and batch order (paper: 190312).
+        peak_height: a cut's distance must be >= this fraction of its episode's max distance.
+        min_peak_height: ... and >= this fraction of the dataset's 95th-percentile episode max.
+        refine_radius: each cut moves to the step within ``±refine_radius`` where the raw
+            (normalised) actions of the two adjacent windows differ most (0: off).
+        min_distance: minimum gap in steps between two cuts of one episode (``None``:
+            ``window + 1``: the autoencoder's features can make one sharp switch look like
+            two nearby bumps within ``±window`` steps, and changes closer than a window
+            cannot be told apart by windows anyway).
+
+    Examples:
+        >>> SegmentationConfig(window=6).window
+        6
+    """
+
+    window: int = 4
+    n_features: int = 4
+    hidden: int = 32
+    lr: float = 1e-3
+    epochs: int = 500
+    batch_size: int = 32
+    max_updates: int | None = 4000
+    seed: int = 190312
+    peak_height: float = 0.1
+    min_peak_height: float = 0.1
+    min_distance: int | None = None
+    refine_radius: int = 1
+
+    def __post_init__(self) -> None:
+        if self.min_distance is None:
+            self.min_distance = int(self.window) + 1
+        for name in ("window", "n_features", "hidden", "epochs", "batch_size", "min_distance"):
+            if int(getattr(self, name)) < 1:
+                raise ValueError(
+                    f"SegmentationConfig.{name} must be >= 1, got {getattr(self, name)}"
+                )
+        if self.max_updates is not None and self.max_updates < 1:
+            raise ValueError(
+                f"SegmentationConfig.max_updates must be >= 1 or None, got {self.max_updates}"
+            )
+        if not 0.0 <= self.peak_height <= 1.0 or self.min_peak_height < 0.0:
+            raise ValueError(
+                "SegmentationConfig.peak_height must be in [0, 1] and min_peak_height >= 0, got "
+                f"{self.peak_height}, {self.min_peak_height}"
+            )
+
+    @classmethod
+    def from_dict(cls, d: dict[str, Any] | None) -> SegmentationConfig:
+        """Build from a plain mapping (e.g. a Hydra config section); unknown keys are an error."""
+        d = dict(d or {})
+        unknown = set(d) - set(cls.__dataclass_fields__)
+        if unknown:
+            raise ValueError(
+                f"unknown segmentation settings {sorted(unknown)}; "
+                f"known: {sorted(cls.__dataclass_fields__)}"
+            )
+        return cls(**d)
+
+
+@dataclass
+class SegmentationResult:
+    """What :func:`segment_episodes` found.
+
+    Attributes:
+        cut_points: per episode, the sorted steps where a new macro action starts
+            (never 0 or ``T``).
+        distances: per episode, the distance curve ``[T]`` (``d[t]``: window ending at
+            ``t`` vs window starting at ``t``, on the edge-padded sequence).
+        losses: the autoencoder's mean reconstruction loss per epoch.
+        train_seconds: wall time of the autoencoder training.
+        batch_size: the batch size actually used (see ``max_updates``).
+        config: the settings used.
+
+    Examples:
+        >>> import torch
+        >>> from easrl.demos.segmentation import SegmentationConfig, segment_episodes
+        >>> a = torch.zeros(40, 2); a[20:, 0] = 1.0
+        >>> res = segment_episodes([a], SegmentationConfig(epochs=5), progress=False)
+        >>> len(res.cut_points), res.distances[0].shape, len(res.losses)
+        (1, torch.Size([40]), 5)
+    """
+
+    cut_points: list[list[int]]
+    distances: list[Tensor]
+    losses: list[float] = field(default_factory=list)
+    train_seconds: float = 0.0
+    batch_size: int = 32
+    config: SegmentationConfig = field(default_factory=SegmentationConfig)
+
+    def to_json(self) -> dict[str, Any]:
+        """Plain-typed summary (cut points, settings, timings) for a JSON file."""
+        return {
+            "cut_points": [list(map(int, c)) for c in self.cut_points],
+            "n_cuts": [len(c) for c in self.cut_points],
+            "episode_lengths": [int(d.shape[0]) for d in self.distances],
+            "final_loss": self.losses[-1] if self.losses else None,
+            "train_seconds": self.train_seconds,
+            "batch_size": self.batch_size,
+            "config": asdict(self.config),
+        }
+
+
+class WindowAutoencoder(nn.Module):
+    """A small MLP autoencoder over flattened action windows ``[N, window * action_dim]``.
+
+    Examples:
+        >>> import torch
+        >>> ae = WindowAutoencoder(in_dim=8, n_features=4)
+        >>> ae.encode(torch.zeros(3, 8)).shape
+        torch.Size([3, 4])
+    """
+
+    def __init__(self, in_dim: int, n_features: int = 4, hidden: int = 32) -> None:
+        super().__init__()
+        self.encoder = nn.Sequential(
+            nn.Linear(in_dim, hidden), nn.Tanh(), nn.Linear(hidden, n_features)
+        )
+        self.decoder = nn.Sequential(
+            nn.Linear(n_features, hidden), nn.Tanh(), nn.Linear(hidden, in_dim)
+        )
+
+    def encode(self, x: Tensor) -> Tensor:
+        return self.encoder(x)
+
+    def forward(self, x: Tensor) -> Tensor:
+        return self.decoder(self.encoder(x))
+
+
+def check_episodes(
+    episodes: Sequence[Tensor], min_length: int = 1, what: str = "episodes"
+) -> list[Tensor]:
+    """Validate a list of ``[T_i, A]`` action episodes; return them as float32 tensors.
+
+    Raises:
+        DatasetError: empty list, wrong rank, mismatched action sizes, NaN/inf values,
+            or an episode shorter than ``min_length``.
+
+    Examples:
+        >>> import torch
+        >>> len(check_episodes([torch.zeros(5, 2), torch.ones(7, 2)]))
+        2
+    """
+    if episodes is None or len(episodes) == 0:
+        raise DatasetError(
+            f"no {what} given (an empty list); pass at least one [T, action_dim] action sequence"
+        )
+    out: list[Tensor] = []
+    action_dim = None
+    for i, ep in enumerate(episodes):
+        ep = torch.as_tensor(ep, dtype=torch.float32)
+        if ep.ndim != 2:
+            raise DatasetError(
+                f"{what}[{i}] has shape {tuple(ep.shape)}; each episode must be a 2-D "
+                "[T, action_dim] array of actions"
+            )
+        if action_dim is None:
+            action_dim = ep.shape[1]
+        elif ep.shape[1] != action_dim:
+            raise DatasetError(
+                f"{what}[{i}] has action size {ep.shape[1]} but {what}[0] has {action_dim}; "
+                "all episodes must come from the same action space"
+            )
+        if ep.shape[0] < min_length:
+            raise DatasetError(
+                f"{what}[{i}] has {ep.shape[0]} steps, fewer than the {min_length} needed "
+                "(e.g. two segmentation windows); drop short episodes or use a smaller window"
+            )
+        if not bool(torch.isfinite(ep).all()):
+            bad = int((~torch.isfinite(ep)).any(dim=1).nonzero()[0])
+            raise DatasetError(
+                f"{what}[{i}] holds NaN or inf values (first at step {bad}); clean or drop it"
+            )
+        out.append(ep)
+    return out
+
+
+def _windows(ep: Tensor, w: int) -> Tensor:
+    """``[T, A]`` -> ``[T - w + 1, w * A]`` (stride 1)."""
+    return ep.unfold(0, w, 1).transpose(1, 2).reshape(ep.shape[0] - w + 1, -1)
+
+
+def _pad(ep: Tensor, w: int) -> Tensor:
+    return torch.cat([ep[:1].expand(w, -1), ep, ep[-1:].expand(w, -1)])
+
+
+def _refine(peaks: list[int], raw: Tensor, radius: int) -> list[int]:
+    """Move each peak to the step within ``±radius`` where the raw (normalised) windows
+    before / after differ most; drop duplicates and the ends."""
+    T = raw.shape[0] - 1
+    out: list[int] = []
+    for p in peaks:
+        lo, hi = max(1, p - radius), min(T - 1, p + radius)
+        if lo > hi:
+            continue
+        t = lo + int(raw[lo : hi + 1].argmax()) if radius > 0 else p
+        if 0 < t < T and t not in out:
+            out.append(t)
+    return sorted(out)
+
+
+def pick_peaks(distance: Tensor, height: float, min_distance: int) -> list[int]:
+    """Cut points of one distance curve: peaks ``>= height``, at least ``min_distance`` apart.
+
+    Examples:
+        >>> import torch
+        >>> pick_peaks(torch.tensor([0., 1., 3., 1., 0., 0., 2., 0.]), 1.5, 2)
+        [2, 6]
+    """
+    d = distance.detach().cpu().numpy().astype(np.float64)
+    if d.size < 3 or not np.isfinite(d).all():
+        return []
+    peaks, _ = find_peaks(d, height=max(height, 1e-12), distance=max(int(min_distance), 1))
+    return [int(p) for p in peaks if 0 < p < d.size]
+
+
+def segment_episodes(
+    episodes: Sequence[Tensor], cfg: SegmentationConfig | None = None, progress: bool = True
+) -> SegmentationResult:
+    """Segment demos into macro actions (train the window autoencoder, find the peaks).
+
+    Args:
+        episodes: ``[T_i, A]`` action sequences (any action size, all the same). Each needs
+            at least ``window`` steps.
+        cfg: settings (default :class:`SegmentationConfig`).
+        progress: show a tqdm bar over epochs.
+
+    Returns:
+        A :class:`SegmentationResult` (cut points and distance curves per episode).
+
+    Raises:
+        DatasetError: see :func:`check_episodes`.
+    """
+    cfg = cfg or SegmentationConfig()
+    w = int(cfg.window)
+    episodes = check_episodes(episodes, min_length=w)
+    flat = torch.cat(episodes)
+    mean, std = flat.mean(0), flat.std(0, unbiased=False).clamp_min(1e-6)
+    # edge padding: w copies of the first / last action, so switches near the ends show too
+    normed = [_pad((ep - mean) / std, w) for ep in episodes]
+    windows = [_windows(ep, w) for ep in normed]
+    allw = torch.cat(windows)
+    n = allw.shape[0]
+
+    gen = torch.Generator().manual_seed(int(cfg.seed))
+    with torch.random.fork_rng(devices=[]):
+        torch.manual_seed(int(cfg.seed))
+        model = WindowAutoencoder(allw.shape[1], cfg.n_features, cfg.hidden)
+    opt = torch.optim.Adam(model.parameters(), lr=cfg.lr)
+    batch = int(cfg.batch_size)
+    if cfg.max_updates is not None:
+        batch = max(batch, math.ceil(n * cfg.epochs / cfg.max_updates))
+    batch = min(batch, n)
+    n_batches = math.ceil(n / batch)
+
+    losses: list[float] = []
+    start = time.perf_counter()
+    epochs = range(cfg.epochs)
+    if progress:
+        from tqdm.auto import tqdm
+
+        epochs = tqdm(epochs, desc="segmentation AE", leave=False)
+    for _ in epochs:
+        perm = torch.randperm(n, generator=gen)
+        total = 0.0
+        for b in range(n_batches):
+            xb = allw[perm[b * batch : (b + 1) * batch]]
+            loss = (model(xb) - xb).pow(2).mean()
+            opt.zero_grad(set_to_none=True)
+            loss.backward()
+            opt.step()
+            total += float(loss.detach()) * xb.shape[0]
+        losses.append(total / n)
+        if progress:
+            epochs.set_postfix(loss=f"{losses[-1]:.4f}")
+    train_seconds = time.perf_counter() - start
+
+    distances: list[Tensor] = []
+    raw: list[Tensor] = []
+    with torch.no_grad():
+        feats = model.encode(allw).split([x.shape[0] for x in windows])
+        for f, x in zip(feats, windows):
+            # padded window k covers original steps k - w .. k - 1: the window ending at t is
+            # k = t, the one starting at t is k = t + w; t in [0, T]
+            distances.append((f[w:] - f[:-w]).norm(dim=-1))
+            raw.append((x[w:] - x[:-w]).norm(dim=-1))
+    maxima = torch.stack([d.max() for d in distances])
+    ref = float(torch.quantile(maxima, 0.95))
+    cut_points = []
+    for d, r in zip(distances, raw):
+        peaks = pick_peaks(
+            d, max(cfg.peak_height * float(d.max()), cfg.min_peak_height * ref), cfg.min_distance
+        )
+        cut_points.append(_refine(peaks, r, cfg.refine_radius))
+    distances = [d[:-1].clone() for d in distances]  # t in [0, T - 1], one per step
+    return SegmentationResult(cut_points, distances, losses, train_seconds, batch, cfg)
+
+
+def switch_points(phases: Tensor) -> list[int]:
+    """Steps where a ground-truth phase label changes (``phase[t] != phase[t-1]``).
+
+    Examples:
+        >>> import torch
+        >>> switch_points(torch.tensor([0, 0, 1, 1, 1, 2]))
+        [2, 5]
+    """
+    p = torch.as_tensor(phases).flatten()
+    return (torch.nonzero(p[1:] != p[:-1]).flatten() + 1).tolist()
+
+
+def cut_point_scores(
+    pred: Sequence[Sequence[int]] | Sequence[int],
+    true: Sequence[Sequence[int]] | Sequence[int],
+    tolerance: int = 3,
+) -> dict[str, float]:
+    """Precision / recall / F1 of predicted cut points against true switch points.
+
+    A prediction matches a true point within ``±tolerance`` steps (one-to-one, closest
+    pairs first). Accepts one episode (lists of ints) or many (lists of lists).
+
+    Examples:
+        >>> s = cut_point_scores([[10, 30, 52]], [[11, 50]], tolerance=3)
+        >>> round(s["precision"], 3), s["recall"]
+        (0.667, 1.0)
+    """
+    if len(pred) != len(true):
+        raise ValueError(f"pred has {len(pred)} episodes but true has {len(true)}")
+    if (
+        len(pred)
+        and not isinstance(pred[0], (list, tuple))
+        and not isinstance(true[0], (list, tuple))
+    ):
+        pred, true = [list(pred)], [list(true)]
+    tp = n_pred = n_true = 0
+    for p, t in zip(pred, true):
+        n_pred += len(p)
+        n_true += len(t)
+        pairs = sorted(
+            (abs(a - b), i, j)
+            for i, a in enumerate(p)
+            for j, b in enumerate(t)
+            if abs(a - b) <= tolerance
+        )
+        used_p: set[int] = set()
+        used_t: set[int] = set()
+        for _, i, j in pairs:
+            if i not in used_p and j not in used_t:
+                used_p.add(i)
+                used_t.add(j)
+                tp += 1
+    precision = tp / n_pred if n_pred else float(n_true == 0)
+    recall = tp / n_true if n_true else 1.0
+    f1 = 2 * precision * recall / (precision + recall) if precision + recall else 0.0
+    return {
+        "precision": precision,
+        "recall": recall,
+        "f1": f1,
+        "true_positives": float(tp),
+        "n_pred": float(n_pred),
+        "n_true": float(n_true),
+        "mean_pred_per_episode": n_pred / max(len(pred), 1),
+        "mean_true_per_episode": n_true / max(len(true), 1),
+    }
+
+
+def load_demos(
+    path: str, min_length: int = 1
+) -> tuple[list[Tensor], list[Tensor] | None, list[float] | float, list[float] | float]:
+    """Read demos for segmentation: ``(episodes, phases or None, action_low, action_high)``.
+
+    ``path`` is a demo folder written by :meth:`~easrl.demos.dataset.DemoDataset.save` (phases, the
+    action bounds come from it) or a user's ``.npz`` / ``.pt`` file of ``(T, A)`` episodes
+    (no phases; bounds default to ``-1, 1``). Loading and validation are
+    :func:`easrl.demos.dataset.load_action_episodes`'s.
+    """
+    import os
+
+    from easrl.demos.dataset import load_action_episodes
+
+    episodes = load_action_episodes(path, min_length=min_length)
+    phases, low, high = None, -1.0, 1.0
+    if os.path.isdir(path):
+        from easrl.demos.dataset import DemoDataset
+
+        ds = DemoDataset.load(path)
+        phases = ds.phase_episodes()
+        meta = dict(getattr(ds, "meta", {}) or {})
+        spec = meta.get("action_spec") or {}
+        low = meta.get("action_low", spec.get("low", low))
+        high = meta.get("action_high", spec.get("high", high))
+    return episodes, phases, low, high

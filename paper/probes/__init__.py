@@ -1,0 +1,1 @@
+"""Diagnostic probes of trained runs and decoders (ceiling, critic, latent usage)."""

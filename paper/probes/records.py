@@ -1,0 +1,299 @@
+"""Recorded results of the macro-length probes, for ``docs/results.md``, and what the
+probe scripts share (loading the probed run, ``--out``).
+
+``paper/scripts/critic_probe.py`` and ``paper/scripts/latent_probe.py`` read one run's checkpoint.
+With ``--out results/<experiment>/macro_length_probes.json`` they add their result to that
+file, a small committed file like the decoder ceiling's, and ``paper/scripts/report.py render``
+turns it into two tables under the experiment. A run is named by what it trained (task,
+seed, the SAC settings it changed, env steps), not by its folder, which is local to the
+machine it ran on. Probing the same run again replaces its row.
+
+Examples:
+    >>> import json, tempfile
+    >>> from pathlib import Path
+    >>> from easrl.config import SACConfig, TrainConfig
+
+if TYPE_CHECKING:
+    from easrl.train.trainer import Trainer
+    >>> cfg = TrainConfig(algo=SACConfig(q_init=-20.0), seed=7)
+    >>> run = probe_run_identity(cfg, env_steps=6000)
+    >>> run["setting"], run["env_steps"]
+    ('algo.q_init=-20.0', 6000)
+    >>> path = Path(tempfile.mkdtemp()) / PROBES_FILE
+    >>> _ = add_probe_entry(path, "critic", run, {"q_by_length": {"1": -4.5}}, "cmd a")
+    >>> _ = add_probe_entry(path, "critic", run, {"q_by_length": {"1": -4.4}}, "cmd b")
+    >>> [(e["result"]["q_by_length"], e["commands"]) for e in json.loads(path.read_text())]
+    [({'1': -4.4}, ['cmd a', 'cmd b'])]
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import os
+import sys
+from collections.abc import Mapping, Sequence
+from pathlib import Path
+from typing import TYPE_CHECKING, Any
+
+from easrl.config import SACConfig, TrainConfig
+
+if TYPE_CHECKING:  # the report imports this module: no torch at import time
+    from tensordict import TensorDictBase
+
+    from easrl.train.trainer import Trainer
+
+__all__ = [
+    "PROBES_FILE",
+    "PROBE_KINDS",
+    "probe_run_identity",
+    "add_probe_entry",
+    "record_probe",
+    "add_out_argument",
+    "load_probed_run",
+    "record_from_cli",
+    "load_probe_entries",
+    "format_probes",
+]
+
+PROBES_FILE = "macro_length_probes.json"
+"""Per experiment folder: the probes' entries (one per probe and run)."""
+
+PROBE_KINDS = ("critic", "latent")
+
+SAC_SETTINGS = ("critic_input", "sub_macro_samples", "clip_targets", "q_init", "alpha_init")
+"""SAC options the diagnosis varied: a run's ``setting`` lists those it changed."""
+
+_RUN_KEYS = ("env", "seed", "setting", "env_steps")
+_RUN_HEAD = ("task", "decoder", "seed", "setting", "env steps")
+
+
+def probe_run_identity(cfg: TrainConfig, env_steps: int) -> dict[str, Any]:
+    """What names a probed run: its task, seed, changed SAC settings and env steps."""
+    defaults = SACConfig()
+    changed = [
+        f"algo.{key}={getattr(cfg.algo, key)}"
+        for key in SAC_SETTINGS
+        if hasattr(cfg.algo, key) and getattr(cfg.algo, key) != getattr(defaults, key)
+    ]
+    if cfg.her is False:
+        changed.append("her=false")
+    model = _get(getattr(cfg, "decoder", None), "model") or {}
+    return {
+        "env": cfg.env.name,
+        "seed": int(cfg.seed),
+        "setting": " ".join(changed) or "preset",
+        "env_steps": int(env_steps),
+        "action_space": cfg.action_space.name,
+        "decoder_units": _get(model, "units"),
+        "decoder_epochs": _get(model, "epochs"),
+    }
+
+
+def _get(node: Any, key: str) -> Any:
+    """``node[key]`` or ``node.key`` (configs come back as dicts or dataclasses)."""
+    value = node.get(key) if isinstance(node, Mapping) else getattr(node, key, None)
+    return list(value) if isinstance(value, list | tuple) else value
+
+
+def add_probe_entry(
+    path: str | os.PathLike,
+    probe: str,
+    run: Mapping[str, Any],
+    result: Mapping[str, Any],
+    command: str,
+) -> Path:
+    """Add (or replace) one probe's ``result`` for ``run`` in a :data:`PROBES_FILE`,
+    atomically; other entries keep their order, and every command is kept."""
+    if probe not in PROBE_KINDS:
+        raise ValueError(f"unknown probe {probe!r}; expected one of {PROBE_KINDS}")
+    missing = [k for k in _RUN_KEYS if k not in run]
+    if missing:
+        raise ValueError(f"a probed run needs {list(_RUN_KEYS)}; {missing} missing")
+    path = Path(path)
+    entries = load_probe_entries(path)
+    key = (probe, *(run[k] for k in _RUN_KEYS))
+    keys = [(e["probe"], *(e["run"][k] for k in _RUN_KEYS)) for e in entries]
+    old = entries[keys.index(key)] if key in keys else {}
+    entry = {
+        "probe": probe,
+        "run": dict(run),
+        "result": dict(result),
+        "commands": [c for c in old.get("commands", []) if c != command] + [command],
+    }
+    if old:
+        entries[keys.index(key)] = entry
+    else:
+        entries.append(entry)
+    from easrl.checkpoint import atomic_write_text
+
+    return atomic_write_text(path, json.dumps(entries, indent=2) + "\n")
+
+
+def record_probe(
+    path: str | os.PathLike,
+    probe: str,
+    cfg: TrainConfig,
+    env_steps: int,
+    result: Mapping[str, Any],
+    script_args: Sequence[str],
+) -> Path:
+    """:func:`add_probe_entry` for a probe script run with ``script_args`` (after the run
+    folder). The command is recorded with ``<run>`` for the folder, which is local to the
+    machine, and without ``--out``: the row's task, seed and setting name the run."""
+    args, skip = [], False
+    for arg in script_args:
+        if skip or arg.startswith("--out="):
+            skip = False
+            continue
+        if arg == "--out":
+            skip = True
+            continue
+        args.append(arg)
+    command = " ".join(["python", f"paper/scripts/{probe}_probe.py", "<run>", *args])
+    return add_probe_entry(path, probe, probe_run_identity(cfg, env_steps), result, command)
+
+
+def add_out_argument(parser: argparse.ArgumentParser) -> None:
+    """The probe scripts' ``--out PATH`` option (see :func:`record_from_cli`)."""
+    parser.add_argument(
+        "--out",
+        help="also add the result to this probe record (results/paper_fetch/"
+        f"{PROBES_FILE}, rendered by paper/scripts/report.py)",
+    )
+
+
+def load_probed_run(run: str, states: int) -> tuple[Trainer, TensorDictBase]:
+    """A probe script's run: the SAC :class:`~easrl.train.trainer.Trainer` rebuilt from ``run``
+    (a folder or checkpoint) and the latest ``states`` transitions of its replay buffer.
+    Exits with a message naming the run when it is not a SAC run or its buffer is empty."""
+    from easrl.agents.sac import latest_transitions
+    from easrl.errors import CheckpointError
+    from easrl.train.trainer import Trainer
+
+    try:
+        trainer = Trainer.from_checkpoint(run)
+    except CheckpointError as err:
+        raise SystemExit(f"error: {err}") from err
+    if trainer.cfg.algo.name != "sac":
+        raise SystemExit(
+            f"{run}: the probes read a SAC run's critics, actor and replay buffer; this run "
+            f"is algo={trainer.cfg.algo.name}"
+        )
+    if len(trainer.agent.buffer) == 0:
+        raise SystemExit(f"{run}: the checkpoint's replay buffer is empty")
+    return trainer, latest_transitions(trainer.agent.buffer, states)
+
+
+def record_from_cli(
+    args: argparse.Namespace, probe: str, trainer: Trainer, result: Mapping[str, Any]
+) -> None:
+    """With ``--out``: :func:`record_probe` this script run (``sys.argv`` less the run)."""
+    if not args.out:
+        return
+    script_args = [a for a in sys.argv[1:] if a != args.run]
+    record_probe(args.out, probe, trainer.cfg, trainer.state["env_steps"], result, script_args)
+    print(f"recorded in {args.out}", file=sys.stderr)
+
+
+def load_probe_entries(path: str | os.PathLike) -> list[dict[str, Any]]:
+    """The entries of a :data:`PROBES_FILE` (``[]`` if there is none)."""
+    path = Path(path)
+    if not path.is_file():
+        return []
+    entries = json.loads(path.read_text())
+    if not isinstance(entries, list) or not all(
+        isinstance(e, dict) and {"probe", "run", "result"} <= set(e) for e in entries
+    ):
+        raise ValueError(
+            f"{path} is not a probe record (a JSON list of probe entries); delete it and "
+            "rerun paper/scripts/critic_probe.py / paper/scripts/latent_probe.py with --out"
+        )
+    return entries
+
+
+def _run_cells(run: Mapping[str, Any]) -> list[str]:
+    units, epochs = run.get("decoder_units"), run.get("decoder_epochs")
+    decoder = f"{units} x {epochs}" if units else "?"
+    return [
+        str(run["env"]),
+        decoder,
+        str(run["seed"]),
+        f"`{run['setting']}`",
+        f"{run['env_steps']:,}",
+    ]
+
+
+def _critic_table(entries: Sequence[Mapping[str, Any]]) -> list[str]:
+    lengths = sorted({int(k) for e in entries for k in e["result"]["q_by_length"]})
+    head = [*_RUN_HEAD, *[f"Q at k={k}" for k in lengths]]
+    lines = ["| " + " | ".join(head) + " |", "|" + "---|" * len(head)]
+    for e in entries:
+        q = e["result"]["q_by_length"]
+        cells = [f"{q[str(k)]:+.2f}" if str(k) in q else "" for k in lengths]
+        lines.append("| " + " | ".join(_run_cells(e["run"]) + cells) + " |")
+    return lines
+
+
+def _latent_table(entries: Sequence[Mapping[str, Any]]) -> list[str]:
+    head = [
+        *_RUN_HEAD,
+        "length units (length at low / 0 / high: policy's mean, share near the edge)",
+        "all units near the edge (prior)",
+        "decoded length: policy (share <= 2)",
+        "prior",
+    ]
+    lines = ["| " + " | ".join(head) + " |", "|" + "---|" * len(head)]
+    for e in entries:
+        r = e["result"]
+        units = "; ".join(
+            f"{u['unit']}: {' / '.join(f'{m:.1f}' for m in u['length_at'].values())}: "
+            f"{u['policy_mean']:+.2f}, {u['policy_at_edge']:.2f}"
+            for u in r["units"][:2]
+        )
+        cells = [
+            units,
+            f"{r['policy_at_edge_all_units']:.2f} ({r['prior_at_edge_all_units']:.2f})",
+            f"{r['policy_length_mean']:.1f} ({r['policy_length_le2']:.2f})",
+            f"{r['prior_length_mean']:.1f}",
+        ]
+        lines.append("| " + " | ".join(_run_cells(e["run"]) + cells) + " |")
+    return lines
+
+
+def format_probes(entries: Sequence[Mapping[str, Any]]) -> str:
+    """The recorded probes as Markdown: one table per probe kind, with the commands."""
+    parts = []
+    critic = [e for e in entries if e["probe"] == "critic"]
+    latent = [e for e in entries if e["probe"] == "latent"]
+    if critic:
+        parts += [
+            "**Critic length profile** (`paper/scripts/critic_probe.py <run>`): the critics' min Q "
+            "for a macro action with zero summed actions, at each executed length k, averaged "
+            "over the run's latest replayed states. Under the sparse -1/0 reward Q lies in "
+            "[-20, 0]; a profile that falls with k pulls the actor to short macro actions.",
+            "",
+            *_critic_table(critic),
+            "",
+        ]
+    if latent:
+        parts += [
+            "**Latent usage** (`paper/scripts/latent_probe.py <run>`): the two latent units that "
+            "move the decoded length most (mean length with the unit at the box's low end, 0 "
+            "and high end, the other units from the prior N(0, 1)); where the deterministic "
+            "policy puts them in the run's latest replayed states, and how often beyond 80% of "
+            "the box's half-width; the decoded length of the policy's latents against latents "
+            "from the prior.",
+            "",
+            *_latent_table(latent),
+            "",
+        ]
+    if parts:
+        commands = sorted({c for e in entries for c in e.get("commands", [])})
+        parts.append(
+            "Produced by " + "; ".join(f"`{c}`" for c in commands) + ", on the checkpoint of "
+            "`python scripts/train.py experiment=paper_fetch env=<task> action_space=latent "
+            "seed=<seed> total_env_steps=<env steps> <setting>` (or of a longer run's "
+            "checkpoint at that step), on the run's own decoder."
+        )
+    return "\n".join(parts).rstrip()

@@ -1,0 +1,157 @@
+"""FAVAE: loss decreases and reconstructs a toy set; decode contract; checkpoints; errors."""
+
+from __future__ import annotations
+
+import pytest
+import torch
+
+from easrl.decoders.base import load_decoder, save_decoder
+from easrl.decoders.favae import (
+    FAVAE,
+    FAVAEConfig,
+    FAVAEDecoder,
+    evaluate_decoder,
+    favae_loss,
+    train_favae,
+)
+from easrl.demos.macro import build_macro_dataset
+from easrl.errors import CheckpointError, DatasetError, LatentActionError, SpecMismatchError
+
+
+def toy_dataset(n: int = 24, seed: int = 0):
+    """Two kinds of macro actions of different levels and lengths (4 and 7 steps)."""
+    g = torch.Generator().manual_seed(seed)
+    eps, cuts = [], []
+    for _ in range(n):
+        a = 0.4 + 0.4 * torch.rand(1, generator=g).item()
+        eps.append(
+            torch.cat(
+                [torch.tensor([[a, -a]]).expand(4, 2), torch.tensor([[-a, 0.2]]).expand(7, 2)]
+            )
+        )
+        cuts.append([4])
+    return build_macro_dataset(eps, cuts, action_low=-1.0, action_high=1.0)
+
+
+@pytest.fixture(scope="module")
+def trained():
+    ds = toy_dataset()
+    cfg = FAVAEConfig(units=[2, 1], channels=16, hidden=32, epochs=150, batch_size=16, beta=0.01)
+    return ds, *train_favae(ds, cfg, progress=False)
+
+
+def test_loss_decreases_and_reconstructs(trained):
+    ds, dec, report = trained
+    hist = report["history"]
+    assert hist[-1]["loss"] < 0.5 * hist[0]["loss"]
+    scores = evaluate_decoder(dec, ds)
+    assert scores["mse"] < 0.02, scores
+    assert scores["length_acc"] == 1.0, scores
+    assert set(report["final"]) >= {"recon", "kl_0", "kl_1", "mse"}
+
+
+def test_decode_contract(trained):
+    _, dec, _ = trained
+    for z in (
+        torch.randn(64, dec.latent_dim) * 3,
+        torch.full((2, dec.latent_dim), 1e3),
+        torch.full((2, dec.latent_dim), -1e3),
+        torch.zeros(1, dec.latent_dim),
+    ):
+        actions, length = dec.decode(z)
+        assert actions.shape == (z.shape[0], dec.max_length, 2) and length.dtype == torch.long
+        assert torch.isfinite(actions).all()
+        assert ((actions >= -1) & (actions <= 1)).all()
+        assert ((length >= 1) & (length <= dec.max_length)).all()
+    z = torch.randn(2, 3, dec.latent_dim)
+    a1, l1 = dec.decode(z)
+    a2, l2 = dec.decode(z)
+    assert a1.shape == (2, 3, dec.max_length, 2) and l1.shape == (2, 3)
+    assert torch.equal(a1, a2) and torch.equal(l1, l2)  # deterministic (decoder mean)
+    batched = dec.decode(z.reshape(6, -1))[0]
+    assert torch.allclose(batched.reshape(a1.shape), a1, atol=1e-6)
+
+
+def test_decode_with_mask_is_hard_forward_and_soft_backward(trained):
+    """The executed-step mask equals decode()'s lengths; its gradient reaches z."""
+    _, dec, _ = trained
+    z = (torch.randn(32, dec.latent_dim) * 2).requires_grad_(True)
+    actions, mask = dec.decode_with_mask(z)
+    ref_actions, lengths = dec.decode(z.detach())
+    torch.testing.assert_close(actions.detach(), ref_actions)
+    steps = torch.arange(dec.max_length)
+    assert torch.equal(mask.detach(), (steps < lengths.unsqueeze(-1)).float())
+    mask.sum().backward()  # d(length)/dz through the on/off logits (straight-through)
+    assert z.grad is not None and z.grad.abs().sum() > 0
+
+
+def test_decode_bad_latents(trained):
+    _, dec, _ = trained
+    with pytest.raises(LatentActionError, match="NaN"):
+        dec.decode(torch.full((1, dec.latent_dim), float("nan")))
+    with pytest.raises(SpecMismatchError, match="latents of size"):
+        dec.decode(torch.zeros(1, dec.latent_dim + 1))
+
+
+def test_checkpoint_round_trip(trained, tmp_path):
+    _, dec, report = trained
+    path = tmp_path / "favae.pt"
+    save_decoder(dec, path, meta={"final": report["final"], "demos": "toy"})
+    back = load_decoder(path, expected_action_dim=2)
+    assert isinstance(back, FAVAEDecoder) and back.checkpoint_meta["demos"] == "toy"
+    z = torch.randn(8, dec.latent_dim)
+    assert all(torch.equal(a, b) for a, b in zip(dec.decode(z), back.decode(z)))
+    with pytest.raises(SpecMismatchError, match="size 2"):
+        load_decoder(path, expected_action_dim=4)
+    corrupt = tmp_path / "corrupt.pt"
+    corrupt.write_bytes(path.read_bytes()[:100])
+    with pytest.raises(CheckpointError):
+        load_decoder(corrupt)
+
+
+def test_capacity_auto_and_fixed():
+    ds = toy_dataset(8)
+    cfg = FAVAEConfig(units=[2, 1], channels=8, hidden=16, epochs=3, capacity="auto")
+    _, report = train_favae(ds, cfg, progress=False)
+    assert report["probe_kl"] is not None and len(report["capacity"]) == 2
+    assert report["capacity"] == report["probe_kl"]
+    cfg = FAVAEConfig(units=[2, 1], channels=8, hidden=16, epochs=2, capacity=[3.0, 1.0])
+    assert train_favae(ds, cfg, progress=False)[1]["capacity"] == [3.0, 1.0]
+
+
+def test_capacity_term():
+    torch.manual_seed(0)
+    m = FAVAE(2, 6, [2, 1], channels=8, hidden=16)
+    x = toy_dataset(4).sequences[:, :6]
+    torch.manual_seed(1)
+    _, s0 = favae_loss(m, x, beta=0.0)
+    torch.manual_seed(1)
+    loss, s1 = favae_loss(m, x, beta=2.0, capacity=[100.0, 100.0])
+    expected = s0["recon"] + 2.0 * ((100 - s1["kl_0"]) + (100 - s1["kl_1"]))
+    assert float(loss) == pytest.approx(expected, rel=1e-4)
+
+
+def test_errors():
+    with pytest.raises(ValueError, match="capacity"):
+        FAVAEConfig(units=[4, 2, 1], capacity=[1.0, 2.0])
+    with pytest.raises(ValueError, match="unknown FAVAE settings"):
+        FAVAEConfig.from_dict({"epochz": 3})
+    ds = toy_dataset(2)
+    with pytest.raises(DatasetError, match="empty"):
+        train_favae(
+            ds.subset(torch.zeros(len(ds), dtype=torch.bool)), FAVAEConfig(epochs=1), progress=False
+        )
+    ds.sequences[0, 0, 0] = float("nan")
+    with pytest.raises(DatasetError, match="NaN"):
+        train_favae(ds, FAVAEConfig(epochs=1), progress=False)
+
+
+def test_traversal_plot(trained, tmp_path):
+    from easrl.plots import plot_traversal
+
+    _, dec, _ = trained
+    path = tmp_path / "trav.png"
+    plot_traversal(dec, ladder=1, unit=0, path=path)
+    assert 0 < path.stat().st_size < 200_000
+    with pytest.raises(ValueError, match="out of range"):
+        plot_traversal(dec, ladder=1, unit=3)

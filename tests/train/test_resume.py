@@ -1,0 +1,240 @@
+"""Checkpoints: exact state restore, continuing a run, corrupt files, SIGKILL + resume."""
+
+import json
+import os
+import signal
+import subprocess
+import sys
+import time
+from functools import partial
+from pathlib import Path
+
+import pytest
+import torch
+from tiny_runs import tiny_decoder as _decoder
+from tiny_runs import tiny_sac_config as _cfg
+
+from easrl.checkpoint import safe_load
+from easrl.config import LoggerConfig
+from easrl.errors import CheckpointError
+from easrl.train.trainer import Trainer
+
+ROOT = Path(__file__).resolve().parents[2]
+
+
+def _flat(sd, prefix=""):
+    out = {}
+    for k, v in sd.items():
+        if isinstance(v, dict):
+            out.update(_flat(v, f"{prefix}{k}."))
+        else:
+            out[f"{prefix}{k}"] = v
+    return out
+
+
+def _assert_same(a, b):
+    fa, fb = _flat(a), _flat(b)
+    assert fa.keys() == fb.keys()
+    for k in fa:
+        if isinstance(fa[k], torch.Tensor):
+            assert torch.equal(fa[k], fb[k]), k
+        else:
+            assert fa[k] == fb[k], k
+
+
+def test_resume_restores_state_exactly(tmp_path):
+    trainer = Trainer(_cfg(), tmp_path / "run", _decoder())
+    trainer.train()
+    saved = safe_load(tmp_path / "run" / "checkpoint.pt")
+    fresh = Trainer(_cfg(), tmp_path / "other", _decoder())
+    fresh.load(tmp_path / "run" / "checkpoint.pt")
+    again = fresh.state_dict()
+    for key in ("modules", "optimizers"):
+        _assert_same(saved[key], again[key])
+    n = len(trainer.agent.buffer)
+    stored_a = trainer.agent.buffer.storage[:n]
+    stored_b = fresh.agent.buffer.storage[:n]
+    assert (stored_a == stored_b).all()
+    assert again["state"]["env_steps"] == saved["state"]["env_steps"] >= 96
+    assert again["state"]["resumed"] == saved["state"]["resumed"] + 1
+    # RNG streams continue from where they were
+    assert torch.equal(torch.get_rng_state(), saved["rng"]["torch"])
+    assert len(fresh.agent.buffer) == len(trainer.agent.buffer) > 0
+
+
+def test_rerun_in_same_folder_continues(tmp_path):
+    run = tmp_path / "run"
+    first = Trainer(_cfg(steps=96), run, _decoder()).train()
+    second = Trainer(_cfg(steps=192), run, _decoder()).train()  # resume=None: auto
+    assert second["resumed"] == 1
+    assert second["env_steps"] >= 192 and second["policy_steps"] > first["policy_steps"]
+    # explicit resume from a path, and resume=false starts over
+    third = Trainer(_cfg(steps=240, resume=str(run)), tmp_path / "elsewhere", _decoder()).train()
+    assert third["resumed"] == 2 and third["env_steps"] >= 240
+    fresh = Trainer(_cfg(steps=48, resume=False), run, _decoder()).train()
+    assert fresh["resumed"] == 0 and fresh["env_steps"] < 96
+
+
+def _train_log_steps(run: Path) -> dict[str, list[float]]:
+    files = sorted((run / "logs").glob("*/scalars/train/*.csv"))
+    assert files, "the run wrote no CSV training logs"
+    return {
+        f.name: [float(line.split(",")[0]) for line in f.read_text().splitlines()] for f in files
+    }
+
+
+def test_resume_after_a_crash_logs_each_step_once(tmp_path):
+    """A run that dies after its last checkpoint logged rows it will redo; the resumed run
+    drops them, so every CSV curve has strictly increasing steps (no overlapping stretch)."""
+    run = tmp_path / "run"
+    Trainer(_cfg(steps=96), run, _decoder()).train()
+    at_checkpoint = safe_load(run / "checkpoint.pt")["state"]["env_steps"]
+    (run / "checkpoint.pt").rename(tmp_path / "kept.pt")
+    Trainer(_cfg(steps=192, resume=str(tmp_path / "kept.pt")), run, _decoder()).train()
+    (tmp_path / "kept.pt").rename(run / "checkpoint.pt")  # as if it died before checkpointing
+    before = _train_log_steps(run)
+    assert max(before["loss_actor.csv"]) > at_checkpoint
+    summary = Trainer(_cfg(steps=192), run, _decoder()).train()
+    assert summary["resumed"] == 1
+    for name, steps in _train_log_steps(run).items():
+        assert steps == sorted(set(steps)), f"{name} logs some steps twice: {steps}"
+        assert steps[-1] <= summary["env_steps"]
+    # starting over in the same folder (resume=false) keeps none of the old rows
+    fresh = Trainer(_cfg(steps=48, resume=False), run, _decoder()).train()
+    assert all(s <= fresh["env_steps"] for steps in _train_log_steps(run).values() for s in steps)
+
+
+def _tensorboard_steps(run: Path, tag: str) -> list[int]:
+    from tensorboard.backend.event_processing.event_accumulator import EventAccumulator
+
+    (log_dir,) = (run / "tensorboard").iterdir()
+    events = EventAccumulator(str(log_dir))
+    events.Reload()  # as TensorBoard reads it: restarts hide what they redo
+    return [e.step for e in events.Scalars(tag)]
+
+
+def test_resume_after_a_crash_hides_redone_tensorboard_events(tmp_path):
+    """The TensorBoard curves of a resumed run show each step once, as the CSV logs do."""
+    pytest.importorskip("tensorboard")
+    cfg = partial(_cfg, logger=LoggerConfig(wandb=False, tensorboard=True))
+    run = tmp_path / "run"
+    Trainer(cfg(steps=96), run, _decoder()).train()
+    (run / "checkpoint.pt").rename(tmp_path / "kept.pt")
+    Trainer(cfg(steps=192, resume=str(tmp_path / "kept.pt")), run, _decoder()).train()
+    (tmp_path / "kept.pt").rename(run / "checkpoint.pt")  # as if it died before checkpointing
+    Trainer(cfg(steps=192), run, _decoder()).train()
+    csv_steps = [int(s) for s in _train_log_steps(run)["loss_actor.csv"]]
+    assert len(list((run / "tensorboard").rglob("events.out.tfevents.*"))) == 3
+    assert _tensorboard_steps(run, "train/loss_actor") == csv_steps
+
+
+def test_corrupt_checkpoint_is_a_clear_error_and_is_kept(tmp_path):
+    run = tmp_path / "run"
+    run.mkdir()
+    ckpt = run / "checkpoint.pt"
+    ckpt.write_bytes(b"not a checkpoint at all")
+    trainer = Trainer(_cfg(), run, _decoder())
+    with pytest.raises(CheckpointError, match="corrupt"):
+        trainer.train()
+    assert ckpt.read_bytes() == b"not a checkpoint at all"  # nothing overwritten
+    # a checkpoint of another kind is refused by its format
+    torch.save({"format": "easrl.decoders.base/1"}, ckpt)
+    with pytest.raises(CheckpointError, match="format"):
+        Trainer(_cfg(), run, _decoder()).train()
+
+
+def test_checkpoint_of_another_config_is_refused(tmp_path):
+    Trainer(_cfg(), tmp_path / "run", _decoder()).train()
+    other = _cfg()
+    other.algo.hidden = [8]
+    with pytest.raises(CheckpointError, match="does not fit"):
+        Trainer(other, tmp_path / "run", _decoder()).train()
+
+
+def test_resume_with_other_settings_names_them(tmp_path):
+    """A same-shaped but differently configured run must not silently continue a checkpoint."""
+    Trainer(_cfg(), tmp_path / "run", _decoder()).train()
+    before = (tmp_path / "run" / "checkpoint.pt").read_bytes()
+    other = _cfg(steps=192, seed=3)
+    other.algo.lr = 1e-2
+    with pytest.raises(CheckpointError, match=r"algo\.lr: 0\.001 -> 0\.01; seed: 0 -> 3"):
+        Trainer(other, tmp_path / "run", _decoder()).train()
+    assert (tmp_path / "run" / "checkpoint.pt").read_bytes() == before  # nothing lost
+
+
+CLI = [
+    "env=ContinuousWorld-DownOnly",
+    "action_space=primitive",
+    "algo=sac",
+    "logger=csv",
+    "env.max_episode_steps=50",
+    "env.num_envs=2",
+    "algo.hidden=[32]",
+    "eval_episodes=2",
+    "eval_every=0",
+    "checkpoint_every=100",
+    "plot=false",
+    "progress=false",
+    "algo.frames_per_batch=8",
+    "algo.init_random_frames=16",
+    "algo.batch_size=32",
+]
+
+
+@pytest.mark.slow
+def test_sigkill_then_rerun_continues(tmp_path):
+    """A SIGKILLed run loses at most one checkpoint interval; rerunning resumes it."""
+    run = tmp_path / "run"
+    env = {**os.environ, "PYTHONPATH": f"{ROOT}{os.pathsep}{os.environ.get('PYTHONPATH', '')}"}
+    args = [sys.executable, str(ROOT / "scripts" / "train.py"), *CLI, f"hydra.run.dir={run}"]
+    proc = subprocess.Popen(
+        [*args, "total_env_steps=100000"],
+        env=env,
+        cwd=tmp_path,
+        stdout=subprocess.DEVNULL,
+        stderr=subprocess.DEVNULL,
+    )
+    ckpt = run / "checkpoint.pt"
+    try:
+        deadline = time.time() + 240
+        while time.time() < deadline and not ckpt.exists():
+            time.sleep(0.2)
+        assert ckpt.exists(), "no checkpoint was written"
+        time.sleep(1.0)
+    finally:
+        proc.send_signal(signal.SIGKILL)
+        proc.wait()
+    saved = safe_load(ckpt)["state"]["env_steps"]
+    assert saved >= 100
+    target = saved + 60
+    out = subprocess.run(
+        [*args, f"total_env_steps={target}"],
+        env=env,
+        cwd=tmp_path,
+        capture_output=True,
+        text=True,
+        timeout=300,
+    )
+    assert out.returncode == 0, out.stderr[-3000:]
+    metrics = json.loads((run / "metrics.json").read_text())
+    assert metrics["resumed"] == 1 and metrics["env_steps"] >= target
+    assert "resumed" in out.stdout
+
+
+def test_resume_with_sub_macro_relabelling_restores_buffer_and_draws(tmp_path):
+    """The macro critic's sub-macro data (and its random draws) survive a resume."""
+    cfg = _cfg()
+    cfg.env.position_control = True  # critic_input auto -> macro: sub-macro pieces on
+    trainer = Trainer(cfg, tmp_path / "run", _decoder())
+    assert trainer.sub_macro is not None
+    trainer.train()
+    n = len(trainer.agent.buffer)
+    stored = trainer.agent.buffer.storage[:n]
+    assert "macro_features" in stored.keys()
+    # more stored transitions than policy steps: the pieces were added
+    assert n > trainer.state["policy_steps"]
+    fresh = Trainer(cfg, tmp_path / "other", _decoder())
+    fresh.load(tmp_path / "run" / "checkpoint.pt")
+    assert (fresh.agent.buffer.storage[:n] == stored).all()
+    draws = fresh.sub_macro.generator.get_state()
+    assert torch.equal(draws, trainer.sub_macro.generator.get_state())
