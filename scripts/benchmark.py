@@ -17,14 +17,14 @@ import sys
 from pathlib import Path
 
 SUITES = {
-    "env": "benchmark_env.py",
-    "transform": "benchmark_transform.py",
-    "sac": "benchmark_sac.py",
+    "env": "env.py",
+    "transform": "transform.py",
+    "sac": "sac.py",
 }
 
 
 def _run(script: str, argv: list[str]) -> None:
-    path = Path(__file__).with_name(script)
+    path = Path(__file__).resolve().parents[1] / "benchmarks" / script
     old = sys.argv
     sys.argv = [str(path), *argv]
     try:
