@@ -28,13 +28,9 @@ demos:
   n_episodes: 100
   seed: 0
 
-# keep the default FAVAE fit short enough for a few-minute first run on 2 cores (the paper
-# trained 10000 epochs; conf/decoder/favae.yaml's own default is 1000), and the latent small:
-# ladders [4, 2, 1] = 7 units (the paper's ContinuousWorld size). With the RobotHand size
-# [12, 8, 4] (conf/decoder's default for 4-D actions; decoder.model.units=null) latent SAC
-# on FetchReach also reached 1.00 on 4 of 5 seeds, but by picking 1-step macros (mean
-# length 1.0, primitive actions in disguise) at the very end of the 4,000-step budget; with
-# [4, 2, 1] it reaches 1.00 with ~5-step macros on 6 of 6 seeds (README, "Status").
+# the quick first-run decoder: 150 FAVAE epochs (conf/decoder/favae.yaml's own default is 1000,
+# the paper's 10000) and ladders [4, 2, 1] = 7 latent units (the paper's ContinuousWorld size);
+# docs/fetch.md compares it with the RobotHand size [12, 8, 4].
 decoder:
   model:
     epochs: 150

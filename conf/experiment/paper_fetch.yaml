@@ -17,11 +17,7 @@ defaults:
 
 # The FAVAE: the paper's RobotHand size, ladders [12, 8, 4], fitted for conf/decoder/favae.yaml's
 # 1000 epochs (config.yaml's quick-run default is [4, 2, 1] x 150; the paper trained 10000).
-# paper/scripts/decoder_ceiling.py (docs/results.md, experiment 6): with the latent that best
-# reproduces each of the scripted expert's macro actions, FetchPickAndPlace is solved in
-# 1.00 of 20 episodes with [12, 8, 4] x 1000, 0.60-0.75 with [4, 2, 1] x 1000 and
-# 0.10-0.15 with [4, 2, 1] x 150 (no latent in the box commands more than about +-0.25 on
-# the x channel). Earlier runs used [4, 2, 1] x 150; the report keeps each decoder apart.
+# Why this size: the decoder-ceiling table of docs/results.md, experiment 6.
 decoder:
   model:
     units: [12, 8, 4]
