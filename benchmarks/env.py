@@ -6,22 +6,22 @@ FetchReach-v4 for scale: TorchRL ``GymEnv("FetchReach-v4")`` through ``rollout``
 raw gymnasium env stepped by hand. One table; the ratio column is relative to the TorchRL
 ``GymEnv`` FetchReach rollout.
 
-With ``--experts`` it also prints each scripted expert's success rate, episode length and
-number of action switches over ``--episodes`` batched episodes.
+With ``env.experts=true`` it also prints each scripted expert's success rate, episode length
+and number of action switches over ``env.episodes`` batched episodes.
 
-Usage:
-    python benchmarks/env.py            # full run (about a minute)
-    python benchmarks/env.py --quick    # smoke run (seconds)
-    python benchmarks/env.py --quick --no-fetch --experts
+Usage (options: the ``env:`` block of ``conf/benchmark.yaml``):
+    python scripts/benchmark.py env                       # full run (about a minute)
+    python scripts/benchmark.py env quick=true            # smoke run (seconds)
+    python scripts/benchmark.py env quick=true env.fetch=false env.experts=true
 """
 
 from __future__ import annotations
 
-import argparse
 import json
 import os
 import time
-from collections.abc import Callable, Sequence
+from collections.abc import Callable, Mapping, Sequence
+from typing import Any
 
 os.environ.setdefault("MUJOCO_GL", "egl")
 
@@ -197,35 +197,18 @@ def expert_table(n_episodes: int, seed: int) -> str:
     return "\n".join(lines)
 
 
-def main(argv: Sequence[str] | None = None) -> list[dict]:
-    parser = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
-    parser.add_argument("--quick", action="store_true", help="short smoke run (seconds)")
-    parser.add_argument("--variant", default="DownAndUp", help="ContinuousWorld variant")
-    parser.add_argument(
-        "--sizes", type=int, nargs="+", default=[1, 64, 1024], help="numbers of worlds N"
+def main(options: Mapping[str, Any], quick: bool = False) -> list[dict]:
+    """Run the env benchmark with the ``env:`` options of ``conf/benchmark.yaml``."""
+    rows = run_benchmarks(
+        quick, options["variant"], list(options["sizes"]), int(options["chunk"]), options["fetch"]
     )
-    parser.add_argument("--chunk", type=int, default=20, help="step_chunk length L")
-    parser.add_argument("--no-fetch", action="store_true", help="skip FetchReach")
-    parser.add_argument("--json", default=None, help="also write the rows to this JSON file")
-    parser.add_argument("--threads", type=int, default=1, help="torch threads (default 1)")
-    parser.add_argument(
-        "--experts", action="store_true", help="also print the scripted experts' success rates"
-    )
-    parser.add_argument("--episodes", type=int, default=100, help="episodes per expert")
-    parser.add_argument("--seed", type=int, default=0, help="seed of the expert episodes")
-    args = parser.parse_args(argv)
-    torch.set_num_threads(args.threads)
-    rows = run_benchmarks(args.quick, args.variant, args.sizes, args.chunk, not args.no_fetch)
     print(format_table(rows))
-    if args.experts:
+    if options["experts"]:
         print()
-        print(expert_table(args.episodes, args.seed))
-    if args.json:
-        os.makedirs(os.path.dirname(os.path.abspath(args.json)), exist_ok=True)
-        with open(args.json, "w") as f:
+        print(expert_table(int(options["episodes"]), int(options["seed"])))
+    if options["json"]:
+        path = str(options["json"])
+        os.makedirs(os.path.dirname(os.path.abspath(path)), exist_ok=True)
+        with open(path, "w") as f:
             json.dump(rows, f, indent=2)
     return rows
-
-
-if __name__ == "__main__":
-    main()

@@ -5,18 +5,19 @@ Fetch default) runs the FAVAE decoder inside every update: once for the actor's 
 latents (with a backward pass through it) and once for the target's next latents. This
 prints the cost of each critic input relative to the plain ``z`` critic, in the same run.
 
-Usage:
-    python benchmarks/sac.py [--decoder PATH] [--batch 256] [--updates 40] [--threads 1]
+Usage (options: the ``sac:`` block of ``conf/benchmark.yaml``):
+    python scripts/benchmark.py sac [sac.decoder=PATH] [sac.batch=256] [sac.updates=40]
 
-Without ``--decoder`` it uses an untrained FAVAE of the FetchReach default's size (4-D
+Without ``sac.decoder`` it uses an untrained FAVAE of the FetchReach default's size (4-D
 actions, L_max 50, ladder [4, 2, 1]): the cost does not depend on the weights, and it runs
 on a fresh machine in seconds.
 """
 
 from __future__ import annotations
 
-import argparse
 import time
+from collections.abc import Mapping
+from typing import Any
 
 import torch
 from tensordict import TensorDict
@@ -63,19 +64,11 @@ def _batch(spec, batch: int, latent_dim: int) -> TensorDict:
     return td
 
 
-def main() -> None:
-    parser = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
-    parser.add_argument("--decoder", default=None, help="a saved decoder (.pt); default: fresh")
-    parser.add_argument("--batch", type=int, default=256)
-    parser.add_argument("--updates", type=int, default=40)
-    parser.add_argument("--threads", type=int, default=1)
-    parser.add_argument("--quick", action="store_true", help="10 timed updates")
-    args = parser.parse_args()
-    if args.quick:
-        args.updates = 10
-    torch.set_num_threads(args.threads)
+def main(options: Mapping[str, Any], quick: bool = False) -> list[tuple[str, float]]:
+    """Run the SAC-update benchmark with the ``sac:`` options of ``conf/benchmark.yaml``."""
+    batch, updates = int(options["batch"]), 10 if quick else int(options["updates"])
     torch.manual_seed(0)
-    dec = _decoder(args.decoder)
+    dec = _decoder(options["decoder"])
     spec = Bounded(-3.0, 3.0, shape=(dec.latent_dim,))
     rows = []
     for name, kwargs in [
@@ -86,26 +79,23 @@ def main() -> None:
             {"macro_decoder": dec, "macro_only": True, "precomputed_features": True},
         ),
     ]:
-        agent = make_sac(OBS, spec, SACConfig(batch_size=args.batch), **kwargs)
-        td = _batch(spec, args.batch, dec.latent_dim)
+        agent = make_sac(OBS, spec, SACConfig(batch_size=batch), **kwargs)
+        td = _batch(spec, batch, dec.latent_dim)
         if kwargs.get("precomputed_features"):
             # replayed transitions carry their macro features (pieces have no z)
-            td[MACRO_FEATURES_KEY] = torch.randn(args.batch, dec.action_dim + 1)
+            td[MACRO_FEATURES_KEY] = torch.randn(batch, dec.action_dim + 1)
         for _ in range(3):
             agent.update(td)
         start = time.perf_counter()
-        for _ in range(args.updates):
+        for _ in range(updates):
             agent.update(td)
-        rows.append((name, (time.perf_counter() - start) / args.updates * 1e3))
+        rows.append((name, (time.perf_counter() - start) / updates * 1e3))
     base = rows[0][1]
     print(
-        f"SAC update, batch {args.batch}, {args.threads} thread(s), "
+        f"SAC update, batch {batch}, {torch.get_num_threads()} thread(s), "
         f"latent {dec.latent_dim}, L_max {dec.max_length}"
     )
     print(f"{'critic input':<26}{'ms/update':>10}{'vs latent':>11}")
     for name, ms in rows:
         print(f"{name:<26}{ms:>10.1f}{ms / base:>10.2f}x")
-
-
-if __name__ == "__main__":
-    main()
+    return rows

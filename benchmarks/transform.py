@@ -7,18 +7,19 @@ generic path), with the ratio of each to the raw rate (Fetch) or to the per-step
 (ContinuousWorld, which has no gymnasium counterpart). All methods execute the same fixed
 chunk (``ConstantChunkDecoder``), so they do the same physics.
 
-Usage:
-    python benchmarks/transform.py            # full run (a few minutes)
-    python benchmarks/transform.py --quick    # smoke run (seconds)
+Usage (options: the ``transform:`` block of ``conf/benchmark.yaml``):
+    python scripts/benchmark.py transform              # full run (a few minutes)
+    python scripts/benchmark.py transform quick=true   # smoke run (seconds)
 """
 
 from __future__ import annotations
 
-import argparse
 import functools
 import os
 import time
-from collections.abc import Callable
+from collections.abc import Callable, Mapping
+from types import SimpleNamespace
+from typing import Any
 
 os.environ.setdefault("MUJOCO_GL", "egl")
 
@@ -204,34 +205,23 @@ def bench_cw(num_envs: int, chunk_len: int, n_outer: int, repeats: int) -> list[
     return [(name, w, w / ref_w, c, c / ref_c) for name, (w, c) in rates.items()]
 
 
-def main(argv: list[str] | None = None) -> None:
-    parser = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
-    parser.add_argument("--quick", action="store_true", help="a short smoke run")
-    parser.add_argument("--chunk", type=int, default=10, help="chunk length (default 10)")
-    parser.add_argument("--fetch-steps", type=int, default=3000, help="primitive steps per timing")
-    parser.add_argument(
-        "--parallel-steps", type=int, default=1000, help="primitive steps per timing (ParallelEnv)"
-    )
-    parser.add_argument("--cw-outer", type=int, default=40, help="macro steps per timing (CW)")
-    parser.add_argument("--repeats", type=int, default=3, help="timings per entry (best kept)")
-    parser.add_argument("--skip-parallel", action="store_true", help="skip ParallelEnv of 2")
-    parser.add_argument("--skip-cw", action="store_true", help="skip ContinuousWorld")
-    args = parser.parse_args(argv)
-    torch.set_num_threads(1)
-    if args.quick:
+def main(options: Mapping[str, Any], quick: bool = False) -> None:
+    """Run the transform benchmark with the ``transform:`` options of ``conf/benchmark.yaml``."""
+    args = SimpleNamespace(**dict(options))
+    if quick:
         args.fetch_steps, args.parallel_steps, args.cw_outer, args.repeats = 200, 200, 4, 1
 
     sections = [
         ("FetchReach-v4, 1 env", lambda: bench_fetch(1, args.chunk, args.fetch_steps, args.repeats))
     ]
-    if not args.skip_parallel:
+    if args.parallel:
         sections.append(
             (
                 "FetchReach-v4, ParallelEnv of 2",
                 lambda: bench_fetch(2, args.chunk, args.parallel_steps, args.repeats),
             )
         )
-    if not args.skip_cw:
+    if args.cw:
         for n in (64, 1024):
             sections.append(
                 (
@@ -257,7 +247,3 @@ def main(argv: list[str] | None = None) -> None:
         for name, w, wr, c, cr in rows:
             cpu = f"{c:12,.0f} | {cr:5.2f}x" if c is not None else f"{'n/a':>12s} | {'':6s}"
             print(f"| {name:44s} | {w:12,.0f} | {wr:5.2f}x | {cpu} |")
-
-
-if __name__ == "__main__":
-    main()

@@ -1,50 +1,49 @@
 """easrl benchmarks: each compares against a baseline in the same run and prints ratios.
 
-Usage:
-    python scripts/benchmark.py env [--quick]        # ContinuousWorld N=1/64/1024, FetchReach
-    python scripts/benchmark.py transform [--quick]  # transform vs raw gym, GymEnv, MultiAction
-    python scripts/benchmark.py sac                  # SAC update cost per critic input
-    python scripts/benchmark.py all [--quick]
-
-Each sub-benchmark is also a script of its own (benchmarks/env.py,
-benchmarks/transform.py, benchmarks/sac.py) with its own ``--help``.
+python scripts/benchmark.py env [quick=true]
+python scripts/benchmark.py transform | sac | training | all
+python scripts/benchmark.py --help
 """
 
 from __future__ import annotations
 
-import runpy
+import os
 import sys
 from pathlib import Path
 
-SUITES = {
-    "env": "env.py",
-    "transform": "transform.py",
-    "sac": "sac.py",
-}
+os.environ.setdefault("MUJOCO_GL", "egl")
+sys.path.insert(0, str(Path(__file__).resolve().parents[1]))  # the repo root: `import benchmarks`
+
+import hydra  # noqa: E402
+import torch  # noqa: E402
+from omegaconf import DictConfig  # noqa: E402
+
+SUITES = ("env", "transform", "sac", "training")
 
 
-def _run(script: str, argv: list[str]) -> None:
-    path = Path(__file__).resolve().parents[1] / "benchmarks" / script
-    old = sys.argv
-    sys.argv = [str(path), *argv]
-    try:
-        runpy.run_path(str(path), run_name="__main__")
-    finally:
-        sys.argv = old
+def _suite_word_as_override(argv: list[str]) -> list[str]:
+    """``benchmark.py env quick=true`` -> ``benchmark.py suite=env quick=true``."""
+    if len(argv) > 1 and not argv[1].startswith("-") and "=" not in argv[1]:
+        return [argv[0], f"suite={argv[1]}", *argv[2:]]
+    return argv
 
 
-def main(argv: list[str] | None = None) -> None:
-    argv = sys.argv[1:] if argv is None else argv
-    if not argv or argv[0] in ("-h", "--help") or argv[0] not in (*SUITES, "all"):
-        print(__doc__)
-        if argv and argv[0] not in ("-h", "--help"):
-            sys.exit(f"unknown benchmark {argv[0]!r}; choose one of: {', '.join(SUITES)}, all")
-        return
-    names = list(SUITES) if argv[0] == "all" else [argv[0]]
+@hydra.main(version_base="1.3", config_path="../conf", config_name="benchmark")
+def main(cfg: DictConfig) -> None:
+    import importlib
+
+    if cfg.suite not in (*SUITES, "all"):
+        sys.exit(
+            f"[easrl] unknown benchmark {cfg.suite!r}; choose one of: {', '.join(SUITES)}, all"
+        )
+    torch.set_num_threads(int(cfg.threads))
+    names = [s for s in SUITES if s != "training"] if cfg.suite == "all" else [cfg.suite]
     for name in names:
         print(f"\n=== benchmark: {name} ===", flush=True)
-        _run(SUITES[name], argv[1:])
+        module = importlib.import_module(f"benchmarks.{name}")
+        module.main(cfg[name], quick=bool(cfg.quick))
 
 
 if __name__ == "__main__":
+    sys.argv = _suite_word_as_override(sys.argv)
     main()

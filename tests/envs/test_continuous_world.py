@@ -2,6 +2,8 @@
 
 from __future__ import annotations
 
+from pathlib import Path
+
 import numpy as np
 import pytest
 import torch
@@ -371,19 +373,31 @@ def test_collector_with_transforms_and_partial_resets() -> None:
 
 
 def test_benchmark_script_smoke(capsys) -> None:
-    import importlib.util
-    from pathlib import Path
+    from omegaconf import OmegaConf
 
-    path = Path(__file__).resolve().parents[2] / "benchmarks" / "env.py"
-    spec = importlib.util.spec_from_file_location("benchmark_env", path)
-    module = importlib.util.module_from_spec(spec)
-    spec.loader.exec_module(module)
-    rows = module.main(["--quick", "--no-fetch", "--sizes", "1", "8", "--chunk", "5"])
+    from benchmarks import env as bench_env
+
+    options = OmegaConf.load(Path(__file__).resolve().parents[2] / "conf" / "benchmark.yaml").env
+    options.update(fetch=False, sizes=[1, 8], chunk=5)
+    rows = bench_env.main(options, quick=True)
     assert len(rows) == 6 and all(r["steps_per_s"] > 0 for r in rows)
     out = capsys.readouterr().out
     assert "step_chunk (L=5)" in out and "| N |" in out
-    with pytest.raises(SystemExit):
-        module.main(["--help"])
+
+
+def test_benchmark_cli_takes_the_suite_as_a_bare_word() -> None:
+    import subprocess
+    import sys
+
+    script = Path(__file__).resolve().parents[2] / "scripts" / "benchmark.py"
+    out = subprocess.run(
+        [sys.executable, str(script), "nope"], capture_output=True, text=True, timeout=120
+    )
+    assert out.returncode != 0 and "unknown benchmark 'nope'" in out.stderr
+    help_text = subprocess.run(
+        [sys.executable, str(script), "--help"], capture_output=True, text=True, timeout=120
+    ).stdout
+    assert "python scripts/benchmark.py training" in help_text
 
 
 @pytest.mark.parametrize("variant", VARIANTS)

@@ -1,0 +1,51 @@
+# python scripts/benchmark.py SUITE [quick=true] [SUITE.option=value ...]
+# Each suite compares against a baseline in the same run and prints ratios.
+suite: all          # env | transform | sac | training | all (all but training)
+quick: false        # a short smoke run of the suite (seconds to a minute)
+threads: 1          # torch threads
+
+env:                # ContinuousWorld steps/s at several batch sizes, against FetchReach GymEnv
+  variant: DownAndUp
+  sizes: [1, 64, 1024]   # numbers of worlds N
+  chunk: 20              # step_chunk length
+  fetch: true            # also time FetchReach-v4 (GymEnv and raw gymnasium)
+  experts: false         # also print the scripted experts' success rates
+  episodes: 100          # episodes per expert
+  seed: 0                # seed of the expert episodes
+  json: null             # also write the rows to this JSON file
+
+transform:          # LatentActionTransform against raw gymnasium, GymEnv and MultiAction
+  chunk: 10              # chunk length
+  fetch_steps: 3000      # primitive steps per timing (one env)
+  parallel_steps: 1000   # primitive steps per timing (ParallelEnv of 2)
+  cw_outer: 40           # macro steps per timing (ContinuousWorld)
+  repeats: 3             # timings per entry (the best is kept)
+  parallel: true         # time a ParallelEnv of 2 FetchReach workers
+  cw: true               # time ContinuousWorld at N=64 and N=1024
+
+sac:                # one SAC update per critic input, against the plain latent critic
+  decoder: null          # a saved decoder (.pt); null: an untrained FAVAE of the default size
+  batch: 256
+  updates: 40
+
+hydra:
+  job:
+    chdir: false
+  run:
+    dir: outputs/benchmark/${now:%Y-%m-%d_%H-%M-%S}
+  output_subdir: null
+  help:
+    app_name: easrl benchmark
+    template: |
+      == ${hydra.help.app_name} ==
+      Benchmarks that compare against a baseline in the same run and print ratios.
+
+        python scripts/benchmark.py env [quick=true]        # ContinuousWorld N=1/64/1024 vs FetchReach
+        python scripts/benchmark.py transform [quick=true]  # transform vs raw gym, GymEnv, MultiAction
+        python scripts/benchmark.py sac                     # SAC update cost per critic input
+        python scripts/benchmark.py training                # EASRL-SAC vs SAC+HER env steps/s on Fetch
+        python scripts/benchmark.py all [quick=true]
+
+      A bare first word is the suite (the same as suite=WORD).
+      == Options (override any with key=value) ==
+      $CONFIG
