@@ -1,10 +1,17 @@
-"""Atomic, safe checkpoint files.
+"""Atomic, safe, verified checkpoint files.
 
 Writes go to a temporary file in the same folder, are flushed to disk and then renamed
 over the target, so a crash (even SIGKILL) never leaves a half-written checkpoint and never
-destroys the previous one. Reads use ``torch.load(..., weights_only=True)``: a checkpoint
+destroys the previous one; a temporary file left by a killed writer is removed by the next
+write to the same path. Reads use ``torch.load(..., weights_only=True)``: a checkpoint
 from elsewhere is untrusted input and may hold only tensors, numbers, strings, lists and
 dicts.
+
+A dict saved with :func:`atomic_save` also carries a SHA-256 of its content (every
+tensor's dtype, shape and bytes, every key and plain value, in order) under
+:data:`CONTENT_HASH_KEY`; :func:`safe_load` recomputes it and refuses a file whose bytes
+changed after it was written, then drops the entry, so callers see exactly the dict that
+was saved. Files written without the entry load unchecked.
 
 Examples:
     >>> import tempfile, torch
@@ -17,37 +24,252 @@ Examples:
 
 from __future__ import annotations
 
+import errno
+import hashlib
+import math
 import os
+import shutil
+import socket
 import tempfile
-from collections.abc import Callable
+import time
+from collections.abc import Callable, Mapping
 from pathlib import Path
 from typing import Any, BinaryIO
 
 import torch
 
-from easrl.errors import CheckpointError
+from easrl.errors import CheckpointError, NotWritableError
+
+CONTENT_HASH_KEY = "easrl_content_hash"
+"""The entry :func:`atomic_save` adds to a saved dict: ``"sha256:<hex>"`` of the rest."""
+
+STALE_TEMP_AGE_S = 600.0
+"""A temporary file whose writer cannot be identified is removed once this old (seconds
+since its last write); one whose writer ran on this host and has exited, at once."""
+
+_HOST = socket.gethostname().replace(".", "_") or "host"
+_FULL_DISK_ERRNOS = (errno.ENOSPC, errno.EDQUOT, errno.EFBIG)
+
+
+# ----------------------------------------------------------------------------- hashing
+def _feed(h: Any, obj: Any) -> None:
+    """Feed a canonical, type-tagged serialisation of ``obj`` to the hash ``h``."""
+    if isinstance(obj, torch.Tensor):
+        t = obj.detach()
+        if t.layout != torch.strided:
+            t = t.to_dense()
+        h.update(f"T{str(t.dtype)}{tuple(t.shape)};".encode())
+        if t.numel() == 0:
+            return
+        t = t.resolve_conj().resolve_neg().cpu().contiguous().reshape(-1)
+        try:
+            h.update(t.view(torch.uint8).numpy().data)
+        except (RuntimeError, TypeError):  # dtypes without a byte view (e.g. quantized)
+            h.update(repr(t.tolist()).encode())
+    elif isinstance(obj, Mapping):
+        h.update(f"{{{len(obj)};".encode())
+        for key, value in obj.items():
+            _feed(h, key)
+            _feed(h, value)
+    elif isinstance(obj, list | tuple):
+        h.update(f"{'l' if isinstance(obj, list) else 't'}{len(obj)};".encode())
+        for value in obj:
+            _feed(h, value)
+    elif isinstance(obj, str):
+        data = obj.encode("utf-8", "surrogatepass")
+        h.update(f"s{len(data)};".encode() + data)
+    elif isinstance(obj, bytes | bytearray):
+        h.update(f"y{len(obj)};".encode() + bytes(obj))
+    elif obj is None or isinstance(obj, bool):
+        h.update(f"{obj};".encode())
+    elif isinstance(obj, int):
+        h.update(f"i{obj};".encode())
+    elif isinstance(obj, float):
+        h.update(f"f{obj.hex() if math.isfinite(obj) else obj};".encode())
+    elif isinstance(obj, set | frozenset):
+        digests = sorted(_digest(v) for v in obj)
+        h.update(f"S{len(digests)};{''.join(digests)}".encode())
+    else:  # torch.dtype, torch.device, complex, ...
+        h.update(f"o{type(obj).__qualname__}:{obj!r};".encode())
+
+
+def _digest(obj: Any) -> str:
+    h = hashlib.sha256()
+    _feed(h, obj)
+    return h.hexdigest()
+
+
+def content_hash(obj: Any) -> str:
+    """``"sha256:<hex>"`` of ``obj``'s content: tensors by dtype, shape and bytes; dicts,
+    lists and tuples in order; plain values exactly (floats by their hex form).
+
+    The same content always gives the same hash (on any device, in any process), so a
+    checkpoint's hash computed before saving matches the one computed after loading.
+
+    Examples:
+        >>> import torch
+        >>> a = content_hash({"w": torch.zeros(3), "step": 1})
+        >>> a == content_hash({"w": torch.zeros(3), "step": 1}), a.startswith("sha256:")
+        (True, True)
+        >>> a == content_hash({"w": torch.tensor([0.0, 0.0, 1e-9]), "step": 1})
+        False
+    """
+    return "sha256:" + _digest(obj)
+
+
+# ----------------------------------------------------------------------------- writing
+def check_writable_dir(path: str | os.PathLike, what: str = "output folder") -> Path:
+    """Create ``path`` if needed and check a file can be written in it; return it.
+
+    Call it before expensive work whose result goes there.
+
+    Raises:
+        NotWritableError: the folder cannot be created or written (read-only, no
+            permission, a file in the way), naming it and the fix.
+
+    Examples:
+        >>> import tempfile
+        >>> check_writable_dir(tempfile.mkdtemp() + "/new/sub").is_dir()
+        True
+    """
+    path = Path(path)
+    try:
+        path.mkdir(parents=True, exist_ok=True)
+        fd, probe = tempfile.mkstemp(prefix=".easrl-write-test.", dir=path)
+        os.close(fd)
+        os.unlink(probe)
+    except OSError as err:
+        raise NotWritableError(
+            f"{what} {str(path)!r} is not writable ({err.strerror or err}); choose a "
+            "writable location or fix its permissions"
+        ) from err
+    return path
+
+
+def _pid_alive(pid: int) -> bool:
+    try:
+        os.kill(pid, 0)
+    except ProcessLookupError:
+        return False
+    except (PermissionError, OSError):
+        return True
+    return True
+
+
+def _temp_prefix(name: str) -> str:
+    return f".{name}.{_HOST}.{os.getpid()}."
+
+
+def _is_stale_temp(tmp: Path, name: str, now: float) -> bool:
+    """A temp file of ``name`` whose writer is gone (this host, dead pid) or that has
+    not been written for :data:`STALE_TEMP_AGE_S`."""
+    try:
+        age = now - tmp.stat().st_mtime
+    except OSError:
+        return False
+    middle = tmp.name[len(name) + 2 : -len(".tmp")]
+    parts = middle.rsplit(".", 2)  # <host>.<pid>.<random>
+    if len(parts) == 3 and parts[0] == _HOST and parts[1].isdigit():
+        pid = int(parts[1])
+        if pid != os.getpid() and not _pid_alive(pid):
+            return True
+    return age > STALE_TEMP_AGE_S
+
+
+def remove_stale_temps(path: str | os.PathLike) -> list[Path]:
+    """Delete the temporary files a killed writer of ``path`` left beside it.
+
+    A writer that is still running is left alone (its temp file is recent, or its process
+    on this host is alive). Returns the files removed.
+
+    Examples:
+        >>> import tempfile
+        >>> from pathlib import Path
+        >>> folder = Path(tempfile.mkdtemp())
+        >>> _ = (folder / ".ckpt.pt.otherhost.1.abc.tmp").write_bytes(b"")
+        >>> os.utime(folder / ".ckpt.pt.otherhost.1.abc.tmp", (0, 0))
+        >>> [p.name for p in remove_stale_temps(folder / "ckpt.pt")]
+        ['.ckpt.pt.otherhost.1.abc.tmp']
+    """
+    path = Path(path)
+    removed = []
+    now = time.time()
+    try:
+        candidates = list(path.parent.glob(f".{path.name}.*.tmp"))
+    except OSError:
+        return removed
+    for tmp in candidates:
+        if _is_stale_temp(tmp, path.name, now):
+            try:
+                tmp.unlink()
+                removed.append(tmp)
+            except OSError:
+                pass
+    return removed
+
+
+def _write_failure(path: Path, err: BaseException) -> CheckpointError | None:
+    """A one-line error for a write that failed because the disk is full or read-only."""
+    text = str(err)
+    code = getattr(err, "errno", None)
+    full = code in _FULL_DISK_ERRNOS or any(
+        s in text for s in ("inline_container", "file write failed", "No space left")
+    )
+    if full:
+        try:
+            free = f"{shutil.disk_usage(path.parent).free / 2**20:.0f} MiB free there"
+        except OSError:
+            free = "free space unknown"
+        return CheckpointError(
+            f"could not write {str(path)!r}: the disk refused the data ({free}: the disk "
+            "is full, or a quota or file-size limit was hit); free some space or write to "
+            "another disk"
+        )
+    if isinstance(err, PermissionError) or code in (errno.EROFS, errno.EACCES, errno.EPERM):
+        return CheckpointError(
+            f"could not write {str(path)!r}: its folder is not writable "
+            f"({getattr(err, 'strerror', None) or text}); choose a writable location"
+        )
+    return None
 
 
 def _atomic_write(path: str | os.PathLike, write: Callable[[BinaryIO], None]) -> Path:
     """Call ``write`` on a temp file beside ``path``, fsync it, rename it over ``path``."""
     path = Path(path)
-    path.parent.mkdir(parents=True, exist_ok=True)
-    fd, tmp = tempfile.mkstemp(prefix=f".{path.name}.", suffix=".tmp", dir=path.parent)
+    try:
+        path.parent.mkdir(parents=True, exist_ok=True)
+        remove_stale_temps(path)
+        fd, tmp = tempfile.mkstemp(prefix=_temp_prefix(path.name), suffix=".tmp", dir=path.parent)
+    except OSError as err:
+        raise (_write_failure(path, err) or err) from err
     try:
         with os.fdopen(fd, "wb") as fh:
             write(fh)
             fh.flush()
             os.fsync(fh.fileno())
         os.replace(tmp, path)
-    except BaseException:
+    except BaseException as err:
         if os.path.exists(tmp):
             os.unlink(tmp)
+        friendly = _write_failure(path, err) if isinstance(err, OSError | RuntimeError) else None
+        if friendly is not None:
+            raise friendly from err
         raise
     return path
 
 
 def atomic_save(obj: Any, path: str | os.PathLike) -> Path:
-    """Save ``obj`` with :func:`torch.save` to ``path`` atomically (temp file + rename)."""
+    """Save ``obj`` with :func:`torch.save` to ``path`` atomically (temp file + rename).
+
+    A dict gets a :data:`CONTENT_HASH_KEY` entry (its :func:`content_hash`) that
+    :func:`safe_load` verifies; ``obj`` itself is not modified.
+
+    Raises:
+        CheckpointError: the disk is full or the folder is not writable.
+    """
+    if isinstance(obj, dict):
+        body = {k: v for k, v in obj.items() if k != CONTENT_HASH_KEY}
+        obj = {**body, CONTENT_HASH_KEY: content_hash(body)}
     return _atomic_write(path, lambda fh: torch.save(obj, fh))
 
 
@@ -67,6 +289,7 @@ def safe_load(
     path: str | os.PathLike,
     map_location: str | torch.device | None = "cpu",
     expected_format: str | None = None,
+    verify: bool = True,
 ) -> dict[str, Any]:
     """Load a checkpoint dict written by :func:`atomic_save`, with ``weights_only=True``.
 
@@ -76,12 +299,20 @@ def safe_load(
         expected_format: if given, the dict's ``"format"`` entry must start with it
             (e.g. ``"easrl.decoders.base"``); otherwise a :class:`CheckpointError` says what the
             file is instead.
+        verify: check the stored content hash (files written without one load unchecked).
+            The entry is removed from the returned dict either way.
 
     Raises:
-        CheckpointError: the file is missing, truncated/corrupt, holds objects that are
-            not allowed under ``weights_only``, is not a dict, or has the wrong format.
+        CheckpointError: the file is missing (or a folder), truncated/corrupt, changed after
+            it was written (content hash mismatch), holds objects that are not allowed
+            under ``weights_only``, is not a dict, or has the wrong format.
     """
     path = Path(path)
+    if path.is_dir():
+        raise CheckpointError(
+            f"checkpoint {str(path)!r} is a folder, not a checkpoint file; pass the file "
+            "inside it (e.g. a run folder's checkpoint.pt or a decoder's .pt)"
+        )
     if not path.is_file():
         raise CheckpointError(
             f"checkpoint {str(path)!r} does not exist; check the path "
@@ -105,6 +336,15 @@ def safe_load(
             f"checkpoint {str(path)!r} holds a {type(obj).__name__}, "
             "expected a dict written by easrl"
         )
+    stored = obj.pop(CONTENT_HASH_KEY, None)
+    if verify and stored is not None:
+        computed = content_hash(obj)
+        if stored != computed:
+            raise CheckpointError(
+                f"checkpoint {str(path)!r} is corrupt: its content does not match the hash "
+                f"stored when it was written ({str(stored)[:19]}... vs {computed[:19]}...); "
+                "restore the file from a copy or rebuild it"
+            )
     if expected_format is not None:
         fmt = obj.get("format")
         if not isinstance(fmt, str) or not fmt.startswith(expected_format):

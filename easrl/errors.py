@@ -54,6 +54,16 @@ class CheckpointError(EasrlError, RuntimeError):
     """
 
 
+class NotWritableError(EasrlError, PermissionError):
+    """An output or artifacts folder cannot be created or written.
+
+    Examples:
+        >>> from easrl.errors import NotWritableError
+        >>> isinstance(NotWritableError("runs/ is read-only; choose another folder"), OSError)
+        True
+    """
+
+
 class SpecMismatchError(EasrlError, ValueError):
     """A decoder and an environment disagree (action size, bounds, device...).
 
