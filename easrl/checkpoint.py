@@ -32,6 +32,7 @@ import shutil
 import socket
 import tempfile
 import time
+import uuid
 from collections.abc import Callable, Mapping
 from pathlib import Path
 from typing import Any, BinaryIO
@@ -164,7 +165,13 @@ def _is_stale_temp(tmp: Path, name: str, now: float) -> bool:
     """A temp file of ``name`` whose writer is gone (this host, dead pid) or that has
     not been written for :data:`STALE_TEMP_AGE_S`."""
     try:
-        age = now - tmp.stat().st_mtime
+        if tmp.is_dir():  # a folder being written is as recent as its newest entry
+            stamps = [tmp.stat().st_mtime]
+            for root, dirs, files in os.walk(tmp):
+                stamps += [os.stat(os.path.join(root, f)).st_mtime for f in dirs + files]
+            age = now - max(stamps)
+        else:
+            age = now - tmp.stat().st_mtime
     except OSError:
         return False
     middle = tmp.name[len(name) + 2 : -len(".tmp")]
@@ -177,10 +184,11 @@ def _is_stale_temp(tmp: Path, name: str, now: float) -> bool:
 
 
 def remove_stale_temps(path: str | os.PathLike) -> list[Path]:
-    """Delete the temporary files a killed writer of ``path`` left beside it.
+    """Delete the temporary files (or folders) a killed writer of ``path`` left beside it.
 
-    A writer that is still running is left alone (its temp file is recent, or its process
-    on this host is alive). Returns the files removed.
+    Temporary names are ``.<name>.<host>.<pid>.<random>.tmp`` (see :func:`temp_path`). A
+    writer that is still running is left alone (its process on this host is alive, or its
+    temp file was written less than :data:`STALE_TEMP_AGE_S` ago). Returns what was removed.
 
     Examples:
         >>> import tempfile
@@ -201,11 +209,27 @@ def remove_stale_temps(path: str | os.PathLike) -> list[Path]:
     for tmp in candidates:
         if _is_stale_temp(tmp, path.name, now):
             try:
-                tmp.unlink()
+                if tmp.is_dir() and not tmp.is_symlink():
+                    shutil.rmtree(tmp)
+                else:
+                    tmp.unlink()
                 removed.append(tmp)
             except OSError:
                 pass
     return removed
+
+
+def temp_path(path: str | os.PathLike) -> Path:
+    """A fresh temporary name beside ``path`` that :func:`remove_stale_temps` recognises.
+
+    Write there, then ``os.replace`` it over ``path``.
+
+    Examples:
+        >>> temp_path("runs/demos").name.startswith(".demos.")
+        True
+    """
+    path = Path(path)
+    return path.parent / f"{_temp_prefix(path.name)}{uuid.uuid4().hex[:8]}.tmp"
 
 
 def _write_failure(path: Path, err: BaseException) -> CheckpointError | None:

@@ -30,7 +30,10 @@ segmentation stage. It accepts
   ``[E, T, A]`` (``E`` equal-length episodes) or ``[T, A]`` (one episode).
 
 Anything unusable raises :class:`~easrl.errors.DatasetError` naming the file, the
-episode and the fix.
+episode and the fix. Nothing is ever unpickled: ``.pt`` files load with
+``weights_only=True``, ``.npz`` with ``allow_pickle=False``, and memmap folders with
+``allow_pickle=False``, so a folder holding pickled Python objects (tensordict's
+``other.pickle``, which unpickling would execute) is refused.
 
 Examples:
     >>> import tempfile, torch
@@ -48,7 +51,8 @@ import json
 import os
 import re
 import shutil
-import uuid
+import sys
+import warnings
 from collections.abc import Callable, Sequence
 from pathlib import Path
 from typing import Any
@@ -60,6 +64,8 @@ from torchrl.envs import EnvBase, GymLikeEnv, TransformedEnv
 from torchrl.envs.batched_envs import BatchedEnvBase
 
 import easrl
+from easrl.action_bounds import as_bound
+from easrl.checkpoint import remove_stale_temps, temp_path
 from easrl.errors import DatasetError
 
 FORMAT = "easrl.demos/1"
@@ -144,7 +150,8 @@ def collect_demos(
             ``"expert_phase"``).
         n_episodes: how many episodes to record.
         seed: seeds the env (``env.set_seed``) and torch; ``None`` leaves them.
-        progress: show a tqdm bar.
+        progress: show a tqdm bar (in a log that is not a terminal, at most one update
+            every 30 s).
         env_name: recorded in the metadata (default: read from the env).
         expert_name: recorded in the metadata (default: the expert's class name).
         max_steps: safety limit on env steps (an episode that never ends is an error).
@@ -181,7 +188,13 @@ def collect_demos(
     if progress:
         from tqdm.auto import tqdm
 
-        bar = tqdm(total=n_episodes, desc=f"demos {env_name}", unit="ep")
+        interactive = sys.stderr.isatty()
+        bar = tqdm(
+            total=n_episodes,
+            desc=f"demos {env_name}",
+            unit="ep",
+            mininterval=0.1 if interactive else 30.0,
+        )
 
     current = torch.arange(n_worlds)  # episode id each world is running
     next_id = n_worlds
@@ -318,14 +331,15 @@ class DemoDataset:
 
         The data are written to a temporary folder beside ``path`` and renamed into
         place, so an interrupted save never leaves a half-written dataset and never
-        destroys an existing one.
+        destroys an existing one; temporary folders left by a killed save are removed.
 
         Raises:
             DatasetError: ``path`` exists and ``overwrite`` is False.
         """
         path = self.check_writable(path, overwrite)
         path.parent.mkdir(parents=True, exist_ok=True)
-        tmp = path.parent / f".{path.name}.tmp-{uuid.uuid4().hex[:8]}"
+        remove_stale_temps(path)
+        tmp = temp_path(path)
         try:
             tmp.mkdir()
             self.td.memmap(tmp / _TD)
@@ -336,7 +350,7 @@ class DemoDataset:
                 os.fsync(fh.fileno())
             old = None
             if path.exists():
-                old = path.parent / f".{path.name}.old-{uuid.uuid4().hex[:8]}"
+                old = temp_path(path)
                 os.replace(path, old)
             os.replace(tmp, path)
             if old is not None:
@@ -390,12 +404,84 @@ class DemoDataset:
                 f"{meta_file}: format {meta.get('format')!r}, expected {FORMAT!r}; "
                 "re-create the dataset with this easrl version"
             )
-        try:
-            td = TensorDict.load_memmap(path / _TD)
-        except Exception as err:  # any failure means a damaged folder
-            raise DatasetError(f"{path / _TD}: cannot read the data ({err}); re-save it") from err
+        td = _load_memmap_without_pickle(path / _TD)
         _check_td(td, str(path))
         return cls(td, meta)
+
+
+def _load_memmap_without_pickle(folder: Path) -> TensorDictBase:
+    """``TensorDict.load_memmap(folder, allow_pickle=False)``, with errors as one line."""
+    pickled = sorted(folder.rglob("other.pickle"))
+    if pickled:
+        raise DatasetError(
+            f"{folder}: holds pickled Python objects ({pickled[0].relative_to(folder)}), "
+            "which easrl never loads (unpickling can run arbitrary code); re-save the demos "
+            "with tensors only (DemoDataset.save, or td.memmap of a TensorDict without "
+            "Python-object entries)"
+        )
+    try:
+        return TensorDict.load_memmap(folder, allow_pickle=False)
+    except Exception as err:  # any failure means a damaged or foreign folder
+        first = str(err).splitlines()[0] if str(err) else type(err).__name__
+        raise DatasetError(
+            f"{folder}: cannot read the TensorDict ({first}); re-save it with "
+            "DemoDataset.save or td.memmap"
+        ) from err
+
+
+def check_action_bounds(
+    episodes: Sequence[torch.Tensor],
+    low: float | Sequence[float] | torch.Tensor,
+    high: float | Sequence[float] | torch.Tensor,
+    source: str,
+    refuse_above: float = 0.5,
+) -> float:
+    """Share of demo action entries outside ``[low, high]`` (the env's action bounds).
+
+    Such entries are clipped when macro actions are built; a few (an expert that
+    saturates) are harmless, many mean the demos are in other units. Warns with the
+    share when any entry is outside; raises above ``refuse_above``.
+
+    Raises:
+        DatasetError: more than ``refuse_above`` of the entries are outside the bounds.
+
+    Examples:
+        >>> import torch
+        >>> check_action_bounds([torch.zeros(5, 2), torch.ones(3, 2)], -1.0, 1.0, "demos")
+        0.0
+    """
+    if not episodes:
+        return 0.0
+    width = episodes[0].shape[-1]
+    actions = torch.cat(
+        [torch.as_tensor(e, dtype=torch.float32).reshape(-1, width) for e in episodes]
+    )
+    lo, hi = as_bound(low, width, "action_low"), as_bound(high, width, "action_high")
+    tol = 1e-6 * max(1.0, float((hi - lo).abs().max()))
+    outside = (actions < lo - tol) | (actions > hi + tol)
+    share = float(outside.float().mean())
+    if share == 0.0:
+        return 0.0
+    bounds = (
+        f"[{float(lo[0]):g}, {float(hi[0]):g}]"
+        if bool((lo == lo[0]).all() and (hi == hi[0]).all())
+        else f"[{lo.tolist()}, {hi.tolist()}]"
+    )
+    what = (
+        f"{source}: {share:.1%} of the demo action entries lie outside the env's action "
+        f"bounds {bounds} (extremes {float(actions.min()):.3g} .. {float(actions.max()):.3g})"
+    )
+    if share > refuse_above:
+        raise DatasetError(
+            f"{what}: the demos are in other units than the env's actions; rescale them to "
+            "the env's action bounds (or record them with that env's action space)"
+        )
+    warnings.warn(
+        f"{what}; they are clipped to the bounds before fitting. Rescale the demos if that "
+        "is not intended",
+        stacklevel=2,
+    )
+    return share
 
 
 def _json_default(obj: Any) -> Any:
@@ -519,13 +605,12 @@ def _read_npz(path: Path) -> list[Any]:
 def _read_folder(path: Path) -> list[Any]:
     if (path / _META).is_file() and (path / _TD).is_dir():
         return DemoDataset.load(path).action_episodes()
-    try:
-        td = TensorDict.load_memmap(path)
-    except Exception as err:
+    if not (path / _META).is_file():
         raise DatasetError(
             f"{path}: a folder that is neither an easrl demo folder (meta.json + td/) nor a "
-            f"TensorDict memmap folder ({err}); write it with DemoDataset.save or td.memmap"
-        ) from err
+            "TensorDict memmap folder (meta.json); write it with DemoDataset.save or td.memmap"
+        )
+    td = _load_memmap_without_pickle(path)
     if "action" not in td.keys():
         raise DatasetError(
             f"{path}: the TensorDict has no 'action' entry (keys: {list(td.keys())}); store "

@@ -12,7 +12,13 @@ import torch
 from tensordict import TensorDict
 
 import easrl
-from easrl.demos.dataset import FORMAT, DemoDataset, collect_demos, load_action_episodes
+from easrl.demos.dataset import (
+    FORMAT,
+    DemoDataset,
+    check_action_bounds,
+    collect_demos,
+    load_action_episodes,
+)
 from easrl.envs import make_env, make_expert
 from easrl.envs.fetch import make_fetch_env
 from easrl.envs.fetch_experts import make_fetch_expert
@@ -123,6 +129,50 @@ def test_save_never_clobbers(reach_demos, tmp_path, monkeypatch):
     small.save(path, overwrite=True)
     assert DemoDataset.load(path).meta["env"] == "other"
     assert sorted(os.listdir(tmp_path)) == ["ds"]
+
+
+def test_save_removes_a_killed_save_s_temp_folder(reach_demos, tmp_path):
+    import socket
+    import subprocess
+    import sys
+
+    dead = subprocess.run(
+        [sys.executable, "-c", "import os; print(os.getpid())"], capture_output=True, text=True
+    ).stdout.strip()
+    host = socket.gethostname().replace(".", "_")
+    left = tmp_path / f".ds.{host}.{dead}.abcd1234.tmp"
+    (left / "td").mkdir(parents=True)
+    reach_demos.save(tmp_path / "ds")
+    assert sorted(os.listdir(tmp_path)) == ["ds"]
+
+
+def test_progress_bar_is_quiet_in_a_log(capsys):
+    import time
+
+    env = make_env("ContinuousWorld-DownOnly", num_envs=1)
+    scripted = make_expert("ContinuousWorld-DownOnly", env=env)
+
+    def expert(td):  # slow enough that every episode ends > 0.1 s after the previous one
+        time.sleep(0.004)
+        return scripted(td)
+
+    collect_demos(env, expert, 12, seed=0, progress=True)
+    err = capsys.readouterr().err
+    updates = [u for u in err.replace("\r", "\n").splitlines() if "demos" in u]
+    assert 1 <= len(updates) <= 3, updates  # the start and the end, not one per episode
+    assert "12/12" in updates[-1]
+
+
+def test_actions_outside_the_bounds_warn_or_refuse():
+    inside = [torch.rand(10, 2) * 2 - 1]
+    assert check_action_bounds(inside, -1.0, 1.0, "demos") == 0.0
+    few = [torch.cat([torch.zeros(9, 2), torch.full((1, 2), 1.5)])]
+    with pytest.warns(UserWarning, match=r"demos: 10\.0% of the demo action entries .* \[-1, 1\]"):
+        assert check_action_bounds(few, -1.0, 1.0, "demos") == pytest.approx(0.1)
+    units = torch.zeros(10, 2)
+    units[:8] = 5.0 * torch.tensor([1.0, -1.0])  # 80% of the entries at +-5
+    with pytest.raises(DatasetError, match=r"80\.0% .* other units .* rescale"):
+        check_action_bounds([units], -1.0, 1.0, "my_demos.npz")
 
 
 def test_load_rejects_non_dataset_folders(tmp_path):
