@@ -29,7 +29,10 @@ Examples:
 from __future__ import annotations
 
 import importlib
+import inspect
 import os
+import warnings
+from collections.abc import Mapping
 from typing import Any, ClassVar
 
 import torch
@@ -44,6 +47,24 @@ DECODER_FORMAT = "easrl.decoders.base/1"
 _DECODER_REGISTRY: dict[str, type[ActionSequenceDecoder]] = {}
 # Modules that register learned decoders; imported lazily by load_decoder.
 _DECODER_MODULES = ("easrl.decoders.simple", "easrl.decoders.favae", "easrl.decoders.baselines")
+
+DECODER_SIZE_LIMITS: dict[str, int] = {
+    "action_dim": 1024,
+    "latent_dim": 4096,
+    "max_length": 10_000,
+    "chunk_length": 10_000,
+    "max_repeat": 10_000,
+    "length": 10_000,
+    "units": 4096,
+    "channels": 4096,
+    "hidden": 16_384,
+    "kernel_size": 255,
+}
+"""Largest value :func:`load_decoder` accepts for each size entry of a checkpoint's
+``config`` (for ``units``: each ladder's). Sizes must also be ints >= 1."""
+
+MAX_LADDERS = 64
+"""Most entries :func:`load_decoder` accepts in a config's ``units`` list."""
 
 
 def register_decoder(cls: type[ActionSequenceDecoder]) -> type[ActionSequenceDecoder]:
@@ -98,7 +119,7 @@ class ActionSequenceDecoder(nn.Module):
         self.max_length = int(max_length)
         low = as_bound(action_low, action_dim, "action_low")
         high = as_bound(action_high, action_dim, "action_high")
-        if not bool((low <= high).all()):
+        if low.device.type != "meta" and not bool((low <= high).all()):
             raise ValueError(f"action_low {low.tolist()} must be <= action_high {high.tolist()}")
         self.register_buffer("action_low", low)
         self.register_buffer("action_high", high)
@@ -197,6 +218,86 @@ def save_decoder(
     )
 
 
+def _plain(value: Any) -> bool:
+    """Whether ``value`` is a plain config value (numbers, strings, lists and dicts)."""
+    if value is None or isinstance(value, bool | int | float | str):
+        return True
+    if isinstance(value, list | tuple):
+        return all(_plain(v) for v in value)
+    if isinstance(value, Mapping):
+        return all(isinstance(k, str) and _plain(v) for k, v in value.items())
+    return False
+
+
+def _check_decoder_config(cls: type[ActionSequenceDecoder], config: Any, where: str) -> None:
+    """The stored constructor config: a dict of known, plain, bounded arguments."""
+    if not isinstance(config, Mapping) or not all(isinstance(k, str) for k in config):
+        raise CheckpointError(
+            f"{where}: 'config' must be a dict of keyword arguments, got "
+            f"{type(config).__name__}; rebuild the checkpoint"
+        )
+    params = inspect.signature(cls.__init__).parameters
+    takes_any = any(p.kind is inspect.Parameter.VAR_KEYWORD for p in params.values())
+    unknown = sorted(set(config) - set(params) - {"self"})
+    if unknown and not takes_any:
+        raise CheckpointError(
+            f"{where}: 'config' has arguments {unknown} that {cls.__name__} does not take; the "
+            "file is corrupt or was written by another version, rebuild it"
+        )
+    for key, value in config.items():
+        if not _plain(value):
+            raise CheckpointError(
+                f"{where}: config entry {key!r} is a {type(value).__name__}; a decoder config "
+                "holds only numbers, strings, lists and dicts, rebuild the checkpoint"
+            )
+        limit = DECODER_SIZE_LIMITS.get(key)
+        if limit is None or value is None:
+            continue
+        sizes = list(value) if key == "units" and isinstance(value, list | tuple) else [value]
+        if key == "units" and not 1 <= len(sizes) <= MAX_LADDERS:
+            raise CheckpointError(
+                f"{where}: config 'units' has {len(sizes)} ladders, expected 1..{MAX_LADDERS}; "
+                "the file is corrupt, rebuild it"
+            )
+        for size in sizes:
+            if isinstance(size, bool) or not isinstance(size, int) or not 1 <= size <= limit:
+                raise CheckpointError(
+                    f"{where}: config {key!r}={value!r} is not a size in 1..{limit}; the file "
+                    "is corrupt or not an easrl decoder, rebuild it"
+                )
+
+
+def _check_weights_fit(
+    cls: type[ActionSequenceDecoder], config: Mapping[str, Any], state: Any, where: str
+) -> None:
+    """Build the decoder on PyTorch's meta device (no memory, no RNG) and compare its
+    weight shapes with the file's, so a config that does not match its weights is refused
+    before the real decoder is allocated. Decoders whose construction needs real values
+    skip this check (their size is bounded by the file's own contents)."""
+    if not isinstance(state, Mapping) or not all(isinstance(v, Tensor) for v in state.values()):
+        raise CheckpointError(
+            f"{where}: 'state_dict' must map names to tensors; the file is corrupt, rebuild it"
+        )
+    try:
+        with torch.device("meta"), warnings.catch_warnings():
+            warnings.simplefilter("ignore")
+            probe = cls(**config)
+        expected = {k: tuple(v.shape) for k, v in probe.state_dict().items()}
+    except Exception:  # noqa: BLE001 - construction needs real data: no dry check
+        return
+    stored = {k: tuple(v.shape) for k, v in state.items()}
+    if expected != stored:
+        diff = sorted(
+            f"{k}: file {stored.get(k)} vs config {expected.get(k)}"
+            for k in set(expected) | set(stored)
+            if expected.get(k) != stored.get(k)
+        )
+        raise CheckpointError(
+            f"{where}: its weights do not fit its config ({'; '.join(diff[:3])}"
+            f"{'; ...' if len(diff) > 3 else ''}); the file is corrupt or was edited, rebuild it"
+        )
+
+
 def load_decoder(
     path: str | os.PathLike,
     map_location: str | torch.device = "cpu",
@@ -204,18 +305,36 @@ def load_decoder(
 ) -> ActionSequenceDecoder:
     """Load a decoder written by :func:`save_decoder`.
 
+    The file is untrusted input: it is read with ``weights_only=True`` and its content
+    hash verified (:func:`easrl.checkpoint.safe_load`); its ``kind`` must be a registered
+    decoder, its ``config`` may hold only that class's keyword arguments as plain values,
+    with sizes within :data:`DECODER_SIZE_LIMITS`, and its weights must have the shapes
+    that config builds, checked before the decoder is allocated.
+
     Raises:
-        CheckpointError: missing, corrupt or non-decoder file, unknown kind, weights that
-            do not fit the stored config.
+        CheckpointError: missing, corrupt or non-decoder file, unknown kind, a config
+            that is not plain or out of bounds, weights that do not fit the stored config.
         SpecMismatchError: ``expected_action_dim`` given and different from the file's.
+
+    Examples:
+        >>> import tempfile
+        >>> from easrl.decoders import RawChunkDecoder
+        >>> path = tempfile.mkdtemp() + "/decoder.pt"
+        >>> save_decoder(RawChunkDecoder(action_dim=2, chunk_length=3), path)
+        >>> load_decoder(path).max_length
+        3
     """
     ckpt = safe_load(path, map_location="cpu", expected_format="easrl.decoders.base")
+    where = f"decoder checkpoint {str(path)!r}"
     for key in ("kind", "config", "state_dict", "action_spec"):
         if key not in ckpt:
-            raise CheckpointError(
-                f"decoder checkpoint {str(path)!r} lacks the entry {key!r}; rebuild it"
-            )
+            raise CheckpointError(f"{where} lacks the entry {key!r}; rebuild it")
     kind = ckpt["kind"]
+    if not isinstance(kind, str):
+        raise CheckpointError(
+            f"{where} has a kind of type {type(kind).__name__}, expected a name such as "
+            "'favae'; the file is corrupt, rebuild it"
+        )
     if kind not in _DECODER_REGISTRY:
         for module in _DECODER_MODULES:
             try:
@@ -224,22 +343,36 @@ def load_decoder(
                 pass
     if kind not in _DECODER_REGISTRY:
         raise CheckpointError(
-            f"decoder checkpoint {str(path)!r} is of unknown kind {kind!r}; known kinds: "
-            f"{sorted(_DECODER_REGISTRY)}"
+            f"{where} is of unknown kind {kind!r}; known kinds: {sorted(_DECODER_REGISTRY)}"
         )
-    file_dim = int(ckpt["action_spec"]["shape"][-1])
+    try:
+        file_dim = int(ckpt["action_spec"]["shape"][-1])
+    except (KeyError, IndexError, TypeError, ValueError) as err:
+        raise CheckpointError(
+            f"{where} has an unreadable action_spec {ckpt['action_spec']!r}; rebuild it"
+        ) from err
     if expected_action_dim is not None and file_dim != expected_action_dim:
         raise SpecMismatchError(
-            f"decoder checkpoint {str(path)!r} decodes actions of size {file_dim}, but the "
+            f"{where} decodes actions of size {file_dim}, but the "
             f"environment's actions have size {expected_action_dim}; fit a decoder on demos "
             "with the same action space (scripts/fit_decoder.py) or pick the matching env"
         )
-    decoder = _DECODER_REGISTRY[kind](**ckpt["config"])
+    cls = _DECODER_REGISTRY[kind]
+    config = dict(ckpt["config"]) if isinstance(ckpt["config"], Mapping) else ckpt["config"]
+    _check_decoder_config(cls, config, where)
+    _check_weights_fit(cls, config, ckpt["state_dict"], where)
+    try:
+        decoder = cls(**config)
+    except (TypeError, ValueError) as err:
+        raise CheckpointError(
+            f"{where}: its config does not build a {cls.__name__} "
+            f"({str(err).splitlines()[0] if str(err) else type(err).__name__}); rebuild it"
+        ) from err
     try:
         decoder.load_state_dict(ckpt["state_dict"])
     except RuntimeError as err:
         raise CheckpointError(
-            f"decoder checkpoint {str(path)!r}: weights do not fit its config ({err}); the file "
+            f"{where}: weights do not fit its config ({err}); the file "
             "is corrupt or was edited, rebuild it"
         ) from err
     decoder.checkpoint_meta = ckpt.get("meta", {})

@@ -79,3 +79,66 @@ def test_checkpoint_errors(tmp_path):
     atomic_save({"format": "something-else"}, tmp_path / "other.pt")
     with pytest.raises(CheckpointError, match="format"):
         load_decoder(tmp_path / "other.pt")
+
+
+def _edited(tmp_path, decoder, edit) -> str:
+    """A checkpoint of ``decoder`` whose dict ``edit`` changed (re-saved, so the hash fits)."""
+    path = tmp_path / "dec.pt"
+    save_decoder(decoder, path)
+    ckpt = safe_load(path)
+    edit(ckpt)
+    atomic_save(ckpt, tmp_path / "edited.pt")
+    return str(tmp_path / "edited.pt")
+
+
+def _favae():
+    from easrl.decoders.favae import FAVAEDecoder
+
+    return FAVAEDecoder(action_dim=2, max_length=6, units=[2, 1], channels=4, hidden=8)
+
+
+@pytest.mark.parametrize(
+    "edit, message",
+    [
+        (lambda c: c.update(kind=["favae"]), "kind of type list"),
+        (lambda c: c["config"].update(max_length=10**9), r"'max_length'=1000000000 is not a size"),
+        (lambda c: c["config"].update(units=[2, 10**7]), r"'units'=\[2, 10000000\] is not a size"),
+        (lambda c: c["config"].update(units=[1] * 100), "has 100 ladders"),
+        (lambda c: c["config"].update(hidden=True), "'hidden'=True is not a size"),
+        (lambda c: c["config"].update(evil="x"), r"arguments \['evil'\] that FAVAEDecoder"),
+        (lambda c: c["config"].update(mean=torch.zeros(2)), "'mean' is a Tensor"),
+        (lambda c: c.update(config=[1, 2]), "'config' must be a dict"),
+        (lambda c: c.update(state_dict={"w": [1.0]}), "must map names to tensors"),
+    ],
+)
+def test_config_is_validated_before_building(tmp_path, edit, message):
+    with pytest.raises(CheckpointError, match=message):
+        load_decoder(_edited(tmp_path, _favae(), edit))
+
+
+def test_oversized_config_is_refused_before_allocating(tmp_path):
+    """Sizes within the limits whose product is huge (the real build would need ~2.7 TB)
+    are caught by the dry build on the meta device, quickly and without memory."""
+
+    def grow(ckpt):
+        ckpt["config"].update(max_length=10_000, channels=4096, hidden=16_384)
+
+    path = _edited(tmp_path, _favae(), grow)
+    rng = torch.get_rng_state()
+    with pytest.raises(CheckpointError, match=r"weights do not fit its config \(.*file"):
+        load_decoder(path)
+    assert torch.equal(rng, torch.get_rng_state()), "the dry build must not draw random numbers"
+
+
+def test_valid_favae_round_trip_keeps_rng(tmp_path):
+    decoder = _favae()
+    path = tmp_path / "favae.pt"
+    save_decoder(decoder, path)
+    torch.manual_seed(3)
+    loaded = load_decoder(path)
+    after_load = torch.rand(1)
+    torch.manual_seed(3)
+    type(decoder)(**decoder.config())  # what loading did before the checks existed
+    assert torch.equal(after_load, torch.rand(1)), "loading must draw exactly what it used to"
+    z = torch.randn(4, decoder.latent_dim)
+    assert torch.equal(decoder.decode(z)[0], loaded.decode(z)[0])
