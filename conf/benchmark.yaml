@@ -28,6 +28,14 @@ sac:                # one SAC update per critic input, against the plain latent 
   batch: 256
   updates: 40
 
+training:           # EASRL-SAC vs SAC+HER training throughput, same env steps
+  experiment: paper_fetch  # the preset both arms use (action_space=latent / primitive)
+  env: FetchPickAndPlace
+  env_steps: 3000        # env steps timed per arm, after its random warm-up
+  seed: 0
+  eval_episodes: 1       # the final evaluation is not timed; keep it short
+  overrides: []          # more training overrides for both arms, e.g. [algo.utd_ratio=2]
+
 hydra:
   job:
     chdir: false
