@@ -21,6 +21,7 @@ from __future__ import annotations
 
 import hashlib
 import json
+import shutil
 import time
 from collections.abc import Callable, Mapping, Sequence
 from dataclasses import asdict
@@ -39,6 +40,7 @@ from easrl.decoders.baselines import (
 from easrl.decoders.favae import FAVAEConfig, evaluate_decoder, train_favae
 from easrl.demos.macro import build_macro_dataset
 from easrl.demos.segmentation import SegmentationConfig, check_episodes, segment_episodes
+from easrl.errors import DatasetError
 
 DECODER_KINDS = ("favae", "vae", "fixed_vae", "segment_library")
 """The learned decoder kinds :func:`build_decoder_from_demos` builds."""
@@ -81,6 +83,7 @@ def ensure_demos(
         "expert": dict(expert_kwargs or {}),
     }
     path = Path(artifacts_dir) / "demos" / f"{env_name}-{config_hash(key)}"
+    _remove_stale_partial(path)
     if (path / "meta.json").exists():
         _log(f"reusing demos {path}", progress)
         return DemoDataset.load(path), path
@@ -88,16 +91,27 @@ def ensure_demos(
     env = make_env(env_name, seed=int(seed))
     expert = make_expert(env_name, env=env, **dict(expert_kwargs or {}))
     demos = collect_demos(env, expert, int(n_episodes), int(seed), progress=progress)
-    tmp = path.with_name(path.name + ".partial")
-    demos.save(tmp)
-    if path.exists():  # a concurrent run finished first: keep its copy
-        import shutil
-
-        shutil.rmtree(tmp, ignore_errors=True)
-        return DemoDataset.load(path), path
-    tmp.rename(path)
     env.close()
+    try:  # atomic (temp folder + rename); its leftovers from a killed run are removed
+        demos.save(path)
+    except DatasetError:
+        if not (path / "meta.json").exists():
+            raise
+        return DemoDataset.load(path), path  # a concurrent run finished first: keep its copy
     return demos, path
+
+
+def _remove_stale_partial(path: Path) -> None:
+    """Remove ``<path>.partial``, the folder older easrl versions saved before renaming it
+    into place: one left by a killed run would otherwise stay forever."""
+    from easrl.checkpoint import STALE_TEMP_AGE_S
+
+    partial = path.with_name(path.name + ".partial")
+    try:
+        if partial.is_dir() and time.time() - partial.stat().st_mtime > STALE_TEMP_AGE_S:
+            shutil.rmtree(partial, ignore_errors=True)
+    except OSError:
+        pass
 
 
 def _resolved_decoder_config(
@@ -161,6 +175,9 @@ def ensure_decoder(
     spec = demos.meta.get("action_spec", {})
     low = demos.meta.get("action_low", spec.get("low", -1.0))
     high = demos.meta.get("action_high", spec.get("high", 1.0))
+    from easrl.demos.dataset import check_action_bounds
+
+    check_action_bounds(demos.action_episodes(), low, high, str(demo_path))
     kwargs = {k: v for k, v in decoder_cfg.items() if k != "kind"}
     _log(f"fitting a {kind} decoder on {len(demos.action_episodes())} demos -> {out}", progress)
     decoder, report = build_decoder_from_demos(
