@@ -1,47 +1,56 @@
 """Evaluate a trained run: deterministic, seeded episodes from its checkpoint.
 
-python scripts/evaluate.py runs/FetchReach/sac-latent/<date> [--episodes 50] [--seed 123]
+python scripts/evaluate.py run=runs/FetchReach/sac-latent/<date> episodes=50 seed=12345
+python scripts/evaluate.py --help
+
+Prints the result as JSON (:func:`easrl.train.evaluation.evaluate`'s keys plus what was
+evaluated); options in conf/evaluate.yaml.
 """
 
 from __future__ import annotations
 
-import argparse
 import json
 import os
 
 os.environ.setdefault("MUJOCO_GL", "egl")
 
+import hydra  # noqa: E402
 import torch  # noqa: E402
+from omegaconf import DictConfig, OmegaConf  # noqa: E402
 
+from easrl.errors import CheckpointError  # noqa: E402
+from easrl.train.checkpointing import restore_run  # noqa: E402
 from easrl.train.evaluation import evaluate  # noqa: E402
-from easrl.train.trainer import Trainer  # noqa: E402
 
 
-def main() -> None:
-    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    parser.add_argument("run", help="a run folder or its checkpoint.pt")
-    parser.add_argument("--episodes", type=int, default=50)
-    parser.add_argument("--seed", type=int, default=12345)
-    parser.add_argument("--threads", type=int, default=1)
-    args = parser.parse_args()
-    torch.set_num_threads(args.threads)
-    trainer = Trainer.from_checkpoint(args.run)
-    cfg = trainer.cfg
+@hydra.main(version_base="1.3", config_path="../conf", config_name="evaluate")
+def main(cfg: DictConfig) -> None:
+    if OmegaConf.is_missing(cfg, "run") or not cfg.run:
+        raise SystemExit("error: no run to evaluate; pass run=PATH (a run folder or checkpoint.pt)")
+    if int(cfg.episodes) < 1:
+        raise SystemExit(
+            f"error: episodes={cfg.episodes} evaluates nothing; pass episodes=N, N >= 1"
+        )
+    torch.set_num_threads(int(cfg.threads))
+    try:
+        run = restore_run(cfg.run)
+    except CheckpointError as err:
+        raise SystemExit(f"error: {err}") from err
     result = evaluate(
-        trainer.eval_env,
-        trainer.agent.actor,
-        args.episodes,
-        args.seed,
-        int(cfg.env.max_episode_steps) + 1,
-        success_fn=trainer.success_fn,
-        progress=True,
+        run.eval_env,
+        run.agent.actor,
+        int(cfg.episodes),
+        int(cfg.seed),
+        int(run.cfg.env.max_episode_steps) + 1,
+        success_fn=run.success_fn,
+        progress=bool(cfg.progress),
     )
     result.update(
-        env=cfg.env.name,
-        algo=cfg.algo.name,
-        action_space=cfg.action_space.name,
-        env_steps_trained=trainer.state["env_steps"],
-        seed=args.seed,
+        env=run.cfg.env.name,
+        algo=run.cfg.algo.name,
+        action_space=run.cfg.action_space.name,
+        env_steps_trained=run.progress["env_steps"],
+        seed=int(cfg.seed),
     )
     print(json.dumps(result, indent=2))
 

@@ -1,8 +1,9 @@
 """Tiny real SAC runs shared by the tests that need a trained run folder.
 
-The run is a real :class:`easrl.train.trainer.Trainer` run on ContinuousWorld-DownOnly with a
-3-step raw-chunk action space: about a second of CPU time, small enough for every test
-that needs a checkpoint to make its own.
+The run is a real run (:func:`easrl.train.builders.make_run`, then
+:func:`easrl.train.loop.train`) on ContinuousWorld-DownOnly with a 3-step raw-chunk action
+space: about a second of CPU time, small enough for every test that needs a checkpoint to
+make its own.
 """
 
 from __future__ import annotations

@@ -5,6 +5,8 @@
 * :mod:`easrl.agents.ppo`: ClipPPOLoss + GAE with ``gamma**k``.
 * :mod:`easrl.agents.smdp`: semi-MDP discounting through TorchRL's ``steps_to_next_obs``.
 * :mod:`easrl.agents.her`: hindsight relabelling of macro transitions.
+* :mod:`easrl.agents.sub_macro`: pieces of executed macro actions as critic transitions.
+* :mod:`easrl.agents.relabel`: what a learner stores of a batch (HER, then sub-macro pieces).
 
 Examples:
     >>> from easrl.agents import make_sac, make_ppo
@@ -14,13 +16,16 @@ Examples:
 
 from easrl.agents.her import EpisodeSplitter, HindsightRelabeller
 from easrl.agents.ppo import PPOAgent, make_ppo
+from easrl.agents.relabel import KeepBatch, ReplayRelabelling
 from easrl.agents.sac import SACAgent, make_replay_buffer, make_sac
 from easrl.agents.smdp import use_smdp_discount
 
 __all__ = [
     "EpisodeSplitter",
     "HindsightRelabeller",
+    "KeepBatch",
     "PPOAgent",
+    "ReplayRelabelling",
     "SACAgent",
     "make_ppo",
     "make_replay_buffer",

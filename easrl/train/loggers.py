@@ -1,4 +1,14 @@
-"""The run's loggers: CSV always; wandb (offline by default) and TensorBoard as configured."""
+"""The run's loggers: CSV always; wandb (offline by default) and TensorBoard as configured.
+
+Examples:
+    >>> import tempfile
+    >>> from pathlib import Path
+    >>> from easrl.config import LoggerConfig, TrainConfig
+    >>> loggers = make_loggers(TrainConfig(logger=LoggerConfig(wandb=False)),
+    ...                        Path(tempfile.mkdtemp()), "demo")
+    >>> [type(logger).__name__ for logger in loggers], wandb_run_id(loggers, default="kept")
+    (['CSVLogger'], 'kept')
+"""
 
 from __future__ import annotations
 
@@ -65,3 +75,18 @@ def _resumable_tensorboard_logger(exp_name: str, log_dir: Path, purge_step: int)
             )
 
     return _PurgingTensorboardLogger(exp_name, log_dir=str(log_dir))
+
+
+def wandb_run_id(loggers: list, default: str | None = None) -> str | None:
+    """The wandb run's id (a resumed run logs to the same wandb run), or ``default``."""
+    for logger in loggers:
+        if type(logger).__name__ == "WandbLogger":
+            return getattr(logger.experiment, "id", None)
+    return default
+
+
+def finish_loggers(loggers: list) -> None:
+    """End the wandb run, if any (the CSV and TensorBoard loggers write as they go)."""
+    for logger in loggers:
+        if type(logger).__name__ == "WandbLogger":
+            logger.experiment.finish()

@@ -1,4 +1,22 @@
-"""One run from a config: validate, build the decoder (cached), train, write ``metrics.json``."""
+"""One run from a config: validate, build the decoder (cached), train, write ``metrics.json``.
+
+:func:`run_from_config` is what ``scripts/train.py`` calls; :func:`format_summary` is what it
+prints at the end.
+
+Examples:
+    >>> import tempfile
+    >>> from easrl.config import SACConfig, TrainConfig, EnvConfig, ActionSpaceConfig, LoggerConfig
+    >>> cfg = TrainConfig(env=EnvConfig(name="ContinuousWorld-DownOnly", goal_conditioned=False,
+    ...     max_episode_steps=20, num_envs=2), algo=SACConfig(hidden=[8], batch_size=8,
+    ...     init_random_frames=8), action_space=ActionSpaceConfig(name="primitive",
+    ...     kind="primitive"), logger=LoggerConfig(wandb=False), total_env_steps=32,
+    ...     eval_every=0, eval_episodes=1, checkpoint_every=0, progress=False, plot=False)
+    >>> summary = run_from_config(cfg, tempfile.mkdtemp())
+    >>> summary["status"], summary["env_steps"]
+    ('ok', 32)
+    >>> format_summary(summary).splitlines()[1]
+    '== easrl: ContinuousWorld-DownOnly / sac / primitive (seed 0) =='
+"""
 
 from __future__ import annotations
 
@@ -11,59 +29,8 @@ from typing import Any
 import torch
 
 from easrl.config import to_plain
-from easrl.decoders.base import ActionSequenceDecoder, load_decoder
-from easrl.decoders.build import ensure_decoder
-from easrl.decoders.simple import build_simple_decoder
-from easrl.envs import make_env
-from easrl.train.trainer import Trainer
-
-
-def decoder_for_run(
-    cfg: Any, action_spec_low: Any, action_spec_high: Any, action_dim: int, progress: bool = True
-) -> tuple[ActionSequenceDecoder | None, dict[str, Any]]:
-    """The decoder a training config asks for (``None`` for primitive actions)."""
-    space = cfg.action_space
-    if space.kind == "primitive":
-        return None, {"kind": "primitive"}
-    if space.decoder_path:
-        dec = load_decoder(space.decoder_path, expected_action_dim=action_dim)
-        return dec, {"path": str(space.decoder_path), "cached": True, "kind": dec.kind}
-    if space.kind in ("raw_chunk", "action_repeat"):
-        dec = build_simple_decoder(
-            space.kind,
-            action_dim,
-            action_spec_low,
-            action_spec_high,
-            chunk_length=int(space.chunk_length),
-            max_repeat=int(space.max_repeat),
-        )
-        return dec, {"kind": space.kind}
-    from easrl.config import to_plain
-
-    decoder_cfg = to_plain(cfg.decoder)
-    expected = {"latent": "favae"}.get(space.kind, space.kind)
-    if decoder_cfg.get("kind") != expected:
-        raise ValueError(
-            f"action_space={space.name} needs decoder.kind={expected!r} but the decoder group "
-            f"gives {decoder_cfg.get('kind')!r}; add decoder={expected} to the command line"
-        )
-    dec, info = ensure_decoder(
-        decoder_cfg,
-        cfg.env.demo_env,
-        int(cfg.demos.n_episodes),
-        int(cfg.demos.seed),
-        cfg.artifacts_dir,
-        progress=progress,
-        action_dim=action_dim,
-    )
-    if dec.action_dim != action_dim:
-        from easrl.errors import SpecMismatchError
-
-        raise SpecMismatchError(
-            f"the decoder decodes {dec.action_dim}-d actions but {cfg.env.name} takes "
-            f"{action_dim}-d actions; set env.demo_env to a task with the same action space"
-        )
-    return dec, info
+from easrl.train.builders import make_decoder, make_run
+from easrl.train.loop import train
 
 
 def write_metrics(run_dir: str | os.PathLike, metrics: dict[str, Any]) -> Path:
@@ -117,18 +84,13 @@ def run_from_config(cfg: Any, run_dir: str | os.PathLike, catch_errors: bool = F
     import traceback
 
     from easrl.config import validate
-    from easrl.train.run import decoder_for_run
 
     start = time.perf_counter()
     try:
         validate(cfg)
         torch.set_num_threads(int(cfg.threads))
-        probe = make_env(cfg.env.name, max_episode_steps=cfg.env.max_episode_steps)
-        spec = probe.action_spec_unbatched
-        low, high = spec.space.low.tolist(), spec.space.high.tolist()
-        probe.close()
-        decoder, info = decoder_for_run(cfg, low, high, int(spec.shape[-1]), progress=cfg.progress)
-        summary = Trainer(cfg, run_dir, decoder, info).train()
+        decoder, info = make_decoder(cfg, progress=cfg.progress)
+        summary = train(make_run(cfg, run_dir, decoder, info))
         summary["total_wall_time_s"] = round(time.perf_counter() - start, 2)
         summary["config"] = to_plain(cfg)
         write_metrics(run_dir, summary)

@@ -187,3 +187,49 @@ def test_precomputed_features_need_a_macro_only_critic():
             macro_decoder=dec,
             precomputed_features=True,
         )
+
+
+def _finished_episode(data):
+    """``data`` as one episode that ends at its last transition."""
+    episode = data.clone()
+    done = torch.zeros_like(episode["next", "done"])
+    done[-1] = True
+    episode.set(("next", "done"), done)
+    return episode
+
+
+def test_replay_relabelling_stores_the_batch_then_her_copies_then_all_pieces(fetch_macros):
+    """The chain SAC stores: whole macros (batch, then HER copies) first, then their pieces,
+    each step drawing from its own generator as the steps alone would."""
+    from easrl.agents.her import HindsightRelabeller
+    from easrl.agents.relabel import ReplayRelabelling
+
+    dec, data = fetch_macros
+    episode = _finished_episode(data)
+    fn = functools.partial(fetch_compute_reward, "FetchReach-v4", reward_type="dense")
+
+    def her():
+        return HindsightRelabeller(fn, k=2, gamma=GAMMA, generator=torch.Generator().manual_seed(5))
+
+    chain = ReplayRelabelling(her(), _relabeller(dec, reward_fn=fn, seed=7, samples=3))
+    assert chain.needs_step_stacks
+    parts = chain(episode)
+    T = episode.shape[0]
+    assert [p.shape[0] for p in parts] == [T, 2 * T, 3 * T, 3 * 2 * T]
+    assert all(MACRO_FEATURES_KEY in p.keys() and "chunk" not in p.keys() for p in parts)
+    # the same steps by hand, in the same order
+    copies = her().relabel_episode(episode)
+    pieces = _relabeller(dec, reward_fn=fn, seed=7, samples=3)
+    expected = [pieces(episode), pieces(copies)]
+    for got, want in zip(parts, [expected[0][0], expected[1][0], expected[0][1], expected[1][1]]):
+        assert (got == want).all()
+    # an unfinished episode adds no HER copies until it ends
+    assert len(ReplayRelabelling(her())(data)) == 1
+
+
+def test_keep_batch_leaves_an_on_policy_batch_as_collected(fetch_macros):
+    from easrl.agents.relabel import KeepBatch
+
+    _, data = fetch_macros
+    (kept,) = KeepBatch()(data)
+    assert kept is data and not KeepBatch.needs_step_stacks

@@ -17,7 +17,9 @@ from tiny_runs import tiny_sac_config as _cfg
 from easrl.checkpoint import safe_load
 from easrl.config import LoggerConfig
 from easrl.errors import CheckpointError
-from easrl.train.trainer import Trainer
+from easrl.train.builders import make_run
+from easrl.train.checkpointing import load, state_dict
+from easrl.train.loop import train
 
 ROOT = Path(__file__).resolve().parents[2]
 
@@ -42,36 +44,42 @@ def _assert_same(a, b):
             assert fa[k] == fb[k], k
 
 
+def _train(cfg, run_dir):
+    """A real run of ``cfg`` in ``run_dir`` (the tiny raw-chunk decoder): its summary."""
+    return train(make_run(cfg, run_dir, _decoder()))
+
+
 def test_resume_restores_state_exactly(tmp_path):
-    trainer = Trainer(_cfg(), tmp_path / "run", _decoder())
-    trainer.train()
+    run = make_run(_cfg(), tmp_path / "run", _decoder())
+    train(run)
     saved = safe_load(tmp_path / "run" / "checkpoint.pt")
-    fresh = Trainer(_cfg(), tmp_path / "other", _decoder())
-    fresh.load(tmp_path / "run" / "checkpoint.pt")
-    again = fresh.state_dict()
+    fresh = make_run(_cfg(), tmp_path / "other", _decoder())
+    load(fresh, tmp_path / "run" / "checkpoint.pt")
+    again = state_dict(fresh)
     for key in ("modules", "optimizers"):
         _assert_same(saved[key], again[key])
-    n = len(trainer.agent.buffer)
-    stored_a = trainer.agent.buffer.storage[:n]
-    stored_b = fresh.agent.buffer.storage[:n]
+    n = len(run.replay)
+    stored_a = run.replay.storage[:n]
+    stored_b = fresh.replay.storage[:n]
     assert (stored_a == stored_b).all()
     assert again["state"]["env_steps"] == saved["state"]["env_steps"] >= 96
     assert again["state"]["resumed"] == saved["state"]["resumed"] + 1
+    assert again["history"] == saved["history"] and len(again["history"]) == 1
     # RNG streams continue from where they were
     assert torch.equal(torch.get_rng_state(), saved["rng"]["torch"])
-    assert len(fresh.agent.buffer) == len(trainer.agent.buffer) > 0
+    assert len(fresh.replay) == len(run.replay) > 0
 
 
 def test_rerun_in_same_folder_continues(tmp_path):
     run = tmp_path / "run"
-    first = Trainer(_cfg(steps=96), run, _decoder()).train()
-    second = Trainer(_cfg(steps=192), run, _decoder()).train()  # resume=None: auto
+    first = _train(_cfg(steps=96), run)
+    second = _train(_cfg(steps=192), run)  # resume=None: auto
     assert second["resumed"] == 1
     assert second["env_steps"] >= 192 and second["policy_steps"] > first["policy_steps"]
     # explicit resume from a path, and resume=false starts over
-    third = Trainer(_cfg(steps=240, resume=str(run)), tmp_path / "elsewhere", _decoder()).train()
+    third = _train(_cfg(steps=240, resume=str(run)), tmp_path / "elsewhere")
     assert third["resumed"] == 2 and third["env_steps"] >= 240
-    fresh = Trainer(_cfg(steps=48, resume=False), run, _decoder()).train()
+    fresh = _train(_cfg(steps=48, resume=False), run)
     assert fresh["resumed"] == 0 and fresh["env_steps"] < 96
 
 
@@ -87,20 +95,20 @@ def test_resume_after_a_crash_logs_each_step_once(tmp_path):
     """A run that dies after its last checkpoint logged rows it will redo; the resumed run
     drops them, so every CSV curve has strictly increasing steps (no overlapping stretch)."""
     run = tmp_path / "run"
-    Trainer(_cfg(steps=96), run, _decoder()).train()
+    _train(_cfg(steps=96), run)
     at_checkpoint = safe_load(run / "checkpoint.pt")["state"]["env_steps"]
     (run / "checkpoint.pt").rename(tmp_path / "kept.pt")
-    Trainer(_cfg(steps=192, resume=str(tmp_path / "kept.pt")), run, _decoder()).train()
+    _train(_cfg(steps=192, resume=str(tmp_path / "kept.pt")), run)
     (tmp_path / "kept.pt").rename(run / "checkpoint.pt")  # as if it died before checkpointing
     before = _train_log_steps(run)
     assert max(before["loss_actor.csv"]) > at_checkpoint
-    summary = Trainer(_cfg(steps=192), run, _decoder()).train()
+    summary = _train(_cfg(steps=192), run)
     assert summary["resumed"] == 1
     for name, steps in _train_log_steps(run).items():
         assert steps == sorted(set(steps)), f"{name} logs some steps twice: {steps}"
         assert steps[-1] <= summary["env_steps"]
     # starting over in the same folder (resume=false) keeps none of the old rows
-    fresh = Trainer(_cfg(steps=48, resume=False), run, _decoder()).train()
+    fresh = _train(_cfg(steps=48, resume=False), run)
     assert all(s <= fresh["env_steps"] for steps in _train_log_steps(run).values() for s in steps)
 
 
@@ -118,11 +126,11 @@ def test_resume_after_a_crash_hides_redone_tensorboard_events(tmp_path):
     pytest.importorskip("tensorboard")
     cfg = partial(_cfg, logger=LoggerConfig(wandb=False, tensorboard=True))
     run = tmp_path / "run"
-    Trainer(cfg(steps=96), run, _decoder()).train()
+    _train(cfg(steps=96), run)
     (run / "checkpoint.pt").rename(tmp_path / "kept.pt")
-    Trainer(cfg(steps=192, resume=str(tmp_path / "kept.pt")), run, _decoder()).train()
+    _train(cfg(steps=192, resume=str(tmp_path / "kept.pt")), run)
     (tmp_path / "kept.pt").rename(run / "checkpoint.pt")  # as if it died before checkpointing
-    Trainer(cfg(steps=192), run, _decoder()).train()
+    _train(cfg(steps=192), run)
     csv_steps = [int(s) for s in _train_log_steps(run)["loss_actor.csv"]]
     assert len(list((run / "tensorboard").rglob("events.out.tfevents.*"))) == 3
     assert _tensorboard_steps(run, "train/loss_actor") == csv_steps
@@ -133,32 +141,31 @@ def test_corrupt_checkpoint_is_a_clear_error_and_is_kept(tmp_path):
     run.mkdir()
     ckpt = run / "checkpoint.pt"
     ckpt.write_bytes(b"not a checkpoint at all")
-    trainer = Trainer(_cfg(), run, _decoder())
     with pytest.raises(CheckpointError, match="corrupt"):
-        trainer.train()
+        _train(_cfg(), run)
     assert ckpt.read_bytes() == b"not a checkpoint at all"  # nothing overwritten
     # a checkpoint of another kind is refused by its format
     torch.save({"format": "easrl.decoders.base/1"}, ckpt)
     with pytest.raises(CheckpointError, match="format"):
-        Trainer(_cfg(), run, _decoder()).train()
+        _train(_cfg(), run)
 
 
 def test_checkpoint_of_another_config_is_refused(tmp_path):
-    Trainer(_cfg(), tmp_path / "run", _decoder()).train()
+    _train(_cfg(), tmp_path / "run")
     other = _cfg()
     other.algo.hidden = [8]
     with pytest.raises(CheckpointError, match="does not fit"):
-        Trainer(other, tmp_path / "run", _decoder()).train()
+        _train(other, tmp_path / "run")
 
 
 def test_resume_with_other_settings_names_them(tmp_path):
     """A same-shaped but differently configured run must not silently continue a checkpoint."""
-    Trainer(_cfg(), tmp_path / "run", _decoder()).train()
+    _train(_cfg(), tmp_path / "run")
     before = (tmp_path / "run" / "checkpoint.pt").read_bytes()
     other = _cfg(steps=192, seed=3)
     other.algo.lr = 1e-2
     with pytest.raises(CheckpointError, match=r"algo\.lr: 0\.001 -> 0\.01; seed: 0 -> 3"):
-        Trainer(other, tmp_path / "run", _decoder()).train()
+        _train(other, tmp_path / "run")
     assert (tmp_path / "run" / "checkpoint.pt").read_bytes() == before  # nothing lost
 
 
@@ -225,16 +232,16 @@ def test_resume_with_sub_macro_relabelling_restores_buffer_and_draws(tmp_path):
     """The macro critic's sub-macro data (and its random draws) survive a resume."""
     cfg = _cfg()
     cfg.env.position_control = True  # critic_input auto -> macro: sub-macro pieces on
-    trainer = Trainer(cfg, tmp_path / "run", _decoder())
-    assert trainer.sub_macro is not None
-    trainer.train()
-    n = len(trainer.agent.buffer)
-    stored = trainer.agent.buffer.storage[:n]
+    run = make_run(cfg, tmp_path / "run", _decoder())
+    assert run.relabel.sub_macro is not None
+    train(run)
+    n = len(run.replay)
+    stored = run.replay.storage[:n]
     assert "macro_features" in stored.keys()
     # more stored transitions than policy steps: the pieces were added
-    assert n > trainer.state["policy_steps"]
-    fresh = Trainer(cfg, tmp_path / "other", _decoder())
-    fresh.load(tmp_path / "run" / "checkpoint.pt")
-    assert (fresh.agent.buffer.storage[:n] == stored).all()
-    draws = fresh.sub_macro.generator.get_state()
-    assert torch.equal(draws, trainer.sub_macro.generator.get_state())
+    assert n > run.progress["policy_steps"]
+    fresh = make_run(cfg, tmp_path / "other", _decoder())
+    load(fresh, tmp_path / "run" / "checkpoint.pt")
+    assert (fresh.replay.storage[:n] == stored).all()
+    draws = fresh.relabel.sub_macro.generator.get_state()
+    assert torch.equal(draws, run.relabel.sub_macro.generator.get_state())

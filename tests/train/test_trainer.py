@@ -166,18 +166,18 @@ def test_fetch_reach_runs_with_her(algo, space, tiny_decoders, tmp_path):
 
 def test_smdp_flag_changes_the_targets(tiny_decoders, tmp_path):
     from easrl.decoders.base import load_decoder
-    from easrl.train.trainer import Trainer
+    from easrl.train.builders import make_run
 
     dec = load_decoder(tiny_decoders["latent", 2])
     cfg = _cfg("ContinuousWorld-DownOnly", "sac", "latent", tmp_path)
-    trainer = Trainer(cfg, tmp_path / "a", decoder=dec)
-    assert trainer.agent.loss.value_estimator.tensor_keys.steps_to_next_obs == (
+    run = make_run(cfg, tmp_path / "a", decoder=dec)
+    assert run.agent.loss.value_estimator.tensor_keys.steps_to_next_obs == (
         "next",
         "chunk_length",
     )
     cfg.action_space.smdp = False
-    trainer = Trainer(cfg, tmp_path / "b", decoder=dec)
-    assert trainer.agent.loss.value_estimator.tensor_keys.steps_to_next_obs != (
+    run = make_run(cfg, tmp_path / "b", decoder=dec)
+    assert run.agent.loss.value_estimator.tensor_keys.steps_to_next_obs != (
         "next",
         "chunk_length",
     )
@@ -301,15 +301,15 @@ def test_sac_updates_start_before_a_full_batch(tmp_path):
 
 def test_fetch_sac_clips_targets_to_the_return_range(tiny_decoders, tmp_path):
     from easrl.decoders.base import load_decoder
-    from easrl.train.trainer import Trainer, value_bounds
+    from easrl.train.builders import make_run, value_bounds
 
     cfg = _cfg("FetchReach", "sac", "latent", tmp_path, tiny_decoders["latent", 4])
     assert value_bounds(cfg) is None  # off unless asked for
     cfg.algo.clip_targets = True
     gamma = float(cfg.algo.gamma)
     assert value_bounds(cfg) == pytest.approx((-1.0 / (1.0 - gamma), 0.0))
-    trainer = Trainer(cfg, tmp_path / "a", decoder=load_decoder(tiny_decoders["latent", 4]))
-    assert trainer.agent.loss.value_bounds == value_bounds(cfg)
+    run = make_run(cfg, tmp_path / "a", decoder=load_decoder(tiny_decoders["latent", 4]))
+    assert run.agent.loss.value_bounds == value_bounds(cfg)
     cfg.env.sparse = False
     assert value_bounds(cfg) == (None, 0.0)
     cw = _cfg("ContinuousWorld-DownOnly", "sac", "latent", tmp_path)
@@ -319,7 +319,7 @@ def test_fetch_sac_clips_targets_to_the_return_range(tiny_decoders, tmp_path):
 
 def test_critic_input_auto_resolves_per_task(tiny_decoders, tmp_path):
     from easrl.decoders.base import load_decoder
-    from easrl.train.trainer import Trainer, critic_input
+    from easrl.train.builders import critic_input, make_run
 
     dec = load_decoder(tiny_decoders["latent", 4])
     fetch = _cfg("FetchReach", "sac", "latent", tmp_path, tiny_decoders["latent", 4])
@@ -329,10 +329,10 @@ def test_critic_input_auto_resolves_per_task(tiny_decoders, tmp_path):
     assert critic_input(cw, dec) == "latent"
     cw.env.position_control = True
     assert critic_input(cw, dec) == "macro"
-    trainer = Trainer(fetch, tmp_path / "a", decoder=dec)
-    assert trainer.sub_macro is not None and trainer.sub_macro.samples == 8
+    sub_macro = make_run(fetch, tmp_path / "a", decoder=dec).relabel.sub_macro
+    assert sub_macro is not None and sub_macro.samples == 8
     fetch.algo.critic_input = "latent+macro"  # z too: pieces have no z, so no sub-macro data
-    assert Trainer(fetch, tmp_path / "b", decoder=dec).sub_macro is None
+    assert make_run(fetch, tmp_path / "b", decoder=dec).relabel.sub_macro is None
 
 
 @pytest.mark.parametrize("critic", ["macro", "latent+macro"])

@@ -1,0 +1,451 @@
+"""One builder per component of a training run, and :class:`RunParts`, what a run is made of.
+
+:func:`make_run` calls the builders in a fixed order, which fixes the run's random streams
+(building an env or a network draws from torch's global generator): seed everything, the
+relabelling (its own generators, ``seed + 1`` for HER and ``seed + 2`` for sub-macro
+draws), the env, the evaluation env (``seed + 10000``), the agent, its update. The loop
+(:func:`easrl.train.loop.train`) then only calls what these return; where SAC and PPO
+differ, it is here.
+
+Examples:
+    >>> import tempfile
+    >>> from easrl.config import SACConfig, TrainConfig, EnvConfig, ActionSpaceConfig
+    >>> cfg = TrainConfig(env=EnvConfig(name="ContinuousWorld-DownOnly", goal_conditioned=False),
+    ...     algo=SACConfig(hidden=[16]), action_space=ActionSpaceConfig(name="primitive",
+    ...     kind="primitive"))
+    >>> run = make_run(cfg, tempfile.mkdtemp())
+    >>> type(run.agent).__name__, type(run.relabel).__name__, run.replay is run.agent.buffer
+    ('SACAgent', 'ReplayRelabelling', True)
+"""
+
+from __future__ import annotations
+
+import functools
+import os
+import random
+from collections.abc import Callable
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+import torch
+from tensordict import TensorDictBase
+from torchrl.collectors import Collector
+from torchrl.data import ReplayBuffer
+from torchrl.envs import EnvBase, RewardSum, TransformedEnv
+
+from easrl.agents.her import HindsightRelabeller
+from easrl.agents.networks import GOAL_KEYS, observation_sizes
+from easrl.agents.ppo import PPOAgent, make_ppo
+from easrl.agents.relabel import KeepBatch, ReplayRelabelling
+from easrl.agents.sac import SACAgent, make_sac
+from easrl.agents.sub_macro import SubMacroRelabeller
+from easrl.decoders.base import ActionSequenceDecoder
+from easrl.envs import FETCH_IDS, is_fetch
+from easrl.envs import make_env as make_task_env
+from easrl.train.evaluation import SuccessFn, success_fn_for
+
+MIN_UPDATE_BATCH = 32  # SAC updates start once the buffer holds this many transitions
+SIMPLE_DECODERS = ("raw_chunk", "action_repeat")  # built from the action space, not learned
+
+Relabel = Callable[[TensorDictBase], list[TensorDictBase]]
+Update = Callable[[list[TensorDictBase], int], dict[str, float]]
+"""``update(transitions, env_steps) -> stats``: learn from one collected batch's transitions
+(what :data:`Relabel` made of it), which ran ``env_steps`` primitive steps."""
+
+
+# -- what the config resolves to ----------------------------------------------------------
+def policy_keys(cfg: Any) -> list[str]:
+    """Observation keys the policy reads: the goal too on goal-conditioned tasks."""
+    return list(GOAL_KEYS) if cfg.env.goal_conditioned else ["observation"]
+
+
+def her_enabled(cfg: Any) -> bool:
+    """HER is on by default for goal-conditioned (Fetch) tasks, off by ``her=false``."""
+    return bool(cfg.env.goal_conditioned) if cfg.her is None else bool(cfg.her)
+
+
+def critic_input(cfg: Any, decoder: ActionSequenceDecoder | None) -> str:
+    """What SAC's critics see of an action: ``"latent"``, ``"latent+macro"`` or ``"macro"``.
+
+    ``algo.critic_input`` resolved: ``"auto"`` is ``"macro"`` on position-controlled tasks
+    (``env.position_control``: a macro's summed actions are where it goes) and ``"latent"``
+    elsewhere; without a decoder (primitive actions) it is always ``"latent"`` (the action).
+    See :class:`easrl.agents.networks.MacroFeatures`.
+    """
+    choice = str(getattr(cfg.algo, "critic_input", "latent"))
+    if decoder is None:
+        return "latent"
+    if choice == "auto":
+        position = getattr(cfg.env, "position_control", None)
+        position = is_fetch(cfg.env.name) if position is None else bool(position)
+        return "macro" if position else "latent"
+    return choice
+
+
+def goal_reward_fn(cfg: Any) -> Callable[[torch.Tensor, torch.Tensor], torch.Tensor]:
+    """The task's per-step reward ``(achieved, desired) -> reward`` (Fetch), for relabelling."""
+    from easrl.envs.fetch import fetch_compute_reward
+
+    return functools.partial(
+        fetch_compute_reward,
+        FETCH_IDS[cfg.env.name],
+        reward_type="sparse" if cfg.env.sparse else "dense",
+    )
+
+
+def value_bounds(cfg: Any) -> tuple[float | None, float | None] | None:
+    """The range every discounted return of the task lies in, or None if not known.
+
+    Fetch rewards are never positive, and the sparse ones are -1 or 0 per primitive step, so
+    returns lie in ``[-1 / (1 - gamma), 0]`` (``(None, 0)`` for dense); SAC clips its TD
+    targets to it (:class:`easrl.agents.sac.BoundedTargetSACLoss`), as the original HER does,
+    when ``algo.clip_targets`` is true (default off: the key is read if the config has it).
+    """
+    if not bool(getattr(cfg.algo, "clip_targets", False)) or not is_fetch(cfg.env.name):
+        return None
+    if cfg.env.sparse:
+        return (-1.0 / (1.0 - float(cfg.algo.gamma)), 0.0)
+    return (None, 0.0)
+
+
+def seed_everything(seed: int) -> None:
+    """Seed torch's, NumPy's and Python's global generators."""
+    torch.manual_seed(seed)
+    np.random.seed(seed % 2**32)
+    random.seed(seed)
+
+
+# -- the builders, in the order make_run calls them ----------------------------------------
+def make_decoder(
+    cfg: Any, progress: bool = True, decoder_path: str | os.PathLike | None = None
+) -> tuple[ActionSequenceDecoder | None, dict[str, Any]]:
+    """The decoder a training config asks for (``None`` for primitive actions) and its record.
+
+    A saved decoder is loaded from ``decoder_path`` (the one a checkpoint recorded) or
+    ``action_space.decoder_path``; the non-learned baselines are built from the action
+    space; learned decoders come from the artifact cache (built on first use, see
+    :func:`easrl.decoders.build.ensure_decoder`).
+    """
+    from easrl.decoders.base import load_decoder
+    from easrl.decoders.build import ensure_decoder
+    from easrl.decoders.simple import build_simple_decoder
+    from easrl.errors import SpecMismatchError
+
+    space = cfg.action_space
+    if space.kind == "primitive":
+        return None, {"kind": "primitive"}
+    probe = make_task_env(cfg.env.name, max_episode_steps=cfg.env.max_episode_steps)
+    spec = probe.action_spec_unbatched
+    low, high, action_dim = spec.space.low.tolist(), spec.space.high.tolist(), int(spec.shape[-1])
+    probe.close()
+    path = decoder_path or space.decoder_path
+    if path:
+        dec = load_decoder(path, expected_action_dim=action_dim)
+        return dec, {"path": str(path), "cached": True, "kind": dec.kind}
+    if space.kind in SIMPLE_DECODERS:
+        dec = build_simple_decoder(
+            space.kind,
+            action_dim,
+            low,
+            high,
+            chunk_length=int(space.chunk_length),
+            max_repeat=int(space.max_repeat),
+        )
+        return dec, {"kind": space.kind}
+    from easrl.config import to_plain
+
+    decoder_cfg = to_plain(cfg.decoder)
+    expected = {"latent": "favae"}.get(space.kind, space.kind)
+    if decoder_cfg.get("kind") != expected:
+        raise ValueError(
+            f"action_space={space.name} needs decoder.kind={expected!r} but the decoder group "
+            f"gives {decoder_cfg.get('kind')!r}; add decoder={expected} to the command line"
+        )
+    dec, info = ensure_decoder(
+        decoder_cfg,
+        cfg.env.demo_env,
+        int(cfg.demos.n_episodes),
+        int(cfg.demos.seed),
+        cfg.artifacts_dir,
+        progress=progress,
+        action_dim=action_dim,
+    )
+    if dec.action_dim != action_dim:
+        raise SpecMismatchError(
+            f"the decoder decodes {dec.action_dim}-d actions but {cfg.env.name} takes "
+            f"{action_dim}-d actions; set env.demo_env to a task with the same action space"
+        )
+    return dec, info
+
+
+def make_relabel(cfg: Any, decoder: ActionSequenceDecoder | None) -> ReplayRelabelling | KeepBatch:
+    """SAC's replay relabelling (HER, then sub-macro pieces, each when on); PPO keeps batches.
+
+    Sub-macro pieces need a critic that sees only the macro action (it has no ``z`` to
+    score a piece by), i.e. ``critic_input`` ``"macro"`` and ``algo.sub_macro_samples > 0``.
+    """
+    if cfg.algo.name != "sac":
+        return KeepBatch()
+    seed = int(cfg.seed)
+    gamma, reward_mode = float(cfg.algo.gamma), cfg.action_space.reward_mode
+    her = sub_macro = None
+    if her_enabled(cfg):
+        if not is_fetch(cfg.env.name):
+            raise ValueError("her=true needs a goal-conditioned Fetch env")
+        her = HindsightRelabeller(
+            goal_reward_fn(cfg),
+            k=int(cfg.her_k),
+            reward_mode=reward_mode,
+            gamma=gamma,
+            generator=torch.Generator().manual_seed(seed + 1),
+        )
+    samples = int(getattr(cfg.algo, "sub_macro_samples", 0) or 0)
+    if samples > 0 and critic_input(cfg, decoder) == "macro":
+        sub_macro = SubMacroRelabeller(
+            decoder,
+            samples=samples,
+            gamma=gamma,
+            reward_mode=reward_mode,
+            reward_fn=goal_reward_fn(cfg) if is_fetch(cfg.env.name) else None,
+            generator=torch.Generator().manual_seed(seed + 2),
+        )
+    return ReplayRelabelling(her, sub_macro)
+
+
+def make_env(
+    cfg: Any,
+    decoder: ActionSequenceDecoder | None,
+    num_envs: int,
+    seed: int,
+    reward_mode: str | None = None,
+    stack_steps: bool = False,
+) -> EnvBase:
+    """The env the policy acts in: the task, through the latent transform unless primitive.
+
+    A :class:`~torchrl.envs.RewardSum` is appended (``"episode_reward"`` for logs).
+    ``stack_steps`` keeps each macro action's per-step observations (for relabelling).
+    """
+    base = make_task_env(
+        cfg.env.name,
+        num_envs=num_envs,
+        seed=seed,
+        device=cfg.device,
+        max_episode_steps=cfg.env.max_episode_steps,
+        sparse=cfg.env.sparse,
+        time_penalty=float(getattr(cfg.env, "time_penalty", 0.0) or 0.0),
+    )
+    if cfg.action_space.kind == "primitive":
+        return TransformedEnv(base, RewardSum())
+    if decoder is None:
+        raise ValueError(f"action_space.kind={cfg.action_space.kind!r} needs a decoder")
+    from easrl.transform import LatentActionTransform
+
+    transform = LatentActionTransform(
+        decoder,
+        latent_low=cfg.action_space.latent_low,
+        latent_high=cfg.action_space.latent_high,
+        reward_mode=reward_mode or cfg.action_space.reward_mode,
+        gamma=cfg.algo.gamma,
+        stack_steps=stack_steps,
+        stack_keys=["achieved_goal"] if stack_steps else None,
+    )
+    env = TransformedEnv(base, transform)
+    env.append_transform(RewardSum())
+    return env
+
+
+def make_eval_env(cfg: Any, decoder: ActionSequenceDecoder | None) -> EnvBase:
+    """The evaluation env: returns summed in primitive rewards, seeded ``seed + 10000``.
+
+    One Fetch env (episodes one after another), or ``eval_episodes`` ContinuousWorld worlds.
+    """
+    num_envs = 1 if is_fetch(cfg.env.name) else cfg.eval_episodes
+    return make_env(cfg, decoder, num_envs, int(cfg.seed) + 10_000, reward_mode="sum")
+
+
+def make_agent(
+    cfg: Any,
+    env: EnvBase,
+    decoder: ActionSequenceDecoder | None,
+    run_dir: Path,
+    precomputed_features: bool = False,
+) -> SACAgent | PPOAgent:
+    """``algo.name``'s agent for ``env``'s observations and actions.
+
+    SAC's critics see what :func:`critic_input` resolves to; ``precomputed_features``: they
+    read a replayed transition's ``"macro_features"`` (sub-macro relabelling).
+    """
+    sizes = observation_sizes(env, policy_keys(cfg))
+    action_spec = env.action_spec_unbatched
+    smdp = bool(cfg.action_space.smdp)
+    if cfg.algo.name != "sac":
+        return make_ppo(sizes, action_spec, cfg.algo, smdp=smdp)
+    critic = critic_input(cfg, decoder)
+    return make_sac(
+        sizes,
+        action_spec,
+        cfg.algo,
+        smdp=smdp,
+        scratch_dir=str(run_dir / "buffer"),
+        macro_decoder=decoder if critic != "latent" else None,
+        macro_only=critic == "macro",
+        precomputed_features=precomputed_features,
+        value_bounds=value_bounds(cfg),
+    )
+
+
+def make_update(cfg: Any, agent: SACAgent | PPOAgent, progress: dict[str, Any]) -> Update:
+    """The agent's :data:`Update`; it counts its gradient updates in ``progress["updates"]``.
+
+    SAC stores the transitions in its replay buffer, then, once past ``init_random_frames``
+    and :data:`MIN_UPDATE_BATCH`, takes ``utd_ratio`` gradient steps per primitive env step
+    (the fraction carried over in ``progress["update_carry"]``). PPO takes its epochs over
+    the one on-policy batch (one update).
+    """
+    algo, device = cfg.algo, cfg.device
+
+    def sac_update(transitions: list[TensorDictBase], env_steps: int) -> dict[str, float]:
+        buffer = agent.buffer
+        for part in transitions:
+            buffer.extend(part)
+        warm = progress["policy_steps"] >= algo.init_random_frames
+        if not warm or len(buffer) < min(algo.batch_size, MIN_UPDATE_BATCH):
+            return {}
+        # updates per *primitive* env step: the same compute per env step for every action space
+        progress["update_carry"] += algo.utd_ratio * env_steps
+        n_updates = int(progress["update_carry"])
+        progress["update_carry"] -= n_updates
+        stats: dict[str, float] = {}
+        for _ in range(n_updates):
+            # long macro actions give few transitions: sample what there is until the
+            # buffer holds a full batch
+            batch_size = min(algo.batch_size, len(buffer))
+            stats = agent.update(buffer.sample(batch_size).to(device))
+            progress["updates"] += 1
+        return {f"train/{k}": v for k, v in stats.items()}
+
+    def ppo_update(transitions: list[TensorDictBase], env_steps: int) -> dict[str, float]:
+        (batch,) = transitions
+        stats = agent.update(batch)
+        progress["updates"] += 1
+        return {f"train/{k}": v for k, v in stats.items()}
+
+    return sac_update if isinstance(agent, SACAgent) else ppo_update
+
+
+def make_collector(cfg: Any, env: EnvBase, policy: Callable, progress: dict[str, Any]) -> Collector:
+    """A collector of ``frames_per_batch`` policy steps (a multiple of ``env.num_envs``).
+
+    SAC's first ``init_random_frames`` policy steps (those not yet taken, rounded up to whole
+    batches) are random actions. A resumed run starts fresh episodes from a seed that
+    depends on the progress made (``seed + 7919 * iteration``).
+    """
+    n_envs = max(1, int(cfg.env.num_envs))
+    frames = max(n_envs, (int(cfg.algo.frames_per_batch) // n_envs) * n_envs)
+    init_random = 0
+    if cfg.algo.name == "sac":
+        init_random = max(0, int(cfg.algo.init_random_frames) - progress["policy_steps"])
+        init_random = (init_random + frames - 1) // frames * frames
+    env.set_seed(int(cfg.seed) + 7919 * int(progress["iteration"]))
+    return Collector(
+        env,
+        policy,
+        frames_per_batch=frames,
+        total_frames=-1,
+        init_random_frames=init_random or None,
+        device=cfg.device,
+        auto_register_policy_transforms=False,
+    )
+
+
+# -- one run ------------------------------------------------------------------------------
+def new_progress() -> dict[str, Any]:
+    """A run's counters before its first step (saved as the checkpoint's ``"state"``)."""
+    return {
+        "env_steps": 0,
+        "policy_steps": 0,
+        "updates": 0,
+        "episodes": 0,
+        "iteration": 0,
+        "wall_time": 0.0,
+        "resumed": 0,
+        "update_carry": 0.0,
+    }
+
+
+@dataclass
+class RunParts:
+    """Everything one training run is made of: its built components and its progress.
+
+    ``progress`` (the counters, see :func:`new_progress`), ``history`` (one row per
+    evaluation) and ``wandb_id`` change as the run goes and are checkpointed with the
+    agent's weights, the replay buffer and the relabelling draws
+    (:mod:`easrl.train.checkpointing`).
+
+    Examples:
+        >>> import tempfile
+        >>> from easrl.config import PPOConfig, TrainConfig, EnvConfig, ActionSpaceConfig
+        >>> cfg = TrainConfig(env=EnvConfig(name="ContinuousWorld-DownOnly",
+        ...     goal_conditioned=False), algo=PPOConfig(hidden=[8]),
+        ...     action_space=ActionSpaceConfig(name="primitive", kind="primitive"))
+        >>> run = make_run(cfg, tempfile.mkdtemp())
+        >>> run.replay is None, run.progress["env_steps"], run.history
+        (True, 0, [])
+    """
+
+    cfg: Any
+    run_dir: Path
+    decoder: ActionSequenceDecoder | None
+    decoder_info: dict[str, Any]
+    env: EnvBase
+    eval_env: EnvBase
+    agent: SACAgent | PPOAgent
+    relabel: ReplayRelabelling | KeepBatch
+    update: Update
+    replay: ReplayBuffer | None
+    success_fn: SuccessFn
+    progress: dict[str, Any] = field(default_factory=new_progress)
+    history: list[dict[str, float]] = field(default_factory=list)
+    wandb_id: str | None = None
+
+
+def make_run(
+    cfg: Any,
+    run_dir: str | os.PathLike,
+    decoder: ActionSequenceDecoder | None = None,
+    decoder_info: dict[str, Any] | None = None,
+) -> RunParts:
+    """Seed, then build one run's components in the order that fixes its random streams.
+
+    Args:
+        cfg: a :class:`~easrl.config.TrainConfig`-shaped config.
+        run_dir: the run's folder (created; logs, ``checkpoint.pt``, ``metrics.json``).
+        decoder: the decoder of a non-primitive action space (:func:`make_decoder`).
+        decoder_info: where it came from (recorded in the checkpoint and the summary).
+    """
+    run_dir = Path(run_dir)
+    run_dir.mkdir(parents=True, exist_ok=True)
+    torch.set_num_threads(int(cfg.threads))
+    seed_everything(int(cfg.seed))
+    relabel = make_relabel(cfg, decoder)
+    stack_steps = relabel.needs_step_stacks and decoder is not None
+    env = make_env(cfg, decoder, int(cfg.env.num_envs), int(cfg.seed), stack_steps=stack_steps)
+    eval_env = make_eval_env(cfg, decoder)
+    agent = make_agent(cfg, env, decoder, run_dir, relabel.sub_macro is not None)
+    progress = new_progress()
+    return RunParts(
+        cfg=cfg,
+        run_dir=run_dir,
+        decoder=decoder,
+        decoder_info=decoder_info or {},
+        env=env,
+        eval_env=eval_env,
+        agent=agent,
+        relabel=relabel,
+        update=make_update(cfg, agent, progress),
+        replay=agent.buffer if isinstance(agent, SACAgent) else None,
+        success_fn=success_fn_for(cfg.env.name),
+        progress=progress,
+    )

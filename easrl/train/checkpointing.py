@@ -1,0 +1,181 @@
+"""A run's checkpoint: what it holds, writing and reading it, resuming, rebuilding a run from it.
+
+The format ``easrl.train/1`` is one ``torch.save``'d dict (read back with
+``weights_only=True``):
+
+* ``format``, ``config`` (the plain config), ``state`` (the progress counters),
+  ``history`` (the evaluation rows), ``wandb_id``, ``decoder`` (where the decoder came from);
+* ``modules`` and ``optimizers``: the agent's state dicts;
+* ``rng``: torch's, NumPy's and Python's global generator states;
+* off-policy runs only: ``buffer`` (the replay buffer), ``her_rng`` (the HER draws, ``None``
+  without HER) and, with sub-macro relabelling, ``sub_macro_rng``.
+
+A checkpoint is only loaded into a run of the same settings (:func:`load` names the ones that
+differ); ``resume`` (:func:`resume`) picks which one a run continues from.
+
+Examples:
+    >>> import tempfile
+    >>> from easrl.config import PPOConfig, TrainConfig, EnvConfig, ActionSpaceConfig
+    >>> from easrl.train.builders import make_run
+    >>> cfg = TrainConfig(env=EnvConfig(name="ContinuousWorld-DownOnly", goal_conditioned=False),
+    ...     algo=PPOConfig(hidden=[8]), action_space=ActionSpaceConfig(name="primitive",
+    ...     kind="primitive"))
+    >>> run = make_run(cfg, tempfile.mkdtemp())
+    >>> path = save(run)
+    >>> again = restore_run(path.parent)
+    >>> again.progress["resumed"], sorted(state_dict(again))[:4]
+    (1, ['config', 'decoder', 'format', 'history'])
+"""
+
+from __future__ import annotations
+
+import os
+import random
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+import torch
+
+from easrl.checkpoint import atomic_save, safe_load
+from easrl.config import config_differences, to_plain
+from easrl.errors import CheckpointError
+from easrl.train.builders import SIMPLE_DECODERS, RunParts, make_decoder, make_run
+
+CHECKPOINT_FORMAT = "easrl.train/1"
+CHECKPOINT_NAME = "checkpoint.pt"
+_NOT_RESUMING = (None, False, "", "false", "False")
+
+
+def checkpoint_path(run_or_path: RunParts | str | os.PathLike) -> Path:
+    """A run's checkpoint file, or the checkpoint of a run folder (a file stays itself)."""
+    if isinstance(run_or_path, RunParts):
+        return run_or_path.run_dir / CHECKPOINT_NAME
+    path = Path(run_or_path)
+    return path / CHECKPOINT_NAME if path.is_dir() else path
+
+
+def rng_state() -> dict[str, Any]:
+    """torch's, NumPy's and Python's global generator states (as tensors, lists, numbers)."""
+    np_state = np.random.get_state()
+    return {
+        "torch": torch.get_rng_state(),
+        "numpy": [np_state[0], torch.from_numpy(np_state[1].astype(np.int64)), *np_state[2:]],
+        "python": random.getstate(),
+    }
+
+
+def set_rng_state(state: dict[str, Any]) -> None:
+    """Restore what :func:`rng_state` returned."""
+    torch.set_rng_state(state["torch"])
+    name, keys, pos, has_gauss, cached = state["numpy"]
+    np.random.set_state((name, keys.numpy().astype(np.uint32), pos, has_gauss, cached))
+    py = state["python"]
+    random.setstate((py[0], tuple(py[1]), py[2]))
+
+
+def state_dict(run: RunParts) -> dict[str, Any]:
+    """The checkpoint of ``run`` as it stands (format ``easrl.train/1``)."""
+    agent = run.agent
+    ckpt: dict[str, Any] = {
+        "format": CHECKPOINT_FORMAT,
+        "config": to_plain(run.cfg),
+        "state": dict(run.progress),
+        "history": list(run.history),
+        "modules": {k: m.state_dict() for k, m in agent.modules().items()},
+        "optimizers": {k: o.state_dict() for k, o in agent.optimizers.items()},
+        "rng": rng_state(),
+        "wandb_id": run.wandb_id,
+        "decoder": dict(run.decoder_info),
+    }
+    if run.replay is not None:
+        her, sub_macro = run.relabel.her, run.relabel.sub_macro
+        ckpt["buffer"] = run.replay.state_dict()
+        ckpt["her_rng"] = her.generator.get_state() if her is not None else None
+        if sub_macro is not None:
+            ckpt["sub_macro_rng"] = sub_macro.generator.get_state()
+    return ckpt
+
+
+def save(run: RunParts, path: str | os.PathLike | None = None) -> Path:
+    """Write ``run``'s checkpoint atomically (``checkpoint.pt`` in the run folder by default)."""
+    return atomic_save(state_dict(run), path or checkpoint_path(run))
+
+
+def load(run: RunParts, path: str | os.PathLike) -> None:
+    """Restore into ``run`` everything :func:`state_dict` saved; count one more resume.
+
+    Raises:
+        CheckpointError: the file is corrupt, of another format, or was written with other
+            settings (named, with how to resume with them).
+    """
+    ckpt = safe_load(path, expected_format="easrl.train")
+    changed = config_differences(ckpt.get("config") or {}, to_plain(run.cfg))
+    if changed:
+        raise CheckpointError(
+            f"checkpoint {str(path)!r} does not fit this run's config: it was written "
+            f"with other settings ({'; '.join(changed[:6])}"
+            f"{f'; and {len(changed) - 6} more' if len(changed) > 6 else ''}). Resume "
+            "with the settings it was written with (the values left of '->' as command-"
+            "line overrides) or start a new run folder (resume=false overwrites this one)"
+        )
+    try:
+        for k, m in run.agent.modules().items():
+            m.load_state_dict(ckpt["modules"][k])
+        for k, o in run.agent.optimizers.items():
+            o.load_state_dict(ckpt["optimizers"][k])
+        if run.replay is not None:
+            her, sub_macro = run.relabel.her, run.relabel.sub_macro
+            run.replay.load_state_dict(ckpt["buffer"])
+            if her is not None and ckpt.get("her_rng") is not None:
+                her.generator.set_state(ckpt["her_rng"])
+            if sub_macro is not None and ckpt.get("sub_macro_rng") is not None:
+                sub_macro.generator.set_state(ckpt["sub_macro_rng"])
+    except (KeyError, RuntimeError, ValueError) as err:
+        raise CheckpointError(
+            f"checkpoint {str(path)!r} does not fit this run's config ({type(err).__name__}: "
+            f"{err}); resume with the config it was written with (its 'config' entry) or "
+            "start a new run folder"
+        ) from err
+    set_rng_state(ckpt["rng"])
+    run.progress.update(ckpt["state"])
+    run.progress["resumed"] = int(run.progress.get("resumed", 0)) + 1
+    run.history = list(ckpt["history"])
+    run.wandb_id = ckpt.get("wandb_id")
+
+
+def resume(run: RunParts) -> None:
+    """Continue from the checkpoint ``cfg.resume`` asks for, if any.
+
+    ``resume``: a run folder or checkpoint file; ``None`` (the default) continues the run
+    folder's own checkpoint when there is one; ``false`` starts over.
+    """
+    asked = run.cfg.resume
+    if asked not in _NOT_RESUMING:
+        load(run, checkpoint_path(str(asked)))
+    elif asked is None and checkpoint_path(run).exists():
+        load(run, checkpoint_path(run))
+
+
+def restore_run(path: str | os.PathLike, run_dir: str | os.PathLike | None = None) -> RunParts:
+    """Rebuild a run (its config, decoder and weights) from a checkpoint or run folder.
+
+    The decoder is loaded from the path the checkpoint recorded (or built again for the
+    non-learned baselines, :func:`~easrl.train.builders.make_decoder`). ``run_dir``: where
+    the rebuilt run writes (the checkpoint's folder by default).
+    """
+    from easrl.config import config_from_dict
+
+    path = checkpoint_path(path)
+    ckpt = safe_load(path, expected_format="easrl.train")
+    cfg = config_from_dict(ckpt["config"])
+    cfg.resume = False
+    info = ckpt.get("decoder") or {}
+    learned = cfg.action_space.kind not in ("primitive", *SIMPLE_DECODERS)
+    if learned and not info.get("path"):
+        raise CheckpointError(f"checkpoint {str(path)!r} does not record its decoder path")
+    saved_path = info.get("path") if learned else None
+    decoder, _ = make_decoder(cfg, progress=False, decoder_path=saved_path)
+    run = make_run(cfg, run_dir or path.parent, decoder, info)
+    load(run, path)
+    return run

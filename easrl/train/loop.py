@@ -1,0 +1,192 @@
+"""The training loop: collect -> relabel -> update -> evaluate -> checkpoint, top to bottom.
+
+:func:`train` runs what :func:`easrl.train.builders.make_run` built; it holds no algorithm
+of its own (SAC and PPO differ only in what their builders return). Plain Python over a
+config with the fields of :class:`easrl.config.TrainConfig`; ``scripts/train.py`` only adds
+Hydra around it (through :func:`easrl.train.run.run_from_config`).
+
+Every count is kept in two units: *policy steps* (one latent action, i.e. one macro action)
+and *env steps* (primitive MuJoCo / ContinuousWorld steps, the sum of
+``("next", "chunk_length")``). Budgets, evaluation and checkpoint intervals use env steps.
+
+Examples:
+    >>> import tempfile
+    >>> from easrl.config import SACConfig, TrainConfig, EnvConfig, ActionSpaceConfig, LoggerConfig
+    >>> from easrl.train.builders import make_run
+    >>> cfg = TrainConfig(env=EnvConfig(name="FetchReach"), algo=SACConfig(hidden=[16],
+    ...     init_random_frames=10, batch_size=16), action_space=ActionSpaceConfig(
+    ...     name="primitive", kind="primitive"), logger=LoggerConfig(wandb=False),
+    ...     total_env_steps=60, eval_every=0, eval_episodes=1, checkpoint_every=0,
+    ...     progress=False, plot=False)
+    >>> summary = train(make_run(cfg, tempfile.mkdtemp()))
+    >>> summary["env_steps"] >= 60, summary["updates"] > 0
+    (True, True)
+"""
+
+from __future__ import annotations
+
+import time
+from typing import Any
+
+from tensordict import TensorDictBase
+from tqdm.auto import tqdm
+
+from easrl.train.builders import RunParts, make_collector
+from easrl.train.checkpointing import checkpoint_path, resume, save
+from easrl.train.evaluation import SuccessFn, evaluate, plot_learning_curve
+from easrl.train.loggers import finish_loggers, make_loggers, wandb_run_id
+from easrl.train.scalar_logs import trim_scalar_logs
+
+
+def train(run: RunParts) -> dict[str, Any]:
+    """Train ``run`` to ``total_env_steps``; evaluate, checkpoint and log along the way.
+
+    Continues from a checkpoint first if ``cfg.resume`` asks for one (by default the run
+    folder's own). Returns the run's summary (what ``metrics.json`` holds).
+    """
+    cfg, progress = run.cfg, run.progress
+    resume(run)
+    # rows logged past the restored step (or by an earlier run in this folder) are redone
+    dropped = trim_scalar_logs(run.run_dir / "logs", progress["env_steps"])
+    if dropped:
+        print(
+            f"[easrl.train] {run.run_dir / 'logs'}: dropped {dropped} CSV log rows "
+            f"past env step {progress['env_steps']} (the run redoes those steps)",
+            flush=True,
+        )
+    exp_name = f"{cfg.env.name}-{cfg.algo.name}-{cfg.action_space.name}-seed{cfg.seed}"
+    loggers = make_loggers(
+        cfg, run.run_dir, exp_name, run.wandb_id, start_step=int(progress["env_steps"])
+    )
+    run.wandb_id = wandb_run_id(loggers, default=run.wandb_id)
+    total = int(cfg.total_env_steps)
+    every_eval, every_ckpt = int(cfg.eval_every), int(cfg.checkpoint_every)
+    next_eval = _next_multiple(progress["env_steps"], every_eval)
+    next_ckpt = _next_multiple(progress["env_steps"], every_ckpt)
+    start, wall0 = time.perf_counter(), float(progress["wall_time"])
+    bar = tqdm(
+        total=total,
+        initial=min(total, progress["env_steps"]),
+        desc="train (env steps)",
+        disable=not cfg.progress,
+        dynamic_ncols=True,
+    )
+    collector = None
+    if progress["env_steps"] < total:
+        collector = make_collector(cfg, run.env, run.agent.actor, progress)
+    try:
+        for batch in collector if collector is not None else ():
+            # collect: count what the batch ran
+            lengths = batch.get(("next", "chunk_length"), None)
+            steps = int(lengths.sum()) if lengths is not None else batch.numel()
+            progress["env_steps"] += steps
+            progress["policy_steps"] += batch.numel()
+            progress["iteration"] += 1
+            progress["episodes"] += int(batch.get(("next", "done")).sum())
+            # relabel, then update (SAC: store in replay and take gradient steps)
+            stats = run.update(run.relabel(batch), steps)
+            collector.update_policy_weights_()
+            stats.update(_train_stats(batch, run.success_fn))
+            progress["wall_time"] = wall0 + time.perf_counter() - start
+            if progress["iteration"] % int(cfg.logger.log_every) == 0:
+                _log(loggers, stats, progress["env_steps"])
+            bar.update(min(steps, total - bar.n))
+            if "train/success_rate" in stats:
+                bar.set_postfix(success=f"{stats['train/success_rate']:.2f}")
+            done = progress["env_steps"] >= total
+            # evaluate
+            if next_eval is not None and progress["env_steps"] >= next_eval and not done:
+                result = _evaluate(run, loggers)
+                bar.set_postfix(eval_success=f"{result['success_rate']:.2f}")
+                next_eval = _next_multiple(progress["env_steps"], every_eval)
+            # checkpoint
+            if next_ckpt is not None and progress["env_steps"] >= next_ckpt and not done:
+                save(run)
+                next_ckpt = _next_multiple(progress["env_steps"], every_ckpt)
+            if done:
+                break
+    finally:
+        bar.close()
+        if collector is not None:
+            collector.shutdown()
+    final = _evaluate(run, loggers)
+    progress["wall_time"] = wall0 + time.perf_counter() - start
+    save(run)
+    plot = None
+    if cfg.plot:
+        plot = plot_learning_curve(run.history, run.run_dir / "learning_curve.png", exp_name)
+    finish_loggers(loggers)
+    return _summary(run, final, plot)
+
+
+def _next_multiple(steps: int, every: int) -> int | None:
+    """The first multiple of ``every`` past ``steps`` (``None`` when ``every`` is 0: never)."""
+    return (steps // every + 1) * every if every else None
+
+
+def _log(loggers: list, metrics: dict[str, float], step: int) -> None:
+    for logger in loggers:
+        for k, v in metrics.items():
+            logger.log_scalar(k, float(v), step=step)
+
+
+def _evaluate(run: RunParts, loggers: list) -> dict[str, float]:
+    """Evaluate the policy; add the row to ``run.history`` and log it as ``eval/...``."""
+    cfg = run.cfg
+    result = evaluate(
+        run.eval_env,
+        run.agent.actor,
+        int(cfg.eval_episodes),
+        int(cfg.seed) + 10_000,
+        int(cfg.env.max_episode_steps) + 1,
+        success_fn=run.success_fn,
+    )
+    scalars = {f"eval/{k}": v for k, v in result.items()}
+    steps = run.progress["env_steps"]
+    run.history.append(
+        {"env_steps": steps, "policy_steps": run.progress["policy_steps"], **scalars}
+    )
+    _log(loggers, scalars, steps)
+    return result
+
+
+def _train_stats(batch: TensorDictBase, success_fn: SuccessFn) -> dict[str, float]:
+    """The batch's finished episodes (mean return, success rate) and mean macro length."""
+    done = batch.get(("next", "done")).reshape(-1)
+    out: dict[str, float] = {}
+    flat = batch.reshape(-1)
+    if done.any():
+        fin = flat[done]
+        out["train/episode_reward"] = float(fin.get(("next", "episode_reward")).mean())
+        ok = [success_fn(fin[i]) for i in range(fin.shape[0])]
+        out["train/success_rate"] = sum(ok) / len(ok)
+    lengths = flat.get(("next", "chunk_length"), None)
+    if lengths is not None:
+        out["train/macro_length"] = float(lengths.float().mean())
+    return out
+
+
+def _summary(run: RunParts, final: dict[str, float], plot: Any) -> dict[str, Any]:
+    """What ``metrics.json`` records of a finished run."""
+    cfg, progress = run.cfg, run.progress
+    return {
+        "status": "ok",
+        "env": cfg.env.name,
+        "algo": cfg.algo.name,
+        "action_space": cfg.action_space.name,
+        "seed": int(cfg.seed),
+        "success_rate": final["success_rate"],
+        "return_mean": final["return_mean"],
+        "macro_length_mean": final["macro_length_mean"],
+        "env_steps": int(progress["env_steps"]),
+        "policy_steps": int(progress["policy_steps"]),
+        "updates": int(progress["updates"]),
+        "resumed": int(progress["resumed"]),
+        "train_wall_time_s": round(float(progress["wall_time"]), 2),
+        "run_dir": str(run.run_dir),
+        "checkpoint": str(checkpoint_path(run)),
+        "logs": str(run.run_dir / "logs"),
+        "learning_curve": str(plot) if plot else None,
+        "decoder": run.decoder_info,
+        "history": run.history,
+    }

@@ -1,0 +1,169 @@
+"""The loop's parts: builders, a run rebuilt from its checkpoint, reproducibility, the
+evaluation script."""
+
+import json
+import os
+import subprocess
+import sys
+from pathlib import Path
+
+import pytest
+import torch
+from tiny_runs import tiny_decoder, tiny_sac_config
+
+from easrl.config import ActionSpaceConfig, EnvConfig, LoggerConfig, PPOConfig, TrainConfig
+from easrl.errors import CheckpointError
+from easrl.train.builders import make_collector, make_run, new_progress
+from easrl.train.checkpointing import restore_run, save, state_dict
+from easrl.train.loop import train
+
+ROOT = Path(__file__).resolve().parents[2]
+
+
+def _tiny_ppo_config(**kw):
+    return TrainConfig(
+        env=EnvConfig(
+            name="ContinuousWorld-DownOnly",
+            max_episode_steps=30,
+            goal_conditioned=False,
+            num_envs=2,
+        ),
+        algo=PPOConfig(hidden=[8], frames_per_batch=16, minibatch_size=8, epochs=1),
+        action_space=ActionSpaceConfig(name="primitive", kind="primitive"),
+        logger=LoggerConfig(wandb=False),
+        total_env_steps=48,
+        eval_every=16,
+        eval_episodes=2,
+        checkpoint_every=0,
+        progress=False,
+        plot=False,
+        **kw,
+    )
+
+
+def test_the_same_seed_gives_the_same_run(tmp_path):
+    """Every number of the summary (each evaluation row too) repeats with the seed."""
+    keys = ("history", "success_rate", "return_mean", "env_steps", "policy_steps", "updates")
+    runs = [train(make_run(tiny_sac_config(), tmp_path / name, tiny_decoder())) for name in "ab"]
+    assert [runs[0][k] for k in keys] == [runs[1][k] for k in keys]
+    assert runs[0]["updates"] > 0
+    other = train(make_run(tiny_sac_config(seed=1), tmp_path / "c", tiny_decoder()))
+    assert other["history"] != runs[0]["history"]
+
+
+def test_ppo_runs_through_the_same_loop(tmp_path):
+    """On-policy: one update per batch, no replay buffer, no relabelling state saved."""
+    run = make_run(_tiny_ppo_config(), tmp_path / "run")
+    summary = train(run)
+    assert run.replay is None
+    assert summary["updates"] == summary["policy_steps"] // 16 == 3
+    assert [row["env_steps"] for row in summary["history"]] == [16, 32, 48]
+    ckpt = state_dict(run)
+    assert not {"buffer", "her_rng", "sub_macro_rng"} & ckpt.keys()
+    assert ckpt["format"] == "easrl.train/1"
+
+
+def test_collector_rounds_batches_and_random_steps_to_whole_batches(tmp_path):
+    cfg = tiny_sac_config()
+    cfg.algo.frames_per_batch, cfg.algo.init_random_frames = 7, 8  # two envs: 6 per batch
+    run = make_run(cfg, tmp_path / "run", tiny_decoder())
+    collector = make_collector(cfg, run.env, run.agent.actor, new_progress())
+    try:
+        assert next(iter(collector)).shape == (2, 3)  # 6 policy steps, 3 per env
+        assert collector.init_random_frames == 12
+    finally:
+        collector.shutdown()
+    resumed = {**new_progress(), "policy_steps": 12}
+    collector = make_collector(cfg, run.env, run.agent.actor, resumed)
+    try:
+        assert not collector.init_random_frames  # the random steps were taken before
+    finally:
+        collector.shutdown()
+
+
+def test_sac_update_stores_everything_and_waits_for_the_random_steps(tmp_path):
+    cfg = tiny_sac_config()
+    cfg.algo.utd_ratio = 0.5
+    run = make_run(cfg, tmp_path / "run", tiny_decoder())
+    collector = make_collector(cfg, run.env, run.agent.actor, run.progress)
+    try:
+        batch = next(iter(collector))
+    finally:
+        collector.shutdown()
+    steps = int(batch["next", "chunk_length"].sum())
+    run.progress["policy_steps"] = 0  # still taking random steps: store only
+    assert run.update(run.relabel(batch), steps) == {}
+    assert len(run.replay) == batch.numel() and run.progress["updates"] == 0
+    run.progress["policy_steps"] = cfg.algo.init_random_frames
+    run.update(run.relabel(batch), steps)  # 16 stored: 0.5 gradient steps per env step
+    run.update(run.relabel(batch), 1)
+    assert run.progress["updates"] == int(0.5 * steps + 0.5)
+    assert run.progress["update_carry"] == pytest.approx((0.5 * steps + 0.5) % 1)
+
+
+def test_restore_run_rebuilds_the_trained_run(tmp_path):
+    run = make_run(tiny_sac_config(), tmp_path / "run", tiny_decoder())
+    summary = train(run)
+    again = restore_run(tmp_path / "run")
+    assert again.progress["env_steps"] == summary["env_steps"]
+    assert again.progress["resumed"] == 1 and again.cfg.resume is False
+    assert again.decoder.config() == tiny_decoder().config()  # the raw-chunk baseline, rebuilt
+    weights, restored = run.agent.loss.state_dict(), again.agent.loss.state_dict()
+    assert all(torch.equal(weights[k], restored[k]) for k in weights)
+    assert len(again.replay) == len(run.replay) > 0
+
+
+def test_restore_run_needs_the_decoder_path_of_a_learned_decoder(tmp_path):
+    cfg = tiny_sac_config()
+    cfg.action_space.kind = cfg.action_space.name = "latent"
+    run = make_run(cfg, tmp_path / "run", tiny_decoder(), decoder_info={"kind": "favae"})
+    save(run)
+    with pytest.raises(CheckpointError, match="does not record its decoder path"):
+        restore_run(tmp_path / "run")
+
+
+def test_trainer_facade_keeps_the_old_names(tmp_path):
+    from easrl.train.trainer import Trainer, build_env
+
+    summary = Trainer(tiny_sac_config(), tmp_path / "run", tiny_decoder()).train()
+    trainer = Trainer.from_checkpoint(tmp_path / "run")
+    assert trainer.state["env_steps"] == summary["env_steps"]
+    assert trainer.cfg.algo.name == "sac" and len(trainer.agent.buffer) > 0
+    assert trainer.env.batch_size == torch.Size([2]) and trainer.decoder is not None
+    assert callable(build_env)
+
+
+def _evaluate_cli(*args, cwd):
+    env = {
+        **os.environ,
+        "PYTHONPATH": f"{ROOT}{os.pathsep}{os.environ.get('PYTHONPATH', '')}",
+        "WANDB_MODE": "disabled",
+    }
+    return subprocess.run(
+        [sys.executable, str(ROOT / "scripts" / "evaluate.py"), *args],
+        cwd=cwd,
+        env=env,
+        capture_output=True,
+        text=True,
+        timeout=300,
+    )
+
+
+def test_evaluate_script(tmp_path):
+    """Evaluates a run folder as Hydra overrides, writes nothing, refuses 0 episodes."""
+    train(make_run(_tiny_ppo_config(), tmp_path / "run"))
+    cwd = tmp_path / "cwd"
+    cwd.mkdir()
+    out = _evaluate_cli("run=../run", "episodes=3", "seed=4", "progress=false", cwd=cwd)
+    assert out.returncode == 0, out.stderr[-3000:]
+    result = json.loads(out.stdout[out.stdout.index("{") :])
+    assert result["episodes"] == 3 and result["seed"] == 4 and result["env_steps_trained"] == 48
+    assert 0.0 <= result["success_rate"] <= 1.0
+    assert list(cwd.iterdir()) == []
+    refused = _evaluate_cli("run=../run", "episodes=0", cwd=cwd)
+    assert refused.returncode != 0
+    assert refused.stderr.strip() == "error: episodes=0 evaluates nothing; pass episodes=N, N >= 1"
+    missing = _evaluate_cli(cwd=cwd)
+    assert missing.returncode != 0 and "pass run=PATH" in missing.stderr
+    helped = _evaluate_cli("--help", cwd=cwd)
+    assert helped.returncode == 0 and "episodes" in helped.stdout and "Examples" in helped.stdout
