@@ -1,20 +1,17 @@
-"""Recorded results of the macro-length probes, for ``docs/results.md``, and what the
-probe scripts share (loading the probed run, ``--out``).
+"""Recorded results of the macro-length probes, for ``docs/results.md``.
 
-``paper/scripts/critic_probe.py`` and ``paper/scripts/latent_probe.py`` read one run's checkpoint.
-With ``--out results/<experiment>/macro_length_probes.json`` they add their result to that
-file, a small committed file like the decoder ceiling's, and ``paper/scripts/report.py render``
-turns it into two tables under the experiment. A run is named by what it trained (task,
-seed, the SAC settings it changed, env steps), not by its folder, which is local to the
-machine it ran on. Probing the same run again replaces its row.
+``paper/scripts/critic_probe.py`` and ``paper/scripts/latent_probe.py`` read one run's
+checkpoint. With ``out=<results>/<experiment>/macro_length_probes.json`` they add their result
+to that file, a small committed file like the decoder ceiling's, and
+``paper/scripts/report.py render`` turns it into two tables under the experiment. A run is
+named by what it trained (task, seed, the SAC settings it changed, env steps), not by its
+folder, which is local to the machine it ran on. Probing the same run again replaces its row.
+Light to import: no torch.
 
 Examples:
     >>> import json, tempfile
     >>> from pathlib import Path
     >>> from easrl.config import SACConfig, TrainConfig
-
-if TYPE_CHECKING:
-    from easrl.train.trainer import Trainer
     >>> cfg = TrainConfig(algo=SACConfig(q_init=-20.0), seed=7)
     >>> run = probe_run_identity(cfg, env_steps=6000)
     >>> run["setting"], run["env_steps"]
@@ -28,30 +25,22 @@ if TYPE_CHECKING:
 
 from __future__ import annotations
 
-import argparse
 import json
 import os
-import sys
+import shlex
 from collections.abc import Mapping, Sequence
 from pathlib import Path
-from typing import TYPE_CHECKING, Any
+from typing import Any
 
 from easrl.config import SACConfig, TrainConfig
-
-if TYPE_CHECKING:  # the report imports this module: no torch at import time
-    from tensordict import TensorDictBase
-
-    from easrl.train.trainer import Trainer
 
 __all__ = [
     "PROBES_FILE",
     "PROBE_KINDS",
     "probe_run_identity",
+    "probe_command",
     "add_probe_entry",
     "record_probe",
-    "add_out_argument",
-    "load_probed_run",
-    "record_from_cli",
     "load_probe_entries",
     "format_probes",
 ]
@@ -130,70 +119,31 @@ def add_probe_entry(
     return atomic_write_text(path, json.dumps(entries, indent=2) + "\n")
 
 
+def probe_command(probe: str, overrides: Sequence[str]) -> str:
+    """The command line recorded for a probe script run with ``overrides``: the run folder,
+    which is local to the machine, as ``<run>``, and without ``out=`` (the row's task, seed
+    and setting name the run).
+
+    Examples:
+        >>> probe_command("critic", ["run=runs/x", "states=64", "out=p.json", "lengths=[1,3]"])
+        "python paper/scripts/critic_probe.py <run> states=64 'lengths=[1,3]'"
+    """
+    args = [a for a in overrides if not a.startswith(("out=", "run="))]
+    return " ".join(["python", f"paper/scripts/{probe}_probe.py", "<run>", *map(shlex.quote, args)])
+
+
 def record_probe(
     path: str | os.PathLike,
     probe: str,
     cfg: TrainConfig,
     env_steps: int,
     result: Mapping[str, Any],
-    script_args: Sequence[str],
+    overrides: Sequence[str],
 ) -> Path:
-    """:func:`add_probe_entry` for a probe script run with ``script_args`` (after the run
-    folder). The command is recorded with ``<run>`` for the folder, which is local to the
-    machine, and without ``--out``: the row's task, seed and setting name the run."""
-    args, skip = [], False
-    for arg in script_args:
-        if skip or arg.startswith("--out="):
-            skip = False
-            continue
-        if arg == "--out":
-            skip = True
-            continue
-        args.append(arg)
-    command = " ".join(["python", f"paper/scripts/{probe}_probe.py", "<run>", *args])
+    """:func:`add_probe_entry` for a probe script run with ``overrides`` (the command is
+    :func:`probe_command`'s)."""
+    command = probe_command(probe, overrides)
     return add_probe_entry(path, probe, probe_run_identity(cfg, env_steps), result, command)
-
-
-def add_out_argument(parser: argparse.ArgumentParser) -> None:
-    """The probe scripts' ``--out PATH`` option (see :func:`record_from_cli`)."""
-    parser.add_argument(
-        "--out",
-        help="also add the result to this probe record (results/paper_fetch/"
-        f"{PROBES_FILE}, rendered by paper/scripts/report.py)",
-    )
-
-
-def load_probed_run(run: str, states: int) -> tuple[Trainer, TensorDictBase]:
-    """A probe script's run: the SAC :class:`~easrl.train.trainer.Trainer` rebuilt from ``run``
-    (a folder or checkpoint) and the latest ``states`` transitions of its replay buffer.
-    Exits with a message naming the run when it is not a SAC run or its buffer is empty."""
-    from easrl.agents.sac import latest_transitions
-    from easrl.errors import CheckpointError
-    from easrl.train.trainer import Trainer
-
-    try:
-        trainer = Trainer.from_checkpoint(run)
-    except CheckpointError as err:
-        raise SystemExit(f"error: {err}") from err
-    if trainer.cfg.algo.name != "sac":
-        raise SystemExit(
-            f"{run}: the probes read a SAC run's critics, actor and replay buffer; this run "
-            f"is algo={trainer.cfg.algo.name}"
-        )
-    if len(trainer.agent.buffer) == 0:
-        raise SystemExit(f"{run}: the checkpoint's replay buffer is empty")
-    return trainer, latest_transitions(trainer.agent.buffer, states)
-
-
-def record_from_cli(
-    args: argparse.Namespace, probe: str, trainer: Trainer, result: Mapping[str, Any]
-) -> None:
-    """With ``--out``: :func:`record_probe` this script run (``sys.argv`` less the run)."""
-    if not args.out:
-        return
-    script_args = [a for a in sys.argv[1:] if a != args.run]
-    record_probe(args.out, probe, trainer.cfg, trainer.state["env_steps"], result, script_args)
-    print(f"recorded in {args.out}", file=sys.stderr)
 
 
 def load_probe_entries(path: str | os.PathLike) -> list[dict[str, Any]]:
@@ -207,7 +157,7 @@ def load_probe_entries(path: str | os.PathLike) -> list[dict[str, Any]]:
     ):
         raise ValueError(
             f"{path} is not a probe record (a JSON list of probe entries); delete it and "
-            "rerun paper/scripts/critic_probe.py / paper/scripts/latent_probe.py with --out"
+            "rerun paper/scripts/critic_probe.py / paper/scripts/latent_probe.py with out=PATH"
         )
     return entries
 

@@ -24,7 +24,7 @@ from paper.probes.ceiling import (
     decoder_ceiling,
     wilson_interval,
 )
-from paper.report import format_ceiling
+from paper.probes.ceiling_record import format_ceiling
 
 
 def tiny_decoder(action_dim: int = 4, max_length: int = 12) -> FAVAEDecoder:
@@ -159,18 +159,12 @@ def test_script_writes_and_replaces_its_entry(tmp_path: Path, capsys) -> None:
     out = tmp_path / "results" / "ceiling.json"
     args = [
         str(tmp_path / "dec.pt"),
-        "--env",
-        "FetchReach",
-        "--chunks",
-        "3",
-        "--through",
-        "raw",
-        "encoded",
-        "--episodes",
-        "1",
-        "--no-progress",
-        "--out",
-        str(out),
+        "env=[FetchReach]",
+        "chunks=[3]",
+        "through=[raw,encoded]",
+        "episodes=1",
+        "progress=false",
+        f"out={out}",
     ]
     assert module.main(args) == 0
     assert module.main(args) == 0  # a rerun replaces the rows it measures again
@@ -178,9 +172,12 @@ def test_script_writes_and_replaces_its_entry(tmp_path: Path, capsys) -> None:
     assert len(entries) == 1 and entries[0]["decoder"] == "dec.pt"
     assert entries[0]["units"] == [2, 1] and len(entries[0]["rows"]) == 2
     assert len(entries[0]["commands"]) == 1
-    assert entries[0]["commands"][0].startswith("python paper/scripts/decoder_ceiling.py ")
+    assert entries[0]["commands"] == [
+        f"python paper/scripts/decoder_ceiling.py {tmp_path / 'dec.pt'} 'env=[FetchReach]' "
+        f"'chunks=[3]' 'through=[raw,encoded]' episodes=1 progress=false out={out}"
+    ]
     # another measure of the same decoder adds its rows and keeps the earlier ones
-    more = args[:6] + ["fitted"] + args[8:]
+    more = [*args[:3], "through=[fitted]", *args[4:]]
     assert module.main(more) == 0
     entry = json.loads(out.read_text())[0]
     assert [r["through"] for r in entry["rows"]] == ["raw", "encoded", "fitted"]
@@ -192,5 +189,5 @@ def test_script_writes_and_replaces_its_entry(tmp_path: Path, capsys) -> None:
     assert [e["decoder"] for e in json.loads(out.read_text())] == ["dec.pt", "other.pt"]
     printed = capsys.readouterr().out
     assert "| FetchReach | 3 | raw |" in printed and "commandable actions" in printed
-    with pytest.raises(SystemExit):
-        module.main([str(tmp_path / "dec.pt"), "--chunks", "zero"])
+    with pytest.raises(SystemExit, match="chunks entry 'zero': use 'phase' or a length >= 1"):
+        module.main([str(tmp_path / "dec.pt"), "chunks=[zero]"])

@@ -65,12 +65,9 @@ def test_script_reads_a_trained_runs_checkpoint(tmp_path):
             sys.executable,
             str(ROOT / "paper" / "scripts" / "critic_probe.py"),
             str(tmp_path / "run"),
-            "--lengths",
-            "1",
-            "3",
-            "--json",
-            "--out",
-            str(tmp_path / "probes.json"),
+            "lengths=[1,3]",
+            "json=true",
+            f"out={tmp_path / 'probes.json'}",
         ],
         capture_output=True,
         text=True,
@@ -83,3 +80,6 @@ def test_script_reads_a_trained_runs_checkpoint(tmp_path):
     (entry,) = load_probe_entries(tmp_path / "probes.json")
     assert entry["probe"] == "critic" and entry["run"]["setting"] == "algo.critic_input=macro"
     assert entry["result"]["q_by_length"] == {str(k): q for k, q in result["q_by_length"].items()}
+    assert entry["commands"] == [
+        "python paper/scripts/critic_probe.py <run> 'lengths=[1,3]' json=true"
+    ]

@@ -77,13 +77,10 @@ def test_script_reads_a_trained_runs_checkpoint(tmp_path):
             sys.executable,
             str(ROOT / "paper" / "scripts" / "latent_probe.py"),
             str(tmp_path / "run"),
-            "--units",
-            "2",
-            "--samples",
-            "16",
-            "--out",
-            str(tmp_path / "probes.json"),
-            "--json",
+            "units=2",
+            "samples=16",
+            f"out={tmp_path / 'probes.json'}",
+            "json=true",
         ],
         capture_output=True,
         text=True,
@@ -99,7 +96,7 @@ def test_script_reads_a_trained_runs_checkpoint(tmp_path):
     assert entry["probe"] == "latent" and entry["run"]["env"] == "ContinuousWorld-DownOnly"
     assert entry["result"]["policy_length_mean"] == 3.0
     assert entry["commands"] == [
-        "python paper/scripts/latent_probe.py <run> --units 2 --samples 16 --json"
+        "python paper/scripts/latent_probe.py <run> units=2 samples=16 json=true"
     ]
 
 
@@ -132,3 +129,4 @@ def test_a_missing_run_is_named_without_a_traceback(tmp_path):
     )
     assert out.returncode != 0 and "Traceback" not in out.stderr
     assert "does not exist" in out.stderr and "nope" in out.stderr
+    assert len(out.stderr.strip().splitlines()) == 1 and out.stderr.startswith("error: ")

@@ -3,7 +3,7 @@
 import json
 
 import pytest
-from test_report import SEEDS, write_sweep
+from fake_runs import SEEDS, write_sweep
 
 from easrl.config import SACConfig, TrainConfig
 from paper.probes.records import (
@@ -76,12 +76,12 @@ def test_probing_a_run_again_replaces_its_row_and_keeps_the_others(tmp_path):
 def test_recorded_commands_name_no_local_folder(tmp_path):
     path = tmp_path / PROBES_FILE
     cfg = TrainConfig(algo=SACConfig(), seed=1)
-    args = ["--states", "64", "--out", str(path), "--json"]
-    record_probe(path, "critic", cfg, 100, {"q_by_length": {"1": -1.0}}, args)
-    record_probe(path, "critic", cfg, 100, {"q_by_length": {"1": -1.0}}, [f"--out={path}"])
+    overrides = ["run='/tmp/my run'", "states=64", f"out={path}", "lengths=[1,3]", "json=true"]
+    record_probe(path, "critic", cfg, 100, {"q_by_length": {"1": -1.0}}, overrides)
+    record_probe(path, "critic", cfg, 100, {"q_by_length": {"1": -1.0}}, [f"out={path}"])
     commands = load_probe_entries(path)[0]["commands"]
     assert commands == [
-        "python paper/scripts/critic_probe.py <run> --states 64 --json",
+        "python paper/scripts/critic_probe.py <run> states=64 'lengths=[1,3]' json=true",
         "python paper/scripts/critic_probe.py <run>",
     ]
 

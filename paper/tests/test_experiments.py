@@ -1,0 +1,263 @@
+"""Tests for paper.experiments: each experiment's table and its verdicts against the paper's
+finding, on fake sweeps collected and rendered as the scripts do."""
+
+from __future__ import annotations
+
+import json
+
+from fake_runs import SEEDS, rendered, rendered_after_appending, write_sweep
+
+from paper.report import EXPERIMENTS, collect, render
+
+
+def test_search_compares_arms_at_equal_budget(tmp_path):
+    """Runs at two budgets are separate rows, and EASRL meets each baseline at its own."""
+    jobs = [
+        dict(space=space, seed=s, total=total, success=(0.0, sr))
+        for space, total, sr in (
+            ("latent", 300_000, 0.0),
+            ("primitive", 300_000, 0.0),
+            ("latent", 1_000_000, 0.9),
+            ("primitive", 1_000_000, 0.1),
+        )
+        for s in SEEDS
+    ]
+    md = rendered(tmp_path, "paper_search", jobs)
+    assert "| ppo | latent | 1000000 | 3 | 0.90 ± 0.00 |" in md
+    assert "| ppo | latent | 300000 | 3 | 0.00 ± 0.00 |" in md
+    assert (
+        "At 1,000,000 env steps, EASRL-PPO final eval success 0.90 ± 0.00 (n=3) is higher "
+        "than ppo/primitive 0.10 ± 0.00 (n=3): **agrees** with the paper."
+    ) in md
+    assert (
+        "At 300,000 env steps, EASRL-PPO final eval success 0.00 ± 0.00 (n=3) is not "
+        "distinguishable from ppo/primitive 0.00 ± 0.00 (n=3)"
+    ) in md
+    assert md.count("EASRL-PPO final eval success") == 2
+
+
+def test_time_penalty_table_and_verdict(tmp_path):
+    jobs = [dict(sparse=False, seed=s, macro=(20.0, 8.0 + i)) for i, s in enumerate(SEEDS)]
+    jobs += [dict(sparse=True, seed=s, macro=(15.0 + i, 15.0 - i)) for i, s in enumerate(SEEDS)]
+    old = write_sweep(tmp_path / "tp", ["experiment=paper_time_penalty"], jobs)
+    constant = write_sweep(
+        tmp_path / "tp_constant",
+        ["experiment=paper_time_penalty", "env.time_penalty=1"],
+        [
+            dict(sparse=True, time_penalty=1.0, seed=s, macro=(18.0, 9.0 + i))
+            for i, s in enumerate(SEEDS)
+        ],
+    )
+    collect("paper_time_penalty", [old, constant], tmp_path / "results")
+    md = render(tmp_path / "results", tmp_path / "docs").read_text()
+    section = md.split("## " + EXPERIMENTS["paper_time_penalty"].title)[1].split("\n## ")[0]
+    assert "train chunk length, first 25%" in section
+    assert "| sparse reward | time penalty | budget (env steps) | seeds |" in section
+    assert "| True | 0.0 | 300000 | 3 |" in section and "| True | 1.0 | 300000 | 3 |" in section
+    at = "(300,000 env steps per run)"
+    assert f"Distance penalty -|p - g| {at}: the training chunk length shrinks" in section
+    assert f"No per-step penalty {at}: the training chunk length does not change" in section
+    assert f"Constant penalty -1 {at}: the training chunk length shrinks" in section
+    assert section.count("**agrees**") == 3
+    assert (
+        "At 300,000 env steps, between the arms, the change with the distance penalty "
+        "-|p - g| is lower than the change without a per-step penalty"
+    ) in section
+    assert "At 300,000 env steps, between the arms, the change with the constant penalty" in section
+    # a longer budget is its own set of arms, compared among themselves
+    longer = [
+        dict(sparse=True, seed=s, total=1_000_000, macro=(15.0, 5.0 - i))
+        for i, s in enumerate(SEEDS)
+    ]
+    md = rendered_after_appending(tmp_path, "paper_time_penalty", "tp_1m", longer)
+    section = md.split("## " + EXPERIMENTS["paper_time_penalty"].title)[1].split("\n## ")[0]
+    assert "| True | 0.0 | 1000000 | 3 |" in section and "| True | 0.0 | 300000 | 3 |" in section
+    assert (
+        "No per-step penalty (1,000,000 env steps per run): the training chunk length shrinks"
+    ) in section
+    assert "At 1,000,000 env steps, between the arms" not in section  # no penalty arm there
+
+
+def test_fetch_reach_table(tmp_path):
+    jobs = [
+        dict(
+            env="FetchReach", algo="sac", space="latent", seed=s, total=200_000, success=(0.9, 1.0)
+        )
+        for s in SEEDS
+    ]
+    jobs += [
+        dict(
+            env="FetchReach",
+            algo="sac",
+            space="primitive",
+            seed=s,
+            total=200_000,
+            success=(0.1, 0.85 if i == 0 else 0.5),
+        )
+        for i, s in enumerate(SEEDS)
+    ]
+    md = rendered(tmp_path, "paper_fetch", jobs)
+    assert "| FetchReach | latent | 200000 | [4, 2, 1] | 1000 | 3 | 3/3 | 100000 ± 0 |" in md
+    assert "| FetchReach | primitive | 200000 | - | - | 3 | 1/3 | 200000 (n=1) |" in md
+
+
+def test_fetch_critic_ablation_gets_its_own_rows_and_verdicts(tmp_path):
+    """Runs that set the critic ablation (``algo.clip_targets``, ``algo.q_init``) are kept
+    apart from the preset's and named in the verdicts; without them the columns stay out."""
+    ablation = {"clip_targets": True, "q_init": -20.0}
+    jobs = [
+        dict(env="FetchReach", algo="sac", space=space, seed=s, total=4000, algo_extra=extra)
+        for space, extra in (("latent", None), ("latent", ablation), ("primitive", None))
+        for s in SEEDS
+    ]
+    md = rendered(tmp_path, "paper_fetch", jobs)
+    assert "| decoder epochs | TD targets clipped | critic init | seeds |" in md
+    assert "| FetchReach | latent | 4000 | [4, 2, 1] | 1000 | True | -20.0 | 3 |" in md
+    assert "| FetchReach | latent | 4000 | [4, 2, 1] | 1000 | False | default | 3 |" in md
+    assert "| FetchReach | primitive | 4000 | - | - | False | default | 3 |" in md
+    assert (
+        "FetchReach at 4,000 env steps: EASRL-SAC (decoder [4, 2, 1] x 1000 epochs, "
+        "TD targets clipped, critic init -20.0) final success"
+    ) in md
+    assert "FetchReach at 4,000 env steps: EASRL-SAC (decoder [4, 2, 1] x 1000 epochs) final" in md
+    without = rendered(tmp_path / "preset", "paper_fetch", [j for j in jobs if not j["algo_extra"]])
+    assert "| TD targets clipped |" not in without and "critic init -20" not in without
+    assert "| FetchReach | latent | 4000 | [4, 2, 1] | 1000 | 3 |" in without
+
+
+def test_goal_not_met_names_the_best_success(tmp_path):
+    """Each decoder is its own row and goal line, all compared with the one SAC+HER arm."""
+    pnp = dict(env="FetchPickAndPlace", algo="sac", seed=SEEDS[0], total=200_000)
+    sweep = write_sweep(
+        tmp_path / "pnp",
+        ["experiment=paper_fetch"],
+        [
+            dict(pnp, space="latent", success=(0.3, 0.2)),
+            dict(pnp, space="latent", success=(0.9, 0.85), decoder_units=(12, 8, 4)),
+            dict(pnp, space="primitive", success=(0.1, 0.4), decoder_units=(12, 8, 4)),
+        ],
+    )
+    collect("paper_fetch", [sweep], tmp_path / "results")
+    md = render(tmp_path / "results", tmp_path / "docs").read_text()
+    assert (
+        "200,000 env steps), decoder [4, 2, 1] x 1000 epochs: **not met** in any of 1 "
+        "run(s) (best eval success 0.30)"
+    ) in md
+    assert "200,000 env steps), decoder [12, 8, 4] x 1000 epochs: **met** in 1 of 1" in md
+    assert md.count("| FetchPickAndPlace | primitive | 200000 | - | - | 1 |") == 1
+    for units in ("[4, 2, 1]", "[12, 8, 4]"):
+        assert (f"EASRL-SAC (decoder {units} x 1000 epochs) final success") in md
+
+
+def test_beta_table_shows_each_decoder(tmp_path):
+    jobs = []
+    for beta, sr in ((0.1, 0.5), (10.0, 0.1)):
+        dec = tmp_path / "artifacts" / f"favae-{beta}.pt"
+        dec.parent.mkdir(exist_ok=True)
+        dec.with_suffix(".json").write_text(
+            json.dumps(
+                {
+                    "report": {
+                        "capacity": [3.3, 0.02, 4.4],
+                        "val": {
+                            "kl_0": 4.0,
+                            "kl_1": 0.57,
+                            "kl_2": 4.6,
+                            "mse": 0.0065,
+                            "length_exact": 0.925,
+                        },
+                    }
+                }
+            )
+        )
+        jobs += [dict(beta=beta, seed=s, success=(0.0, sr), decoder_path=str(dec)) for s in SEEDS]
+    md = rendered(tmp_path, "paper_beta", jobs)
+    assert "| ContinuousWorld-WallGap | 0.1 | 300000 | 3 | 0.50 ± 0.00 |" in md
+    assert "| ContinuousWorld-WallGap | 10.0 | 300000 | 3 | 0.10 ± 0.00 |" in md
+    assert "[3.30, 0.02, 4.40] | [4.00, 0.57, 4.60] | 0.0065 | 0.925 |" in md
+    assert (
+        "ContinuousWorld-WallGap at 300,000 env steps, final eval success: best beta 0.1 "
+        "(0.50); **agrees**"
+    ) in md
+
+
+def test_beta_0_1_tied_with_another_beta_is_inconclusive(tmp_path):
+    jobs = [dict(beta=beta, seed=s, success=(0.0, 1.0)) for beta in (0.1, 1.0, 10.0) for s in SEEDS]
+    jobs += [dict(beta=0.0, seed=s, success=(0.0, 0.2)) for s in SEEDS]
+    md = rendered(tmp_path, "paper_beta", jobs)
+    line = next(x for x in md.splitlines() if x.startswith("- ContinuousWorld-WallGap at"))
+    assert "best beta 0.1 (1.00)" in line and "is level with it" in line
+    assert line.endswith("**inconclusive**.") and "agrees" not in line
+
+
+def test_transfer_matrix_and_verdict(tmp_path):
+    jobs = []
+    for demo, up_ok in (("ContinuousWorld-DownOnly", False), ("ContinuousWorld-DownAndUp", True)):
+        for task in ("ContinuousWorld-DownOnly", "ContinuousWorld-DownAndUp"):
+            needs_up = task == "ContinuousWorld-DownAndUp"
+            for i, s in enumerate(SEEDS):
+                sr = 0.9 + 0.05 * i if (up_ok or not needs_up) else 0.1 + 0.05 * i
+                jobs.append(dict(env=task, demo_env=demo, seed=s, success=(0.0, sr)))
+    md = rendered(tmp_path, "paper_transfer", jobs)
+    assert "| decoder demos | DownOnly | DownAndUp (up) |" in md
+    assert "| DownOnly | 0.95 ± 0.12 (n=3) | 0.15 ± 0.12 (n=3) |" in md
+    assert "| DownAndUp | 0.95 ± 0.12 (n=3) | 0.95 ± 0.12 (n=3) |" in md
+    assert (
+        "DownAndUp task, final eval success: decoders whose demos hold upward moves "
+        "0.95 ± 0.12 (n=3) are higher than decoders whose demos do not 0.15 ± 0.12 (n=3) "
+        "(runs pooled over 1 and 1 demo sets): "
+        "**agrees** with the paper"
+    ) in md
+    assert "DownOnly task, final eval success" in md and "consistent with the paper" in md
+    # a longer budget is its own pair of tables and verdicts, not pooled with the first
+    longer = [dict(job, total=500_000, success=(0.0, 0.5)) for job in jobs]
+    md = rendered_after_appending(tmp_path, "paper_transfer", "longer", longer)
+    assert "Final eval success at 500,000 env steps per run" in md
+    assert "| DownOnly | 0.50 ± 0.00 (n=3) | 0.50 ± 0.00 (n=3) |" in md
+    assert (
+        "At 500,000 env steps, DownAndUp task, final eval success: decoders whose demos hold "
+        "upward moves 0.50 ± 0.00 (n=3) are not distinguishable from"
+    ) in md
+    assert "At 300,000 env steps, DownAndUp task, final eval success" in md
+
+
+def test_fetch_speed_verdict_when_both_arms_reach(tmp_path):
+    jobs = [
+        dict(
+            env="FetchReach",
+            algo="sac",
+            space=space,
+            seed=s,
+            total=4000,
+            success=(0.9 if space == "primitive" else 0.2, 1.0),
+        )
+        for space in ("latent", "primitive")
+        for s in SEEDS
+    ]
+    md = rendered(tmp_path, "paper_fetch", jobs)
+    assert (
+        "FetchReach at 4,000 env steps: env steps to 0.8 success, EASRL-SAC 4000 ± 0 are "
+        "higher than SAC+HER 2000 ± 0: **disagrees** with the paper."
+    ) in md
+
+
+def test_fetch_table_shows_best_success_and_late_chunk_length(tmp_path):
+    """A run whose final eval is below its best shows both; the EASRL arm shows how long its
+    executed macros were late in training (here 10 -> 2, last 25% about 3)."""
+    jobs = [
+        dict(
+            env="FetchPickAndPlace",
+            algo="sac",
+            space="latent",
+            seed=s,
+            total=200000,
+            success=(0.3, 0.1),
+            macro=(10.0, 2.0),
+        )
+        for s in SEEDS
+    ]
+    md = rendered(tmp_path, "paper_fetch", jobs)
+    assert "| best eval success | train chunk length, last 25% |" in md
+    row = next(line for line in md.splitlines() if line.startswith("| FetchPickAndPlace |"))
+    cells = [c.strip() for c in row.strip("|").split("|")]
+    assert cells[8:11] == ["0.10 ± 0.00", "0.30 ± 0.00", "3.0 ± 0.0"]
