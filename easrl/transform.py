@@ -68,7 +68,11 @@ class LatentActionTransform(Transform):
       before this one: the chunk's remainder runs inside the env, one tensor op per step.
     * ``"gym"``: the parent is a bare TorchRL ``GymWrapper``/``GymEnv`` of one gymnasium
       env (no frame skip, no pixels): the raw gymnasium ``step`` is called in a loop and
-      TensorDicts are built only at the chunk's ends.
+      TensorDicts are built only at the chunk's ends. It reads ``GymWrapper`` internals
+      (``_env``, ``_output_transform``, ``read_done``...), so ``"auto"`` takes it only
+      where they are as this path expects (the torchrl version it was verified with, and
+      no override of ``_step`` or ``read_reward``, which it would bypass); otherwise it
+      warns and takes the generic path.
     * ``"generic"``: everything else (transforms before this one, ``SerialEnv``,
       ``ParallelEnv``, other envs): ``parent.step`` + ``parent.step_mdp`` per primitive
       step with a ``"_step"`` mask for the envs still running, as
@@ -106,8 +110,9 @@ class LatentActionTransform(Transform):
         action_key: the parent's primitive action key (default: the parent's only one).
         execution: ``"auto"``, ``"generic"``, ``"step_chunk"`` or ``"gym"`` (see above;
             forcing a fast path that does not apply raises).
-        check_bounds: raise :class:`~easrl.errors.SpecMismatchError` (instead of warning)
-            when the decoder's action bounds differ from the parent's action spec.
+        check_bounds: raise :class:`~easrl.errors.SpecMismatchError` when the decoder's
+            action bounds differ from the parent's action spec (default ``True``: a decoder
+            fit for other bounds emits actions on the wrong scale); ``False`` only warns.
         in_key: alias of ``latent_key``.
 
     Examples:
@@ -140,7 +145,7 @@ class LatentActionTransform(Transform):
         latent_key: NestedKey = "action",
         action_key: NestedKey | None = None,
         execution: Literal["auto", "generic", "step_chunk", "gym"] = "auto",
-        check_bounds: bool = False,
+        check_bounds: bool = True,
         in_key: NestedKey | None = None,
     ) -> None:
         if in_key is not None:  # the team contract's name for latent_key
@@ -226,7 +231,6 @@ class LatentActionTransform(Transform):
             12
         """
         decoder = load_decoder(path, map_location=decoder_device)
-        kwargs.setdefault("check_bounds", True)
         transform = cls(decoder, action_key=action_key, **kwargs)
         transform._source = str(path)
         if env is not None:
@@ -234,6 +238,22 @@ class LatentActionTransform(Transform):
             key = action_key if action_key is not None else env.action_keys[0]
             transform._check_action_spec(spec[key], strict=transform.check_bounds)
         return transform
+
+    def __repr__(self) -> str:
+        dec = self.decoder
+        path = self.execution
+        try:
+            if self.parent is not None and path == "auto":
+                path = f"auto: {self._select_path()}"
+        except Exception:  # noqa: BLE001 - not attached, or a path that does not apply
+            pass
+        kind = dec.kind or type(dec).__name__
+        return (
+            f"{type(self).__name__}(latent_dim={dec.latent_dim}, max_length={dec.max_length}, "
+            f"decoder={kind!r}, execution={path!r}, reward_mode={self.reward_mode!r}, "
+            f"gamma={self.gamma}, latent_key={self.latent_key!r}, "
+            f"check_bounds={self.check_bounds})"
+        )
 
     # -- spec checks ---------------------------------------------------------------------
     def _check_action_spec(self, spec: TensorSpec, strict: bool) -> None:
@@ -820,6 +840,22 @@ class _ParentMeta:
         )
         can_gym = bare and _is_single_gym(base)
         execution = transform.execution
+        if can_gym:
+            problem = _gym_internals_problem(base)
+            if problem is None and execution == "auto":
+                problem = _torchrl_version_problem()
+            if problem is not None:
+                can_gym = False
+                if execution == "gym":
+                    raise ValueError(
+                        f"execution='gym' cannot run on this env: {problem}; use "
+                        "execution='auto' or 'generic'"
+                    )
+                warnings.warn(
+                    f"{type(transform).__name__}: the raw-gym fast path is off ({problem}); "
+                    "using the generic path (same results, slower)",
+                    stacklevel=2,
+                )
         if execution == "step_chunk" and not can_chunk:
             raise ValueError(
                 "execution='step_chunk' needs the parent to be an env with a step_chunk method "
@@ -879,6 +915,65 @@ def _is_single_gym(env: Any) -> bool:
         and len(env.action_keys) == 1
         and len(env.reward_keys) == 1
     )
+
+
+_VERIFIED_TORCHRL = "0.14."
+"""The torchrl release line whose ``GymWrapper`` internals the raw-gym path was checked
+against (tests/test_transform.py compares it with the generic path step by step)."""
+
+
+def _torchrl_version_problem() -> str | None:
+    import torchrl
+
+    version = str(getattr(torchrl, "__version__", "unknown"))
+    if version.startswith(_VERIFIED_TORCHRL):
+        return None
+    return (
+        f"it was verified with torchrl {_VERIFIED_TORCHRL}x and this is torchrl {version}; "
+        "pass execution='gym' to use it anyway"
+    )
+
+
+def _gym_internals_problem(env: Any) -> str | None:
+    """Why the raw-gym path cannot mirror ``GymLikeEnv._step`` on ``env`` (``None``: it can).
+
+    The path calls ``env._env.step``, ``_output_transform``, ``read_done``, ``read_obs``
+    and ``read_action`` itself and reads ``info_dict_reader``; it replaces ``_step`` and
+    ``read_reward``, so a wrapper that overrides those must take the generic path.
+    """
+    from torchrl.envs.gym_like import GymLikeEnv
+
+    missing = [
+        name
+        for name in ("_output_transform", "read_done", "read_obs", "read_action")
+        if not callable(getattr(env, name, None))
+    ]
+    if not callable(getattr(getattr(env, "_env", None), "step", None)):
+        missing.append("_env.step")
+    for name in ("wrapper_frame_skip", "from_pixels"):
+        if not hasattr(env, name):
+            missing.append(name)
+    if not isinstance(getattr(env, "info_dict_reader", None), list):
+        missing.append("info_dict_reader (a list)")
+    if missing:
+        return f"torchrl's GymWrapper has no {', '.join(missing)}"
+    overridden = [
+        name
+        for name in ("_step", "read_reward", "_read_reward_eager")
+        if getattr(type(env), name, None) is not getattr(GymLikeEnv, name, None)
+    ]
+    if overridden:
+        return f"{type(env).__name__} overrides {', '.join(overridden)}, which the path bypasses"
+    try:
+        out = env._output_transform((None, 0.0, False, False, {}))
+        done = env.read_done(terminated=False, truncated=False, done=False)
+    except Exception as err:  # noqa: BLE001 - any failure means the internals changed
+        return f"its _output_transform / read_done calls fail ({type(err).__name__}: {err})"
+    if not (
+        isinstance(out, tuple) and len(out) == 6 and isinstance(done, tuple) and len(done) == 4
+    ):
+        return "its _output_transform / read_done return other tuples than expected"
+    return None
 
 
 def _as_obs(obs_dict: dict, key: NestedKey) -> Tensor:

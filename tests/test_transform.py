@@ -14,6 +14,7 @@ from torchrl.collectors import Collector, MultiSyncCollector
 from torchrl.envs import (
     Compose,
     DoubleToFloat,
+    GymEnv,
     InitTracker,
     MultiAction,
     ParallelEnv,
@@ -329,8 +330,11 @@ def test_nan_latent_names_env_index():
 def test_out_of_bounds_clip_or_raise():
     dec = RawChunkDecoder(action_dim=2, chunk_length=1, action_low=-5.0, action_high=5.0)
     base = make_env("ContinuousWorld-DownOnly", num_envs=2)
-    strict = LatentActionTransform(dec, latent_low=-1.0, latent_high=1.0, out_of_bounds="raise")
-    env = TransformedEnv(base, strict)
+    strict = LatentActionTransform(
+        dec, latent_low=-1.0, latent_high=1.0, out_of_bounds="raise", check_bounds=False
+    )
+    with pytest.warns(UserWarning, match="other action bounds"):
+        env = TransformedEnv(base, strict)
     td = env.reset()
     with pytest.raises(LatentActionError, match=r"env index \[1\]"):
         env.step(td.set("action", torch.tensor([[0.5, 0.5], [0.5, 1.5]])))
@@ -395,3 +399,66 @@ def test_readme_section_runs(tmp_path, monkeypatch):
     namespace: dict = {}
     exec(compile(blocks[0], "transform_readme_section.md", "exec"), namespace)  # noqa: S102
     assert namespace["data"]["next", "chunk_length"].ndim == 2
+
+
+# -- defaults, repr, the guarded gym fast path ----------------------------------------------
+def test_check_bounds_defaults_agree_with_the_hydra_config():
+    from easrl.transform_config import LatentActionTransformConfig
+
+    assert LatentActionTransform(RawChunkDecoder(action_dim=2, chunk_length=2)).check_bounds
+    assert LatentActionTransformConfig.check_bounds is True
+    wide = RawChunkDecoder(action_dim=2, chunk_length=2, action_low=-5.0, action_high=5.0)
+    with pytest.raises(SpecMismatchError, match=r"other action bounds.*-5\.0"):
+        TransformedEnv(
+            make_env("ContinuousWorld-DownOnly", num_envs=2), LatentActionTransform(wide)
+        )
+
+
+def test_repr_names_sizes_decoder_and_path():
+    dec = RawChunkDecoder(action_dim=4, chunk_length=3)
+    t = LatentActionTransform(dec)
+    assert repr(t).startswith(
+        "LatentActionTransform(latent_dim=12, max_length=3, decoder='raw_chunk', "
+        "execution='auto', reward_mode='sum'"
+    )
+    env = TransformedEnv(fetch(), LatentActionTransform(dec))
+    assert "execution='auto: gym'" in repr(env.transform)
+
+
+class _DoubledRewardGymEnv(GymEnv):
+    """A wrapper that changes its rewards in read_reward, which the raw-gym path bypasses."""
+
+    def read_reward(self, reward):
+        return super().read_reward(reward) * 2
+
+
+def _reach_rollout(base, **kwargs):
+    env = TransformedEnv(base, LatentActionTransform(ConstantChunkDecoder(_chunk(4)), **kwargs))
+    env.set_seed(0)
+    return env, env.rollout(6, _zero_latent(1), break_when_any_done=False)
+
+
+def test_gym_fast_path_is_not_taken_when_it_would_bypass_the_wrapper():
+    with pytest.warns(UserWarning, match="overrides read_reward, which the path bypasses"):
+        env, data = _reach_rollout(_DoubledRewardGymEnv("FetchReach-v4"))
+    assert env.transform._select_path() == "generic"
+    _, generic = _reach_rollout(_DoubledRewardGymEnv("FetchReach-v4"), execution="generic")
+    _assert_td_equal(data, generic)
+    _, plain = _reach_rollout(GymEnv("FetchReach-v4"))
+    torch.testing.assert_close(data["next", "reward"], 2 * plain["next", "reward"])
+    with pytest.raises(ValueError, match="execution='gym' cannot run on this env"):
+        _reach_rollout(_DoubledRewardGymEnv("FetchReach-v4"), execution="gym")
+
+
+def test_gym_fast_path_needs_the_verified_torchrl(monkeypatch):
+    import torchrl
+
+    monkeypatch.setattr(torchrl, "__version__", "0.99.0")
+    with pytest.warns(
+        UserWarning, match=r"verified with torchrl 0\.14\.x and this is torchrl 0\.99"
+    ):
+        env, data = _reach_rollout(GymEnv("FetchReach-v4"))
+    assert env.transform._select_path() == "generic"
+    forced, fast = _reach_rollout(GymEnv("FetchReach-v4"), execution="gym")  # the user insists
+    assert forced.transform._select_path() == "gym"
+    _assert_td_equal(data, fast)
