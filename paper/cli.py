@@ -117,8 +117,8 @@ def check_overrides(config_name: str, overrides: Sequence[str], multirun: bool =
         except HydraException as err:
             reason = str(err).splitlines()[0] if str(err) else "not key=value"
             raise UsageError(
-                f"cannot read {text!r} ({reason}); write key=value and quote values that hold "
-                "spaces, commas, brackets or ';', e.g. 'note=reduced budget, 2 cores'"
+                f"cannot read {text!r} ({reason}); write key=value and quote a value that holds "
+                "commas, brackets or ';' inside the argument, e.g. \"note='2 cores; shared'\""
             ) from None
         key = override.key_or_group.split(".")[0]
         if key != "hydra" and key not in known and not override.is_add():
@@ -128,7 +128,7 @@ def check_overrides(config_name: str, overrides: Sequence[str], multirun: bool =
         if override.is_sweep_override() and not multirun:
             raise UsageError(
                 f"{text!r} is several values: write a list, {override.key_or_group}=[a,b], "
-                f"or quote a text that holds commas, '{override.key_or_group}=a, b'"
+                f"or quote a text that holds commas, \"{override.key_or_group}='a, b'\""
             )
 
 

@@ -28,10 +28,11 @@ hydra:
       python paper/scripts/report.py collect paper_fetch multirun/paper_fetch/<date> append=true
       python paper/scripts/report.py action=collect experiment=paper_search \
           'runs=[multirun/paper_smdp/<date>,multirun/paper_search/<date>]' \
-          'where={action_space.smdp: True}' 'note=reduced budget, 2 shared cores'
+          'where={action_space.smdp: True}' "note='reduced budget, 2 shared cores'"
 
       The first bare word is `action`; after `collect`, the next is `experiment` and the
-      rest are `runs`. Quote values that hold spaces, commas or brackets.
+      rest are `runs`. A value with commas, brackets or ';' is quoted inside the argument:
+      "note='a, b'".
 
       == Options (key=value) ==
       $CONFIG

@@ -17,7 +17,7 @@ Examples:
     >>> from torchrl.data import Bounded
     >>> from easrl.agents.sac import make_sac
     >>> from easrl.config import SACConfig
-    >>> from easrl.decoders.base import ActionRepeatDecoder
+    >>> from easrl.decoders.simple import ActionRepeatDecoder
     >>> agent = make_sac({"observation": 4}, Bounded(-3.0, 3.0, shape=(3,)),
     ...     SACConfig(hidden=[8], q_init=-20.0), macro_decoder=ActionRepeatDecoder(2, 4),
     ...     macro_only=True, precomputed_features=True)

@@ -18,7 +18,7 @@ policy's latents in the states it last trained on.
 
 Examples:
     >>> import torch
-    >>> from easrl.decoders.base import ActionRepeatDecoder
+    >>> from easrl.decoders.simple import ActionRepeatDecoder
     >>> dec = ActionRepeatDecoder(action_dim=1, max_repeat=4)  # z[-1] sets the length
     >>> profile = length_by_unit(dec, values=(-1.0, 1.0), samples=64)
     >>> profile[1][-1.0] < profile[1][1.0], profile[0][-1.0] == profile[0][1.0]

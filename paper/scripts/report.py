@@ -39,7 +39,7 @@ def task(cfg: DictConfig) -> None:
     """Run ``cfg.action`` (see paper/conf/report.yaml)."""
     if cfg.action not in ACTIONS:
         raise UsageError(
-            f"action={cfg.action}: pick one of {', '.join(ACTIONS)}, e.g. "
+            f"action={cfg.action}: name the action, {' or '.join(ACTIONS)}, e.g. "
             "python paper/scripts/report.py render"
         )
     if cfg.action == "render":

@@ -170,7 +170,7 @@ def test_append_adds_runs_of_another_budget_and_tests_the_goal(tmp_path):
         writer = csv.DictWriter(f, [k for k in old_rows[0] if k not in gone])
         writer.writeheader()
         writer.writerows([{k: v for k, v in r.items() if k not in gone} for r in old_rows])
-    shutil.rmtree(short)  # the earlier run folders are gone (another session's /tmp)
+    shutil.rmtree(short)  # the earlier run folders are gone (made on another machine)
     long = write_sweep(
         tmp_path / "long",
         ["experiment=paper_fetch"],
