@@ -119,10 +119,13 @@ def content_hash(obj: Any) -> str:
 
 
 # ----------------------------------------------------------------------------- writing
-def check_writable_dir(path: str | os.PathLike, what: str = "output folder") -> Path:
-    """Create ``path`` if needed and check a file can be written in it; return it.
+def check_writable_dir(
+    path: str | os.PathLike, what: str = "output folder", create: bool = True
+) -> Path:
+    """Check a file can be written in folder ``path`` (created if ``create``); return it.
 
-    Call it before expensive work whose result goes there.
+    Call it before expensive work whose result goes there. With ``create=False`` nothing
+    is created: the folder, or the nearest existing folder above it, is tested.
 
     Raises:
         NotWritableError: the folder cannot be created or written (read-only, no
@@ -134,9 +137,16 @@ def check_writable_dir(path: str | os.PathLike, what: str = "output folder") -> 
         True
     """
     path = Path(path)
+    probe_dir = path
     try:
-        path.mkdir(parents=True, exist_ok=True)
-        fd, probe = tempfile.mkstemp(prefix=".easrl-write-test.", dir=path)
+        if create:
+            path.mkdir(parents=True, exist_ok=True)
+        else:
+            while not probe_dir.exists() and probe_dir != probe_dir.parent:
+                probe_dir = probe_dir.parent
+            if not probe_dir.is_dir():
+                raise NotADirectoryError(errno.ENOTDIR, "a file is in the way", str(probe_dir))
+        fd, probe = tempfile.mkstemp(prefix=".easrl-write-test.", dir=probe_dir)
         os.close(fd)
         os.unlink(probe)
     except OSError as err:

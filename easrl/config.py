@@ -277,41 +277,286 @@ def register_configs() -> None:
 
 CRITIC_INPUTS = ("auto", "latent", "latent+macro", "macro")
 
+SEED_LIMIT = 2**32
+"""Seeds must lie in ``[0, SEED_LIMIT)`` (numpy's range)."""
+
+
+def _fail(msg: str) -> None:
+    from easrl.errors import ConfigError
+
+    raise ConfigError(msg)
+
+
+def _number(cfg: Any, key: str, where: str = "") -> float:
+    """``cfg.<key>`` as a float; a one-line error if it is not a number."""
+    value = getattr(cfg, key)
+    if isinstance(value, bool) or not isinstance(value, int | float):
+        _fail(f"{where}{key}={value!r} must be a number (e.g. {where}{key}=0.5)")
+    return float(value)
+
+
+def _fmt(x: float) -> str:
+    return str(int(x)) if float(x).is_integer() else f"{x:g}"
+
+
+def _check_range(
+    cfg: Any,
+    key: str,
+    low: float | None = None,
+    high: float | None = None,
+    where: str = "",
+    low_open: bool = False,
+    integer: bool = False,
+    hint: str = "",
+) -> None:
+    """``low <= cfg.<key> <= high`` (``low < ...`` with ``low_open``), finite."""
+    value = _number(cfg, key, where)
+    name = f"{where}{key}"
+    if integer and not float(value).is_integer():
+        _fail(f"{name}={getattr(cfg, key)!r} must be a whole number")
+    bad = not math.isfinite(value)
+    bad |= low is not None and (value <= low if low_open else value < low)
+    bad |= high is not None and value > high
+    if bad:
+        lo = "" if low is None else f"{'>' if low_open else '>='} {_fmt(low)}"
+        hi = "" if high is None else f"<= {_fmt(high)}"
+        span = " and ".join(x for x in (lo, hi) if x) or "finite"
+        _fail(f"{name}={getattr(cfg, key)!r} must be {span}{hint}")
+
+
+def _check_algo(algo: Any) -> None:
+    w = "algo."
+    _check_range(algo, "gamma", 0.0, 1.0, w, low_open=True, hint=" (a discount, e.g. 0.99)")
+    _check_range(algo, "lr", 0.0, None, w, low_open=True, hint=" (e.g. algo.lr=3e-4)")
+    _check_range(algo, "frames_per_batch", 1, None, w, integer=True)
+    hidden = list(getattr(algo, "hidden", []) or [])
+    if not hidden or any(isinstance(h, bool) or not isinstance(h, int) or h < 1 for h in hidden):
+        _fail(f"algo.hidden={hidden!r} must be a non-empty list of layer sizes >= 1")
+    if algo.name == "ppo":
+        _check_range(algo, "lmbda", 0.0, 1.0, w)
+        _check_range(algo, "clip_epsilon", 0.0, None, w, low_open=True)
+        _check_range(algo, "entropy_coef", 0.0, None, w)
+        _check_range(algo, "critic_coef", 0.0, None, w)
+        _check_range(algo, "epochs", 1, None, w, integer=True)
+        _check_range(algo, "minibatch_size", 1, None, w, integer=True)
+        _check_range(algo, "max_grad_norm", 0.0, None, w, low_open=True)
+    else:
+        _check_range(algo, "tau", 0.0, 1.0, w, low_open=True)
+        _check_range(algo, "batch_size", 1, None, w, integer=True)
+        _check_range(algo, "buffer_size", 1, None, w, integer=True)
+        _check_range(algo, "init_random_frames", 0, None, w, integer=True)
+        _check_range(algo, "utd_ratio", 0.0, None, w, low_open=True)
+        _check_range(algo, "alpha_init", 0.0, None, w, low_open=True)
+        _check_range(algo, "sub_macro_samples", 0, None, w, integer=True)
+        if getattr(algo, "q_init", None) is not None:
+            _check_range(algo, "q_init", None, None, w)
+        target = algo.target_entropy
+        if target != "auto":
+            try:
+                ok = math.isfinite(float(target))
+            except (TypeError, ValueError):
+                ok = False
+            if not ok:
+                _fail(f"algo.target_entropy={target!r} must be 'auto' or a number (e.g. -4)")
+
+
+def _type_name(hint: Any) -> str:
+    import types
+    import typing
+
+    args = typing.get_args(hint)
+    if typing.get_origin(hint) in (typing.Union, types.UnionType):
+        return " or ".join(_type_name(a) for a in args)
+    if hint is type(None):
+        return "null"
+    if typing.get_origin(hint) in (list, tuple):
+        return f"a list of {_type_name(args[0])}" if args else "a list"
+    return getattr(hint, "__name__", str(hint))
+
+
+def _matches(value: Any, hint: Any) -> bool:
+    """Whether a plain config value fits a dataclass field's type hint."""
+    import types
+    import typing
+
+    if hint is Any:
+        return True
+    origin, args = typing.get_origin(hint), typing.get_args(hint)
+    if origin in (typing.Union, types.UnionType):
+        return any(_matches(value, a) for a in args)
+    if hint is type(None):
+        return value is None
+    if hint is bool:
+        return isinstance(value, bool)
+    if hint is int:
+        return isinstance(value, int) and not isinstance(value, bool)
+    if hint is float:
+        return isinstance(value, int | float) and not isinstance(value, bool)
+    if hint is str:
+        return isinstance(value, str)
+    if origin in (list, tuple):
+        return isinstance(value, list | tuple) and all(_matches(v, args[0]) for v in value)
+    return True  # a type this checker does not know: the builder checks it
+
+
+def _check_fields(values: Any, hints: dict[str, Any], where: str) -> None:
+    if not isinstance(values, dict):
+        _fail(f"{where} must be a group of settings, got {values!r}")
+    unknown = sorted(set(values) - set(hints))
+    if unknown:
+        _fail(
+            f"{where}.{unknown[0]} is not a setting; known: {', '.join(sorted(hints))} "
+            "(check the spelling)"
+        )
+    for key, value in values.items():
+        if not _matches(value, hints[key]):
+            _fail(
+                f"{where}.{key}={value!r} must be {_type_name(hints[key])} "
+                f"(see conf/decoder/*.yaml for an example)"
+            )
+
+
+def validate_decoder_config(decoder: Any, where: str = "decoder") -> None:
+    """Type and range checks of a decoder group (``conf/decoder/*.yaml``), before any fit.
+
+    Raises:
+        ConfigError: an unknown key, a wrongly typed or out-of-range value, naming it.
+
+    Examples:
+        >>> validate_decoder_config({"kind": "favae", "model": {"lr": 1e-3}})
+        >>> try:
+        ...     validate_decoder_config({"kind": "favae", "model": {"lr": "abc"}})
+        ... except ValueError as err:
+        ...     print(err)
+        decoder.model.lr='abc' must be float (see conf/decoder/*.yaml for an example)
+    """
+    import typing
+
+    from easrl.decoders.build import DECODER_KINDS, build_decoder_from_demos
+    from easrl.decoders.favae import FAVAEConfig
+    from easrl.demos.segmentation import SegmentationConfig
+
+    decoder = to_plain(decoder) if not isinstance(decoder, dict) else dict(decoder)
+    kind = decoder.get("kind", "favae")
+    if kind not in DECODER_KINDS:
+        _fail(f"{where}.kind={kind!r} is unknown; pick one of {', '.join(DECODER_KINDS)}")
+    hints = typing.get_type_hints(build_decoder_from_demos)
+    own = {"episodes", "action_low", "action_high", "true_phases", "progress", "log_fn"}
+    top = {k: v for k, v in hints.items() if k not in own | {"return", "segmentation", "model"}}
+    top.update(kind=str, segmentation=dict, model=dict)
+    unknown = sorted(set(decoder) - set(top))
+    if unknown:
+        _fail(f"{where}.{unknown[0]} is not a decoder setting; known: {', '.join(sorted(top))}")
+    for key in ("max_length", "window", "stride", "max_segments"):
+        value = decoder.get(key)
+        if value is not None and (
+            isinstance(value, bool) or not isinstance(value, int) or value < 1
+        ):
+            _fail(f"{where}.{key}={value!r} must be a whole number >= 1 (or null where allowed)")
+    fraction = decoder.get("val_fraction", 0.1)
+    if not _matches(fraction, float) or not 0.0 <= float(fraction) < 1.0:
+        _fail(f"{where}.val_fraction={fraction!r} must be a number in [0, 1)")
+    for key, cls in (("model", FAVAEConfig), ("segmentation", SegmentationConfig)):
+        values = decoder.get(key) or {}
+        _check_fields(values, typing.get_type_hints(cls), f"{where}.{key}")
+        try:
+            cls.from_dict(dict(values))
+        except (TypeError, ValueError) as err:
+            _fail(f"{where}.{key}: {str(err).splitlines()[0]}")
+
 
 def validate(cfg: Any) -> None:
-    """Checks Hydra's types cannot express; raises ``ValueError`` naming the fix."""
+    """Checks Hydra's types cannot express, before any expensive work.
+
+    Ranges (``algo.gamma`` in ``(0, 1]``, counts ``>= 1``, seeds in ``[0, 2**32)``...),
+    combinations (``her=true`` needs SAC on a Fetch task), the decoder group's types, and
+    that the artifacts folder can be written when a decoder is to be built.
+
+    Raises:
+        ConfigError: (a ``ValueError``) one line naming the key and the fix.
+        UnknownEnvError: an env name easrl does not know.
+        NotWritableError: the artifacts folder cannot be written.
+
+    Examples:
+        >>> from easrl.config import SACConfig, TrainConfig, validate
+        >>> validate(TrainConfig(algo=SACConfig(), action_space=ActionSpaceConfig(
+        ...     name="primitive", kind="primitive")))
+        >>> try:
+        ...     validate(TrainConfig(algo=SACConfig(gamma=1.5)))
+        ... except ValueError as err:
+        ...     print(err)
+        algo.gamma=1.5 must be > 0 and <= 1 (a discount, e.g. 0.99)
+    """
     kind = cfg.action_space.kind
     if kind not in ACTION_SPACE_KINDS:
-        raise ValueError(
-            f"action_space.kind={kind!r} is unknown; pick one of {', '.join(ACTION_SPACE_KINDS)}"
-        )
+        _fail(f"action_space.kind={kind!r} is unknown; pick one of {', '.join(ACTION_SPACE_KINDS)}")
     if cfg.action_space.reward_mode not in ("sum", "discounted"):
-        raise ValueError(
+        _fail(
             f"action_space.reward_mode={cfg.action_space.reward_mode!r}; use 'sum' or 'discounted'"
         )
-    if cfg.algo.name not in ("ppo", "sac"):
-        raise ValueError(f"algo.name={cfg.algo.name!r}; use algo=ppo or algo=sac")
+    if cfg.algo is None or getattr(cfg.algo, "name", None) not in ("ppo", "sac"):
+        _fail(f"algo.name={getattr(cfg.algo, 'name', None)!r}; use algo=ppo or algo=sac")
     critic_input = getattr(cfg.algo, "critic_input", "auto")
     if cfg.algo.name == "sac" and critic_input not in CRITIC_INPUTS:
-        raise ValueError(
+        _fail(
             f"algo.critic_input={critic_input!r} is unknown; pick one of {', '.join(CRITIC_INPUTS)}"
         )
-    if cfg.total_env_steps < 1:
-        raise ValueError(f"total_env_steps must be >= 1, got {cfg.total_env_steps}")
+    _check_algo(cfg.algo)
+    _check_range(cfg, "total_env_steps", 1, None, integer=True)
+    _check_range(cfg, "eval_every", 0, None, integer=True, hint=" (0: only at the end)")
+    _check_range(cfg, "checkpoint_every", 0, None, integer=True, hint=" (0: only at the end)")
+    _check_range(cfg, "eval_episodes", 1, None, integer=True)
+    _check_range(cfg, "seed", 0, SEED_LIMIT - 1, integer=True)
+    _check_range(cfg.demos, "seed", 0, SEED_LIMIT - 1, "demos.", integer=True)
+    _check_range(cfg.demos, "n_episodes", 1, None, "demos.", integer=True)
+    _check_range(cfg, "threads", 1, None, integer=True, hint=" (torch threads)")
+    _check_range(cfg, "her_k", 0, None, integer=True)
+    _check_range(cfg.env, "max_episode_steps", 1, None, "env.", integer=True)
+    _check_range(cfg.env, "num_envs", 1, None, "env.", integer=True)
+    _check_range(cfg.logger, "log_every", 1, None, "logger.", integer=True)
     if cfg.logger.mode not in ("offline", "online", "disabled"):
-        raise ValueError(f"logger.mode={cfg.logger.mode!r}; use offline, online or disabled")
+        _fail(f"logger.mode={cfg.logger.mode!r}; use offline, online or disabled")
     from easrl.envs import check_env_name, is_fetch
 
     check_env_name(cfg.env.name)
     check_env_name(cfg.env.demo_env)
+    if cfg.her and cfg.algo.name != "sac":
+        _fail(
+            f"her=true needs algo=sac: hindsight relabelling rewrites SAC's replay buffer and "
+            f"{cfg.algo.name} has none; drop her=true or use algo=sac"
+        )
+    if cfg.her and not is_fetch(cfg.env.name):
+        _fail(f"her=true needs a goal-conditioned Fetch env, not {cfg.env.name}; drop her=true")
     penalty = float(getattr(cfg.env, "time_penalty", 0.0) or 0.0)
     if penalty and is_fetch(cfg.env.name):
-        raise ValueError(
+        _fail(
             f"env.time_penalty={penalty} is a ContinuousWorld setting; {cfg.env.name} has its "
             "own reward (sparse -1/0 or dense); drop env.time_penalty"
         )
     if not math.isfinite(penalty) or penalty < 0:
-        raise ValueError(f"env.time_penalty must be a finite number >= 0, got {penalty}")
+        _fail(f"env.time_penalty must be a finite number >= 0, got {penalty}")
+    space = cfg.action_space
+    _check_range(space, "latent_low", None, None, "action_space.")
+    _check_range(space, "latent_high", None, None, "action_space.")
+    if not float(space.latent_low) < float(space.latent_high):
+        _fail(
+            f"action_space.latent_low={space.latent_low} must be < latent_high={space.latent_high}"
+        )
+    _check_range(space, "chunk_length", 1, None, "action_space.", integer=True)
+    _check_range(space, "max_repeat", 1, None, "action_space.", integer=True)
+    if space.decoder_path:
+        from pathlib import Path
+
+        if not Path(str(space.decoder_path)).is_file():
+            _fail(
+                f"action_space.decoder_path={str(space.decoder_path)!r} is not a file; pass a "
+                "decoder checkpoint (scripts/fit_decoder.py writes one) or drop the option"
+            )
+    elif kind in LEARNED_KINDS:
+        validate_decoder_config(cfg.decoder)
+        from easrl.checkpoint import check_writable_dir
+
+        check_writable_dir(cfg.artifacts_dir, "artifacts folder (artifacts_dir)", create=False)
 
 
 def config_from_dict(d: dict[str, Any]) -> TrainConfig:

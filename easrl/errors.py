@@ -26,6 +26,20 @@ class EasrlError(Exception):
     """
 
 
+class ConfigError(EasrlError, ValueError):
+    """A setting is out of range, of the wrong type, or contradicts another one.
+
+    Examples:
+        >>> from easrl.config import SACConfig, TrainConfig, validate
+        >>> from easrl.errors import ConfigError
+        >>> try:
+        ...     validate(TrainConfig(algo=SACConfig(), eval_every=-1))
+        ... except ConfigError as err:
+        ...     print(err)
+        eval_every=-1 must be >= 0 (0: only at the end)
+    """
+
+
 class DatasetError(EasrlError, ValueError):
     """A demonstration or macro-action file is missing, malformed or unusable.
 

@@ -111,3 +111,66 @@ def test_help_lists_groups(capsys):
     assert out.returncode == 0, out.stderr
     for word in ("action_space:", "algo:", "decoder:", "env:", "logger:", "total_env_steps"):
         assert word in out.stdout
+
+
+@pytest.mark.parametrize(
+    "overrides, message",
+    [
+        (["algo.gamma=1.5"], r"algo\.gamma=1\.5 must be > 0 and <= 1"),
+        (["algo.gamma=0"], r"algo\.gamma=0\.0 must be > 0"),
+        (["eval_every=-1"], r"eval_every=-1 must be >= 0 \(0: only at the end\)"),
+        (["checkpoint_every=-1"], r"checkpoint_every=-1 must be >= 0"),
+        (["her=true", "algo=ppo"], r"her=true needs algo=sac"),
+        (["her=true", "env=ContinuousWorld-DownOnly"], r"her=true needs a goal-conditioned Fetch"),
+        (["eval_episodes=0"], r"eval_episodes=0 must be >= 1"),
+        (["seed=-1"], r"seed=-1 must be >= 0 and <= 4294967295"),
+        (["seed=4294967296"], r"seed=4294967296 must be >= 0 and <= 4294967295"),
+        (["demos.seed=-3"], r"demos\.seed=-3 must be >= 0"),
+        (["demos.n_episodes=0"], r"demos\.n_episodes=0 must be >= 1"),
+        (["algo=ppo", "algo.minibatch_size=0"], r"algo\.minibatch_size=0 must be >= 1"),
+        (["algo=ppo", "algo.epochs=0"], r"algo\.epochs=0 must be >= 1"),
+        (["algo.lr=-1e-3"], r"algo\.lr=-0\.001 must be > 0"),
+        (["algo.batch_size=0"], r"algo\.batch_size=0 must be >= 1"),
+        (["algo.tau=2"], r"algo\.tau=2\.0 must be > 0 and <= 1"),
+        (["algo.target_entropy=lots"], r"algo\.target_entropy='lots' must be 'auto' or a number"),
+        (["threads=0"], r"threads=0 must be >= 1 \(torch threads\)"),
+        (["env.num_envs=0"], r"env\.num_envs=0 must be >= 1"),
+        (["action_space.latent_low=3"], r"latent_low=3\.0 must be < latent_high=3\.0"),
+        (["decoder.model.lr=abc"], r"decoder\.model\.lr='abc' must be float"),
+        (["decoder.model.epochs=1.5"], r"decoder\.model\.epochs=1\.5 must be int"),
+        (["+decoder.model.lrr=1"], r"decoder\.model\.lrr is not a setting"),
+        (["decoder.segmentation.window=x"], r"decoder\.segmentation\.window='x' must be int"),
+        (["decoder.model.kernel_size=4"], r"decoder\.model: .*kernel_size must be odd"),
+        (["decoder.max_length=0"], r"decoder\.max_length=0 must be a whole number >= 1"),
+        (["action_space.decoder_path=nope.pt"], r"decoder_path='nope\.pt' is not a file"),
+    ],
+)
+def test_validate_names_the_key_and_the_fix(overrides, message):
+    from easrl.errors import ConfigError
+
+    with pytest.raises(ConfigError, match=message) as err:
+        validate(_compose(*overrides))
+    assert "\n" not in str(err.value)
+
+
+def _read_only_dir(tmp_path: Path) -> Path:
+    """A folder this process cannot write: a chmod'ed one, or for root a sysfs path."""
+    if os.geteuid() == 0:
+        return Path("/sys/easrl-read-only-test")
+    folder = tmp_path / "ro"
+    folder.mkdir()
+    folder.chmod(0o500)
+    return folder
+
+
+def test_read_only_artifacts_folder_is_refused_before_any_work(tmp_path):
+    from easrl.errors import NotWritableError
+
+    folder = _read_only_dir(tmp_path) / "artifacts"
+    with pytest.raises(
+        NotWritableError, match=r"artifacts folder \(artifacts_dir\) .* not writable"
+    ):
+        validate(_compose(f"artifacts_dir={folder}"))
+    assert not folder.exists()
+    validate(_compose(f"artifacts_dir={tmp_path / 'new' / 'artifacts'}"))
+    assert not (tmp_path / "new").exists(), "validate must not create folders"
