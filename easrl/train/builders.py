@@ -118,15 +118,30 @@ def seed_everything(seed: int) -> None:
 
 
 # -- the builders, in the order make_run calls them ----------------------------------------
+def action_space_of(cfg: Any) -> tuple[list[float], list[float], int]:
+    """``(low, high, dim)`` of the task's primitive actions (from a probe env)."""
+    probe = make_task_env(cfg.env.name, max_episode_steps=cfg.env.max_episode_steps)
+    spec = probe.action_spec_unbatched
+    low, high = spec.space.low.tolist(), spec.space.high.tolist()
+    probe.close()
+    return low, high, int(spec.shape[-1])
+
+
 def make_decoder(
-    cfg: Any, progress: bool = True, decoder_path: str | os.PathLike | None = None
+    cfg: Any,
+    action_low: Any,
+    action_high: Any,
+    action_dim: int,
+    progress: bool = True,
+    decoder_path: str | os.PathLike | None = None,
 ) -> tuple[ActionSequenceDecoder | None, dict[str, Any]]:
     """The decoder a training config asks for (``None`` for primitive actions) and its record.
 
-    A saved decoder is loaded from ``decoder_path`` (the one a checkpoint recorded) or
-    ``action_space.decoder_path``; the non-learned baselines are built from the action
-    space; learned decoders come from the artifact cache (built on first use, see
-    :func:`easrl.decoders.build.ensure_decoder`).
+    ``action_low``, ``action_high``, ``action_dim``: the task's primitive action box
+    (:func:`action_space_of`). A saved decoder is loaded from ``decoder_path`` (the one a
+    checkpoint recorded) or ``action_space.decoder_path``; the non-learned baselines are
+    built from the action space; learned decoders come from the artifact cache (built on
+    first use, see :func:`easrl.decoders.build.ensure_decoder`).
     """
     from easrl.decoders.base import load_decoder
     from easrl.decoders.build import ensure_decoder
@@ -136,10 +151,6 @@ def make_decoder(
     space = cfg.action_space
     if space.kind == "primitive":
         return None, {"kind": "primitive"}
-    probe = make_task_env(cfg.env.name, max_episode_steps=cfg.env.max_episode_steps)
-    spec = probe.action_spec_unbatched
-    low, high, action_dim = spec.space.low.tolist(), spec.space.high.tolist(), int(spec.shape[-1])
-    probe.close()
     path = decoder_path or space.decoder_path
     if path:
         dec = load_decoder(path, expected_action_dim=action_dim)
@@ -148,8 +159,8 @@ def make_decoder(
         dec = build_simple_decoder(
             space.kind,
             action_dim,
-            low,
-            high,
+            action_low,
+            action_high,
             chunk_length=int(space.chunk_length),
             max_repeat=int(space.max_repeat),
         )

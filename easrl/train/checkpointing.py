@@ -40,7 +40,13 @@ import torch
 from easrl.checkpoint import atomic_save, safe_load
 from easrl.config import config_differences, to_plain
 from easrl.errors import CheckpointError
-from easrl.train.builders import SIMPLE_DECODERS, RunParts, make_decoder, make_run
+from easrl.train.builders import (
+    SIMPLE_DECODERS,
+    RunParts,
+    action_space_of,
+    make_decoder,
+    make_run,
+)
 
 CHECKPOINT_FORMAT = "easrl.train/1"
 CHECKPOINT_NAME = "checkpoint.pt"
@@ -174,8 +180,11 @@ def restore_run(path: str | os.PathLike, run_dir: str | os.PathLike | None = Non
     learned = cfg.action_space.kind not in ("primitive", *SIMPLE_DECODERS)
     if learned and not info.get("path"):
         raise CheckpointError(f"checkpoint {str(path)!r} does not record its decoder path")
-    saved_path = info.get("path") if learned else None
-    decoder, _ = make_decoder(cfg, progress=False, decoder_path=saved_path)
+    decoder = None
+    if cfg.action_space.kind != "primitive":
+        saved_path = info.get("path") if learned else None
+        low, high, action_dim = action_space_of(cfg)
+        decoder, _ = make_decoder(cfg, low, high, action_dim, False, decoder_path=saved_path)
     run = make_run(cfg, run_dir or path.parent, decoder, info)
     load(run, path)
     return run

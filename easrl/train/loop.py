@@ -83,8 +83,10 @@ def train(run: RunParts) -> dict[str, Any]:
             progress["policy_steps"] += batch.numel()
             progress["iteration"] += 1
             progress["episodes"] += int(batch.get(("next", "done")).sum())
-            # relabel, then update (SAC: store in replay and take gradient steps)
-            stats = run.update(run.relabel(batch), steps)
+            # relabel (SAC: + HER copies, + sub-macro pieces; PPO: the batch as collected)
+            transitions = run.relabel(batch)
+            # update (SAC: store in replay, then utd_ratio gradient steps per env step)
+            stats = run.update(transitions, steps)
             collector.update_policy_weights_()
             stats.update(_train_stats(batch, run.success_fn))
             progress["wall_time"] = wall0 + time.perf_counter() - start

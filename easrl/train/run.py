@@ -29,7 +29,7 @@ from typing import Any
 import torch
 
 from easrl.config import to_plain
-from easrl.train.builders import make_decoder, make_run
+from easrl.train.builders import action_space_of, make_decoder, make_run
 from easrl.train.loop import train
 
 
@@ -89,7 +89,8 @@ def run_from_config(cfg: Any, run_dir: str | os.PathLike, catch_errors: bool = F
     try:
         validate(cfg)
         torch.set_num_threads(int(cfg.threads))
-        decoder, info = make_decoder(cfg, progress=cfg.progress)
+        low, high, action_dim = action_space_of(cfg)
+        decoder, info = make_decoder(cfg, low, high, action_dim, progress=cfg.progress)
         summary = train(make_run(cfg, run_dir, decoder, info))
         summary["total_wall_time_s"] = round(time.perf_counter() - start, 2)
         summary["config"] = to_plain(cfg)

@@ -220,7 +220,7 @@ def test_pipeline_default_units_share_the_cached_decoder(tmp_path):
 def test_crashing_run_writes_its_error(tmp_path):
     cfg = _cfg("ContinuousWorld-DownOnly", "sac", "latent", tmp_path, str(tmp_path / "nope.pt"))
     summary = run_from_config(cfg, tmp_path / "run", catch_errors=True)
-    assert summary["status"] == "error" and "does not exist" in summary["error"]
+    assert summary["status"] == "error" and "nope.pt' is not a file" in summary["error"]
     assert json.loads((tmp_path / "run" / "metrics.json").read_text())["status"] == "error"
 
 
