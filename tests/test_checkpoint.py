@@ -109,7 +109,7 @@ def test_hash_is_stored_verified_and_hidden(tmp_path):
 def test_flipped_weight_bytes_are_refused(tmp_path):
     weights = torch.randn(4096, generator=torch.Generator().manual_seed(0))
     path = tmp_path / "decoder.pt"
-    atomic_save({"format": "easrl.decoders.base/1", "state_dict": {"w": weights}}, path)
+    atomic_save({"format": "easrl.decoder/1", "state_dict": {"w": weights}}, path)
     _flip_bytes_inside(path, weights.numpy().tobytes()[:64])
     tampered = torch.load(path, weights_only=True)  # torch itself notices nothing
     assert not torch.equal(tampered["state_dict"]["w"], weights)

@@ -42,7 +42,7 @@ from easrl.action_bounds import as_bound
 from easrl.checkpoint import atomic_save, safe_load
 from easrl.errors import CheckpointError, SpecMismatchError
 
-DECODER_FORMAT = "easrl.decoders.base/1"
+DECODER_FORMAT = "easrl.decoder/1"
 
 _DECODER_REGISTRY: dict[str, type[ActionSequenceDecoder]] = {}
 # Modules that register learned decoders; imported lazily by load_decoder.
@@ -324,7 +324,7 @@ def load_decoder(
         >>> load_decoder(path).max_length
         3
     """
-    ckpt = safe_load(path, map_location="cpu", expected_format="easrl.decoders.base")
+    ckpt = safe_load(path, map_location="cpu", expected_format="easrl.decoder")
     where = f"decoder checkpoint {str(path)!r}"
     for key in ("kind", "config", "state_dict", "action_spec"):
         if key not in ckpt:

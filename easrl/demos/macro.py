@@ -37,7 +37,7 @@ from easrl.checkpoint import atomic_save, safe_load
 from easrl.demos.segmentation import check_episodes
 from easrl.errors import DatasetError
 
-MACRO_FORMAT = "easrl.demos.macro/1"
+MACRO_FORMAT = "easrl.macro/1"
 
 __all__ = ["MacroActionDataset", "build_macro_dataset", "split_segment", "MACRO_FORMAT"]
 
@@ -191,7 +191,7 @@ class MacroActionDataset:
             CheckpointError: missing / corrupt / wrong-format file.
             DatasetError: entries missing or of inconsistent shapes.
         """
-        d = safe_load(path, expected_format="easrl.demos.macro")
+        d = safe_load(path, expected_format="easrl.macro")
         keys = (
             "sequences",
             "lengths",

@@ -145,7 +145,7 @@ def test_corrupt_checkpoint_is_a_clear_error_and_is_kept(tmp_path):
         _train(_cfg(), run)
     assert ckpt.read_bytes() == b"not a checkpoint at all"  # nothing overwritten
     # a checkpoint of another kind is refused by its format
-    torch.save({"format": "easrl.decoders.base/1"}, ckpt)
+    torch.save({"format": "easrl.decoder/1"}, ckpt)
     with pytest.raises(CheckpointError, match="format"):
         _train(_cfg(), run)
 
