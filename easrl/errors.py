@@ -2,7 +2,8 @@
 
 Every error says what is wrong and how to fix it. They subclass the built-in exception a
 user would catch anyway (``ValueError``, ``KeyError``, ``RuntimeError``), so existing
-``except ValueError`` code keeps working.
+``except ValueError`` code keeps working. :func:`one_line_errors` and :func:`run_script`
+make the scripts end such an error with one line on stderr.
 
 Examples:
     >>> from easrl.errors import DatasetError
@@ -14,6 +15,12 @@ Examples:
 """
 
 from __future__ import annotations
+
+import contextlib
+import sys
+import traceback
+from collections.abc import Callable, Iterator
+from typing import Any
 
 
 class EasrlError(Exception):
@@ -120,3 +127,120 @@ class UnknownEnvError(EasrlError, KeyError):
 
     def __str__(self) -> str:  # KeyError would otherwise quote the message
         return str(self.args[0]) if self.args else ""
+
+
+# ----------------------------------------------------------------------------- scripts
+class ReportedExit(SystemExit):
+    """The exit of a script that has already printed its one-line error.
+
+    Examples:
+        >>> from easrl.errors import ReportedExit
+        >>> ReportedExit(1).code
+        1
+    """
+
+
+def _first_line(err: BaseException) -> str:
+    text = str(err).strip()
+    return text.splitlines()[0] if text else type(err).__name__
+
+
+@contextlib.contextmanager
+def one_line_errors() -> Iterator[None]:
+    """Inside a script's Hydra task: any error ends the script with one line on stderr.
+
+    An :class:`EasrlError` (a bad input, a refused file) prints only ``error: <message>``;
+    any other exception (a bug) prints its traceback first. Either way the last line is
+    the error and the exit status is 1, before Hydra would add its own lines.
+
+    Examples:
+        >>> import contextlib, io
+        >>> err = io.StringIO()
+        >>> with contextlib.redirect_stderr(err):
+        ...     try:
+        ...         with one_line_errors():
+        ...             raise DatasetError("demos.npz holds no episodes; record some")
+        ...     except SystemExit as exit_:
+        ...         print(exit_.code)
+        1
+        >>> err.getvalue()
+        'error: demos.npz holds no episodes; record some\\n'
+    """
+    try:
+        yield
+    except EasrlError as err:
+        line = f"error: {_first_line(err)}"
+    except Exception as err:  # noqa: BLE001 - a bug: keep its traceback, then one line
+        traceback.print_exc()
+        line = f"error: {type(err).__name__}: {_first_line(err)} (the traceback is above)"
+    else:
+        return
+    sys.stderr.flush()
+    print(line, file=sys.stderr, flush=True)
+    raise ReportedExit(1)
+
+
+class _StderrTail:
+    """``sys.stderr`` that also keeps the last few KB written (to read Hydra's errors)."""
+
+    def __init__(self, stream: Any, keep: int = 16_384) -> None:
+        self.stream, self.keep, self.text = stream, keep, ""
+
+    def write(self, text: str) -> int:
+        self.text = (self.text + text)[-self.keep :]
+        return self.stream.write(text)
+
+    def __getattr__(self, name: str) -> Any:
+        return getattr(self.stream, name)
+
+
+_HYDRA_HINT = "Set the environment variable HYDRA_FULL_ERROR=1"
+
+
+def hydra_error_line(text: str) -> str | None:
+    """Hydra's error message (what it printed before its HYDRA_FULL_ERROR hint) as one line.
+
+    Examples:
+        >>> hydra_error_line("Could not override 'algo.lrr'.\\nKey 'lrr' not in 'SACConfig'\\n"
+        ...                  "    full_key: algo.lrr\\n\\nSet the environment variable "
+        ...                  "HYDRA_FULL_ERROR=1 for a complete stack trace.\\n")
+        "Could not override 'algo.lrr'; Key 'lrr' not in 'SACConfig'"
+    """
+    if _HYDRA_HINT not in text:
+        return None
+    block = text[: text.rindex(_HYDRA_HINT)].rstrip().split("\n\n")[-1]
+    parts = [
+        line.strip().rstrip(".")
+        for line in block.splitlines()
+        if line.strip() and not line.startswith((" ", "\t")) and "Traceback" not in line
+    ]
+    return "; ".join(parts) or None
+
+
+def run_script(main: Callable[[], Any], script: str) -> Any:
+    """Run a Hydra script's ``main`` so that its last stderr line is a one-line error.
+
+    Errors inside the task are handled by :func:`one_line_errors`; for Hydra's own errors
+    (an unknown key, a value of the wrong type) Hydra's message is repeated as the last
+    line, after its ``HYDRA_FULL_ERROR`` hint, with where to find the options.
+    """
+    tail = _StderrTail(sys.stderr)
+    sys.stderr = tail
+    try:
+        return main()
+    except ReportedExit:
+        raise
+    except SystemExit as exit_:
+        if exit_.code not in (0, None):
+            line = hydra_error_line(tail.text)
+            if line:
+                hint = (
+                    "a folder cannot be created or written: point hydra.run.dir (and the "
+                    "script's output options) to a writable place"
+                    if "[Errno" in line
+                    else f"python {script} --help lists the options"
+                )
+                print(f"error: {line} ({hint})", file=tail.stream, flush=True)
+        raise
+    finally:
+        sys.stderr = tail.stream

@@ -17,6 +17,8 @@ import hydra
 import torch
 from omegaconf import DictConfig, OmegaConf
 
+from easrl.checkpoint import check_writable_dir
+from easrl.demos.dataset import check_action_bounds
 from easrl.demos.macro import build_macro_dataset
 from easrl.demos.segmentation import (
     SegmentationConfig,
@@ -25,14 +27,22 @@ from easrl.demos.segmentation import (
     segment_episodes,
     switch_points,
 )
+from easrl.errors import one_line_errors, run_script
 from easrl.plots import plot_segmentation
 
 
 @hydra.main(config_path="../conf", config_name="segment", version_base="1.3")
 def main(cfg: DictConfig) -> None:
+    with one_line_errors():  # a bad input ends the script with one line
+        segment(cfg)
+
+
+def segment(cfg: DictConfig) -> None:
     torch.set_num_threads(1)
     seg_cfg = SegmentationConfig.from_dict(OmegaConf.to_container(cfg.decoder.segmentation))
     episodes, phases, low, high = load_demos(cfg.demos, min_length=seg_cfg.window)
+    check_action_bounds(episodes, low, high, str(cfg.demos))
+    check_writable_dir(cfg.out_dir, "out_dir")
     result = segment_episodes(episodes, seg_cfg, progress=cfg.progress)
     out = result.to_json()
     out["demos"] = str(cfg.demos)
@@ -79,4 +89,4 @@ def main(cfg: DictConfig) -> None:
 
 
 if __name__ == "__main__":
-    main()
+    run_script(main, "scripts/segment.py")
