@@ -98,9 +98,14 @@ class PPOConfig:
 class SACConfig:
     """SAC (SACLoss, TD(0) target, soft target updates).
 
-    ``frames_per_batch``, ``init_random_frames`` count *policy* steps; ``utd_ratio`` is
-    gradient updates per *primitive env step* (so every action space gets the same compute
-    per env step).
+    ``frames_per_batch``, ``init_random_frames`` count *policy* steps. ``utd_ratio`` is
+    gradient updates per unit of ``utd_basis``: ``"env_steps"`` (per primitive env step, the
+    same compute per env step for every action space), ``"decisions"`` (per policy step: one
+    macro action counts once, however many env steps it ran) or ``"transitions"`` (per
+    transition written to the replay buffer, hindsight copies and sub-macro pieces included).
+
+    ``optimizer`` picks PyTorch's Adam implementation: ``"default"`` (PyTorch's choice),
+    ``"foreach"`` or ``"fused"`` (one kernel over all parameters; fastest on CPU).
 
     ``clip_targets`` clips TD targets to the task's return range (Fetch, as the original
     HER code does; off by default).
@@ -139,6 +144,8 @@ class SACConfig:
     init_random_frames: int = 50
     frames_per_batch: int = 8
     utd_ratio: float = 1.0
+    utd_basis: str = "env_steps"
+    optimizer: str = "default"
     alpha_init: float = 0.1
     target_entropy: str = "auto"
     hidden: list[int] = field(default_factory=lambda: [256, 256])

@@ -12,7 +12,9 @@ buffer_size: 100000
 memmap_buffer: false
 init_random_frames: 50     # policy steps of uniform random actions first
 frames_per_batch: 8
-utd_ratio: 1.0          # gradient updates per primitive env step
+utd_ratio: 1.0          # gradient updates per unit of utd_basis
+utd_basis: env_steps    # env_steps | decisions (policy steps) | transitions (written to the buffer)
+optimizer: default      # Adam implementation: default | foreach | fused
 alpha_init: 0.1
 hidden: [256, 256]
 clip_targets: false           # clip TD targets to the return range (Fetch)

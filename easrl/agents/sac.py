@@ -146,6 +146,23 @@ def box_target_entropy(action_spec: TensorSpec) -> float:
     return float(-half.numel() + torch.log(half).sum())
 
 
+ADAM_IMPLEMENTATIONS = ("default", "foreach", "fused")
+
+
+def adam_options(implementation: str) -> dict[str, bool]:
+    """``torch.optim.Adam`` keyword arguments for ``algo.optimizer``.
+
+    Examples:
+        >>> adam_options("fused")
+        {'fused': True}
+        >>> adam_options("default")
+        {}
+    """
+    if implementation not in ADAM_IMPLEMENTATIONS:
+        raise ValueError(f"algo.optimizer={implementation!r} is not one of {ADAM_IMPLEMENTATIONS}")
+    return {} if implementation == "default" else {implementation: True}
+
+
 def make_replay_buffer(cfg: SACConfig, scratch_dir: str | None = None) -> ReplayBuffer:
     """A uniform replay buffer over a lazy tensor (or memmap) storage."""
     if cfg.memmap_buffer:
@@ -232,10 +249,15 @@ def make_sac(
     )
     loss.make_value_estimator(ValueEstimators.TD0, gamma=cfg.gamma)
     use_smdp_discount(loss.value_estimator, smdp)
+    impl = adam_options(getattr(cfg, "optimizer", "default"))
     optimizers = {
-        "actor": torch.optim.Adam(loss.actor_network_params.flatten_keys().values(), lr=cfg.lr),
-        "critic": torch.optim.Adam(loss.qvalue_network_params.flatten_keys().values(), lr=cfg.lr),
-        "alpha": torch.optim.Adam([loss.log_alpha], lr=cfg.lr),
+        "actor": torch.optim.Adam(
+            loss.actor_network_params.flatten_keys().values(), lr=cfg.lr, **impl
+        ),
+        "critic": torch.optim.Adam(
+            loss.qvalue_network_params.flatten_keys().values(), lr=cfg.lr, **impl
+        ),
+        "alpha": torch.optim.Adam([loss.log_alpha], lr=cfg.lr, **impl),
     }
     updater = SoftUpdate(loss, tau=cfg.tau)
     return SACAgent(actor, loss, optimizers, updater, make_replay_buffer(cfg, scratch_dir), cfg)

@@ -50,9 +50,10 @@ MIN_UPDATE_BATCH = 32  # SAC updates start once the buffer holds this many trans
 SIMPLE_DECODERS = ("raw_chunk", "action_repeat")  # built from the action space, not learned
 
 Relabel = Callable[[TensorDictBase], list[TensorDictBase]]
-Update = Callable[[list[TensorDictBase], int], dict[str, float]]
-"""``update(transitions, env_steps) -> stats``: learn from one collected batch's transitions
-(what :data:`Relabel` made of it), which ran ``env_steps`` primitive steps."""
+Update = Callable[[list[TensorDictBase], int, int], dict[str, float]]
+"""``update(transitions, env_steps, decisions) -> stats``: learn from one collected batch's
+transitions (what :data:`Relabel` made of it), which ran ``env_steps`` primitive steps in
+``decisions`` policy steps."""
 
 
 # -- what the config resolves to ----------------------------------------------------------
@@ -311,21 +312,25 @@ def make_update(cfg: Any, agent: SACAgent | PPOAgent, progress: dict[str, Any]) 
     """The agent's :data:`Update`; it counts its gradient updates in ``progress["updates"]``.
 
     SAC stores the transitions in its replay buffer, then, once past ``init_random_frames``
-    and :data:`MIN_UPDATE_BATCH`, takes ``utd_ratio`` gradient steps per primitive env step
-    (the fraction carried over in ``progress["update_carry"]``). PPO takes its epochs over
+    and :data:`MIN_UPDATE_BATCH`, takes ``utd_ratio`` gradient steps per unit of
+    ``algo.utd_basis`` (env steps, decisions or stored transitions; the fraction carried over
+    in ``progress["update_carry"]``). PPO takes its epochs over
     the one on-policy batch (one update).
     """
     algo, device = cfg.algo, cfg.device
 
-    def sac_update(transitions: list[TensorDictBase], env_steps: int) -> dict[str, float]:
+    def sac_update(
+        transitions: list[TensorDictBase], env_steps: int, decisions: int
+    ) -> dict[str, float]:
         buffer = agent.buffer
         for part in transitions:
             buffer.extend(part)
         warm = progress["policy_steps"] >= algo.init_random_frames
         if not warm or len(buffer) < min(algo.batch_size, MIN_UPDATE_BATCH):
             return {}
-        # updates per *primitive* env step: the same compute per env step for every action space
-        progress["update_carry"] += algo.utd_ratio * env_steps
+        progress["update_carry"] += algo.utd_ratio * _utd_units(
+            getattr(algo, "utd_basis", "env_steps"), env_steps, decisions, transitions
+        )
         n_updates = int(progress["update_carry"])
         progress["update_carry"] -= n_updates
         stats: dict[str, float] = {}
@@ -337,13 +342,34 @@ def make_update(cfg: Any, agent: SACAgent | PPOAgent, progress: dict[str, Any]) 
             progress["updates"] += 1
         return {f"train/{k}": v for k, v in stats.items()}
 
-    def ppo_update(transitions: list[TensorDictBase], env_steps: int) -> dict[str, float]:
+    def ppo_update(
+        transitions: list[TensorDictBase], env_steps: int, decisions: int
+    ) -> dict[str, float]:
         (batch,) = transitions
         stats = agent.update(batch)
         progress["updates"] += 1
         return {f"train/{k}": v for k, v in stats.items()}
 
     return sac_update if isinstance(agent, SACAgent) else ppo_update
+
+
+UTD_BASES = ("env_steps", "decisions", "transitions")
+
+
+def _utd_units(basis: str, env_steps: int, decisions: int, transitions: list) -> int:
+    """How many units of ``algo.utd_basis`` a collected batch brought.
+
+    Examples:
+        >>> _utd_units("decisions", env_steps=40, decisions=8, transitions=[])
+        8
+    """
+    if basis == "env_steps":
+        return env_steps
+    if basis == "decisions":
+        return decisions
+    if basis == "transitions":
+        return sum(int(part.shape[0]) for part in transitions)
+    raise ValueError(f"algo.utd_basis={basis!r} is not one of {UTD_BASES}")
 
 
 def make_collector(cfg: Any, env: EnvBase, policy: Callable, progress: dict[str, Any]) -> Collector:

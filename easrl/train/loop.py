@@ -74,8 +74,10 @@ def train(run: RunParts) -> dict[str, Any]:
     collector = None
     if progress["env_steps"] < total:
         collector = make_collector(cfg, run.env, run.agent.actor, progress)
+    clock = time.perf_counter()
     try:
         for batch in collector if collector is not None else ():
+            collected, updates_before = time.perf_counter(), progress["updates"]
             # collect: count what the batch ran
             lengths = batch.get(("next", "chunk_length"), None)
             steps = int(lengths.sum()) if lengths is not None else batch.numel()
@@ -85,9 +87,13 @@ def train(run: RunParts) -> dict[str, Any]:
             progress["episodes"] += int(batch.get(("next", "done")).sum())
             # relabel (SAC: + HER copies, + sub-macro pieces; PPO: the batch as collected)
             transitions = run.relabel(batch)
-            # update (SAC: store in replay, then utd_ratio gradient steps per env step)
-            stats = run.update(transitions, steps)
+            # update (SAC: store in replay, then utd_ratio gradient steps per utd_basis unit)
+            stats = run.update(transitions, steps, batch.numel())
             collector.update_policy_weights_()
+            updates = progress["updates"] - updates_before
+            _time(
+                progress, collected - clock, time.perf_counter() - collected, steps, batch, updates
+            )
             stats.update(_train_stats(batch, run.success_fn))
             progress["wall_time"] = wall0 + time.perf_counter() - start
             if progress["iteration"] % int(cfg.logger.log_every) == 0:
@@ -107,6 +113,7 @@ def train(run: RunParts) -> dict[str, Any]:
                 next_ckpt = _next_multiple(progress["env_steps"], every_ckpt)
             if done:
                 break
+            clock = time.perf_counter()
     finally:
         bar.close()
         if collector is not None:
@@ -119,6 +126,31 @@ def train(run: RunParts) -> dict[str, Any]:
         plot = plot_learning_curve(run.history, run.run_dir / "learning_curve.png", exp_name)
     finish_loggers(loggers)
     return _summary(run, final, plot)
+
+
+def _time(
+    progress: dict[str, Any],
+    collect_s: float,
+    update_s: float,
+    steps: int,
+    batch: TensorDictBase,
+    updates: int,
+) -> None:
+    """Add one batch's collection and relabel + update seconds to ``progress["timing"]``.
+
+    The clock starts with the first batch that trains (``progress["updates"]`` past 0), so
+    the random warm-up is not in it; evaluation and checkpoints never are.
+    """
+    timing = progress.setdefault(
+        "timing", {"collect_s": 0.0, "update_s": 0.0, "env_steps": 0, "decisions": 0, "updates": 0}
+    )
+    if progress["updates"] == 0:
+        return
+    timing["collect_s"] += collect_s
+    timing["update_s"] += update_s
+    timing["env_steps"] += steps
+    timing["decisions"] += batch.numel()
+    timing["updates"] += updates
 
 
 def _next_multiple(steps: int, every: int) -> int | None:
@@ -185,6 +217,7 @@ def _summary(run: RunParts, final: dict[str, float], plot: Any) -> dict[str, Any
         "updates": int(progress["updates"]),
         "resumed": int(progress["resumed"]),
         "train_wall_time_s": round(float(progress["wall_time"]), 2),
+        "timing": dict(progress.get("timing") or {}),
         "run_dir": str(run.run_dir),
         "checkpoint": str(checkpoint_path(run)),
         "logs": str(run.run_dir / "logs"),

@@ -92,13 +92,33 @@ def test_sac_update_stores_everything_and_waits_for_the_random_steps(tmp_path):
         collector.shutdown()
     steps = int(batch["next", "chunk_length"].sum())
     run.progress["policy_steps"] = 0  # still taking random steps: store only
-    assert run.update(run.relabel(batch), steps) == {}
+    assert run.update(run.relabel(batch), steps, batch.numel()) == {}
     assert len(run.replay) == batch.numel() and run.progress["updates"] == 0
     run.progress["policy_steps"] = cfg.algo.init_random_frames
-    run.update(run.relabel(batch), steps)  # 16 stored: 0.5 gradient steps per env step
-    run.update(run.relabel(batch), 1)
+    run.update(run.relabel(batch), steps, batch.numel())  # 0.5 gradient steps per env step
+    run.update(run.relabel(batch), 1, 1)
     assert run.progress["updates"] == int(0.5 * steps + 0.5)
     assert run.progress["update_carry"] == pytest.approx((0.5 * steps + 0.5) % 1)
+
+
+@pytest.mark.parametrize("basis", ["decisions", "transitions"])
+def test_sac_update_schedule_counts_decisions_or_stored_transitions(tmp_path, basis):
+    cfg = tiny_sac_config()
+    cfg.algo.utd_basis = basis
+    cfg.algo.batch_size = 4  # updates start with the first batch in the buffer
+    run = make_run(cfg, tmp_path / "run", tiny_decoder())
+    collector = make_collector(cfg, run.env, run.agent.actor, run.progress)
+    try:
+        batch = next(iter(collector))
+    finally:
+        collector.shutdown()
+    steps = int(batch["next", "chunk_length"].sum())
+    assert steps > batch.numel()  # 3-step chunks: fewer decisions than env steps
+    run.progress["policy_steps"] = cfg.algo.init_random_frames
+    transitions = run.relabel(batch)
+    run.update(transitions, steps, batch.numel())
+    stored = sum(int(part.shape[0]) for part in transitions)
+    assert run.progress["updates"] == (batch.numel() if basis == "decisions" else stored)
 
 
 def test_restore_run_rebuilds_the_trained_run(tmp_path):
