@@ -7,7 +7,9 @@ Names:
     ``FetchReach``, ``FetchPush``, ``FetchPickAndPlace`` (gymnasium-robotics ``-v4``, MuJoCo),
     ``ContinuousWorld-DownAndUp``, ``ContinuousWorld-DownOnly``,
     ``ContinuousWorld-PushedDownAndUp``, ``ContinuousWorld-PushedDownOnly``,
-    ``ContinuousWorld-WallGap`` (the extensive-search variant).
+    ``ContinuousWorld-WallGap`` (the extensive-search variant),
+    ``RobotHand`` (a kinematic hand that carries a rod to a basket, the paper's second base
+    task, with smooth proportional-control demos; :mod:`easrl.envs.robot_hand`).
 
 Examples:
     >>> from easrl.envs import make_env
@@ -37,7 +39,12 @@ CONTINUOUS_WORLD_VARIANTS = (
     "PushedDownOnly",
     "WallGap",
 )
-ENV_NAMES = tuple(FETCH_IDS) + tuple(f"ContinuousWorld-{v}" for v in CONTINUOUS_WORLD_VARIANTS)
+ROBOT_HAND = "RobotHand"
+ENV_NAMES = (
+    tuple(FETCH_IDS)
+    + tuple(f"ContinuousWorld-{v}" for v in CONTINUOUS_WORLD_VARIANTS)
+    + (ROBOT_HAND,)
+)
 
 
 def check_env_name(name: str) -> None:
@@ -70,15 +77,16 @@ def make_env(
 
     Args:
         name: one of :data:`ENV_NAMES`.
-        num_envs: number of worlds. ContinuousWorld batches them natively
+        num_envs: number of worlds. ContinuousWorld and RobotHand batch them natively
             (``batch_size=[num_envs]``); Fetch uses one ``GymWrapper`` for 1, else a
             ``SerialEnv`` (or ``ParallelEnv`` with ``parallel=True``).
         seed: seeds the env (identical seeds give identical rollouts).
         device: the env's device.
         max_episode_steps: episode limit (truncation); ``None`` keeps the task default
-            (ContinuousWorld 400, Fetch 50).
-        sparse: ContinuousWorld: drop the per-step ``-|p - g|`` term; Fetch: sparse
-            (``True``, the default) or dense reward.
+            (ContinuousWorld 400, Fetch 50, RobotHand 500).
+        sparse: ContinuousWorld: drop the per-step ``-|p - g|`` term; RobotHand: drop the
+            per-step ``-(remaining path)`` term; Fetch: sparse (``True``, the default) or
+            dense reward.
         **kwargs: passed to the underlying builder.
     """
     check_env_name(name)
@@ -101,6 +109,19 @@ def make_env(
             parallel=parallel,
             **kwargs,
         )
+    if name == ROBOT_HAND:
+        from easrl.envs.robot_hand import RobotHandEnv
+
+        env = RobotHandEnv(
+            batch_size=[num_envs],
+            max_episode_steps=500 if max_episode_steps is None else max_episode_steps,
+            sparse=bool(sparse),
+            device=device,
+            **kwargs,
+        )
+        if seed is not None:
+            env.set_seed(seed)
+        return env
     from easrl.envs.continuous_world import ContinuousWorldEnv
 
     variant = name.split("-", 1)[1]
@@ -129,6 +150,10 @@ def make_expert(name: str, env: EnvBase | None = None, **kwargs: Any):
         from easrl.envs.fetch_experts import make_fetch_expert
 
         return make_fetch_expert(FETCH_IDS[name], env=env, **kwargs)
+    if name == ROBOT_HAND:
+        from easrl.envs.hand_experts import make_robot_hand_expert
+
+        return make_robot_hand_expert(env=env, **kwargs)
     from easrl.envs.cw_experts import make_continuous_world_expert
 
     return make_continuous_world_expert(name.split("-", 1)[1], env=env, **kwargs)
