@@ -3,10 +3,12 @@ defaults:
   - decoder: favae
   - _self_
 demos: ???
-out: artifacts/decoders/${decoder.kind}.pt
+out: null              # the decoder file; null: <out_dir>/<kind>-<demos name>-<hash of demos + settings>.pt
+out_dir: artifacts/decoders
+overwrite: false       # replace an existing `out` (atomically); otherwise the script refuses
 log_dir: artifacts/logs
 exp_name: fit_${decoder.kind}_${now:%Y%m%d-%H%M%S}
-traversal_plot: artifacts/decoders/${decoder.kind}_traversal.png
+traversal_plot: auto   # latent traversal plot; auto: beside `out` (<out>_traversal.png); null: none
 traversal_ladder: -1   # which ladder to sweep (-1: the top one)
 traversal_unit: 0
 progress: true

@@ -198,22 +198,44 @@ _HYDRA_HINT = "Set the environment variable HYDRA_FULL_ERROR=1"
 
 
 def hydra_error_line(text: str) -> str | None:
-    """Hydra's error message (what it printed before its HYDRA_FULL_ERROR hint) as one line.
+    r"""Hydra's error message (what it printed before its HYDRA_FULL_ERROR hint) as one line.
+
+    The message's unindented lines are joined with ``"; "``; a list of available options
+    (an unknown group option) is kept, its search path dropped.
 
     Examples:
-        >>> hydra_error_line("Could not override 'algo.lrr'.\\nKey 'lrr' not in 'SACConfig'\\n"
-        ...                  "    full_key: algo.lrr\\n\\nSet the environment variable "
-        ...                  "HYDRA_FULL_ERROR=1 for a complete stack trace.\\n")
+        >>> hydra_error_line("Could not override 'algo.lrr'.\nKey 'lrr' not in 'SACConfig'\n"
+        ...                  "    full_key: algo.lrr\n\nSet the environment variable "
+        ...                  "HYDRA_FULL_ERROR=1 for a complete stack trace.\n")
         "Could not override 'algo.lrr'; Key 'lrr' not in 'SACConfig'"
+        >>> hydra_error_line("In 'c': Could not find 'env/Nope'\n\nAvailable options in "
+        ...                  "'env':\n\tA\n\tB\nConfig search path:\n\tx\n\nSet the "
+        ...                  "environment variable HYDRA_FULL_ERROR=1 for a complete stack trace.")
+        "In 'c': Could not find 'env/Nope'; Available options in 'env': A, B"
     """
     if _HYDRA_HINT not in text:
         return None
-    block = text[: text.rindex(_HYDRA_HINT)].rstrip().split("\n\n")[-1]
-    parts = [
-        line.strip().rstrip(".")
-        for line in block.splitlines()
-        if line.strip() and not line.startswith((" ", "\t")) and "Traceback" not in line
-    ]
+    message = text[: text.rindex(_HYDRA_HINT)].rstrip()
+    if "Traceback (most recent call last)" in message:  # keep what follows the last one
+        message = message[message.rindex("Traceback (most recent call last)") :]
+        message = "\n".join(ln for ln in message.splitlines()[1:] if not ln.startswith(" "))
+    parts: list[str] = []
+    options: list[str] | None = None
+    for line in message.splitlines():
+        if not line.strip():
+            continue
+        if line.startswith(("\t", " ")):
+            if options is not None:
+                options.append(line.strip())
+            continue
+        if options:
+            parts[-1] += " " + ", ".join(options)
+        options = [] if line.startswith("Available options") else None
+        if line.startswith("Config search path"):
+            break
+        parts.append(line.strip().rstrip("."))
+    if options:
+        parts[-1] += " " + ", ".join(options)
     return "; ".join(parts) or None
 
 

@@ -6,26 +6,64 @@
 
 Writes a dataset folder (``meta.json`` + memory-mapped ``td/``, see :mod:`easrl.demos.dataset`) at
 ``out`` and prints the expert's success rate (:func:`easrl.demos.dataset.collect_demos`).
+Settings and the output folder are checked before anything runs; an existing ``out`` is
+never replaced without ``overwrite=true``.
 """
 
 from __future__ import annotations
 
+import math
 import time
+from pathlib import Path
 
 import hydra
 import torch
 from hydra.utils import to_absolute_path
 from omegaconf import DictConfig
 
+from easrl.checkpoint import check_writable_dir
+from easrl.config import SEED_LIMIT
 from easrl.demos.dataset import DemoDataset, collect_demos
-from easrl.envs import is_fetch, make_env, make_expert
+from easrl.envs import check_env_name, is_fetch, make_env, make_expert
+from easrl.errors import ConfigError, one_line_errors, run_script
+
+
+def _whole(cfg: DictConfig, key: str, low: int, high: int | None = None) -> None:
+    value = cfg[key]
+    if isinstance(value, bool) or not isinstance(value, int) or value < low:
+        raise ConfigError(f"{key}={value!r} must be a whole number >= {low} (e.g. {key}={low})")
+    if high is not None and value > high:
+        raise ConfigError(f"{key}={value!r} must be <= {high}")
+
+
+def check_settings(cfg: DictConfig) -> None:
+    """The script's own settings (not schema-typed): one line naming the key and the fix."""
+    check_env_name(cfg.env.name)
+    _whole(cfg, "n_episodes", 1)
+    _whole(cfg, "seed", 0, SEED_LIMIT - 1)
+    if cfg.num_envs is not None:
+        _whole(cfg, "num_envs", 1)
+    noise = cfg.noise
+    if isinstance(noise, bool) or not isinstance(noise, int | float) or not math.isfinite(noise):
+        raise ConfigError(f"noise={noise!r} must be a number >= 0 (e.g. noise=0.1)")
+    if noise < 0:
+        raise ConfigError(f"noise={noise!r} must be >= 0 (the std of the expert's action noise)")
+    if not isinstance(cfg.overwrite, bool):
+        raise ConfigError(f"overwrite={cfg.overwrite!r} must be true or false")
 
 
 @hydra.main(config_path="../conf", config_name="collect_demos", version_base="1.3")
 def main(cfg: DictConfig) -> None:
+    with one_line_errors():  # a bad input ends the script with one line
+        collect(cfg)
+
+
+def collect(cfg: DictConfig) -> None:
     torch.set_num_threads(1)
+    check_settings(cfg)
     name = cfg.env.name
     out = DemoDataset.check_writable(to_absolute_path(cfg.out), overwrite=cfg.overwrite)
+    check_writable_dir(Path(out).parent, "the folder of out", create=False)
     fetch = is_fetch(name)
     num_envs = cfg.num_envs or (1 if fetch else cfg.n_episodes)
     env = make_env(
@@ -52,4 +90,4 @@ def main(cfg: DictConfig) -> None:
 
 
 if __name__ == "__main__":
-    main()
+    run_script(main, "scripts/collect_demos.py")
