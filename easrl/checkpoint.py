@@ -242,25 +242,41 @@ def temp_path(path: str | os.PathLike) -> Path:
     return path.parent / f"{_temp_prefix(path.name)}{uuid.uuid4().hex[:8]}.tmp"
 
 
-def _write_failure(path: Path, err: BaseException) -> CheckpointError | None:
-    """A one-line error for a write that failed because the disk is full or read-only."""
+_FULL_DISK_TEXTS = (
+    "inline_container",  # torch.save's writer: "enforce fail at inline_container.cc"
+    "file write failed",
+    "No space left",
+    "Disk quota exceeded",
+    "File too large",
+    "unable to resize file",  # memory-mapped tensors
+)
+
+
+def explain_write_failure(path: str | os.PathLike, err: BaseException) -> str | None:
+    """One line for a write of ``path`` that failed because the disk is full or the folder
+    read-only (``None`` for other failures).
+
+    Examples:
+        >>> import errno
+        >>> full = OSError(errno.ENOSPC, "No space left on device")
+        >>> explain_write_failure("/tmp/x.pt", full)[:45]
+        "could not write '/tmp/x.pt': the disk refused"
+    """
+    path = Path(path)
     text = str(err)
     code = getattr(err, "errno", None)
-    full = code in _FULL_DISK_ERRNOS or any(
-        s in text for s in ("inline_container", "file write failed", "No space left")
-    )
-    if full:
+    if code in _FULL_DISK_ERRNOS or any(s in text for s in _FULL_DISK_TEXTS):
         try:
             free = f"{shutil.disk_usage(path.parent).free / 2**20:.0f} MiB free there"
         except OSError:
             free = "free space unknown"
-        return CheckpointError(
+        return (
             f"could not write {str(path)!r}: the disk refused the data ({free}: the disk "
             "is full, or a quota or file-size limit was hit); free some space or write to "
             "another disk"
         )
     if isinstance(err, PermissionError) or code in (errno.EROFS, errno.EACCES, errno.EPERM):
-        return CheckpointError(
+        return (
             f"could not write {str(path)!r}: its folder is not writable "
             f"({getattr(err, 'strerror', None) or text}); choose a writable location"
         )
@@ -275,7 +291,8 @@ def _atomic_write(path: str | os.PathLike, write: Callable[[BinaryIO], None]) ->
         remove_stale_temps(path)
         fd, tmp = tempfile.mkstemp(prefix=_temp_prefix(path.name), suffix=".tmp", dir=path.parent)
     except OSError as err:
-        raise (_write_failure(path, err) or err) from err
+        msg = explain_write_failure(path, err)
+        raise (CheckpointError(msg) if msg else err) from err
     try:
         with os.fdopen(fd, "wb") as fh:
             write(fh)
@@ -285,9 +302,9 @@ def _atomic_write(path: str | os.PathLike, write: Callable[[BinaryIO], None]) ->
     except BaseException as err:
         if os.path.exists(tmp):
             os.unlink(tmp)
-        friendly = _write_failure(path, err) if isinstance(err, OSError | RuntimeError) else None
-        if friendly is not None:
-            raise friendly from err
+        msg = explain_write_failure(path, err) if isinstance(err, OSError | RuntimeError) else None
+        if msg is not None:
+            raise CheckpointError(msg) from err
         raise
     return path
 

@@ -65,7 +65,7 @@ from torchrl.envs.batched_envs import BatchedEnvBase
 
 import easrl
 from easrl.action_bounds import as_bound
-from easrl.checkpoint import remove_stale_temps, temp_path
+from easrl.checkpoint import explain_write_failure, remove_stale_temps, temp_path
 from easrl.errors import DatasetError
 
 FORMAT = "easrl.demos/1"
@@ -334,7 +334,8 @@ class DemoDataset:
         destroys an existing one; temporary folders left by a killed save are removed.
 
         Raises:
-            DatasetError: ``path`` exists and ``overwrite`` is False.
+            DatasetError: ``path`` exists and ``overwrite`` is False, or the disk is full
+                or the folder not writable.
         """
         path = self.check_writable(path, overwrite)
         path.parent.mkdir(parents=True, exist_ok=True)
@@ -355,6 +356,11 @@ class DemoDataset:
             os.replace(tmp, path)
             if old is not None:
                 shutil.rmtree(old, ignore_errors=True)
+        except (OSError, RuntimeError) as err:
+            msg = explain_write_failure(path, err)
+            if msg is None:
+                raise
+            raise DatasetError(msg) from err
         finally:
             if tmp.exists():
                 shutil.rmtree(tmp, ignore_errors=True)

@@ -329,3 +329,25 @@ def test_collect_demos_script(tmp_path, overrides, env_name, n):
     # a second run refuses to overwrite, before collecting anything
     again = subprocess.run(cmd, **kw)
     assert again.returncode != 0 and "already exists" in again.stderr
+
+
+def test_full_disk_during_save_gives_one_line(tmp_path):
+    import subprocess
+    import sys
+
+    script = (
+        "import resource, signal, sys, torch\n"
+        "from tensordict import TensorDict\n"
+        "from easrl.demos.dataset import DemoDataset\n"
+        "td = TensorDict({'action': torch.zeros(100000, 4),\n"
+        "                 'episode': torch.zeros(100000, dtype=torch.long)}, [100000])\n"
+        "signal.signal(signal.SIGXFSZ, signal.SIG_IGN)\n"
+        "resource.setrlimit(resource.RLIMIT_FSIZE, (65536, 65536))\n"
+        "DemoDataset(td, {'env': 'x'}).save(sys.argv[1])\n"
+    )
+    out = subprocess.run(
+        [sys.executable, "-c", script, str(tmp_path / "ds")], capture_output=True, text=True
+    )
+    last = out.stderr.strip().splitlines()[-1]
+    assert last.startswith("easrl.errors.DatasetError: could not write") and "disk is full" in last
+    assert list(tmp_path.iterdir()) == [], "no temp folder left behind"
