@@ -142,3 +142,18 @@ def test_valid_favae_round_trip_keeps_rng(tmp_path):
     assert torch.equal(after_load, torch.rand(1)), "loading must draw exactly what it used to"
     z = torch.randn(4, decoder.latent_dim)
     assert torch.equal(decoder.decode(z)[0], loaded.decode(z)[0])
+
+
+def test_flipped_weight_bytes_refuse_the_decoder(tmp_path):
+    decoder = _favae()
+    path = tmp_path / "favae.pt"
+    save_decoder(decoder, path)
+    name, weights = max(decoder.state_dict().items(), key=lambda kv: kv[1].numel())
+    data = bytearray(path.read_bytes())
+    start = data.index(weights.numpy().tobytes()[:32])
+    data[start : start + 64] = bytes(b ^ 0xFF for b in data[start : start + 64])
+    path.write_bytes(bytes(data))
+    tampered = torch.load(path, weights_only=True)["state_dict"][name]
+    assert not torch.equal(tampered, weights), "the flip must reach the weights"
+    with pytest.raises(CheckpointError, match=r"favae\.pt' is corrupt: its content does not"):
+        load_decoder(path)
