@@ -14,6 +14,15 @@ segmentation:          # easrl.demos.segmentation.SegmentationConfig (paper's su
   min_peak_height: 0.1 # ... and >= 0.1 x the dataset's 95th-percentile episode max
   min_distance: null   # min steps between two cuts; null: window + 1
   refine_radius: 1     # move each cut to the sharpest raw change within ±1 step (0: off)
+  # robust to smooth (proportional-control) demos; docs/segmentation.md recommends
+  # window: 2, extra_windows: [1], peak_rule: onset, min_peak_height: 0.05
+  peak_rule: height    # height (the rule above) | onset (cut where the distance rose abruptly)
+  onset_rise: 0.8      # onset: share of a peak gained within the last onset_window steps
+  onset_window: null   # onset: steps looked back; null: 3 x window
+  extra_windows: []    # more window lengths (one autoencoder each), cuts merged: multi-scale
+  merge_distance: 2    # multi-scale: a cut this close to one from a shorter window is dropped
+  settle_radius: 0     # drop cuts where channels only settle this close to another cut (0: off)
+  settle_tolerance: 0.5  # settle filter: a change / motion is > this many std of the channel
 model:                 # easrl.decoders.favae.FAVAEConfig
   units: null          # null: [4, 2, 1] for 2-D actions (ContinuousWorld), [12, 8, 4] otherwise (Fetch)
   channels: 32

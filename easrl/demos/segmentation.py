@@ -27,6 +27,28 @@ Defaults (``peak_height=0.1``, ``min_peak_height=0.1``, ``min_distance=window+1`
 pick-and-place (precision 0.95, recall 0.57 at ±3 steps; ``window=2`` gives 0.94 / 0.73 there,
 because that expert has phases only 2 steps long, shorter than the paper's window of 4).
 
+The height rule fails on smooth demos, where a proportional controller's velocity commands
+*ramp* after each switch (:mod:`easrl.envs.hand_experts`): the distance stays raised along
+the whole ramp, with bumps wherever the ramp bends, and their height says nothing of whether a
+new macro action began. Two flags (off by default, see :class:`SegmentationConfig`) handle it:
+
+* ``peak_rule="onset"``: a peak is a cut only where the distance *rose abruptly*: by at least
+  ``onset_rise`` of its height within the last ``onset_window`` steps (default ``3 * window``)
+  and to at least ``min_peak_height`` times the dataset's 95th-percentile episode maximum. A
+  switch (a jump, or a ramp's start: a kink) lifts the distance from a quiet level within about
+  a window; a ramp's bends and its tapering end lift it slowly, over many steps, and are not
+  cut. So are switches that happened before the first step (a demo that starts mid-ramp).
+  The per-episode ``peak_height`` is not used: one large switch (a gripper toggle) no longer
+  hides the small ones in the same episode. Default gap between cuts: 2 steps.
+* ``extra_windows``: more window lengths (multi-scale), one autoencoder each; the cuts of all
+  scales are merged, a cut within ``merge_distance`` steps of one from a shorter window giving
+  way to it. A window of 1 or 2 resolves phases of 2 steps (Fetch), a longer one sees ramps.
+
+An opt-in filter for proportional controllers whose channels settle one after another,
+``settle_radius``: a cut where channels only come to rest (each changing channel moves
+towards 0 while another keeps moving) within ``settle_radius`` steps of another cut is dropped
+(it assumes 0 is rest in the velocity-like channels).
+
 Speed: all windows live in one tensor and mini-batches are drawn by index. The paper's
 schedule (500 epochs of batch 32) means ``500 * n_windows / 32`` optimiser steps, which is
 minutes for long demos on a CPU; ``max_updates`` caps it: when the schedule would exceed it the
@@ -57,13 +79,19 @@ from torch import Tensor, nn
 
 from easrl.errors import DatasetError
 
+PEAK_RULES = ("height", "onset")
+"""The cut-point rules of :class:`SegmentationConfig` (``peak_rule``)."""
+
 __all__ = [
+    "PEAK_RULES",
     "SegmentationConfig",
     "SegmentationResult",
     "WindowAutoencoder",
     "check_episodes",
     "segment_episodes",
     "pick_peaks",
+    "pick_onsets",
+    "drop_settling_cuts",
     "switch_points",
     "cut_point_scores",
     "load_demos",
@@ -88,13 +116,29 @@ class SegmentationConfig:
         refine_radius: each cut moves to the step within ``±refine_radius`` where the raw
             (normalised) actions of the two adjacent windows differ most (0: off).
         min_distance: minimum gap in steps between two cuts of one episode (``None``:
-            ``window + 1``: the autoencoder's features can make one sharp switch look like
-            two nearby bumps within ``±window`` steps, and changes closer than a window
-            cannot be told apart by windows anyway).
+            ``window + 1`` for the height rule: the autoencoder's features can make one sharp
+            switch look like two nearby bumps within ``±window`` steps, and changes closer
+            than a window cannot be told apart by windows anyway; 2 for the onset rule).
+        peak_rule: ``"height"`` (the rule above, the default) or ``"onset"`` (cut only where
+            the distance rose abruptly; robust to smooth ramps, see the module docstring).
+        onset_rise: onset rule: the share of a peak's distance gained within the last
+            ``onset_window`` steps (``d[p] - min(d[p - k : p + 1]) >= onset_rise * d[p]``).
+        onset_window: onset rule: ``k`` above, in steps (``None``: 3 times the window).
+        extra_windows: more window lengths; each gets its own autoencoder and its cuts are
+            merged with the main window's (``[]``: one scale, as the paper).
+        merge_distance: multi-scale: a cut within this many steps of a cut from a shorter
+            window is dropped (the shorter window places switches more precisely).
+        settle_radius: drop a cut where channels only come to rest (every changing channel
+            moves towards 0, another keeps moving) within this many steps of another cut
+            (0: off; assumes 0 means rest in the velocity-like channels).
+        settle_tolerance: settle filter: a channel "changes" or "moves" when it differs by
+            more than this many dataset standard deviations (per channel).
 
     Examples:
         >>> SegmentationConfig(window=6).window
         6
+        >>> SegmentationConfig(peak_rule="onset").min_distance
+        2
     """
 
     window: int = 4
@@ -109,15 +153,50 @@ class SegmentationConfig:
     min_peak_height: float = 0.1
     min_distance: int | None = None
     refine_radius: int = 1
+    peak_rule: str = "height"
+    onset_rise: float = 0.8
+    onset_window: int | None = None
+    extra_windows: list[int] = field(default_factory=list)
+    merge_distance: int = 2
+    settle_radius: int = 0
+    settle_tolerance: float = 0.5
 
     def __post_init__(self) -> None:
+        if self.peak_rule not in PEAK_RULES:
+            raise ValueError(
+                f"SegmentationConfig.peak_rule must be one of {', '.join(PEAK_RULES)}, got "
+                f"{self.peak_rule!r}"
+            )
         if self.min_distance is None:
-            self.min_distance = int(self.window) + 1
+            self.min_distance = int(self.window) + 1 if self.peak_rule == "height" else 2
         for name in ("window", "n_features", "hidden", "epochs", "batch_size", "min_distance"):
             if int(getattr(self, name)) < 1:
                 raise ValueError(
                     f"SegmentationConfig.{name} must be >= 1, got {getattr(self, name)}"
                 )
+        self.extra_windows = [int(w) for w in (self.extra_windows or [])]
+        if any(w < 1 for w in self.extra_windows) or int(self.window) in self.extra_windows:
+            raise ValueError(
+                "SegmentationConfig.extra_windows must hold window lengths >= 1 other than "
+                f"window={self.window}, got {self.extra_windows}"
+            )
+        if self.onset_window is not None and int(self.onset_window) < 1:
+            raise ValueError(
+                f"SegmentationConfig.onset_window must be >= 1 or None, got {self.onset_window}"
+            )
+        if not 0.0 < self.onset_rise <= 1.0:
+            raise ValueError(
+                f"SegmentationConfig.onset_rise must be in (0, 1], got {self.onset_rise}"
+            )
+        for name in ("merge_distance", "settle_radius", "refine_radius"):
+            if int(getattr(self, name)) < 0:
+                raise ValueError(
+                    f"SegmentationConfig.{name} must be >= 0, got {getattr(self, name)}"
+                )
+        if not self.settle_tolerance > 0:
+            raise ValueError(
+                f"SegmentationConfig.settle_tolerance must be > 0, got {self.settle_tolerance}"
+            )
         if self.max_updates is not None and self.max_updates < 1:
             raise ValueError(
                 f"SegmentationConfig.max_updates must be >= 1 or None, got {self.max_updates}"
@@ -154,6 +233,8 @@ class SegmentationResult:
         train_seconds: wall time of the autoencoder training.
         batch_size: the batch size actually used (see ``max_updates``).
         config: the settings used.
+        scale_distances: multi-scale (``extra_windows``): every window length's distance
+            curves, per episode (``distances`` is the main window's).
 
     Examples:
         >>> import torch
@@ -170,6 +251,7 @@ class SegmentationResult:
     train_seconds: float = 0.0
     batch_size: int = 32
     config: SegmentationConfig = field(default_factory=SegmentationConfig)
+    scale_distances: dict[int, list[Tensor]] = field(default_factory=dict)
 
     def to_json(self) -> dict[str, Any]:
         """Plain-typed summary (cut points, settings, timings) for a JSON file."""
@@ -297,30 +379,40 @@ def pick_peaks(distance: Tensor, height: float, min_distance: int) -> list[int]:
     return [int(p) for p in peaks if 0 < p < d.size]
 
 
-def segment_episodes(
-    episodes: Sequence[Tensor], cfg: SegmentationConfig | None = None, progress: bool = True
-) -> SegmentationResult:
-    """Segment demos into macro actions (train the window autoencoder, find the peaks).
+def pick_onsets(
+    distance: Tensor, height: float, min_distance: int, rise: float, window: int
+) -> list[int]:
+    """Cut points of one distance curve by the onset rule: peaks ``>= height``, at least
+    ``min_distance`` apart, that gained ``>= rise`` of their height within the last
+    ``window`` steps (``d[p] - min(d[p - window : p + 1]) >= rise * d[p]``).
 
-    Args:
-        episodes: ``[T_i, A]`` action sequences (any action size, all the same). Each needs
-            at least ``window`` steps.
-        cfg: settings (default :class:`SegmentationConfig`).
-        progress: show a tqdm bar over epochs.
-
-    Returns:
-        A :class:`SegmentationResult` (cut points and distance curves per episode).
-
-    Raises:
-        DatasetError: see :func:`check_episodes`.
+    Examples:
+        >>> import torch
+        >>> sharp = [0., 0., 0., 2., 0., 0.]        # a jump: kept
+        >>> slow = [0.5, 1., 1.5, 2., 1.5, 1.]      # a slow bend: dropped
+        >>> pick_onsets(torch.tensor(sharp + slow), 0.5, 2, 0.8, 3)
+        [3]
     """
-    cfg = cfg or SegmentationConfig()
-    w = int(cfg.window)
-    episodes = check_episodes(episodes, min_length=w)
-    flat = torch.cat(episodes)
-    mean, std = flat.mean(0), flat.std(0, unbiased=False).clamp_min(1e-6)
+    d = distance.detach().cpu().numpy().astype(np.float64)
+    if d.size < 3 or not np.isfinite(d).all():
+        return []
+    peaks, _ = find_peaks(d, height=max(height, 1e-12), distance=max(int(min_distance), 1))
+    window = max(int(window), 1)
+    return [
+        int(p)
+        for p in peaks
+        if 0 < p < d.size and d[p] - d[max(0, p - window) : p + 1].min() >= rise * d[p]
+    ]
+
+
+def _fit_scale(
+    scaled: list[Tensor], w: int, cfg: SegmentationConfig, progress: bool
+) -> tuple[list[Tensor], list[Tensor], list[float], float, int]:
+    """Train the window autoencoder of window ``w`` on the normalised episodes; return the
+    feature-distance curves ``[T + 1]``, the raw window-difference curves, the losses, the
+    training time and the batch size."""
     # edge padding: w copies of the first / last action, so switches near the ends show too
-    normed = [_pad((ep - mean) / std, w) for ep in episodes]
+    normed = [_pad(ep, w) for ep in scaled]
     windows = [_windows(ep, w) for ep in normed]
     allw = torch.cat(windows)
     n = allw.shape[0]
@@ -342,7 +434,8 @@ def segment_episodes(
     if progress:
         from tqdm.auto import tqdm
 
-        epochs = tqdm(epochs, desc="segmentation AE", leave=False)
+        desc = "segmentation AE" if w == int(cfg.window) else f"segmentation AE (window {w})"
+        epochs = tqdm(epochs, desc=desc, leave=False)
     for _ in epochs:
         perm = torch.randperm(n, generator=gen)
         total = 0.0
@@ -367,16 +460,157 @@ def segment_episodes(
             # k = t, the one starting at t is k = t + w; t in [0, T]
             distances.append((f[w:] - f[:-w]).norm(dim=-1))
             raw.append((x[w:] - x[:-w]).norm(dim=-1))
+    return distances, raw, losses, train_seconds, batch
+
+
+def _scale_cuts(
+    distances: list[Tensor], raw: list[Tensor], w: int, cfg: SegmentationConfig
+) -> list[list[int]]:
+    """The refined cut points of one window length's distance curves (``cfg.peak_rule``)."""
     maxima = torch.stack([d.max() for d in distances])
     ref = float(torch.quantile(maxima, 0.95))
+    onset_window = int(cfg.onset_window) if cfg.onset_window is not None else 3 * w
     cut_points = []
     for d, r in zip(distances, raw):
-        peaks = pick_peaks(
-            d, max(cfg.peak_height * float(d.max()), cfg.min_peak_height * ref), cfg.min_distance
-        )
+        if cfg.peak_rule == "onset":
+            peaks = pick_onsets(
+                d, cfg.min_peak_height * ref, cfg.min_distance, cfg.onset_rise, onset_window
+            )
+        else:
+            height = max(cfg.peak_height * float(d.max()), cfg.min_peak_height * ref)
+            peaks = pick_peaks(d, height, cfg.min_distance)
         cut_points.append(_refine(peaks, r, cfg.refine_radius))
-    distances = [d[:-1].clone() for d in distances]  # t in [0, T - 1], one per step
-    return SegmentationResult(cut_points, distances, losses, train_seconds, batch, cfg)
+    return cut_points
+
+
+def _merge_scales(per_scale: list[list[list[int]]], merge_distance: int) -> list[list[int]]:
+    """Union of the cut points of several window lengths (shortest window first): a cut
+    within ``merge_distance`` steps of one already kept is dropped."""
+    merged = []
+    for cuts in zip(*per_scale):
+        kept: list[int] = []
+        for scale in cuts:
+            kept += [t for t in scale if all(abs(t - u) > merge_distance for u in kept)]
+        merged.append(sorted(kept))
+    return merged
+
+
+def drop_settling_cuts(
+    cut_points: Sequence[Sequence[int]],
+    episodes: Sequence[Tensor],
+    radius: int,
+    tolerance: float = 0.5,
+) -> list[list[int]]:
+    """Drop the cuts where channels only come to rest, within ``radius`` steps of a cut of
+    another kind (the filter ``SegmentationConfig.settle_radius`` applies).
+
+    At cut ``t`` the actions ``a[t - 1]`` and ``a[t + 1]`` are compared per channel in raw
+    units, ``tolerance`` times the channel's standard deviation over all episodes saying what
+    counts as a change and as moving: the cut *settles* when every changing channel moves
+    towards 0 (same sign and smaller, or to about 0) while some channel still moves. A
+    proportional controller's channels reach their targets one after another; a settling cut
+    near a switch is that switch's tail. Assumes 0 means rest in the moving channels.
+
+    Examples:
+        >>> import torch
+        >>> a = torch.zeros(12, 2)
+        >>> a[2:, 0] = 1.0; a[4:, 1] = 1.0; a[6:, 0] = 0.0  # x starts, y starts, x stops
+        >>> drop_settling_cuts([[2, 4, 6]], [a], radius=2)
+        [[2, 4]]
+    """
+    episodes = check_episodes(episodes)
+    if len(cut_points) != len(episodes):
+        raise ValueError(
+            f"cut_points has {len(cut_points)} episodes but episodes has {len(episodes)}"
+        )
+    tol = tolerance * torch.cat(episodes).std(0, unbiased=False).clamp_min(1e-6)
+    out = []
+    for cuts, ep in zip(cut_points, episodes):
+        last = ep.shape[0] - 1
+        settles = []
+        for t in cuts:
+            before, after = ep[max(t - 1, 0)], ep[min(t + 1, last)]
+            changed = (after - before).abs() > tol
+            towards_rest = (after.abs() < before.abs() - tol) & (
+                (after.sign() == before.sign()) | (after.abs() <= tol)
+            )
+            starts = changed & ~towards_rest
+            settles.append(not bool(starts.any()) and bool((after.abs() > tol).any()))
+        out.append(
+            [
+                int(t)
+                for t, settling in zip(cuts, settles)
+                if not settling
+                or not any(
+                    abs(t - u) <= radius and not other for u, other in zip(cuts, settles) if u != t
+                )
+            ]
+        )
+    return out
+
+
+def segment_episodes(
+    episodes: Sequence[Tensor], cfg: SegmentationConfig | None = None, progress: bool = True
+) -> SegmentationResult:
+    """Segment demos into macro actions (train the window autoencoder, find the peaks).
+
+    Args:
+        episodes: ``[T_i, A]`` action sequences (any action size, all the same). Each needs
+            at least ``window`` steps (the longest of ``window`` and ``extra_windows``).
+        cfg: settings (default :class:`SegmentationConfig`).
+        progress: show a tqdm bar over epochs.
+
+    Returns:
+        A :class:`SegmentationResult` (cut points and distance curves per episode).
+
+    Raises:
+        DatasetError: see :func:`check_episodes`.
+
+    Examples:
+        >>> import torch
+        >>> ramp = 1 - 0.9 ** torch.arange(1.0, 41.0)  # a proportional ramp from step 20
+        >>> a = torch.cat([torch.zeros(20), ramp, torch.full((20,), -1.0)]).unsqueeze(-1)
+        >>> cfg = SegmentationConfig(
+        ...     window=2, peak_rule="onset", min_peak_height=0.05, epochs=60)
+        >>> segment_episodes([a], cfg, progress=False).cut_points
+        [[21, 60]]
+    """
+    cfg = cfg or SegmentationConfig()
+    w = int(cfg.window)
+    scales = sorted({w, *cfg.extra_windows})
+    episodes = check_episodes(episodes, min_length=max(scales))
+    flat = torch.cat(episodes)
+    mean, std = flat.mean(0), flat.std(0, unbiased=False).clamp_min(1e-6)
+    scaled = [(ep - mean) / std for ep in episodes]
+
+    curves: dict[int, list[Tensor]] = {}
+    per_scale: list[list[list[int]]] = []
+    train_seconds = 0.0
+    losses: list[float] = []
+    batch = int(cfg.batch_size)
+    for scale in scales:
+        distances, raw, scale_losses, seconds, scale_batch = _fit_scale(
+            scaled, scale, cfg, progress
+        )
+        train_seconds += seconds
+        if scale == w:
+            losses, batch = scale_losses, scale_batch
+        per_scale.append(_scale_cuts(distances, raw, scale, cfg))
+        curves[scale] = [d[:-1].clone() for d in distances]  # t in [0, T - 1], one per step
+    cut_points = per_scale[0] if len(scales) == 1 else _merge_scales(per_scale, cfg.merge_distance)
+    if cfg.settle_radius > 0:
+        cut_points = drop_settling_cuts(
+            cut_points, episodes, int(cfg.settle_radius), float(cfg.settle_tolerance)
+        )
+    return SegmentationResult(
+        cut_points,
+        curves[w],
+        losses,
+        train_seconds,
+        batch,
+        cfg,
+        scale_distances=curves if len(scales) > 1 else {},
+    )
 
 
 def switch_points(phases: Tensor) -> list[int]:
