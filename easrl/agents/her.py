@@ -150,3 +150,11 @@ class EpisodeSplitter:
 
     def reset(self) -> None:
         self._pending.clear()
+
+    def drain(self) -> list[TensorDictBase]:
+        """The unfinished tails (one per env that has one), forgotten here."""
+        tails = [
+            torch.cat(parts, 0) if len(parts) > 1 else parts[0] for parts in self._pending.values()
+        ]
+        self._pending.clear()
+        return tails

@@ -86,6 +86,26 @@ class ReplayRelabelling:
                 copies.append(relabelled)
         return copies
 
+    def flush(self) -> list[TensorDictBase]:
+        """What to store of the episodes still unfinished, as if they ended now.
+
+        Their transitions are stored already; this adds their hindsight copies (and those
+        copies' pieces) and forgets them, so a restart begins with no pending episode.
+
+        Examples:
+            >>> ReplayRelabelling().flush()
+            []
+        """
+        tails = self.splitter.drain()
+        if self.her is None or not tails:
+            return []
+        copies = []
+        for episode in tails:
+            relabelled = self.her.relabel_episode(episode.exclude("collector"))
+            if relabelled.shape[0]:
+                copies.append(relabelled)
+        return self.with_pieces(copies) if self.sub_macro is not None and copies else copies
+
     def with_pieces(self, transitions: list[TensorDictBase]) -> list[TensorDictBase]:
         """Every part with its macro features (stacks dropped), then all their pieces."""
         parts = [self.sub_macro(part) for part in transitions]
@@ -109,3 +129,7 @@ class KeepBatch:
 
     def __call__(self, batch: TensorDictBase) -> list[TensorDictBase]:
         return [batch]
+
+    def flush(self) -> list[TensorDictBase]:
+        """Nothing is pending between batches."""
+        return []

@@ -25,6 +25,7 @@ Examples:
 
 from __future__ import annotations
 
+import json
 import time
 from typing import Any
 
@@ -42,24 +43,18 @@ def train(run: RunParts) -> dict[str, Any]:
     """Train ``run`` to ``total_env_steps``; evaluate, checkpoint and log along the way.
 
     Continues from a checkpoint first if ``cfg.resume`` asks for one (by default the run
-    folder's own). Returns the run's summary (what ``metrics.json`` holds).
+    folder's own); a finished run is left as it is. Every checkpoint is a restart point:
+    the run stores the unfinished episodes' hindsight copies, writes the checkpoint, and
+    starts fresh episodes from a seed of its progress, exactly as a run resumed from that
+    checkpoint does, so a killed and resumed run ends as an uninterrupted one. Returns the
+    run's summary (what ``metrics.json`` holds).
     """
     cfg, progress = run.cfg, run.progress
     resume(run)
-    # rows logged past the restored step (or by an earlier run in this folder) are redone
-    dropped = trim_scalar_logs(run.run_dir / "logs", progress["env_steps"])
-    if dropped:
-        print(
-            f"[easrl.train] {run.run_dir / 'logs'}: dropped {dropped} CSV log rows "
-            f"past env step {progress['env_steps']} (the run redoes those steps)",
-            flush=True,
-        )
-    exp_name = f"{cfg.env.name}-{cfg.algo.name}-{cfg.action_space.name}-seed{cfg.seed}"
-    loggers = make_loggers(
-        cfg, run.run_dir, exp_name, run.wandb_id, start_step=int(progress["env_steps"])
-    )
-    run.wandb_id = wandb_run_id(loggers, default=run.wandb_id)
     total = int(cfg.total_env_steps)
+    if progress.get("finished") and progress["env_steps"] >= total:
+        return _already_finished(run)
+    loggers, exp_name = _start_logs(run)
     every_eval, every_ckpt = int(cfg.eval_every), int(cfg.checkpoint_every)
     next_eval = _next_multiple(progress["env_steps"], every_eval)
     next_ckpt = _next_multiple(progress["env_steps"], every_ckpt)
@@ -76,7 +71,8 @@ def train(run: RunParts) -> dict[str, Any]:
         collector = make_collector(cfg, run.env, run.agent.actor, progress)
     clock = time.perf_counter()
     try:
-        for batch in collector if collector is not None else ():
+        batches = iter(collector) if collector is not None else iter(())
+        while (batch := next(batches, None)) is not None:
             collected, updates_before = time.perf_counter(), progress["updates"]
             # collect: count what the batch ran
             lengths = batch.get(("next", "chunk_length"), None)
@@ -107,9 +103,10 @@ def train(run: RunParts) -> dict[str, Any]:
                 result = _evaluate(run, loggers)
                 bar.set_postfix(eval_success=f"{result['success_rate']:.2f}")
                 next_eval = _next_multiple(progress["env_steps"], every_eval)
-            # checkpoint
+            # checkpoint, and restart from it as a resumed run would
             if next_ckpt is not None and progress["env_steps"] >= next_ckpt and not done:
-                save(run)
+                collector = _restart_at_checkpoint(run, collector)
+                batches = iter(collector)
                 next_ckpt = _next_multiple(progress["env_steps"], every_ckpt)
             if done:
                 break
@@ -120,12 +117,79 @@ def train(run: RunParts) -> dict[str, Any]:
             collector.shutdown()
     final = _evaluate(run, loggers)
     progress["wall_time"] = wall0 + time.perf_counter() - start
+    progress["finished"] = True
     save(run)
+    _say_overshoot(run)
     plot = None
     if cfg.plot:
         plot = plot_learning_curve(run.history, run.run_dir / "learning_curve.png", exp_name)
     finish_loggers(loggers)
     return _summary(run, final, plot)
+
+
+def _start_logs(run: RunParts) -> tuple[list, str]:
+    """Drop log rows past the restored step (the run redoes them); open the loggers."""
+    cfg, progress = run.cfg, run.progress
+    dropped = trim_scalar_logs(run.run_dir / "logs", progress["env_steps"])
+    if dropped:
+        print(
+            f"[easrl.train] {run.run_dir / 'logs'}: dropped {dropped} CSV log rows "
+            f"past env step {progress['env_steps']} (the run redoes those steps)",
+            flush=True,
+        )
+    exp_name = f"{cfg.env.name}-{cfg.algo.name}-{cfg.action_space.name}-seed{cfg.seed}"
+    loggers = make_loggers(
+        cfg, run.run_dir, exp_name, run.wandb_id, start_step=int(progress["env_steps"])
+    )
+    run.wandb_id = wandb_run_id(loggers, default=run.wandb_id)
+    return loggers, exp_name
+
+
+def _restart_at_checkpoint(run: RunParts, collector: Any) -> Any:
+    """Store the unfinished episodes' hindsight copies, save, and start fresh episodes.
+
+    A resumed run continues from the checkpoint with a new collector seeded from the
+    progress (:func:`~easrl.train.builders.make_collector`); doing the same here makes the
+    uninterrupted run take the very same path.
+    """
+    flush = getattr(run.relabel, "flush", None)
+    unfinished = flush() if flush is not None else []
+    if unfinished:
+        run.update(unfinished, 0, 0)  # store: no new env steps, no decisions
+    save(run)
+    collector.shutdown()
+    return make_collector(run.cfg, run.env, run.agent.actor, run.progress)
+
+
+def _already_finished(run: RunParts) -> dict[str, Any]:
+    """A finished run asked to run again: say so, change nothing, return its summary."""
+    path = run.run_dir / "metrics.json"
+    print(
+        f"[easrl] {run.run_dir} already finished at {run.progress['env_steps']} env steps "
+        f"(total_env_steps={run.cfg.total_env_steps}); nothing to do. Raise "
+        "total_env_steps to train on, or pass resume=false to start over",
+        flush=True,
+    )
+    if path.exists():
+        summary = json.loads(path.read_text())
+    else:
+        last = run.history[-1] if run.history else {}
+        final = {k[len("eval/") :]: v for k, v in last.items() if k.startswith("eval/")}
+        summary = _summary(run, final, None)
+    summary["already_finished"] = True
+    return summary
+
+
+def _say_overshoot(run: RunParts) -> None:
+    """One line when whole collector batches ran well past ``total_env_steps``."""
+    total, ran = int(run.cfg.total_env_steps), int(run.progress["env_steps"])
+    if ran > 1.1 * total:
+        print(
+            f"[easrl] ran {ran} env steps for total_env_steps={total}: the collector takes "
+            f"whole batches of algo.frames_per_batch={run.cfg.algo.frames_per_batch} decisions "
+            "per env; lower algo.frames_per_batch for a tighter budget",
+            flush=True,
+        )
 
 
 def _time(

@@ -92,6 +92,8 @@ def run_from_config(cfg: Any, run_dir: str | os.PathLike, catch_errors: bool = F
         low, high, action_dim = action_space_of(cfg)
         decoder, info = make_decoder(cfg, low, high, action_dim, progress=cfg.progress)
         summary = train(make_run(cfg, run_dir, decoder, info))
+        if summary.get("already_finished"):
+            return summary  # its metrics.json stays as the run wrote it
         summary["total_wall_time_s"] = round(time.perf_counter() - start, 2)
         summary["config"] = to_plain(cfg)
         write_metrics(run_dir, summary)

@@ -245,3 +245,145 @@ def test_resume_with_sub_macro_relabelling_restores_buffer_and_draws(tmp_path):
     assert (fresh.replay.storage[:n] == stored).all()
     draws = fresh.relabel.sub_macro.generator.get_state()
     assert torch.equal(draws, run.relabel.sub_macro.generator.get_state())
+
+
+class _Killed(Exception):
+    """Stands for a SIGKILL right after a checkpoint was written."""
+
+
+def _final_state(run_dir: Path) -> dict:
+    ckpt = safe_load(run_dir / "checkpoint.pt")
+    return {k: ckpt[k] for k in ("modules", "optimizers", "history", "buffer")} | {
+        "counts": {k: ckpt["state"][k] for k in ("env_steps", "policy_steps", "updates")}
+    }
+
+
+def _stored(buffer_state: dict) -> dict:
+    """A replay buffer's state with only the rows written (the rest is uninitialised)."""
+    n = int(buffer_state["_storage"]["_len"])
+    flat = _flat(buffer_state)
+    return {k: v[:n] if k.startswith("_storage._storage.") else v for k, v in flat.items()}
+
+
+def _assert_same_run(a: dict, b: dict) -> None:
+    assert a["counts"] == b["counts"] and a["history"] == b["history"]
+    _assert_same(a["modules"], b["modules"])
+    _assert_same(a["optimizers"], b["optimizers"])
+    _assert_same(_stored(a["buffer"]), _stored(b["buffer"]))
+
+
+@pytest.mark.parametrize("position_control", [False, True])  # sub-macro pieces off / on
+def test_a_killed_and_resumed_run_ends_as_an_uninterrupted_one(
+    tmp_path, monkeypatch, position_control
+):
+    import easrl.train.loop as loop
+
+    def cfg():
+        c = _cfg(steps=240, checkpoint_every=48)
+        c.eval_every = 96
+        c.env.position_control = position_control
+        return c
+
+    _train(cfg(), tmp_path / "whole")
+    real_save, calls = loop.save, []
+
+    def save_then_die(run, *args):
+        path = real_save(run, *args)
+        calls.append(path)
+        if len(calls) == 2:  # the second checkpoint: die right after writing it
+            raise _Killed
+        return path
+
+    monkeypatch.setattr(loop, "save", save_then_die)
+    with pytest.raises(_Killed):
+        _train(cfg(), tmp_path / "killed")
+    monkeypatch.setattr(loop, "save", real_save)
+    summary = _train(cfg(), tmp_path / "killed")  # rerun in the folder: resumes
+    assert summary["resumed"] == 1
+    _assert_same_run(_final_state(tmp_path / "whole"), _final_state(tmp_path / "killed"))
+
+
+def test_a_killed_and_resumed_her_run_ends_as_an_uninterrupted_one(tmp_path, monkeypatch):
+    """Fetch with hindsight relabelling: unfinished episodes at a checkpoint are relabelled
+    the same way whether the run goes on or dies there and is resumed."""
+    import easrl.train.loop as loop
+    from easrl.config import ActionSpaceConfig, EnvConfig, SACConfig, TrainConfig
+
+    def cfg():
+        return TrainConfig(
+            env=EnvConfig(name="FetchReach", max_episode_steps=20),
+            algo=SACConfig(hidden=[16], init_random_frames=10, batch_size=16, buffer_size=2000),
+            action_space=ActionSpaceConfig(name="primitive", kind="primitive"),
+            logger=LoggerConfig(wandb=False),
+            total_env_steps=90,
+            eval_every=0,
+            eval_episodes=1,
+            checkpoint_every=30,  # 30 steps: checkpoints fall inside episodes of 20
+            progress=False,
+            plot=False,
+        )
+
+    train(make_run(cfg(), tmp_path / "whole"))
+    real_save, calls = loop.save, []
+
+    def save_then_die(run, *args):
+        calls.append(real_save(run, *args))
+        if len(calls) == 2:
+            raise _Killed
+        return calls[-1]
+
+    monkeypatch.setattr(loop, "save", save_then_die)
+    with pytest.raises(_Killed):
+        train(make_run(cfg(), tmp_path / "killed"))
+    monkeypatch.setattr(loop, "save", real_save)
+    train(make_run(cfg(), tmp_path / "killed"))
+    _assert_same_run(_final_state(tmp_path / "whole"), _final_state(tmp_path / "killed"))
+
+
+def test_rerunning_a_finished_run_changes_nothing(tmp_path, capsys):
+    run = tmp_path / "run"
+    from easrl.train.run import write_metrics
+
+    first = _train(_cfg(), run)
+    write_metrics(run, first)
+    before = {p.name: p.read_bytes() for p in run.rglob("*") if p.is_file()}
+    for _ in range(3):
+        again = _train(_cfg(), run)
+        assert again["already_finished"] and again["history"] == first["history"]
+    assert "already finished" in capsys.readouterr().out
+    after = {p.name: p.read_bytes() for p in run.rglob("*") if p.is_file()}
+    assert after == before
+
+
+@pytest.mark.slow
+def test_three_sigkills_then_resume_end_as_an_uninterrupted_run(tmp_path):
+    """SIGKILLs at random points (three, between and during checkpoints), each followed by
+    a rerun, end with the same metrics and weights as a run never killed."""
+    import random
+
+    env = {**os.environ, "PYTHONPATH": f"{ROOT}{os.pathsep}{os.environ.get('PYTHONPATH', '')}"}
+    base = [sys.executable, str(ROOT / "scripts" / "train.py"), *CLI, "total_env_steps=1200"]
+    base += ["checkpoint_every=120", "eval_every=300"]
+    whole, killed = tmp_path / "whole", tmp_path / "killed"
+    kw = {"env": env, "cwd": tmp_path, "capture_output": True, "text": True, "timeout": 600}
+    out = subprocess.run([*base, f"hydra.run.dir={whole}"], **kw)
+    assert out.returncode == 0, out.stderr[-3000:]
+    pick = random.Random(0)
+    for _ in range(3):
+        proc = subprocess.Popen(
+            [*base, f"hydra.run.dir={killed}"],
+            env=env,
+            cwd=tmp_path,
+            stdout=subprocess.DEVNULL,
+            stderr=subprocess.DEVNULL,
+        )
+        time.sleep(pick.uniform(4.0, 12.0))
+        proc.send_signal(signal.SIGKILL)
+        proc.wait()
+    out = subprocess.run([*base, f"hydra.run.dir={killed}"], **kw)
+    assert out.returncode == 0, out.stderr[-3000:]
+    a = json.loads((whole / "metrics.json").read_text())
+    b = json.loads((killed / "metrics.json").read_text())
+    for key in ("history", "success_rate", "return_mean", "env_steps", "policy_steps", "updates"):
+        assert a[key] == b[key], key
+    _assert_same_run(_final_state(whole), _final_state(killed))

@@ -255,7 +255,8 @@ TINY_CLI = [
 ]
 
 
-def test_multirun_survives_a_crashing_job(tmp_path):
+def test_multirun_survives_a_crashing_job_and_exits_non_zero(tmp_path):
+    """The other jobs finish; the sweep lists the failed ones and exits 1."""
     out = _train_cli(
         "-m",
         *TINY_CLI,
@@ -265,7 +266,8 @@ def test_multirun_survives_a_crashing_job(tmp_path):
         f"hydra.sweep.dir={tmp_path}/sweep",
         cwd=tmp_path,
     )
-    assert out.returncode == 0, out.stderr[-3000:]
+    assert out.returncode == 1, out.stderr[-3000:]
+    assert "2 run(s) of the sweep failed" in out.stderr.strip().splitlines()[-1]
     metrics = sorted((tmp_path / "sweep").glob("*/metrics.json"))
     assert len(metrics) == 4
     status = [json.loads(p.read_text())["status"] for p in metrics]
