@@ -18,24 +18,25 @@ import hydra  # noqa: E402
 import torch  # noqa: E402
 from omegaconf import DictConfig, OmegaConf  # noqa: E402
 
-from easrl.errors import CheckpointError  # noqa: E402
+from easrl.errors import ConfigError, one_line_errors, run_script  # noqa: E402
 from easrl.train.checkpointing import restore_run  # noqa: E402
 from easrl.train.evaluation import evaluate  # noqa: E402
 
 
 @hydra.main(version_base="1.3", config_path="../conf", config_name="evaluate")
 def main(cfg: DictConfig) -> None:
+    with one_line_errors():
+        evaluate_run(cfg)
+
+
+def evaluate_run(cfg: DictConfig) -> None:
+    """Evaluate the run ``cfg.run`` names and print the result as JSON."""
     if OmegaConf.is_missing(cfg, "run") or not cfg.run:
-        raise SystemExit("error: no run to evaluate; pass run=PATH (a run folder or checkpoint.pt)")
+        raise ConfigError("no run to evaluate; pass run=PATH (a run folder or checkpoint.pt)")
     if int(cfg.episodes) < 1:
-        raise SystemExit(
-            f"error: episodes={cfg.episodes} evaluates nothing; pass episodes=N, N >= 1"
-        )
+        raise ConfigError(f"episodes={cfg.episodes} evaluates nothing; pass episodes=N, N >= 1")
     torch.set_num_threads(int(cfg.threads))
-    try:
-        run = restore_run(cfg.run)
-    except CheckpointError as err:
-        raise SystemExit(f"error: {err}") from err
+    run = restore_run(cfg.run)
     result = evaluate(
         run.eval_env,
         run.agent.actor,
@@ -56,4 +57,4 @@ def main(cfg: DictConfig) -> None:
 
 
 if __name__ == "__main__":
-    main()
+    run_script(main, "scripts/evaluate.py")
