@@ -18,13 +18,24 @@ Examples:
 from __future__ import annotations
 
 from collections.abc import Mapping, Sequence
-from typing import TYPE_CHECKING, Any
+from typing import Any, Protocol
 
 from paper.runs import DECODER_FIELDS, GROUP_DEFAULTS, ResultSet, floats, sort_key
 from paper.stats import auc, format_ci, mean_ci
 
-if TYPE_CHECKING:
-    from paper.experiments.spec import ExperimentSpec
+
+class GroupedSpec(Protocol):
+    """What the tables read of an experiment spec: the config keys its runs are grouped by
+    (:class:`paper.experiments.spec.ExperimentSpec` has them).
+
+    Examples:
+        >>> from types import SimpleNamespace
+        >>> group_columns(SimpleNamespace(group_by=["seed"]))
+        ['seed']
+    """
+
+    group_by: Sequence[str]
+
 
 __all__ = [
     "LABELS",
@@ -100,7 +111,7 @@ def budget_tails(groups: Mapping[tuple[str, ...], Any], start: int) -> list[tupl
     return sorted({k[start:] for k in groups}, key=lambda b: sort_key(b[0]) if b else (0, 0.0, ""))
 
 
-def group_columns(spec: ExperimentSpec) -> list[str]:
+def group_columns(spec: GroupedSpec) -> list[str]:
     """The column headers of the experiment's group keys."""
     return [LABELS.get(k, k) for k in spec.group_by]
 
@@ -110,7 +121,7 @@ def _is_unset(key: str, value: str) -> bool:
 
 
 def without_default_columns(
-    spec: ExperimentSpec, header: list[str], rows: list[list[str]]
+    spec: GroupedSpec, header: list[str], rows: list[list[str]]
 ) -> tuple[list[str], list[list[str]]]:
     """``header`` and ``rows`` without the :data:`SHOWN_WHEN_SET` columns no run sets."""
     drop = {
@@ -122,7 +133,7 @@ def without_default_columns(
     return [header[i] for i in keep], [[row[i] for i in keep] for row in rows]
 
 
-def setting_label(spec: ExperimentSpec, key: tuple[str, ...]) -> str:
+def setting_label(spec: GroupedSpec, key: tuple[str, ...]) -> str:
     """A compared setting in words, for plot legends: its group values joined by ``/``
     (ablation keys named, and only where set; task names without ``ContinuousWorld-``)."""
     if len(key) == 1:
@@ -135,7 +146,7 @@ def setting_label(spec: ExperimentSpec, key: tuple[str, ...]) -> str:
     return " / ".join(k.replace("ContinuousWorld-", "") for k in parts)
 
 
-def final_table(spec: ExperimentSpec, rs: ResultSet, decoder_columns: bool = False) -> str:
+def final_table(spec: GroupedSpec, rs: ResultSet, decoder_columns: bool = False) -> str:
     """One row per compared setting: seeds, final eval success and return, eval success AUC,
     training-episode success over the last 25% of env steps, eval chunk length, env steps
     and train wall time per run; with ``decoder_columns``, the setting's decoder too (its
@@ -179,6 +190,6 @@ def final_table(spec: ExperimentSpec, rs: ResultSet, decoder_columns: bool = Fal
     return markdown_table(header, rows)
 
 
-def final_table_with_decoders(spec: ExperimentSpec, rs: ResultSet) -> str:
+def final_table_with_decoders(spec: GroupedSpec, rs: ResultSet) -> str:
     """:func:`final_table` with each setting's decoder (experiments that vary the decoder)."""
     return final_table(spec, rs, decoder_columns=True)
