@@ -2,19 +2,26 @@
 
 from __future__ import annotations
 
+from pathlib import Path
+
 import pytest
 import torch
 
 from easrl.demos.segmentation import (
     SegmentationConfig,
     cut_point_scores,
+    drop_settling_cuts,
+    pick_onsets,
     pick_peaks,
     segment_episodes,
     switch_points,
 )
 from easrl.errors import DatasetError
 
+ROOT = Path(__file__).resolve().parents[2]
 FAST = SegmentationConfig(epochs=40, max_updates=400)
+# the settings docs/segmentation.md recommends for smooth demos (the default stays the paper's)
+ONSET = {"window": 2, "extra_windows": [1], "peak_rule": "onset", "min_peak_height": 0.05}
 
 
 def piecewise(n_eps: int = 6, action_dim: int = 3, seed: int = 0):
@@ -106,3 +113,126 @@ def test_bad_config():
         SegmentationConfig(window=0)
     with pytest.raises(ValueError, match="unknown segmentation settings"):
         SegmentationConfig.from_dict({"windw": 4})
+    with pytest.raises(ValueError, match="peak_rule must be one of height, onset"):
+        SegmentationConfig(peak_rule="prominence")
+    with pytest.raises(ValueError, match="onset_rise"):
+        SegmentationConfig(onset_rise=0.0)
+    with pytest.raises(ValueError, match="extra_windows"):
+        SegmentationConfig(extra_windows=[4])  # the main window again
+    with pytest.raises(ValueError, match="extra_windows"):
+        SegmentationConfig(extra_windows=[0])
+    with pytest.raises(ValueError, match="settle_radius"):
+        SegmentationConfig(settle_radius=-1)
+    with pytest.raises(ValueError, match="onset_window"):
+        SegmentationConfig(onset_window=0)
+
+
+def test_defaults_are_the_paper_rule_and_the_yaml_matches():
+    from omegaconf import OmegaConf
+
+    cfg = SegmentationConfig()
+    assert (cfg.window, cfg.n_features, cfg.peak_rule, cfg.extra_windows) == (4, 4, "height", [])
+    assert cfg.min_distance == 5 and cfg.settle_radius == 0
+    assert SegmentationConfig(peak_rule="onset").min_distance == 2
+    block = OmegaConf.to_container(OmegaConf.load(ROOT / "conf/decoder/favae.yaml"))["segmentation"]
+    assert SegmentationConfig.from_dict(block) == cfg
+
+
+def test_onset_rule_keeps_jumps_and_drops_slow_bends():
+    d = torch.tensor([0.0, 0.0, 0.0, 2.0, 0.0, 0.0, 0.5, 1.0, 1.5, 2.0, 1.5, 1.0, 0.0])
+    assert pick_peaks(d, 0.5, 2) == [3, 9]
+    assert pick_onsets(d, 0.5, 2, rise=0.8, window=3) == [3]
+    assert pick_onsets(d, 0.5, 2, rise=0.2, window=3) == [3, 9]
+    # a rise measured against the padding (before `first`) does not count
+    assert pick_onsets(d, 0.5, 2, rise=0.8, window=3, first=3) == []
+
+
+def _hand_demos(n: int = 12):
+    from easrl.demos.dataset import collect_demos
+    from easrl.envs import make_env, make_expert
+
+    env = make_env("RobotHand", num_envs=n, seed=0)
+    demos = collect_demos(env, make_expert("RobotHand", env), n, seed=0, progress=False)
+    return demos.action_episodes(), [switch_points(p) for p in demos.phase_episodes()]
+
+
+def test_onset_rule_cuts_smooth_ramps_once_per_switch():
+    """Proportional-control demos: the height rule over-cuts the ramps, the onset rule not."""
+    eps, truth = _hand_demos()
+    short = {"epochs": 100, "max_updates": 400}
+    height = segment_episodes(eps, SegmentationConfig(**short), progress=False)
+    onset = segment_episodes(eps, SegmentationConfig(**short, **ONSET), progress=False)
+    old, new = cut_point_scores(height.cut_points, truth), cut_point_scores(onset.cut_points, truth)
+    assert old["precision"] < 0.8 and old["mean_pred_per_episode"] > 7  # cuts along ramps
+    assert new["f1"] >= 0.95 and new["precision"] >= 0.95, new
+    assert all(0 < c < len(e) for cuts, e in zip(onset.cut_points, eps) for c in cuts)
+    assert all(min(cuts) > 10 for cuts in onset.cut_points)  # no cut for the first ramp
+    assert sorted(onset.scale_distances) == [1, 2]
+    assert onset.distances[0].shape == (eps[0].shape[0],)
+    assert torch.equal(onset.distances[0], onset.scale_distances[2][0])
+
+
+def test_extra_windows_resolve_two_step_phases():
+    """Phases shorter than the paper's window: window 4 merges them, windows 2 + 1 do not."""
+    g = torch.Generator().manual_seed(0)
+    levels = torch.tensor([[1.0, 0.0], [0.0, 1.0], [-1.0, 0.0], [0.0, -1.0], [1.0, 1.0]])
+    eps, truth = [], []
+    for _ in range(8):
+        a, b, c = torch.randint(8, 15, (3,), generator=g).tolist()
+        lens = [a, 2, b, 2, c]
+        eps.append(torch.cat([lv.expand(n, 2) for lv, n in zip(levels, lens)]))
+        truth.append(torch.cumsum(torch.tensor(lens), 0)[:-1].tolist())
+    short = {"epochs": 100, "max_updates": 400}
+    paper = segment_episodes(eps, SegmentationConfig(**short), progress=False)
+    ours = segment_episodes(eps, SegmentationConfig(**short, **ONSET), progress=False)
+    assert cut_point_scores(paper.cut_points, truth, tolerance=0)["recall"] <= 0.6
+    assert ours.cut_points == truth  # exact, 2 steps apart
+
+
+def test_height_rule_with_extra_windows_merges_scales():
+    eps, truth = piecewise(n_eps=4)
+    cfg = SegmentationConfig(epochs=40, max_updates=400, extra_windows=[2], merge_distance=3)
+    res = segment_episodes(eps, cfg, progress=False)
+    assert sorted(res.scale_distances) == [2, 4]
+    assert cut_point_scores(res.cut_points, truth, tolerance=3)["f1"] >= 0.9
+    assert all(b - a > 3 for cuts in res.cut_points for a, b in zip(cuts, cuts[1:]))
+
+
+def test_drop_settling_cuts():
+    a = torch.zeros(20, 3)
+    a[2:, 0] = 1.0  # x starts (2)
+    a[4:, 1] = 1.0  # y starts (4)
+    a[6:, 0] = 0.0  # x comes to rest while y moves (6): settles, near 4: dropped
+    a[12:, 1] = 0.0  # y comes to rest, all still (12): a stop, kept
+    a[15:, 2] = -1.0  # z starts (15)
+    assert drop_settling_cuts([[2, 4, 6, 12, 15]], [a], radius=2) == [[2, 4, 12, 15]]
+    assert drop_settling_cuts([[2, 4, 6, 12, 15]], [a], radius=1) == [[2, 4, 6, 12, 15]]
+    b = a.clone()
+    b[6:, 0] = -1.0  # x reverses instead: a start, kept
+    assert drop_settling_cuts([[2, 4, 6]], [b], radius=2) == [[2, 4, 6]]
+    with pytest.raises(ValueError, match="episodes"):
+        drop_settling_cuts([[1], [2]], [a], radius=2)
+    eps, truth = piecewise(n_eps=3)
+    cfg = SegmentationConfig(epochs=40, max_updates=400, settle_radius=3)
+    res = segment_episodes(eps, cfg, progress=False)
+    assert res.cut_points == drop_settling_cuts(
+        segment_episodes(eps, FAST, progress=False).cut_points, eps, 3
+    )
+
+
+def test_benchmark_script_smoke(tmp_path, capsys):
+    import json
+    import runpy
+
+    bench = runpy.run_path(str(ROOT / "benchmarks/segmentation.py"))
+    out = tmp_path / "scores.json"
+    results = bench["main"](
+        ["--quick", "--demos", "6", "--sets", "ContinuousWorld-DownOnly", "--json", str(out)]
+        + ["--figures", str(tmp_path)]
+    )
+    printed = capsys.readouterr().out
+    assert "ContinuousWorld-DownOnly" in printed and "onset+settle" in printed
+    scores = json.loads(out.read_text())["results"][0]["scores"]
+    assert scores["paper"]["f1"] >= 0.99 and scores["onset"]["f1"] >= 0.99
+    assert (tmp_path / "segmentation_ContinuousWorld-DownOnly.png").stat().st_size > 10_000
+    assert results[0]["n_demos"] == 6

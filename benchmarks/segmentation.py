@@ -1,0 +1,251 @@
+"""Segmentation (Algorithm 1) against the experts' phase switches: the paper's rule vs ours.
+
+Collects each demo set from its scripted expert, segments it with
+
+* ``paper``: :class:`~easrl.demos.segmentation.SegmentationConfig` as it is by default (the
+  paper's window 4 and 4 features, our height rule: today's default),
+* ``onset``: :data:`RECOMMENDED` (windows 2 and 1, the onset rule, a lower floor),
+* ``onset+settle``: the same cuts through
+  :func:`~easrl.demos.segmentation.drop_settling_cuts` (``settle_radius=3``; opt-in: it
+  assumes 0 is rest in the velocity-like channels),
+
+and prints precision / recall / F1 of the cuts against the expert's phase switches (a cut
+matches a switch within ``±3`` steps, one to one; cuts are interior, never 0 or ``T``) and
+the cuts per episode. Demo sets: RobotHand (smooth proportional control, 4 channels),
+RobotHand with noise 0.05 on the desired velocities, the four ContinuousWorld sets
+(bang-bang), FetchPickAndPlace (2-step phases).
+
+Usage:
+    python benchmarks/segmentation.py                  # 100 demos per set, full AE schedule
+    python benchmarks/segmentation.py --quick          # 30 demos, 1000 AE updates (smoke)
+    python benchmarks/segmentation.py --figures docs   # + docs/segmentation_<set>.png
+    python benchmarks/segmentation.py --sets RobotHand FetchPickAndPlace --markdown
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import os
+import time
+from dataclasses import replace
+from typing import Any
+
+os.environ.setdefault("MUJOCO_GL", "egl")
+
+import torch  # noqa: E402
+
+from easrl.demos.segmentation import (  # noqa: E402
+    SegmentationConfig,
+    cut_point_scores,
+    drop_settling_cuts,
+    segment_episodes,
+    switch_points,
+)
+
+RECOMMENDED: dict[str, Any] = {
+    "window": 2,
+    "extra_windows": [1],
+    "peak_rule": "onset",
+    "min_peak_height": 0.05,
+}
+"""Our recommended segmentation settings (the other fields keep their defaults)."""
+
+SETTLE_RADIUS = 3
+TOLERANCE = 3
+
+DEMO_SETS: dict[str, tuple[str, dict[str, Any]]] = {
+    "RobotHand": ("RobotHand", {}),
+    "RobotHand-noise": ("RobotHand", {"noise": 0.05}),
+    "ContinuousWorld-DownAndUp": ("ContinuousWorld-DownAndUp", {}),
+    "ContinuousWorld-DownOnly": ("ContinuousWorld-DownOnly", {}),
+    "ContinuousWorld-PushedDownAndUp": ("ContinuousWorld-PushedDownAndUp", {}),
+    "ContinuousWorld-PushedDownOnly": ("ContinuousWorld-PushedDownOnly", {}),
+    "FetchPickAndPlace": ("FetchPickAndPlace", {}),
+}
+"""Benchmark name -> (env name, expert keyword arguments)."""
+
+CHANNELS = {
+    "RobotHand": ["x_vel", "y_vel", "rotation", "grasp"],
+    "FetchPickAndPlace": ["dx", "dy", "dz", "gripper"],
+}
+METHODS = ("paper", "onset", "onset+settle")
+
+
+def collect(set_name: str, n_demos: int, seed: int) -> tuple[list[torch.Tensor], list[list[int]]]:
+    """The demo set's action episodes and the expert's switch points per episode."""
+    from easrl.demos.dataset import collect_demos
+    from easrl.envs import is_fetch, make_env, make_expert
+
+    env_name, expert_kwargs = DEMO_SETS[set_name]
+    env = make_env(env_name, num_envs=1 if is_fetch(env_name) else n_demos, seed=seed)
+    if expert_kwargs.get("noise"):
+        expert_kwargs = {**expert_kwargs, "seed": seed}
+    expert = make_expert(env_name, env=env, **expert_kwargs)
+    demos = collect_demos(env, expert, n_demos, seed=seed, progress=False, env_name=env_name)
+    env.close()
+    phases = demos.phase_episodes()
+    return demos.action_episodes(), [switch_points(p) for p in phases]
+
+
+def configs(quick: bool) -> dict[str, SegmentationConfig]:
+    """The two segmentations the benchmark trains (``quick``: 1000 AE updates)."""
+    paper, ours = SegmentationConfig(), SegmentationConfig(**RECOMMENDED)
+    if quick:
+        paper, ours = replace(paper, max_updates=1000), replace(ours, max_updates=1000)
+    return {"paper": paper, "onset": ours}
+
+
+def run_set(set_name: str, n_demos: int, seed: int, quick: bool) -> dict[str, Any]:
+    """Segment one demo set with every method; scores, cut points and distance curves."""
+    t0 = time.perf_counter()
+    episodes, truth = collect(set_name, n_demos, seed)
+    out: dict[str, Any] = {
+        "set": set_name,
+        "n_demos": len(episodes),
+        "mean_length": sum(e.shape[0] for e in episodes) / len(episodes),
+        "collect_seconds": time.perf_counter() - t0,
+        "episodes": episodes,
+        "truth": truth,
+        "methods": {},
+    }
+    for name, cfg in configs(quick).items():
+        result = segment_episodes(episodes, cfg, progress=False)
+        out["methods"][name] = {
+            "cuts": result.cut_points,
+            "distances": {cfg.window: result.distances, **result.scale_distances},
+            "seconds": result.train_seconds,
+        }
+    onset = out["methods"]["onset"]
+    out["methods"]["onset+settle"] = {
+        "cuts": drop_settling_cuts(onset["cuts"], episodes, SETTLE_RADIUS),
+        "distances": onset["distances"],
+        "seconds": onset["seconds"],
+    }
+    for method in out["methods"].values():
+        method["scores"] = cut_point_scores(method["cuts"], truth, tolerance=TOLERANCE)
+    return out
+
+
+def table(results: list[dict[str, Any]], markdown: bool = False) -> str:
+    """Precision / recall / F1 and cuts per episode, one row per demo set."""
+    head = ["demo set", "true/ep"] + [f"{m} P / R / F1 (cuts/ep)" for m in METHODS]
+    rows = []
+    for r in results:
+        cells = [r["set"], f"{r['methods']['paper']['scores']['mean_true_per_episode']:.2f}"]
+        for m in METHODS:
+            s = r["methods"][m]["scores"]
+            cells.append(
+                f"{s['precision']:.2f} / {s['recall']:.2f} / {s['f1']:.3f} "
+                f"({s['mean_pred_per_episode']:.2f})"
+            )
+        rows.append(cells)
+    if markdown:
+        lines = ["| " + " | ".join(head) + " |", "|" + "---|" * len(head)]
+        lines += ["| " + " | ".join(c) + " |" for c in rows]
+        return "\n".join(lines)
+    widths = [max(len(x[i]) for x in [head, *rows]) for i in range(len(head))]
+    fmt = "  ".join(f"{{:{w}}}" for w in widths)
+    return "\n".join(fmt.format(*x) for x in [head, *rows])
+
+
+def figure(result: dict[str, Any], path: str, episode: int = 0) -> None:
+    """One episode of a demo set: actions, the paper's distance curve and cuts, ours."""
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    actions = result["episodes"][episode]
+    truth = result["truth"][episode]
+    steps = range(actions.shape[0])
+    env_name = DEMO_SETS[result["set"]][0]
+    names = CHANNELS.get(env_name, ["x_acc", "y_acc"])
+    fig, axes = plt.subplots(3, 1, figsize=(8, 5.6), sharex=True)
+    for c in range(actions.shape[1]):
+        axes[0].plot(steps, actions[:, c].numpy(), lw=1.2, label=names[c])
+    axes[0].legend(loc="upper right", fontsize=7, ncol=4, frameon=False)
+    axes[0].set_ylabel("action")
+    panels = (
+        (axes[1], "paper", "tab:red", "paper: window 4, height rule"),
+        (axes[2], "onset", "tab:green", "ours: windows 2 + 1, onset rule"),
+    )
+    for ax, method, colour, label in panels:
+        m = result["methods"][method]
+        for i, (w, curves) in enumerate(sorted(m["distances"].items(), reverse=True)):
+            ax.plot(
+                steps,
+                curves[episode].numpy(),
+                color="k" if i == 0 else "0.55",
+                lw=1.0 if i == 0 else 0.8,
+                label=f"window {w}",
+            )
+        s = m["scores"]
+        ax.set_ylabel("feature distance")
+        ax.set_title(
+            f"{label}: P {s['precision']:.2f}, R {s['recall']:.2f}, F1 {s['f1']:.3f} "
+            f"(all {result['n_demos']} demos)",
+            fontsize=8,
+        )
+        ax.legend(loc="upper right", fontsize=7, frameon=False)
+        for c in m["cuts"][episode]:
+            ax.axvline(c, color=colour, ls="--", lw=1.0)
+    for ax in axes:
+        for t in truth:
+            ax.axvspan(t - 0.5, t + 0.5, color="0.8", lw=0)
+    axes[0].set_title(f"{result['set']}, episode {episode}", fontsize=9)
+    axes[2].set_xlabel("step (grey: expert's phase switches; dashed: cuts)")
+    fig.tight_layout()
+    os.makedirs(os.path.dirname(os.path.abspath(path)), exist_ok=True)
+    fig.savefig(path, dpi=80, bbox_inches="tight")
+    plt.close(fig)
+
+
+def main(argv: list[str] | None = None) -> list[dict[str, Any]]:
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("--quick", action="store_true", help="30 demos, 1000 AE updates")
+    parser.add_argument("--demos", type=int, default=None, help="demos per set (default 100)")
+    parser.add_argument("--seed", type=int, default=0)
+    parser.add_argument("--sets", nargs="+", default=list(DEMO_SETS), choices=list(DEMO_SETS))
+    parser.add_argument("--figures", default=None, help="write segmentation_<set>.png here")
+    parser.add_argument("--json", default=None, help="write the scores to this JSON file")
+    parser.add_argument("--markdown", action="store_true", help="print a Markdown table too")
+    args = parser.parse_args(argv)
+    torch.set_num_threads(1)
+    n_demos = args.demos or (30 if args.quick else 100)
+    print(
+        f"{n_demos} demos per set (seed {args.seed}), "
+        f"{'1000' if args.quick else '4000 (default)'} AE updates, ±{TOLERANCE} steps; "
+        f"ours = {RECOMMENDED}",
+        flush=True,
+    )
+    results = []
+    start = time.perf_counter()
+    for name in args.sets:
+        r = run_set(name, n_demos, args.seed, args.quick)
+        seconds = r["collect_seconds"] + sum(r["methods"][m]["seconds"] for m in ("paper", "onset"))
+        print(f"  {name}: {r['mean_length']:.0f} steps per demo, {seconds:.0f} s", flush=True)
+        results.append(r)
+        if args.figures:
+            figure(r, os.path.join(args.figures, f"segmentation_{name}.png"))
+    print(table(results))
+    if args.markdown:
+        print(table(results, markdown=True))
+    print(f"total {time.perf_counter() - start:.0f} s")
+    if args.json:
+        plain = [
+            {
+                "set": r["set"],
+                "n_demos": r["n_demos"],
+                "mean_length": r["mean_length"],
+                "scores": {m: r["methods"][m]["scores"] for m in METHODS},
+            }
+            for r in results
+        ]
+        with open(args.json, "w") as fh:
+            json.dump({"recommended": RECOMMENDED, "results": plain}, fh, indent=1)
+    return results
+
+
+if __name__ == "__main__":
+    main()
