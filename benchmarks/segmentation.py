@@ -181,6 +181,7 @@ def figure(result: dict[str, Any], path: str, episode: int = 0) -> None:
                 label=f"window {w}",
             )
         s = m["scores"]
+        ax.set_yscale("symlog", linthresh=0.5)  # gripper toggles would flatten the rest
         ax.set_ylabel("feature distance")
         ax.set_title(
             f"{label}: P {s['precision']:.2f}, R {s['recall']:.2f}, F1 {s['f1']:.3f} "

@@ -1,11 +1,15 @@
 # python scripts/segment.py demos=PATH  (a collect_demos folder, or a .npz / .pt of (T, A) episodes)
 # Segmentation settings and L_max come from the decoder group: decoder.segmentation.*, decoder.max_length
+# Smooth (proportional-control) demos, e.g. RobotHand (docs/segmentation.md):
+#   decoder.segmentation.window=2 'decoder.segmentation.extra_windows=[1]'
+#   decoder.segmentation.peak_rule=onset decoder.segmentation.min_peak_height=0.05
 defaults:
   - decoder: favae
   - _self_
 demos: ???
 out_dir: artifacts/segmentation
 n_plots: 3             # segmentation plots of the first n episodes
+tolerance: 3           # a cut matches an expert phase switch within this many steps
 progress: true
 hydra:
   run:

@@ -2,6 +2,9 @@
 
     python scripts/segment.py demos=artifacts/demos/FetchPickAndPlace
     python scripts/segment.py demos=my_demos.npz decoder.segmentation.window=6 out_dir=artifacts/seg
+    python scripts/segment.py demos=artifacts/demos/RobotHand decoder.segmentation.window=2 \
+        'decoder.segmentation.extra_windows=[1]' decoder.segmentation.peak_rule=onset \
+        decoder.segmentation.min_peak_height=0.05           # smooth demos (docs/segmentation.md)
 
 Writes ``cut_points.json`` (per-episode cut points, settings, timing, and precision/recall
 against the expert's phase switches when the demos carry them), ``macro_actions.pt`` (the
@@ -49,7 +52,8 @@ def segment(cfg: DictConfig) -> None:
     if phases is not None:
         truth = [switch_points(p) for p in phases]
         out["true_switch_points"] = truth
-        out["scores"] = cut_point_scores(result.cut_points, truth, tolerance=3)
+        out["tolerance"] = int(cfg.tolerance)
+        out["scores"] = cut_point_scores(result.cut_points, truth, tolerance=int(cfg.tolerance))
     os.makedirs(cfg.out_dir, exist_ok=True)
     with open(os.path.join(cfg.out_dir, "cut_points.json"), "w") as fh:
         json.dump(out, fh, indent=1)
@@ -80,8 +84,8 @@ def segment(cfg: DictConfig) -> None:
     if "scores" in out:
         s = out["scores"]
         print(
-            f"vs expert phase switches (±3 steps): precision {s['precision']:.3f}, "
-            f"recall {s['recall']:.3f}, F1 {s['f1']:.3f} "
+            f"vs expert phase switches (±{out['tolerance']} steps): "
+            f"precision {s['precision']:.3f}, recall {s['recall']:.3f}, F1 {s['f1']:.3f} "
             f"({s['mean_pred_per_episode']:.2f} found vs "
             f"{s['mean_true_per_episode']:.2f} true per episode)"
         )
