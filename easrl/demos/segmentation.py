@@ -37,7 +37,8 @@ new macro action began. Two flags (off by default, see :class:`SegmentationConfi
   and to at least ``min_peak_height`` times the dataset's 95th-percentile episode maximum. A
   switch (a jump, or a ramp's start: a kink) lifts the distance from a quiet level within about
   a window; a ramp's bends and its tapering end lift it slowly, over many steps, and are not
-  cut. So are switches that happened before the first step (a demo that starts mid-ramp).
+  cut. So is a rise measured against the edge padding (the first ``window`` steps: a demo
+  that starts mid-ramp does not begin with a switch).
   The per-episode ``peak_height`` is not used: one large switch (a gripper toggle) no longer
   hides the small ones in the same episode. Default gap between cuts: 2 steps.
 * ``extra_windows``: more window lengths (multi-scale), one autoencoder each; the cuts of all
@@ -380,11 +381,21 @@ def pick_peaks(distance: Tensor, height: float, min_distance: int) -> list[int]:
 
 
 def pick_onsets(
-    distance: Tensor, height: float, min_distance: int, rise: float, window: int
+    distance: Tensor,
+    height: float,
+    min_distance: int,
+    rise: float,
+    window: int,
+    first: int = 0,
 ) -> list[int]:
     """Cut points of one distance curve by the onset rule: peaks ``>= height``, at least
     ``min_distance`` apart, that gained ``>= rise`` of their height within the last
-    ``window`` steps (``d[p] - min(d[p - window : p + 1]) >= rise * d[p]``).
+    ``window`` steps (``d[p] - min(d[s : p + 1]) >= rise * d[p]``, ``s = max(first,
+    p - window)``; a peak with no step before it from ``first`` on is dropped).
+
+    ``first`` is the first step whose distance is free of the edge padding (the segmentation
+    window): a rise measured against the padding would turn a demo that starts mid-ramp into
+    a switch at its first steps.
 
     Examples:
         >>> import torch
@@ -397,12 +408,13 @@ def pick_onsets(
     if d.size < 3 or not np.isfinite(d).all():
         return []
     peaks, _ = find_peaks(d, height=max(height, 1e-12), distance=max(int(min_distance), 1))
-    window = max(int(window), 1)
-    return [
-        int(p)
-        for p in peaks
-        if 0 < p < d.size and d[p] - d[max(0, p - window) : p + 1].min() >= rise * d[p]
-    ]
+    window, first = max(int(window), 1), max(int(first), 0)
+    out = []
+    for p in peaks:
+        start = max(first, p - window)
+        if 0 < p < d.size and start < p and d[p] - d[start : p + 1].min() >= rise * d[p]:
+            out.append(int(p))
+    return out
 
 
 def _fit_scale(
@@ -473,9 +485,8 @@ def _scale_cuts(
     cut_points = []
     for d, r in zip(distances, raw):
         if cfg.peak_rule == "onset":
-            peaks = pick_onsets(
-                d, cfg.min_peak_height * ref, cfg.min_distance, cfg.onset_rise, onset_window
-            )
+            height = cfg.min_peak_height * ref
+            peaks = pick_onsets(d, height, cfg.min_distance, cfg.onset_rise, onset_window, w)
         else:
             height = max(cfg.peak_height * float(d.max()), cfg.min_peak_height * ref)
             peaks = pick_peaks(d, height, cfg.min_distance)
