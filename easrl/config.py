@@ -73,6 +73,11 @@ class EnvConfig:
 class PPOConfig:
     """PPO (ClipPPOLoss + GAE), the paper's choice. Lengths are in *policy* steps.
 
+    ``prior`` regularises a latent policy toward a skill prior over the decoder's latents
+    (:mod:`easrl.decoders.prior`): ``"none"`` (the ``entropy_coef`` bonus), ``"standard"``
+    (``N(0, I)``) or ``"learned"`` (``p(z | s)`` fitted on the base-task demos); with one,
+    the entropy bonus is replaced by the penalty ``prior_coef * KL(pi || p)``.
+
     Examples:
         >>> from easrl.config import PPOConfig
         >>> PPOConfig(epochs=4).name
@@ -92,6 +97,8 @@ class PPOConfig:
     max_grad_norm: float = 0.5
     hidden: list[int] = field(default_factory=lambda: [64, 64])
     normalize_advantage: bool = True
+    prior: str = "none"
+    prior_coef: float = 0.01
 
 
 @dataclass
@@ -127,6 +134,12 @@ class SACConfig:
     ``"latent"``). With ``"macro"``, ``sub_macro_samples`` pieces of each executed macro
     action are added as critic transitions (:mod:`easrl.agents.sub_macro`; 0 turns it off).
 
+    ``prior`` keeps a latent policy near a skill prior over the decoder's latents
+    (:mod:`easrl.decoders.prior`, SPiRL's regulariser): ``"none"`` (plain SAC),
+    ``"standard"`` (``N(0, I)``, the decoder's own prior) or ``"learned"`` (``p(z | s)``
+    fitted on the base-task demos). With one, SAC's entropy term is ``-KL(pi || p)`` and
+    alpha is tuned toward ``target_kl`` nats (``target_entropy`` is then unused).
+
     Examples:
         >>> from easrl.config import SACConfig
         >>> cfg = SACConfig(q_init=-20.0)
@@ -153,6 +166,8 @@ class SACConfig:
     q_init: float | None = None
     critic_input: str = "auto"
     sub_macro_samples: int = 8
+    prior: str = "none"
+    target_kl: float = 1.0
 
 
 @dataclass
@@ -564,6 +579,24 @@ def validate(cfg: Any) -> None:
         from easrl.checkpoint import check_writable_dir
 
         check_writable_dir(cfg.artifacts_dir, "artifacts folder (artifacts_dir)", create=False)
+    # algo.prior: a prior over a decoder's latents (a learned one needs an encoder)
+    prior = getattr(cfg.algo, "prior", "none")
+    if prior not in ("none", "standard", "learned"):
+        _fail(f"algo.prior={prior!r} is unknown; pick one of none, standard, learned")
+    if prior != "none" and cfg.algo.name == "sac":
+        _check_range(cfg.algo, "target_kl", 0.0, None, "algo.", low_open=True, hint=" (nats)")
+    if prior != "none" and cfg.algo.name == "ppo":
+        _check_range(cfg.algo, "prior_coef", 0.0, None, "algo.")
+    if prior != "none" and kind == "primitive":
+        _fail(
+            f"algo.prior={prior} is a prior over a decoder's latents and action_space=primitive "
+            "has none; use algo.prior=none"
+        )
+    if prior == "learned" and kind not in ("latent", "vae") and not space.decoder_path:
+        _fail(
+            f"algo.prior=learned needs a decoder that encodes demo segments (action_space=latent "
+            f"or vae), not action_space.kind={kind}; use algo.prior=standard"
+        )
 
 
 def config_from_dict(d: dict[str, Any]) -> TrainConfig:

@@ -12,3 +12,5 @@ frames_per_batch: 512
 epochs: 4
 minibatch_size: 128
 hidden: [64, 64]
+prior: none            # skill prior: none | standard (N(0, I)) | learned (p(z|s) fitted on the demos)
+prior_coef: 0.01       # with a prior: weight of the KL(pi || prior) penalty (replaces entropy_coef)

@@ -123,17 +123,59 @@ def observation_sizes(env, keys: Sequence[str]) -> dict[str, int]:
 
 
 def make_actor(
-    obs_sizes: Mapping[str, int], action_spec: TensorSpec, hidden: Sequence[int] = (256, 256)
+    obs_sizes: Mapping[str, int],
+    action_spec: TensorSpec,
+    hidden: Sequence[int] = (256, 256),
+    prior: nn.Module | None = None,
+    prior_key: str = "observation",
 ) -> ProbabilisticActor:
-    """A TanhNormal policy over ``action_spec``'s box, reading ``obs_sizes``' keys."""
+    """A TanhNormal policy over ``action_spec``'s box, reading ``obs_sizes``' keys.
+
+    With a ``prior`` (an ``observation -> (loc, scale)`` module over the same latents, see
+    :mod:`easrl.decoders.prior`), the prior runs inside the actor on ``prior_key`` and the
+    distribution is a :class:`~easrl.agents.prior.PriorRegularisedTanhNormal`: its
+    ``log_prob`` is ``log pi - log p``, which turns SAC's entropy terms and PPO's entropy
+    bonus into KL-to-prior ones. Sampling is unchanged.
+
+    Examples:
+        >>> import torch
+        >>> from tensordict import TensorDict
+        >>> from torchrl.data import Bounded
+        >>> from easrl.decoders.prior import StandardNormalPrior
+        >>> actor = make_actor({"observation": 4}, Bounded(-3.0, 3.0, shape=(2,)), [8],
+        ...                    prior=StandardNormalPrior(2))
+        >>> td = actor(TensorDict({"observation": torch.zeros(5, 4)}, [5]))
+        >>> td["action"].shape, td["prior_loc"].shape
+        (torch.Size([5, 2]), torch.Size([5, 2]))
+    """
     action_dim = int(action_spec.shape[-1])
     net = _GaussianHead(_Body(obs_sizes, 0, 2 * action_dim, hidden))
     module = TensorDictModule(net, in_keys=list(obs_sizes), out_keys=["loc", "scale"])
+    dist_keys = ["loc", "scale"]
+    distribution_class = TanhNormal
+    if prior is not None:
+        from tensordict.nn import TensorDictSequential
+
+        from easrl.agents.prior import PRIOR_KEYS, PriorParameters, PriorRegularisedTanhNormal
+
+        if int(prior.latent_dim) != action_dim:
+            raise ValueError(
+                f"the prior is over {prior.latent_dim}-d latents but the policy acts in "
+                f"{action_dim}-d ones; build the prior for this decoder"
+            )
+        if prior_key not in obs_sizes:
+            raise KeyError(f"the prior reads {prior_key!r}, which the policy's inputs lack")
+        prior_module = TensorDictModule(
+            PriorParameters(prior), in_keys=[prior_key], out_keys=list(PRIOR_KEYS)
+        )
+        module = TensorDictSequential(module, prior_module)
+        dist_keys += list(PRIOR_KEYS)
+        distribution_class = PriorRegularisedTanhNormal
     return ProbabilisticActor(
         module,
-        in_keys=["loc", "scale"],
+        in_keys=dist_keys,
         spec=action_spec,
-        distribution_class=TanhNormal,
+        distribution_class=distribution_class,
         distribution_kwargs={"low": action_spec.space.low, "high": action_spec.space.high},
         return_log_prob=True,
         default_interaction_type="random",

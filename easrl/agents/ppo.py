@@ -46,9 +46,14 @@ class PPOAgent:
     advantage: GAE
     optimizers: dict[str, torch.optim.Optimizer]
     cfg: PPOConfig
+    prior: nn.Module | None = None
 
     def update(self, batch: TensorDictBase) -> dict[str, float]:
-        """GAE on the on-policy ``batch [N, T]``, then ``epochs`` passes of minibatch steps."""
+        """GAE on the on-policy ``batch [N, T]``, then ``epochs`` passes of minibatch steps.
+
+        With a prior the stats report ``kl_prior`` (the sampled ``KL(pi || p)`` the loss
+        penalises) in place of ``entropy``.
+        """
         cfg = self.cfg
         with torch.no_grad():
             self.advantage(batch)
@@ -71,8 +76,11 @@ class PPOAgent:
                 stats = {
                     "loss_objective": float(losses["loss_objective"].detach()),
                     "loss_critic": float(losses["loss_critic"].detach()),
-                    "entropy": float(losses["entropy"].detach()),
                 }
+                if self.prior is None:
+                    stats["entropy"] = float(losses["entropy"].detach())
+                else:  # ClipPPOLoss's sampled "entropy" is -(log pi - log p)
+                    stats["kl_prior"] = -float(losses["entropy"].detach())
         return stats
 
     def modules(self) -> dict[str, nn.Module]:
@@ -80,15 +88,30 @@ class PPOAgent:
 
 
 def make_ppo(
-    obs_sizes: Mapping[str, int], action_spec: TensorSpec, cfg: PPOConfig, smdp: bool = True
+    obs_sizes: Mapping[str, int],
+    action_spec: TensorSpec,
+    cfg: PPOConfig,
+    smdp: bool = True,
+    prior: nn.Module | None = None,
 ) -> PPOAgent:
     """Build PPO for policies reading ``obs_sizes``' keys and acting in ``action_spec``.
 
     Args:
         smdp: GAE with ``gamma ** ("next", "chunk_length")`` per transition (constant gamma
             if False or for primitive actions).
+        prior: a skill prior ``p(z | s)`` over the latent box (:mod:`easrl.decoders.prior`):
+            the entropy bonus becomes a penalty ``cfg.prior_coef * KL(pi || p)`` (sampled,
+            :mod:`easrl.agents.prior`); ``None``: the ``cfg.entropy_coef`` bonus.
+
+    Examples:
+        >>> from torchrl.data import Bounded
+        >>> from easrl.decoders.prior import StandardNormalPrior
+        >>> agent = make_ppo({"observation": 3}, Bounded(-3.0, 3.0, shape=(2,)),
+        ...     PPOConfig(hidden=[8], prior_coef=0.05), prior=StandardNormalPrior(2))
+        >>> round(float(agent.loss.entropy_coeff), 2)
+        0.05
     """
-    actor = make_actor(obs_sizes, action_spec, cfg.hidden)
+    actor = make_actor(obs_sizes, action_spec, cfg.hidden, prior=prior)
     critic = make_value(obs_sizes, cfg.hidden)
     advantage = GAE(gamma=cfg.gamma, lmbda=cfg.lmbda, value_network=critic, average_gae=False)
     use_smdp_discount(advantage, smdp)
@@ -96,10 +119,10 @@ def make_ppo(
         actor,
         critic,
         clip_epsilon=cfg.clip_epsilon,
-        entropy_coeff=cfg.entropy_coef,
+        entropy_coeff=cfg.entropy_coef if prior is None else cfg.prior_coef,
         critic_coeff=cfg.critic_coef,
         loss_critic_type="l2",
         normalize_advantage=cfg.normalize_advantage,
     )
     opt = torch.optim.Adam(loss.parameters(), lr=cfg.lr)
-    return PPOAgent(actor, critic, loss, advantage, {"all": opt}, cfg)
+    return PPOAgent(actor, critic, loss, advantage, {"all": opt}, cfg, prior)

@@ -57,9 +57,14 @@ class SACAgent:
     target_updater: SoftUpdate
     buffer: ReplayBuffer
     cfg: SACConfig
+    prior: nn.Module | None = None
 
     def update(self, batch: TensorDictBase) -> dict[str, float]:
-        """One gradient step on each of critic, actor and alpha, then a soft target update."""
+        """One gradient step on each of critic, actor and alpha, then a soft target update.
+
+        With a prior the stats report ``kl_prior`` (the sampled ``KL(pi || p)`` that alpha
+        is tuned on) in place of ``entropy``.
+        """
         losses = self.loss(batch)
         total = losses["loss_qvalue"] + losses["loss_actor"] + losses["loss_alpha"]
         for opt in self.optimizers.values():
@@ -68,12 +73,16 @@ class SACAgent:
         for opt in self.optimizers.values():
             opt.step()
         self.target_updater.step()
-        return {
+        stats = {
             "loss_qvalue": float(losses["loss_qvalue"].detach()),
             "loss_actor": float(losses["loss_actor"].detach()),
             "alpha": float(losses["alpha"].detach()),
-            "entropy": float(losses["entropy"].detach()),
         }
+        if self.prior is None:
+            stats["entropy"] = float(losses["entropy"].detach())
+        else:  # SACLoss's "entropy" is -log_prob = -(log pi - log p)
+            stats["kl_prior"] = -float(losses["entropy"].detach())
+        return stats
 
     def modules(self) -> dict[str, nn.Module]:
         return {"loss": self.loss}
@@ -205,6 +214,7 @@ def make_sac(
     macro_only: bool = False,
     precomputed_features: bool = False,
     value_bounds: tuple[float | None, float | None] | None = None,
+    prior: nn.Module | None = None,
 ) -> SACAgent:
     """Build SAC for policies reading ``obs_sizes``' keys and acting in ``action_spec``.
 
@@ -218,8 +228,19 @@ def make_sac(
         precomputed_features: the critics score a replayed transition from its
             ``"macro_features"`` entry (sub-macro relabelling; needs ``macro_only``).
         value_bounds: clip TD targets to ``(low, high)`` (:class:`BoundedTargetSACLoss`).
+        prior: a skill prior ``p(z | s)`` over the latent box (:mod:`easrl.decoders.prior`):
+            SAC's entropy terms become ``-KL(pi || p)`` and alpha is tuned toward
+            ``cfg.target_kl`` nats (:mod:`easrl.agents.prior`); ``None``: plain SAC.
+
+    Examples:
+        >>> from torchrl.data import Bounded
+        >>> from easrl.decoders.prior import StandardNormalPrior
+        >>> agent = make_sac({"observation": 3}, Bounded(-3.0, 3.0, shape=(2,)),
+        ...     SACConfig(hidden=[8], target_kl=2.0), prior=StandardNormalPrior(2))
+        >>> float(agent.loss.target_entropy)
+        -2.0
     """
-    actor = make_actor(obs_sizes, action_spec, cfg.hidden)
+    actor = make_actor(obs_sizes, action_spec, cfg.hidden, prior=prior)
     features = None
     if macro_decoder is not None:
         features = MacroFeatures(macro_decoder, include_latent=not macro_only)
@@ -231,11 +252,12 @@ def make_sac(
         features_key=MACRO_FEATURES_KEY if precomputed_features else None,
         init_value=cfg.q_init,
     )
-    target_entropy = (
-        box_target_entropy(action_spec)
-        if cfg.target_entropy == "auto"
-        else float(cfg.target_entropy)
-    )
+    if prior is not None:  # alpha * log_prob is alpha * KL_hat: tune it toward target_kl
+        target_entropy = -float(cfg.target_kl)
+    elif cfg.target_entropy == "auto":
+        target_entropy = box_target_entropy(action_spec)
+    else:
+        target_entropy = float(cfg.target_entropy)
     loss = BoundedTargetSACLoss(
         actor,
         qvalue,
@@ -260,4 +282,5 @@ def make_sac(
         "alpha": torch.optim.Adam([loss.log_alpha], lr=cfg.lr, **impl),
     }
     updater = SoftUpdate(loss, tau=cfg.tau)
-    return SACAgent(actor, loss, optimizers, updater, make_replay_buffer(cfg, scratch_dir), cfg)
+    buffer = make_replay_buffer(cfg, scratch_dir)
+    return SACAgent(actor, loss, optimizers, updater, buffer, cfg, prior)

@@ -7,6 +7,8 @@ same settings reuses it and a changed setting rebuilds only what depends on it::
     artifacts/demos/<demo_env>-<hash>/          DemoDataset (memmap + meta.json)
     artifacts/decoders/<kind>-<hash>.pt         decoder checkpoint (easrl.decoders.base format)
     artifacts/decoders/<kind>-<hash>.json       its build report (segmentation, scores)
+    artifacts/priors/prior-<demo_env>-<hash>.pt  a learned skill prior p(z|s) of a decoder
+    artifacts/priors/prior-<demo_env>-<hash>.json its fit report (held-out log-likelihood)
 
 Non-learned action spaces (``action_repeat``, ``raw_chunk``) are built directly;
 ``primitive`` needs no decoder.
@@ -28,6 +30,7 @@ from dataclasses import asdict
 from pathlib import Path
 from typing import Any
 
+import torch
 from torch import Tensor
 
 from easrl.decoders.base import ActionSequenceDecoder, load_decoder
@@ -193,7 +196,10 @@ def ensure_decoder(
 
     seconds = time.perf_counter() - start
     meta = {"demos": str(demo_path), "decoder_config": decoder_cfg, "build_seconds": seconds}
+    if report.get("cut_points") is not None:  # the segments a learned prior is fitted on
+        meta["cut_points"] = report["cut_points"]
     save_decoder(decoder, out, meta=meta)
+    decoder.checkpoint_meta = dict(meta)
     out.with_suffix(".json").write_text(
         json.dumps({**meta, "report": report}, indent=2, default=str)
     )
@@ -242,7 +248,8 @@ def build_decoder_from_demos(
 
     Returns:
         ``(decoder, report)``; the report is plain-typed (JSON-able) and holds
-        ``segmentation`` (cut counts, timing, scores), ``dataset`` (summary text),
+        ``segmentation`` (cut counts, timing, scores), ``cut_points`` (per episode; not for
+        ``fixed_vae``), ``dataset`` (summary text),
         ``train`` / ``val`` scores and ``train_seconds``; ``history`` for VAE kinds.
     """
     from easrl.demos.segmentation import cut_point_scores, switch_points
@@ -262,6 +269,7 @@ def build_decoder_from_demos(
         dataset = build_fixed_window_dataset(episodes, window, stride, action_low, action_high)
     else:
         seg = segment_episodes(episodes, seg_cfg, progress=progress)
+        report["cut_points"] = [[int(c) for c in cuts] for cuts in seg.cut_points]
         seg_report = seg.to_json()
         seg_report.pop("cut_points")
         seg_report["mean_cuts"] = sum(seg_report.pop("n_cuts")) / len(episodes)
@@ -286,3 +294,184 @@ def build_decoder_from_demos(
     report["total_seconds"] = time.perf_counter() - start
     report["segmentation_config"] = asdict(seg_cfg)
     return decoder, report
+
+
+PRIOR_PIPELINE_VERSION = 1  # bump to refit every cached prior
+
+
+def decoder_fingerprint(decoder: ActionSequenceDecoder) -> str:
+    """A content hash of a decoder's kind, config and weights (a prior's cache key).
+
+    Examples:
+        >>> from easrl.decoders import RawChunkDecoder
+        >>> a = decoder_fingerprint(RawChunkDecoder(action_dim=2, chunk_length=3))
+        >>> a == decoder_fingerprint(RawChunkDecoder(action_dim=2, chunk_length=3))
+        True
+    """
+    from easrl.checkpoint import content_hash
+
+    state = {k: v.detach().cpu() for k, v in decoder.state_dict().items()}
+    return content_hash({"kind": decoder.kind, "config": decoder.config(), "state": state})
+
+
+def demo_observation_size(demos: Any, key: str = "observation") -> int:
+    """The feature size of the demos' recorded ``key`` (a learned prior reads it).
+
+    Raises:
+        DatasetError: the demos did not record ``key``.
+    """
+    if key not in demos.td.keys():
+        raise DatasetError(
+            f"the demos record no {key!r} (only {sorted(map(str, demos.td.keys()))}); "
+            "re-record them with easrl's collect_demos or use algo.prior=standard"
+        )
+    return int(demos.td.get(key).shape[-1])
+
+
+def check_prior_observations(demo_size: int, target_size: int, demo_env: str, env: str) -> None:
+    """Refuse a learned prior whose demos saw other observations than the target env gives.
+
+    Examples:
+        >>> check_prior_observations(25, 25, "FetchPickAndPlace", "FetchPush")
+        >>> try:
+        ...     check_prior_observations(25, 10, "FetchPickAndPlace", "FetchReach")
+        ... except ValueError as err:
+        ...     print(str(err)[:60])
+        algo.prior=learned: the demos of FetchPickAndPlace have 25-d
+    """
+    from easrl.errors import SpecMismatchError
+
+    if int(demo_size) != int(target_size):
+        raise SpecMismatchError(
+            f"algo.prior=learned: the demos of {demo_env} have {demo_size}-d observations but "
+            f"{env} gives {target_size}-d ones, so a prior fitted on them cannot read this "
+            "env's states; use algo.prior=standard (or env.demo_env with this env's "
+            "observations)"
+        )
+
+
+def prior_cache_path(
+    decoder: ActionSequenceDecoder,
+    demo_env: str,
+    n_demos: int,
+    demo_seed: int,
+    artifacts_dir: str | Path,
+    fit: Mapping[str, Any] | None = None,
+) -> Path:
+    """Where :func:`ensure_prior` caches the prior of ``decoder`` on these demos.
+
+    The key holds the decoder's content hash, the demos' settings and the fit settings.
+    """
+    from easrl.decoders.prior import PriorFitConfig
+
+    fit_cfg = asdict(PriorFitConfig(**dict(fit or {})))
+    key = config_hash(
+        {
+            "v": PRIOR_PIPELINE_VERSION,
+            "decoder": decoder_fingerprint(decoder),
+            "demos": {"env": demo_env, "n_episodes": int(n_demos), "seed": int(demo_seed)},
+            "fit": fit_cfg,
+        }
+    )
+    return Path(artifacts_dir) / "priors" / f"prior-{demo_env}-{key}.pt"
+
+
+def ensure_prior(
+    decoder: ActionSequenceDecoder,
+    demo_env: str,
+    n_demos: int,
+    demo_seed: int,
+    artifacts_dir: str | Path,
+    target_obs_size: int | None = None,
+    target_env: str = "the target env",
+    segmentation: SegmentationConfig | Mapping[str, Any] | None = None,
+    fit: Mapping[str, Any] | None = None,
+    progress: bool = True,
+):
+    """The learned skill prior ``p(z | s)`` of ``decoder`` on ``demo_env``'s demos, fitted once.
+
+    Each demo segment (the decoder's cut points: the ones its build recorded, else the
+    segmentation run again with ``segmentation``, the decoder's own settings by default)
+    gives one pair (segment start observation, the decoder's posterior of the segment);
+    :func:`easrl.decoders.prior.fit_prior` fits the prior on them and reports its held-out
+    log-likelihood. The prior is cached under ``artifacts_dir/priors`` (keyed by
+    :func:`prior_cache_path`) with its fit report beside it (``.json``). Fitting draws
+    nothing from the global random streams.
+
+    Args:
+        target_obs_size: the ``"observation"`` size of the env the prior is for; checked
+            against the demos' before anything is fitted.
+
+    Returns:
+        ``(prior, info)``; ``info`` has ``path``, ``cached``, ``held_out`` (the fit
+        report's held-out scores) and ``fit_seconds`` when it was fitted now.
+
+    Raises:
+        SpecMismatchError: the demos' observations differ from the target env's, or the
+            decoder has no encoder.
+    """
+    from easrl.decoders.prior import PriorFitConfig, fit_prior, load_prior, prior_pairs, save_prior
+    from easrl.demos.segmentation import segment_episodes
+
+    path = prior_cache_path(decoder, demo_env, n_demos, demo_seed, artifacts_dir, fit)
+    if path.exists():
+        prior = load_prior(path)
+        if target_obs_size is not None:
+            check_prior_observations(prior.obs_dim, target_obs_size, demo_env, target_env)
+        _log(f"reusing prior {path}", progress)
+        held = (prior.checkpoint_meta.get("report") or {}).get("held_out")
+        return prior, {"path": str(path), "cached": True, "held_out": held}
+    start = time.perf_counter()
+    demos, demo_path = ensure_demos(demo_env, n_demos, demo_seed, artifacts_dir, progress=progress)
+    demo_size = demo_observation_size(demos)
+    if target_obs_size is not None:
+        check_prior_observations(demo_size, target_obs_size, demo_env, target_env)
+    if not hasattr(getattr(decoder, "model", None), "encode"):
+        from easrl.errors import SpecMismatchError
+
+        raise SpecMismatchError(
+            f"a learned prior needs a decoder with an encoder (favae, vae), not "
+            f"{decoder.kind!r}; use algo.prior=standard"
+        )
+    actions = demos.action_episodes()
+    meta = getattr(decoder, "checkpoint_meta", None) or {}
+    cut_points = meta.get("cut_points")
+    if cut_points is None or len(cut_points) != len(actions):
+        seg_settings = segmentation
+        if seg_settings is None:
+            seg_settings = (meta.get("decoder_config") or {}).get("segmentation")
+        seg_cfg = (
+            seg_settings
+            if isinstance(seg_settings, SegmentationConfig)
+            else SegmentationConfig.from_dict(dict(seg_settings or {}))
+        )
+        _log("segmenting the demos again for the prior (the decoder recorded no cuts)", progress)
+        cut_points = segment_episodes(actions, seg_cfg, progress=progress).cut_points
+    observations = [
+        o.float() for o in torch.split(demos.td.get("observation"), [a.shape[0] for a in actions])
+    ]
+    pairs = prior_pairs(actions, observations, cut_points, decoder)
+    fit_cfg = PriorFitConfig(**dict(fit or {}))
+    _log(f"fitting a skill prior on {len(pairs)} demo segments -> {path}", progress)
+    prior, report = fit_prior(pairs, fit_cfg)
+    seconds = time.perf_counter() - start
+    record = {"demos": str(demo_path), "report": report, "fit_seconds": seconds}
+    path.parent.mkdir(parents=True, exist_ok=True)
+    save_prior(prior, path, meta=record)
+    prior.checkpoint_meta = record
+    path.with_suffix(".json").write_text(json.dumps(record, indent=2, default=str))
+    held = report.get("held_out")
+    if progress and held:
+        print(
+            f"[easrl.decoders.build] prior held-out log-likelihood {held['log_lik']:.2f} nats "
+            f"per segment (N(0, I): {held['log_lik_standard']:.2f}; state-free Gaussian: "
+            f"{held['log_lik_marginal']:.2f})",
+            flush=True,
+        )
+    info = {
+        "path": str(path),
+        "cached": False,
+        "held_out": held,
+        "fit_seconds": round(seconds, 2),
+    }
+    return prior, info

@@ -152,10 +152,16 @@ def make_decoder(
     space = cfg.action_space
     if space.kind == "primitive":
         return None, {"kind": "primitive"}
+    learned_prior = prior_kind(cfg) == "learned"
+    if learned_prior:  # refuse before anything is fitted
+        check_prior_fits_env(cfg, progress)
     path = decoder_path or space.decoder_path
     if path:
         dec = load_decoder(path, expected_action_dim=action_dim)
-        return dec, {"path": str(path), "cached": True, "kind": dec.kind}
+        info = {"path": str(path), "cached": True, "kind": dec.kind}
+        if learned_prior:
+            info["prior"] = make_prior(cfg, dec, progress=progress)[1]
+        return dec, info
     if space.kind in SIMPLE_DECODERS:
         dec = build_simple_decoder(
             space.kind,
@@ -189,7 +195,87 @@ def make_decoder(
             f"the decoder decodes {dec.action_dim}-d actions but {cfg.env.name} takes "
             f"{action_dim}-d actions; set env.demo_env to a task with the same action space"
         )
+    if learned_prior:  # fitted once with the decoder, cached beside it
+        info = {**info, "prior": make_prior(cfg, dec, progress=progress)[1]}
     return dec, info
+
+
+def prior_kind(cfg: Any) -> str:
+    """``algo.prior``: ``"none"`` (also for configs that predate the option), ``"standard"``
+    or ``"learned"``."""
+    return str(getattr(cfg.algo, "prior", "none") or "none")
+
+
+def observation_size_of(cfg: Any) -> int:
+    """The task's ``"observation"`` feature size (from a probe env)."""
+    probe = make_task_env(cfg.env.name, max_episode_steps=cfg.env.max_episode_steps)
+    size = int(probe.observation_spec["observation"].shape[-1])
+    probe.close()
+    return size
+
+
+def check_prior_fits_env(cfg: Any, progress: bool = False) -> None:
+    """Refuse ``algo.prior=learned`` when the demos' observations differ from the task's.
+
+    Collects (or reuses) the demos, so it runs before the decoder is fitted.
+    """
+    from easrl.decoders.build import check_prior_observations, demo_observation_size, ensure_demos
+
+    demos, _ = ensure_demos(
+        cfg.env.demo_env,
+        int(cfg.demos.n_episodes),
+        int(cfg.demos.seed),
+        cfg.artifacts_dir,
+        progress=progress,
+    )
+    check_prior_observations(
+        demo_observation_size(demos), observation_size_of(cfg), cfg.env.demo_env, cfg.env.name
+    )
+
+
+def make_prior(
+    cfg: Any,
+    decoder: ActionSequenceDecoder | None,
+    obs_size: int | None = None,
+    progress: bool = False,
+) -> tuple[Any, dict[str, Any]]:
+    """The skill prior ``algo.prior`` asks for (``None`` for ``"none"``) and its record.
+
+    ``"standard"`` is ``N(0, I)`` over the decoder's latents; ``"learned"`` is fitted on
+    the base-task demos once and cached (:func:`easrl.decoders.build.ensure_prior`; a
+    second call loads the cached file). ``obs_size``: the env's ``"observation"`` size
+    (read from a probe env when not given), checked against the demos'.
+    """
+    kind = prior_kind(cfg)
+    if kind == "none":
+        return None, {"kind": "none"}
+    if decoder is None:
+        raise ValueError(
+            f"algo.prior={kind} is a prior over a decoder's latents and this run has no "
+            "decoder (action_space=primitive); use algo.prior=none"
+        )
+    if kind == "standard":
+        from easrl.decoders.prior import StandardNormalPrior
+
+        return StandardNormalPrior(decoder.latent_dim), {"kind": "standard"}
+    if kind != "learned":
+        raise ValueError(f"algo.prior={kind!r} is unknown; pick one of none, standard, learned")
+    from easrl.config import to_plain
+    from easrl.decoders.build import ensure_prior
+
+    segmentation = (to_plain(cfg.decoder) or {}).get("segmentation") if cfg.decoder else None
+    prior, info = ensure_prior(
+        decoder,
+        cfg.env.demo_env,
+        int(cfg.demos.n_episodes),
+        int(cfg.demos.seed),
+        cfg.artifacts_dir,
+        target_obs_size=obs_size if obs_size is not None else observation_size_of(cfg),
+        target_env=cfg.env.name,
+        segmentation=segmentation,
+        progress=progress,
+    )
+    return prior, {"kind": "learned", **info}
 
 
 def make_relabel(cfg: Any, decoder: ActionSequenceDecoder | None) -> ReplayRelabelling | KeepBatch:
@@ -287,13 +373,23 @@ def make_agent(
     """``algo.name``'s agent for ``env``'s observations and actions.
 
     SAC's critics see what :func:`critic_input` resolves to; ``precomputed_features``: they
-    read a replayed transition's ``"macro_features"`` (sub-macro relabelling).
+    read a replayed transition's ``"macro_features"`` (sub-macro relabelling). With
+    ``algo.prior`` the policy is regularised toward :func:`make_prior`'s prior (a learned
+    one comes from the artifact cache, where :func:`make_decoder` put it).
     """
     sizes = observation_sizes(env, policy_keys(cfg))
     action_spec = env.action_spec_unbatched
     smdp = bool(cfg.action_space.smdp)
+    prior = None
+    if prior_kind(cfg) != "none":
+        # a prior not cached yet is fitted here: leave the run's random streams as they are
+        with torch.random.fork_rng(devices=[]):
+            np_state, py_state = np.random.get_state(), random.getstate()
+            prior, _ = make_prior(cfg, decoder, obs_size=sizes["observation"])
+            np.random.set_state(np_state)
+            random.setstate(py_state)
     if cfg.algo.name != "sac":
-        return make_ppo(sizes, action_spec, cfg.algo, smdp=smdp)
+        return make_ppo(sizes, action_spec, cfg.algo, smdp=smdp, prior=prior)
     critic = critic_input(cfg, decoder)
     return make_sac(
         sizes,
@@ -305,6 +401,7 @@ def make_agent(
         macro_only=critic == "macro",
         precomputed_features=precomputed_features,
         value_bounds=value_bounds(cfg),
+        prior=prior,
     )
 
 

@@ -4,8 +4,12 @@ The format ``easrl.train/1`` is one ``torch.save``'d dict (read back with
 ``weights_only=True``):
 
 * ``format``, ``config`` (the plain config), ``state`` (the progress counters),
-  ``history`` (the evaluation rows), ``wandb_id``, ``decoder`` (where the decoder came from);
-* ``modules`` and ``optimizers``: the agent's state dicts;
+  ``history`` (the evaluation rows), ``wandb_id``, ``decoder`` (where the decoder came from,
+  and its learned prior's file and fit scores under ``"prior"``);
+* ``modules`` and ``optimizers``: the agent's state dicts (a skill prior's weights are part
+  of the actor's, frozen);
+* ``prior``: ``None``, or the skill prior's ``kind``, ``config`` and content ``fingerprint``
+  (checked after a load: the restored actor regularises toward the prior it trained with);
 * ``rng``: torch's, NumPy's and Python's global generator states;
 * off-policy runs only: ``buffer`` (the replay buffer), ``her_rng`` (the HER draws, ``None``
   without HER) and, with sub-macro relabelling, ``sub_macro_rng``.
@@ -93,6 +97,7 @@ def state_dict(run: RunParts) -> dict[str, Any]:
         "rng": rng_state(),
         "wandb_id": run.wandb_id,
         "decoder": dict(run.decoder_info),
+        "prior": prior_record(agent),
     }
     if run.replay is not None:
         her, sub_macro = run.relabel.her, run.relabel.sub_macro
@@ -101,6 +106,27 @@ def state_dict(run: RunParts) -> dict[str, Any]:
         if sub_macro is not None:
             ckpt["sub_macro_rng"] = sub_macro.generator.get_state()
     return ckpt
+
+
+def prior_record(agent: Any) -> dict[str, Any] | None:
+    """``{"kind", "config", "fingerprint"}`` of the agent's skill prior, ``None`` without one.
+
+    Examples:
+        >>> from torchrl.data import Bounded
+        >>> from easrl.agents.sac import make_sac
+        >>> from easrl.config import SACConfig
+        >>> from easrl.decoders.prior import StandardNormalPrior
+        >>> agent = make_sac({"observation": 3}, Bounded(-1.0, 1.0, shape=(2,)),
+        ...                  SACConfig(hidden=[8]), prior=StandardNormalPrior(2))
+        >>> prior_record(agent)["kind"]
+        'standard'
+    """
+    from easrl.decoders.prior import prior_fingerprint
+
+    prior = getattr(agent, "prior", None)
+    if prior is None:
+        return None
+    return {"kind": prior.kind, "config": prior.config(), "fingerprint": prior_fingerprint(prior)}
 
 
 def save(run: RunParts, path: str | os.PathLike | None = None) -> Path:
@@ -143,6 +169,14 @@ def load(run: RunParts, path: str | os.PathLike) -> None:
             f"{err}); resume with the config it was written with (its 'config' entry) or "
             "start a new run folder"
         ) from err
+    saved_prior, restored = ckpt.get("prior"), prior_record(run.agent)
+    if saved_prior is not None and saved_prior != restored:
+        raise CheckpointError(
+            f"checkpoint {str(path)!r} was trained toward a {saved_prior['kind']} prior "
+            f"{saved_prior['config']} but this run's restored prior is "
+            f"{restored and restored['kind']} {restored and restored['config']}; resume with "
+            "the config it was written with (its 'config' entry) or start a new run folder"
+        )
     set_rng_state(ckpt["rng"])
     run.progress.update(ckpt["state"])
     run.progress["resumed"] = int(run.progress.get("resumed", 0)) + 1

@@ -387,3 +387,59 @@ def test_three_sigkills_then_resume_end_as_an_uninterrupted_run(tmp_path):
     for key in ("history", "success_rate", "return_mean", "env_steps", "policy_steps", "updates"):
         assert a[key] == b[key], key
     _assert_same_run(_final_state(whole), _final_state(killed))
+
+
+def test_resume_with_a_learned_prior_restores_the_prior_it_trained_with(tmp_path):
+    from easrl.decoders.build import prior_cache_path
+    from easrl.decoders.prior import LearnedPrior, prior_fingerprint, save_prior
+    from easrl.train.checkpointing import prior_record, restore_run
+
+    cfg = _cfg(artifacts_dir=str(tmp_path / "artifacts"))
+    cfg.algo.prior, cfg.demos.n_episodes = "learned", 4
+    decoder = _decoder()
+    cached = prior_cache_path(decoder, cfg.env.demo_env, 4, 0, tmp_path / "artifacts")
+    cached.parent.mkdir(parents=True)
+    torch.manual_seed(1)
+    trained_with = LearnedPrior(6, decoder.latent_dim, [8])  # DownOnly: 6-d observations
+    save_prior(trained_with, cached)
+    run = make_run(cfg, tmp_path / "run", decoder)
+    summary = train(run)
+    assert summary["env_steps"] >= 96
+    saved = safe_load(tmp_path / "run" / "checkpoint.pt")
+    assert saved["prior"] == prior_record(run.agent)
+    assert saved["prior"]["fingerprint"] == prior_fingerprint(trained_with)
+    # the cache now holds another prior: the resumed run still regularises toward its own
+    torch.manual_seed(2)
+    save_prior(LearnedPrior(6, decoder.latent_dim, [8]), cached)
+    fresh = make_run(cfg, tmp_path / "other", decoder)
+    assert prior_fingerprint(fresh.agent.prior) != saved["prior"]["fingerprint"]
+    load(fresh, tmp_path / "run" / "checkpoint.pt")
+    assert prior_fingerprint(fresh.agent.prior) == prior_fingerprint(trained_with)
+    again = state_dict(fresh)
+    for key in ("modules", "optimizers"):
+        _assert_same(saved[key], again[key])
+    obs = run.env.reset()
+    torch.testing.assert_close(
+        run.agent.actor(obs)["prior_loc"], fresh.agent.actor(obs)["prior_loc"]
+    )
+    # restore_run rebuilds the same run from the folder alone
+    restored = restore_run(tmp_path / "run", run_dir=tmp_path / "restored")
+    assert prior_fingerprint(restored.agent.prior) == prior_fingerprint(trained_with)
+    # and a run without the prior refuses the checkpoint
+    plain_cfg = _cfg(artifacts_dir=str(tmp_path / "artifacts"))
+    plain_cfg.demos.n_episodes = 4
+    plain = make_run(plain_cfg, tmp_path / "p", decoder)
+    with pytest.raises(CheckpointError, match="algo.prior"):
+        load(plain, tmp_path / "run" / "checkpoint.pt")
+
+
+def test_resume_with_the_standard_prior_continues_the_run(tmp_path):
+    cfg = _cfg(steps=96)
+    cfg.algo.prior, cfg.algo.target_kl = "standard", 2.0
+    first = _train(cfg, tmp_path / "run")
+    longer = _cfg(steps=192)
+    longer.algo.prior, longer.algo.target_kl = "standard", 2.0
+    second = _train(longer, tmp_path / "run")
+    assert second["resumed"] == 1 and second["policy_steps"] > first["policy_steps"]
+    logs = (tmp_path / "run" / "logs").rglob("*.csv")
+    assert any("kl_prior" in p.name or "kl_prior" in p.read_text() for p in logs)
