@@ -2,9 +2,9 @@
 
 Collects each demo set from its scripted expert, segments it with
 
-* ``paper``: :class:`~easrl.demos.segmentation.SegmentationConfig` as it is by default (the
-  paper's window 4 and 4 features, our height rule: today's default),
-* ``onset``: :data:`RECOMMENDED` (windows 2 and 1, the onset rule, a lower floor),
+* ``paper``: :data:`PAPER_RULE` (the paper's window 4 and 4 features, the height rule),
+* ``onset``: :class:`~easrl.demos.segmentation.SegmentationConfig`'s defaults (windows 2
+  and 1, the onset rule, a lower floor),
 * ``onset+settle``: the same cuts through
   :func:`~easrl.demos.segmentation.drop_settling_cuts` (``settle_radius=3``; opt-in: it
   assumes 0 is rest in the velocity-like channels),
@@ -15,20 +15,22 @@ the cuts per episode. Demo sets: RobotHand (smooth proportional control, 4 chann
 RobotHand with noise 0.05 on the desired velocities, the four ContinuousWorld sets
 (bang-bang), FetchPickAndPlace (2-step phases).
 
-Usage:
-    python benchmarks/segmentation.py                  # 100 demos per set, full AE schedule
-    python benchmarks/segmentation.py --quick          # 30 demos, 1000 AE updates (smoke)
-    python benchmarks/segmentation.py --figures docs   # + docs/segmentation_<set>.png
-    python benchmarks/segmentation.py --sets RobotHand FetchPickAndPlace --markdown
+Usage (options: the ``segmentation:`` block of ``conf/benchmark.yaml``):
+    python scripts/benchmark.py segmentation                 # 100 demos per set, full AE schedule
+    python scripts/benchmark.py segmentation quick=true      # 30 demos, 1000 AE updates (smoke)
+    python scripts/benchmark.py segmentation segmentation.figures=docs   # + the figures
+    python scripts/benchmark.py segmentation "segmentation.sets=[RobotHand]" \
+        segmentation.markdown=true
 """
 
 from __future__ import annotations
 
-import argparse
 import json
 import os
 import time
+from collections.abc import Mapping
 from dataclasses import replace
+from types import SimpleNamespace
 from typing import Any
 
 os.environ.setdefault("MUJOCO_GL", "egl")
@@ -43,13 +45,15 @@ from easrl.demos.segmentation import (  # noqa: E402
     switch_points,
 )
 
-RECOMMENDED: dict[str, Any] = {
-    "window": 2,
-    "extra_windows": [1],
-    "peak_rule": "onset",
-    "min_peak_height": 0.05,
+PAPER_RULE: dict[str, Any] = {
+    "window": 4,
+    "extra_windows": [],
+    "peak_rule": "height",
+    "min_peak_height": 0.1,
 }
-"""Our recommended segmentation settings (the other fields keep their defaults)."""
+"""The paper's window with the height rule (the default before the onset rule)."""
+RECOMMENDED: dict[str, Any] = {}
+"""Our settings: :class:`~easrl.demos.segmentation.SegmentationConfig`'s defaults."""
 
 SETTLE_RADIUS = 3
 TOLERANCE = 3
@@ -90,7 +94,7 @@ def collect(set_name: str, n_demos: int, seed: int) -> tuple[list[torch.Tensor],
 
 def configs(quick: bool) -> dict[str, SegmentationConfig]:
     """The two segmentations the benchmark trains (``quick``: 1000 AE updates)."""
-    paper, ours = SegmentationConfig(), SegmentationConfig(**RECOMMENDED)
+    paper, ours = SegmentationConfig(**PAPER_RULE), SegmentationConfig(**RECOMMENDED)
     if quick:
         paper, ours = replace(paper, max_updates=1000), replace(ours, max_updates=1000)
     return {"paper": paper, "onset": ours}
@@ -202,16 +206,21 @@ def figure(result: dict[str, Any], path: str, episode: int = 0) -> None:
     plt.close(fig)
 
 
-def main(argv: list[str] | None = None) -> list[dict[str, Any]]:
-    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    parser.add_argument("--quick", action="store_true", help="30 demos, 1000 AE updates")
-    parser.add_argument("--demos", type=int, default=None, help="demos per set (default 100)")
-    parser.add_argument("--seed", type=int, default=0)
-    parser.add_argument("--sets", nargs="+", default=list(DEMO_SETS), choices=list(DEMO_SETS))
-    parser.add_argument("--figures", default=None, help="write segmentation_<set>.png here")
-    parser.add_argument("--json", default=None, help="write the scores to this JSON file")
-    parser.add_argument("--markdown", action="store_true", help="print a Markdown table too")
-    args = parser.parse_args(argv)
+def main(options: Mapping[str, Any], quick: bool = False) -> list[dict[str, Any]]:
+    """Score the demo sets with the ``segmentation:`` options of ``conf/benchmark.yaml``."""
+    sets = list(options["sets"] or DEMO_SETS)
+    unknown = [s for s in sets if s not in DEMO_SETS]
+    if unknown:
+        raise ValueError(f"segmentation.sets: unknown {unknown}; choose from {list(DEMO_SETS)}")
+    args = SimpleNamespace(
+        quick=quick,
+        demos=options["demos"],
+        seed=int(options["seed"]),
+        sets=sets,
+        figures=options["figures"],
+        json=options["json"],
+        markdown=bool(options["markdown"]),
+    )
     torch.set_num_threads(1)
     n_demos = args.demos or (30 if args.quick else 100)
     print(
@@ -246,7 +255,3 @@ def main(argv: list[str] | None = None) -> list[dict[str, Any]]:
         with open(args.json, "w") as fh:
             json.dump({"recommended": RECOMMENDED, "results": plain}, fh, indent=1)
     return results
-
-
-if __name__ == "__main__":
-    main()

@@ -1,6 +1,6 @@
 # python scripts/benchmark.py SUITE [quick=true] [SUITE.option=value ...]
 # Each suite compares against a baseline in the same run and prints ratios.
-suite: all          # env | transform | sac | training | all (all but training)
+suite: all          # env | transform | sac | segmentation | training | all (the first three)
 quick: false        # a short smoke run of the suite (seconds to a minute)
 threads: 1          # torch threads
 
@@ -28,6 +28,14 @@ sac:                # one SAC update per critic input, against the plain latent 
   batch: 256
   updates: 40
 
+segmentation:       # Algorithm 1's cuts against the experts' phase switches: paper rule vs ours
+  demos: null            # demos per set (null: 100, or 30 with quick=true)
+  seed: 0
+  sets: null             # demo sets (null: all), e.g. [RobotHand, FetchPickAndPlace]
+  figures: null          # write segmentation_<set>.png into this folder
+  json: null             # write the scores to this JSON file
+  markdown: false        # print a Markdown table too
+
 training:           # EASRL-SAC vs SAC+HER training throughput, same env steps
   experiment: paper_fetch  # the preset both arms use (action_space=latent / primitive)
   env: FetchPickAndPlace
@@ -51,6 +59,7 @@ hydra:
         python scripts/benchmark.py env [quick=true]        # ContinuousWorld N=1/64/1024 vs FetchReach
         python scripts/benchmark.py transform [quick=true]  # transform vs raw gym, GymEnv, MultiAction
         python scripts/benchmark.py sac                     # SAC update cost per critic input
+        python scripts/benchmark.py segmentation            # Algorithm 1 vs the experts' switches
         python scripts/benchmark.py training                # EASRL-SAC vs SAC+HER env steps/s on Fetch
         python scripts/benchmark.py all [quick=true]
 

@@ -1,7 +1,7 @@
 """easrl benchmarks: each compares against a baseline in the same run and prints ratios.
 
 python scripts/benchmark.py env [quick=true]
-python scripts/benchmark.py transform | sac | training | all
+python scripts/benchmark.py transform | sac | segmentation | training | all
 python scripts/benchmark.py --help
 """
 
@@ -18,7 +18,8 @@ import hydra  # noqa: E402
 import torch  # noqa: E402
 from omegaconf import DictConfig  # noqa: E402
 
-SUITES = ("env", "transform", "sac", "training")
+SUITES = ("env", "transform", "sac", "segmentation", "training")
+SLOW_SUITES = ("segmentation", "training")  # left out of suite=all
 
 
 def _suite_word_as_override(argv: list[str]) -> list[str]:
@@ -37,7 +38,7 @@ def main(cfg: DictConfig) -> None:
             f"[easrl] unknown benchmark {cfg.suite!r}; choose one of: {', '.join(SUITES)}, all"
         )
     torch.set_num_threads(int(cfg.threads))
-    names = [s for s in SUITES if s != "training"] if cfg.suite == "all" else [cfg.suite]
+    names = [s for s in SUITES if s not in SLOW_SUITES] if cfg.suite == "all" else [cfg.suite]
     for name in names:
         print(f"\n=== benchmark: {name} ===", flush=True)
         module = importlib.import_module(f"benchmarks.{name}")

@@ -1,8 +1,10 @@
 # FAVAE decoder (EASRL): segmentation (Algorithm 1) -> macro actions -> ladder VAE.
 # Keys are the keyword arguments of easrl.decoders.baselines.build_decoder_from_demos.
 kind: favae
-segmentation:          # easrl.demos.segmentation.SegmentationConfig (paper's supplement values)
-  window: 4
+segmentation:          # easrl.demos.segmentation.SegmentationConfig (the paper's values, but
+                       # window 2 + 1 and the onset rule: docs/segmentation.md; the paper's
+                       # rule: window=4 extra_windows=[] peak_rule=height min_peak_height=0.1)
+  window: 2
   n_features: 4
   hidden: 32
   lr: 1.0e-3
@@ -11,15 +13,13 @@ segmentation:          # easrl.demos.segmentation.SegmentationConfig (paper's su
   max_updates: 4000    # cap on AE steps: the batch grows so 500 epochs fit (null: exact paper schedule)
   seed: 190312
   peak_height: 0.1     # a cut's distance >= 0.1 x its episode's max distance ...
-  min_peak_height: 0.1 # ... and >= 0.1 x the dataset's 95th-percentile episode max
+  min_peak_height: 0.05 # ... and >= 0.05 x the dataset's 95th-percentile episode max
   min_distance: null   # min steps between two cuts; null: window + 1
   refine_radius: 1     # move each cut to the sharpest raw change within ±1 step (0: off)
-  # robust to smooth (proportional-control) demos; docs/segmentation.md recommends
-  # window: 2, extra_windows: [1], peak_rule: onset, min_peak_height: 0.05
-  peak_rule: height    # height (the rule above) | onset (cut where the distance rose abruptly)
+  peak_rule: onset     # height (the rule above) | onset (cut where the distance rose abruptly)
   onset_rise: 0.8      # onset: share of a peak gained within the last onset_window steps
   onset_window: null   # onset: steps looked back; null: 3 x window
-  extra_windows: []    # more window lengths (one autoencoder each), cuts merged: multi-scale
+  extra_windows: [1]   # more window lengths (one autoencoder each), cuts merged: multi-scale
   merge_distance: 2    # multi-scale: a cut this close to one from a shorter window is dropped
   settle_radius: 0     # drop cuts where channels only settle this close to another cut (0: off)
   settle_tolerance: 0.5  # settle filter: a change / motion is > this many std of the channel

@@ -101,10 +101,13 @@ __all__ = [
 
 @dataclass
 class SegmentationConfig:
-    """Settings of :func:`segment_episodes` (defaults: the paper's supplement + our peak rule).
+    """Settings of :func:`segment_episodes`: the paper's supplement values, except windows of
+    2 and 1 steps (the paper: 4) and the onset peak rule, which cut smooth proportional-control
+    demos once per switch (docs/segmentation.md measures both). The paper's rule:
+    ``SegmentationConfig(window=4, extra_windows=[], peak_rule="height", min_peak_height=0.1)``.
 
     Args:
-        window: window length ``w`` in steps (paper: 4).
+        window: window length ``w`` in steps (paper: 4; default 2).
         n_features: autoencoder code size (paper: 4).
         hidden: width of the autoencoder's hidden layer.
         lr: Adam learning rate (paper: 1e-3).
@@ -120,13 +123,13 @@ class SegmentationConfig:
             ``window + 1`` for the height rule: the autoencoder's features can make one sharp
             switch look like two nearby bumps within ``±window`` steps, and changes closer
             than a window cannot be told apart by windows anyway; 2 for the onset rule).
-        peak_rule: ``"height"`` (the rule above, the default) or ``"onset"`` (cut only where
+        peak_rule: ``"height"`` (the rule above) or ``"onset"`` (the default: cut only where
             the distance rose abruptly; robust to smooth ramps, see the module docstring).
         onset_rise: onset rule: the share of a peak's distance gained within the last
             ``onset_window`` steps (``d[p] - min(d[p - k : p + 1]) >= onset_rise * d[p]``).
         onset_window: onset rule: ``k`` above, in steps (``None``: 3 times the window).
         extra_windows: more window lengths; each gets its own autoencoder and its cuts are
-            merged with the main window's (``[]``: one scale, as the paper).
+            merged with the main window's (default ``[1]``; ``[]``: one scale, as the paper).
         merge_distance: multi-scale: a cut within this many steps of a cut from a shorter
             window is dropped (the shorter window places switches more precisely).
         settle_radius: drop a cut where channels only come to rest (every changing channel
@@ -142,7 +145,7 @@ class SegmentationConfig:
         2
     """
 
-    window: int = 4
+    window: int = 2
     n_features: int = 4
     hidden: int = 32
     lr: float = 1e-3
@@ -151,13 +154,13 @@ class SegmentationConfig:
     max_updates: int | None = 4000
     seed: int = 190312
     peak_height: float = 0.1
-    min_peak_height: float = 0.1
+    min_peak_height: float = 0.05
     min_distance: int | None = None
     refine_radius: int = 1
-    peak_rule: str = "height"
+    peak_rule: str = "onset"
     onset_rise: float = 0.8
     onset_window: int | None = None
-    extra_windows: list[int] = field(default_factory=list)
+    extra_windows: list[int] = field(default_factory=lambda: [1])
     merge_distance: int = 2
     settle_radius: int = 0
     settle_tolerance: float = 0.5

@@ -19,9 +19,10 @@ from easrl.demos.segmentation import (
 from easrl.errors import DatasetError
 
 ROOT = Path(__file__).resolve().parents[2]
-FAST = SegmentationConfig(epochs=40, max_updates=400)
-# the settings docs/segmentation.md recommends for smooth demos (the default stays the paper's)
-ONSET = {"window": 2, "extra_windows": [1], "peak_rule": "onset", "min_peak_height": 0.05}
+# the paper's window 4 with the height rule (the default is windows 2 + 1 with the onset rule)
+PAPER = {"window": 4, "extra_windows": [], "peak_rule": "height", "min_peak_height": 0.1}
+FAST = SegmentationConfig(epochs=40, max_updates=400, **PAPER)
+ONSET: dict = {}  # the defaults
 
 
 def piecewise(n_eps: int = 6, action_dim: int = 3, seed: int = 0):
@@ -118,7 +119,7 @@ def test_bad_config():
     with pytest.raises(ValueError, match="onset_rise"):
         SegmentationConfig(onset_rise=0.0)
     with pytest.raises(ValueError, match="extra_windows"):
-        SegmentationConfig(extra_windows=[4])  # the main window again
+        SegmentationConfig(window=4, extra_windows=[4])  # the main window again
     with pytest.raises(ValueError, match="extra_windows"):
         SegmentationConfig(extra_windows=[0])
     with pytest.raises(ValueError, match="settle_radius"):
@@ -127,12 +128,13 @@ def test_bad_config():
         SegmentationConfig(onset_window=0)
 
 
-def test_defaults_are_the_paper_rule_and_the_yaml_matches():
+def test_defaults_are_the_onset_rule_and_the_yaml_matches():
     from omegaconf import OmegaConf
 
     cfg = SegmentationConfig()
-    assert (cfg.window, cfg.n_features, cfg.peak_rule, cfg.extra_windows) == (4, 4, "height", [])
-    assert cfg.min_distance == 5 and cfg.settle_radius == 0
+    assert (cfg.window, cfg.n_features, cfg.peak_rule, cfg.extra_windows) == (2, 4, "onset", [1])
+    assert cfg.min_distance == 2 and cfg.settle_radius == 0
+    assert SegmentationConfig(window=4, peak_rule="height").min_distance == 5
     assert SegmentationConfig(peak_rule="onset").min_distance == 2
     block = OmegaConf.to_container(OmegaConf.load(ROOT / "conf/decoder/favae.yaml"))["segmentation"]
     assert SegmentationConfig.from_dict(block) == cfg
@@ -160,7 +162,7 @@ def test_onset_rule_cuts_smooth_ramps_once_per_switch():
     """Proportional-control demos: the height rule over-cuts the ramps, the onset rule not."""
     eps, truth = _hand_demos()
     short = {"epochs": 100, "max_updates": 400}
-    height = segment_episodes(eps, SegmentationConfig(**short), progress=False)
+    height = segment_episodes(eps, SegmentationConfig(**short, **PAPER), progress=False)
     onset = segment_episodes(eps, SegmentationConfig(**short, **ONSET), progress=False)
     old, new = cut_point_scores(height.cut_points, truth), cut_point_scores(onset.cut_points, truth)
     assert old["precision"] < 0.8 and old["mean_pred_per_episode"] > 7  # cuts along ramps
@@ -183,7 +185,7 @@ def test_extra_windows_resolve_two_step_phases():
         eps.append(torch.cat([lv.expand(n, 2) for lv, n in zip(levels, lens)]))
         truth.append(torch.cumsum(torch.tensor(lens), 0)[:-1].tolist())
     short = {"epochs": 100, "max_updates": 400}
-    paper = segment_episodes(eps, SegmentationConfig(**short), progress=False)
+    paper = segment_episodes(eps, SegmentationConfig(**short, **PAPER), progress=False)
     ours = segment_episodes(eps, SegmentationConfig(**short, **ONSET), progress=False)
     assert cut_point_scores(paper.cut_points, truth, tolerance=0)["recall"] <= 0.6
     assert ours.cut_points == truth  # exact, 2 steps apart
@@ -191,7 +193,9 @@ def test_extra_windows_resolve_two_step_phases():
 
 def test_height_rule_with_extra_windows_merges_scales():
     eps, truth = piecewise(n_eps=4)
-    cfg = SegmentationConfig(epochs=40, max_updates=400, extra_windows=[2], merge_distance=3)
+    cfg = SegmentationConfig(
+        epochs=40, max_updates=400, **{**PAPER, "extra_windows": [2]}, merge_distance=3
+    )
     res = segment_episodes(eps, cfg, progress=False)
     assert sorted(res.scale_distances) == [2, 4]
     assert cut_point_scores(res.cut_points, truth, tolerance=3)["f1"] >= 0.9
@@ -222,14 +226,15 @@ def test_drop_settling_cuts():
 
 def test_benchmark_script_smoke(tmp_path, capsys):
     import json
-    import runpy
 
-    bench = runpy.run_path(str(ROOT / "benchmarks/segmentation.py"))
+    from omegaconf import OmegaConf
+
+    from benchmarks import segmentation as bench
+
     out = tmp_path / "scores.json"
-    results = bench["main"](
-        ["--quick", "--demos", "6", "--sets", "ContinuousWorld-DownOnly", "--json", str(out)]
-        + ["--figures", str(tmp_path)]
-    )
+    options = OmegaConf.load(ROOT / "conf" / "benchmark.yaml").segmentation
+    options.update(demos=6, sets=["ContinuousWorld-DownOnly"], json=str(out), figures=str(tmp_path))
+    results = bench.main(options, quick=True)
     printed = capsys.readouterr().out
     assert "ContinuousWorld-DownOnly" in printed and "onset+settle" in printed
     scores = json.loads(out.read_text())["results"][0]["scores"]
