@@ -161,7 +161,7 @@ def make_decoder(
         info = {"path": str(path), "cached": True, "kind": dec.kind}
         if learned_prior:
             info["prior"] = make_prior(cfg, dec, progress=progress)[1]
-        return dec, info
+        return dec, identified(dec, info)
     if space.kind in SIMPLE_DECODERS:
         dec = build_simple_decoder(
             space.kind,
@@ -171,7 +171,7 @@ def make_decoder(
             chunk_length=int(space.chunk_length),
             max_repeat=int(space.max_repeat),
         )
-        return dec, {"kind": space.kind}
+        return dec, identified(dec, {"kind": space.kind})
     from easrl.config import to_plain
 
     decoder_cfg = to_plain(cfg.decoder)
@@ -197,7 +197,32 @@ def make_decoder(
         )
     if learned_prior:  # fitted once with the decoder, cached beside it
         info = {**info, "prior": make_prior(cfg, dec, progress=progress)[1]}
-    return dec, info
+    return dec, identified(dec, info)
+
+
+def identified(decoder: ActionSequenceDecoder, info: dict[str, Any]) -> dict[str, Any]:
+    """``info`` with the decoder file's absolute path and the decoder's fingerprint.
+
+    The fingerprint is the content hash of the decoder's kind, config and weights: a run
+    resumed or evaluated from another folder finds the file, and a checkpoint refuses a
+    decoder other than the one it was trained with (:func:`easrl.train.checkpointing.load`).
+
+    Examples:
+        >>> from easrl.decoders import RawChunkDecoder
+        >>> a = identified(RawChunkDecoder(2, 3), {"kind": "raw_chunk"})["fingerprint"]
+        >>> a == identified(RawChunkDecoder(2, 3), {})["fingerprint"], a.startswith("sha256:")
+        (True, True)
+    """
+    from easrl.checkpoint import content_hash
+
+    out = dict(info)
+    if out.get("path"):
+        out["path"] = str(Path(out["path"]).resolve())
+    state = {k: v.detach().cpu() for k, v in decoder.state_dict().items()}
+    out["fingerprint"] = content_hash(
+        {"kind": decoder.kind, "config": decoder.config(), "state": state}
+    )
+    return out
 
 
 def prior_kind(cfg: Any) -> str:

@@ -151,6 +151,19 @@ def load(run: RunParts, path: str | os.PathLike) -> None:
             "with the settings it was written with (the values left of '->' as command-"
             "line overrides) or start a new run folder (resume=false overwrites this one)"
         )
+    saved_decoder, current = ckpt.get("decoder") or {}, run.decoder_info or {}
+    if (
+        saved_decoder.get("fingerprint")
+        and current.get("fingerprint")
+        and saved_decoder["fingerprint"] != current["fingerprint"]
+    ):
+        raise CheckpointError(
+            f"checkpoint {str(path)!r} was trained with the decoder "
+            f"{saved_decoder.get('path') or saved_decoder.get('kind')!r}, but this run decodes "
+            f"with {current.get('path') or current.get('kind')!r} (other weights or settings); "
+            f"resume with action_space.decoder_path={saved_decoder.get('path')} or start a new "
+            "run folder"
+        )
     try:
         for k, m in run.agent.modules().items():
             m.load_state_dict(ckpt["modules"][k])

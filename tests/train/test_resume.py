@@ -443,3 +443,18 @@ def test_resume_with_the_standard_prior_continues_the_run(tmp_path):
     assert second["resumed"] == 1 and second["policy_steps"] > first["policy_steps"]
     logs = (tmp_path / "run" / "logs").rglob("*.csv")
     assert any("kl_prior" in p.name or "kl_prior" in p.read_text() for p in logs)
+
+
+def test_resume_with_another_decoder_is_refused_by_name(tmp_path):
+    from easrl.decoders import RawChunkDecoder
+    from easrl.train.builders import identified
+
+    first = _decoder()
+    train(make_run(_cfg(), tmp_path / "run", first, identified(first, {"kind": "raw_chunk"})))
+    other = RawChunkDecoder(action_dim=2, chunk_length=3)
+    other.register_buffer("marker", torch.ones(1))  # other weights, same action space
+    info = identified(other, {"kind": "raw_chunk", "path": str(tmp_path / "other.pt")})
+    with pytest.raises(CheckpointError, match=r"trained with the decoder .*other\.pt"):
+        train(make_run(_cfg(steps=192), tmp_path / "run", other, info))
+    same = identified(_decoder(), {"kind": "raw_chunk"})
+    assert train(make_run(_cfg(steps=192), tmp_path / "run", _decoder(), same))["resumed"] == 1
