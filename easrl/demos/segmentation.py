@@ -584,10 +584,9 @@ def segment_episodes(
         >>> import torch
         >>> ramp = 1 - 0.9 ** torch.arange(1.0, 41.0)  # a proportional ramp from step 20
         >>> a = torch.cat([torch.zeros(20), ramp, torch.full((20,), -1.0)]).unsqueeze(-1)
-        >>> cfg = SegmentationConfig(
-        ...     window=2, peak_rule="onset", min_peak_height=0.05, epochs=60)
+        >>> cfg = SegmentationConfig(epochs=60)  # windows 2 + 1, the onset rule
         >>> segment_episodes([a], cfg, progress=False).cut_points
-        [[21, 60]]
+        [[20, 60]]
     """
     cfg = cfg or SegmentationConfig()
     w = int(cfg.window)
