@@ -353,15 +353,23 @@ def prior_pairs(
     return PriorPairs(observation, loc, log_var, dataset.episode.clone())
 
 
-def _scores(prior: nn.Module, pairs: PriorPairs, marginal: tuple[Tensor, Tensor]) -> dict:
-    """Mean per-segment log-likelihoods of the posterior means and KLs, in nats."""
+def _scores(prior: nn.Module, pairs: PriorPairs, train: PriorPairs) -> dict:
+    """Mean per-segment log-likelihoods of the posterior means and KLs, in nats.
+
+    The state-free baselines are fitted on ``train``: for the means' likelihood, the
+    Gaussian of the training means; for the KL, the Gaussian of the aggregated training
+    posterior (the best state-free prior under the fit's own objective).
+    """
     if len(pairs) == 0:
         return {}
     with torch.no_grad():
         loc, scale = prior(pairs.observation)
         q_scale = (0.5 * pairs.log_var).exp()
         zeros, ones = torch.zeros_like(pairs.loc), torch.ones_like(pairs.loc)
-        m_loc, m_scale = (t.expand_as(pairs.loc) for t in marginal)
+        m_loc = train.loc.mean(0).expand_as(pairs.loc)
+        spread = train.loc.var(0, unbiased=False)
+        m_scale = spread.sqrt().clamp_min(1e-3).expand_as(pairs.loc)
+        a_scale = (spread + train.log_var.exp().mean(0)).sqrt().expand_as(pairs.loc)
         return {
             "n_segments": len(pairs),
             "log_lik": float(gaussian_log_prob(pairs.loc, loc, scale).mean()),
@@ -369,6 +377,7 @@ def _scores(prior: nn.Module, pairs: PriorPairs, marginal: tuple[Tensor, Tensor]
             "log_lik_marginal": float(gaussian_log_prob(pairs.loc, m_loc, m_scale).mean()),
             "kl_posterior": float(gaussian_kl(pairs.loc, q_scale, loc, scale).mean()),
             "kl_posterior_standard": float(gaussian_kl(pairs.loc, q_scale, zeros, ones).mean()),
+            "kl_posterior_marginal": float(gaussian_kl(pairs.loc, q_scale, m_loc, a_scale).mean()),
             "mean_prior_std": float(scale.mean()),
         }
 
@@ -394,8 +403,9 @@ def fit_prior(
         ``train`` and ``held_out`` scores: ``log_lik`` (mean ``log p(mu_q | s)`` per
         segment, nats), the same under ``N(0, I)`` (``log_lik_standard``) and under one
         state-independent Gaussian fitted on the training means (``log_lik_marginal``),
-        ``kl_posterior`` (mean ``KL(q || p)``) beside ``kl_posterior_standard``
-        (``KL(q || N(0, I))``, the VAE's own term); ``steps`` (the kept step).
+        ``kl_posterior`` (mean ``KL(q || p)``, what the fit minimises) beside
+        ``kl_posterior_standard`` (``KL(q || N(0, I))``, the VAE's own term) and
+        ``kl_posterior_marginal``; ``steps`` (the kept step).
 
     Examples:
         >>> import torch
@@ -445,14 +455,13 @@ def fit_prior(
                     best, best_state, best_step = score, copy.deepcopy(prior.state_dict()), step
     prior.load_state_dict(best_state)
     prior.eval().requires_grad_(False)
-    marginal = (train.loc.mean(0), train.loc.std(0, unbiased=False).clamp_min(1e-3))
     report = {
         "config": asdict(cfg),
         "steps": best_step,
         "stop_loss": best,
         "n_demos": int(torch.unique(pairs.episode).numel()),
-        "train": _scores(prior, train, marginal),
-        "held_out": _scores(prior, held_out, marginal),
+        "train": _scores(prior, train, train),
+        "held_out": _scores(prior, held_out, train),
     }
     return prior, report
 

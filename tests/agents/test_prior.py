@@ -230,7 +230,7 @@ def test_fit_prior_beats_the_standard_normal_on_held_out_demos():
     held = report["held_out"]
     assert held["n_segments"] == 80 and report["train"]["n_segments"] == 320
     assert held["log_lik"] > held["log_lik_marginal"] > held["log_lik_standard"]
-    assert held["kl_posterior"] < held["kl_posterior_standard"]
+    assert held["kl_posterior"] < held["kl_posterior_marginal"] < held["kl_posterior_standard"]
     again, _ = fit_prior(pairs, PriorFitConfig(max_steps=600))
     assert prior_fingerprint(again) == prior_fingerprint(prior)  # deterministic
 
