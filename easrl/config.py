@@ -167,7 +167,7 @@ class SACConfig:
     critic_input: str = "auto"
     sub_macro_samples: int = 8
     prior: str = "none"
-    target_kl: float = 1.0
+    target_kl: float = 5.0
 
 
 @dataclass

@@ -24,4 +24,4 @@ q_init: null                  # critics' initial output; -1/(1-gamma) = -20: no 
 critic_input: auto
 sub_macro_samples: 8          # with critic_input macro: pieces of each executed macro added as critic data
 prior: none          # skill prior: none | standard (N(0, I)) | learned (p(z|s) fitted on the demos)
-target_kl: 1.0       # with a prior: alpha is tuned so that KL(pi || prior) stays near this (nats)
+target_kl: 5.0       # with a prior: alpha is tuned so that KL(pi || prior) stays near this (nats)
