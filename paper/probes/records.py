@@ -50,7 +50,15 @@ PROBES_FILE = "macro_length_probes.json"
 
 PROBE_KINDS = ("critic", "latent")
 
-SAC_SETTINGS = ("critic_input", "sub_macro_samples", "clip_targets", "q_init", "alpha_init")
+SAC_SETTINGS = (
+    "critic_input",
+    "sub_macro_samples",
+    "clip_targets",
+    "q_init",
+    "alpha_init",
+    "prior",
+    "target_kl",
+)
 """SAC options the diagnosis varied: a run's ``setting`` lists those it changed."""
 
 _RUN_KEYS = ("env", "seed", "setting", "env_steps")
