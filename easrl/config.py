@@ -247,7 +247,7 @@ class TrainConfig:
         checkpoint_every: primitive env steps between checkpoints (0: only at the end).
         resume: a run folder or checkpoint file to continue; ``None`` resumes the current
             run folder if it holds a checkpoint (``resume=false`` in YAML disables that).
-        decoder: the decoder group (``conf/decoder``; checked by :func:`validate`, not by the schema).
+        decoder: the decoder group (``conf/decoder``; :func:`validate` checks it, not the schema).
         demos: the demonstrations the decoder is fitted on.
         her: hindsight relabelling (``None``: on for goal-conditioned envs).
         her_k: relabelled copies per transition (the "future" strategy).
