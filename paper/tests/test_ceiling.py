@@ -2,7 +2,6 @@
 
 from __future__ import annotations
 
-import importlib.util
 import json
 from pathlib import Path
 
@@ -150,11 +149,29 @@ def test_wilson_interval() -> None:
         wilson_interval(0, 0)
 
 
-def test_script_writes_and_replaces_its_entry(tmp_path: Path, capsys) -> None:
-    path = Path(__file__).resolve().parents[2] / "paper" / "scripts" / "decoder_ceiling.py"
-    spec = importlib.util.spec_from_file_location("decoder_ceiling", path)
-    module = importlib.util.module_from_spec(spec)
-    spec.loader.exec_module(module)
+def test_script_writes_and_replaces_its_entry(tmp_path: Path) -> None:
+    """The script as a user runs it: its own process (Hydra's ConfigStore is per process, and
+    the library's tests register a config group named ``env`` in theirs)."""
+    import subprocess
+    import sys
+
+    root = Path(__file__).resolve().parents[2]
+    path = root / "paper" / "scripts" / "decoder_ceiling.py"
+    printed: list[str] = []
+
+    def main(argv: list[str]) -> int:
+        out = subprocess.run(
+            [sys.executable, str(path), *argv],
+            capture_output=True,
+            text=True,
+            timeout=600,
+            cwd=root,
+        )
+        printed.append(out.stdout)
+        if out.returncode:
+            raise SystemExit(out.stderr.strip().splitlines()[-1])
+        return out.returncode
+
     save_decoder(tiny_decoder(), tmp_path / "dec.pt")
     out = tmp_path / "results" / "ceiling.json"
     args = [
@@ -166,8 +183,8 @@ def test_script_writes_and_replaces_its_entry(tmp_path: Path, capsys) -> None:
         "progress=false",
         f"out={out}",
     ]
-    assert module.main(args) == 0
-    assert module.main(args) == 0  # a rerun replaces the rows it measures again
+    assert main(args) == 0
+    assert main(args) == 0  # a rerun replaces the rows it measures again
     entries = json.loads(out.read_text())
     assert len(entries) == 1 and entries[0]["decoder"] == "dec.pt"
     assert entries[0]["units"] == [2, 1] and len(entries[0]["rows"]) == 2
@@ -178,16 +195,16 @@ def test_script_writes_and_replaces_its_entry(tmp_path: Path, capsys) -> None:
     ]
     # another measure of the same decoder adds its rows and keeps the earlier ones
     more = [*args[:3], "through=[fitted]", *args[4:]]
-    assert module.main(more) == 0
+    assert main(more) == 0
     entry = json.loads(out.read_text())[0]
     assert [r["through"] for r in entry["rows"]] == ["raw", "encoded", "fitted"]
     assert len(entry["commands"]) == 2
     # a second decoder is added after it; measuring the first again keeps that order
     save_decoder(tiny_decoder(max_length=8), tmp_path / "other.pt")
-    assert module.main([str(tmp_path / "other.pt"), *args[1:]]) == 0
-    assert module.main(args) == 0
+    assert main([str(tmp_path / "other.pt"), *args[1:]]) == 0
+    assert main(args) == 0
     assert [e["decoder"] for e in json.loads(out.read_text())] == ["dec.pt", "other.pt"]
-    printed = capsys.readouterr().out
-    assert "| FetchReach | 3 | raw |" in printed and "commandable actions" in printed
+    printed_text = "".join(printed)
+    assert "| FetchReach | 3 | raw |" in printed_text and "commandable actions" in printed_text
     with pytest.raises(SystemExit, match="chunks entry 'zero': use 'phase' or a length >= 1"):
-        module.main([str(tmp_path / "dec.pt"), "chunks=[zero]"])
+        main([str(tmp_path / "dec.pt"), "chunks=[zero]"])
