@@ -11,7 +11,7 @@ and the ms per env step spent collecting vs updating. The last line reads
 Usage (options: the ``training:`` block of ``conf/benchmark.yaml``):
     python scripts/benchmark.py training                          # 3,000 env steps per arm
     python scripts/benchmark.py training training.env_steps=500   # a quicker look
-    python scripts/benchmark.py training training.overrides=[algo.utd_basis=env_steps]
+    python scripts/benchmark.py training "training.overrides=['algo.utd_basis=decisions']"
 
 The first run on a fresh machine also builds the preset's decoder (demos, segmentation and
 a 1000-epoch FAVAE: several minutes), cached under ``artifacts/`` for the next.

@@ -42,7 +42,7 @@ training:           # EASRL-SAC vs SAC+HER training throughput, same env steps
   env_steps: 3000        # env steps timed per arm, after its random warm-up
   seed: 0
   eval_episodes: 1       # the final evaluation is not timed; keep it short
-  overrides: []          # more training overrides for both arms, e.g. [algo.utd_ratio=2]
+  overrides: []          # more training overrides for both arms, e.g. "['algo.utd_ratio=2']" (quoted)
 
 hydra:
   job:
