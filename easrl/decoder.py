@@ -9,15 +9,5 @@ Examples:
     True
 """
 
-from easrl.decoders.base import ActionSequenceDecoder, load_decoder, register_decoder, save_decoder
-from easrl.decoders.simple import ActionRepeatDecoder, ConstantChunkDecoder, RawChunkDecoder
-
-__all__ = [
-    "ActionRepeatDecoder",
-    "ActionSequenceDecoder",
-    "ConstantChunkDecoder",
-    "RawChunkDecoder",
-    "load_decoder",
-    "register_decoder",
-    "save_decoder",
-]
+from easrl.decoders import *  # noqa: F403  (the same names, under the first path)
+from easrl.decoders import __all__  # noqa: F401

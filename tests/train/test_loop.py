@@ -81,15 +81,20 @@ def test_collector_rounds_batches_and_random_steps_to_whole_batches(tmp_path):
         collector.shutdown()
 
 
-def test_sac_update_stores_everything_and_waits_for_the_random_steps(tmp_path):
-    cfg = tiny_sac_config()
-    cfg.algo.utd_ratio = 0.5
+def _run_and_first_batch(cfg, tmp_path):
+    """The built run of ``cfg`` and the first batch its collector gathers."""
     run = make_run(cfg, tmp_path / "run", tiny_decoder())
     collector = make_collector(cfg, run.env, run.agent.actor, run.progress)
     try:
-        batch = next(iter(collector))
+        return run, next(iter(collector))
     finally:
         collector.shutdown()
+
+
+def test_sac_update_stores_everything_and_waits_for_the_random_steps(tmp_path):
+    cfg = tiny_sac_config()
+    cfg.algo.utd_ratio = 0.5
+    run, batch = _run_and_first_batch(cfg, tmp_path)
     steps = int(batch["next", "chunk_length"].sum())
     run.progress["policy_steps"] = 0  # still taking random steps: store only
     assert run.update(run.relabel(batch), steps, batch.numel()) == {}
@@ -106,12 +111,7 @@ def test_sac_update_schedule_counts_decisions_or_stored_transitions(tmp_path, ba
     cfg = tiny_sac_config()
     cfg.algo.utd_basis = basis
     cfg.algo.batch_size = 4  # updates start with the first batch in the buffer
-    run = make_run(cfg, tmp_path / "run", tiny_decoder())
-    collector = make_collector(cfg, run.env, run.agent.actor, run.progress)
-    try:
-        batch = next(iter(collector))
-    finally:
-        collector.shutdown()
+    run, batch = _run_and_first_batch(cfg, tmp_path)
     steps = int(batch["next", "chunk_length"].sum())
     assert steps > batch.numel()  # 3-step chunks: fewer decisions than env steps
     run.progress["policy_steps"] = cfg.algo.init_random_frames
