@@ -156,6 +156,30 @@ class ContinuousWorldPhysics:
         return cls(**kwargs)
 
 
+def check_world_settings(
+    env_name: str, batch_size: int | Sequence[int], max_episode_steps: int, time_penalty: float
+) -> torch.Size:
+    """A batched world's ``batch_size`` as ``torch.Size([N])``, after checking it and the
+    episode settings every batched world shares (ContinuousWorld, RobotHand).
+
+    Examples:
+        >>> check_world_settings("ContinuousWorldEnv", 4, 400, 0.0)
+        torch.Size([4])
+    """
+    if isinstance(batch_size, int):
+        batch_size = [batch_size]
+    batch_size = torch.Size(batch_size)
+    if len(batch_size) != 1 or batch_size[0] < 1:
+        raise ValueError(f"{env_name} needs batch_size=[N] with N >= 1, got {list(batch_size)}")
+    if int(max_episode_steps) < 1:
+        raise ValueError(f"max_episode_steps must be >= 1, got {max_episode_steps}")
+    if not math.isfinite(float(time_penalty)) or float(time_penalty) < 0:
+        raise ValueError(
+            f"time_penalty must be a finite number >= 0 (the cost of one step), got {time_penalty}"
+        )
+    return batch_size
+
+
 def check_variant(variant: str) -> str:
     """Return ``variant`` if it is a ContinuousWorld variant, else raise a clear error.
 
@@ -261,20 +285,9 @@ class ContinuousWorldEnv(EnvBase):
         **physics: Any,
     ) -> None:
         self.variant = check_variant(variant)
-        if isinstance(batch_size, int):
-            batch_size = [batch_size]
-        batch_size = torch.Size(batch_size)
-        if len(batch_size) != 1 or batch_size[0] < 1:
-            raise ValueError(
-                f"ContinuousWorldEnv needs batch_size=[N] with N >= 1, got {list(batch_size)}"
-            )
-        if int(max_episode_steps) < 1:
-            raise ValueError(f"max_episode_steps must be >= 1, got {max_episode_steps}")
-        if not math.isfinite(float(time_penalty)) or float(time_penalty) < 0:
-            raise ValueError(
-                f"time_penalty must be a finite number >= 0 (the cost of one step), got "
-                f"{time_penalty}"
-            )
+        batch_size = check_world_settings(
+            "ContinuousWorldEnv", batch_size, max_episode_steps, time_penalty
+        )
         self.physics = ContinuousWorldPhysics.from_kwargs(**physics)
         super().__init__(device=device, batch_size=batch_size)
         self.max_episode_steps = int(max_episode_steps)

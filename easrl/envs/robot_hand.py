@@ -62,7 +62,7 @@ from tensordict import TensorDict, TensorDictBase
 from torchrl.data import Bounded, Categorical, Composite, Unbounded
 from torchrl.envs import EnvBase
 
-from easrl.envs.continuous_world import _CounterRNG
+from easrl.envs.continuous_world import _CounterRNG, check_world_settings
 
 OBSERVATION_LAYOUT: dict[str, slice] = {
     "hand_pos": slice(0, 2),
@@ -246,20 +246,9 @@ class RobotHandEnv(EnvBase):
         world_offset: int = 0,
         **physics: Any,
     ) -> None:
-        if isinstance(batch_size, int):
-            batch_size = [batch_size]
-        batch_size = torch.Size(batch_size)
-        if len(batch_size) != 1 or batch_size[0] < 1:
-            raise ValueError(
-                f"RobotHandEnv needs batch_size=[N] with N >= 1, got {list(batch_size)}"
-            )
-        if int(max_episode_steps) < 1:
-            raise ValueError(f"max_episode_steps must be >= 1, got {max_episode_steps}")
-        if not math.isfinite(float(time_penalty)) or float(time_penalty) < 0:
-            raise ValueError(
-                f"time_penalty must be a finite number >= 0 (the cost of one step), got "
-                f"{time_penalty}"
-            )
+        batch_size = check_world_settings(
+            "RobotHandEnv", batch_size, max_episode_steps, time_penalty
+        )
         self.physics = RobotHandPhysics.from_kwargs(**physics)
         super().__init__(device=device, batch_size=batch_size)
         self.max_episode_steps = int(max_episode_steps)
