@@ -52,6 +52,11 @@ class EnvConfig:
         position_control: actions command displacements (Fetch's mocap), so a macro
             action's summed actions say where it goes; SAC's ``critic_input: auto`` then
             scores latents by their decoded macro action. ``None``: true for Fetch tasks.
+        physics: ContinuousWorld only: fields of
+            :class:`~easrl.envs.continuous_world.ContinuousWorldPhysics` to change (for
+            example ``{goal_fraction: 0.5}``, a goal halfway to the corner).
+        level: the rung of a difficulty ladder this setting is (``conf/env/
+            ContinuousWorld-Ladder*.yaml``): a label for logs and results, no effect on the env.
 
     Examples:
         >>> from easrl.config import EnvConfig
@@ -67,6 +72,8 @@ class EnvConfig:
     demo_env: str = "FetchPickAndPlace"
     num_envs: int = 1
     position_control: bool | None = None
+    physics: dict[str, float] = field(default_factory=dict)
+    level: int | None = None
 
 
 @dataclass
@@ -139,6 +146,12 @@ class SACConfig:
     ``"standard"`` (``N(0, I)``, the decoder's own prior) or ``"learned"`` (``p(z | s)``
     fitted on the base-task demos). With one, SAC's entropy term is ``-KL(pi || p)`` and
     alpha is tuned toward ``target_kl`` nats (``target_entropy`` is then unused).
+    ``kl_space`` says how that divergence is measured (:data:`easrl.agents.prior.KL_SPACES`):
+    ``"box"`` (one draw of ``log pi(z) - log p(z)`` over the squashed latent, tanh Jacobian
+    included) or ``"pre_tanh"`` (closed-form KL of the policy's pre-tanh Gaussian against
+    the prior in pre-tanh units). ``prior_min_std`` floors the prior's standard deviation
+    (0: as fitted); ``max_alpha`` caps alpha (``None``: no cap); ``alpha_lr`` is alpha's
+    learning rate (``None``: ``lr``).
 
     Examples:
         >>> from easrl.config import SACConfig
@@ -168,6 +181,10 @@ class SACConfig:
     sub_macro_samples: int = 8
     prior: str = "none"
     target_kl: float = 5.0
+    kl_space: str = "box"
+    prior_min_std: float = 0.0
+    max_alpha: float | None = None
+    alpha_lr: float | None = None
 
 
 @dataclass
@@ -421,6 +438,26 @@ def _matches(value: Any, hint: Any) -> bool:
     return True  # a type this checker does not know: the builder checks it
 
 
+def _check_physics(env: Any) -> None:
+    """``env.physics``: ContinuousWorld fields only, each known and in range."""
+    physics = dict(getattr(env, "physics", None) or {})
+    if not physics:
+        return
+    if not str(env.name).startswith("ContinuousWorld-"):
+        _fail(
+            f"env.physics={physics} sets ContinuousWorld physics, and {env.name} is not a "
+            "ContinuousWorld env; drop env.physics"
+        )
+    from easrl.envs.continuous_world import ContinuousWorldPhysics
+
+    try:
+        ContinuousWorldPhysics.from_kwargs(**physics)
+    except TypeError as err:  # an unknown field, named with the valid ones
+        _fail(f"env.physics: {err}")
+    except ValueError as err:  # a value out of range, named with its bounds
+        _fail(f"env.{err}")
+
+
 def _check_fields(values: Any, hints: dict[str, Any], where: str) -> None:
     if not isinstance(values, dict):
         _fail(f"{where} must be a group of settings, got {values!r}")
@@ -557,6 +594,7 @@ def validate(cfg: Any) -> None:
         )
     if not math.isfinite(penalty) or penalty < 0:
         _fail(f"env.time_penalty must be a finite number >= 0, got {penalty}")
+    _check_physics(cfg.env)
     space = cfg.action_space
     _check_range(space, "latent_low", None, None, "action_space.")
     _check_range(space, "latent_high", None, None, "action_space.")
@@ -585,6 +623,14 @@ def validate(cfg: Any) -> None:
         _fail(f"algo.prior={prior!r} is unknown; pick one of none, standard, learned")
     if prior != "none" and cfg.algo.name == "sac":
         _check_range(cfg.algo, "target_kl", 0.0, None, "algo.", low_open=True, hint=" (nats)")
+        kl_space = getattr(cfg.algo, "kl_space", "box")
+        if kl_space not in ("box", "pre_tanh"):
+            _fail(f"algo.kl_space={kl_space!r} is unknown; pick one of box, pre_tanh")
+        _check_range(cfg.algo, "prior_min_std", 0.0, None, "algo.")
+    if cfg.algo.name == "sac":
+        for key in ("max_alpha", "alpha_lr"):
+            if getattr(cfg.algo, key, None) is not None:
+                _check_range(cfg.algo, key, 0.0, None, "algo.", low_open=True, hint=" (or null)")
     if prior != "none" and cfg.algo.name == "ppo":
         _check_range(cfg.algo, "prior_coef", 0.0, None, "algo.")
     if prior != "none" and kind == "primitive":
