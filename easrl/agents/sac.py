@@ -25,6 +25,7 @@ from torchrl.data.replay_buffers.samplers import RandomSampler
 from torchrl.objectives import SACLoss, SoftUpdate, ValueEstimators
 
 from easrl.agents.networks import MacroFeatures, make_actor, make_qvalue
+from easrl.agents.prior import configure_prior_kl, kl_parts
 from easrl.agents.smdp import use_smdp_discount
 from easrl.agents.sub_macro import MACRO_FEATURES_KEY
 from easrl.config import SACConfig
@@ -62,8 +63,9 @@ class SACAgent:
     def update(self, batch: TensorDictBase) -> dict[str, float]:
         """One gradient step on each of critic, actor and alpha, then a soft target update.
 
-        With a prior the stats report ``kl_prior`` (the sampled ``KL(pi || p)`` that alpha
-        is tuned on) in place of ``entropy``.
+        With a prior the stats report ``kl_prior`` (the divergence alpha is tuned on,
+        ``algo.kl_space``'s) in place of ``entropy``, and as ``prior_*`` the box-space
+        ``KL_hat`` of one fresh draw split into its parts (:func:`~easrl.agents.prior.kl_parts`).
         """
         losses = self.loss(batch)
         total = losses["loss_qvalue"] + losses["loss_actor"] + losses["loss_alpha"]
@@ -82,6 +84,9 @@ class SACAgent:
             stats["entropy"] = float(losses["entropy"].detach())
         else:  # SACLoss's "entropy" is -log_prob = -(log pi - log p)
             stats["kl_prior"] = -float(losses["entropy"].detach())
+            with torch.no_grad():
+                parts = kl_parts(self.actor.get_dist(batch))
+            stats.update({f"prior_{k}": v for k, v in parts.items()})
         return stats
 
     def modules(self) -> dict[str, nn.Module]:
@@ -241,6 +246,10 @@ def make_sac(
         -2.0
     """
     actor = make_actor(obs_sizes, action_spec, cfg.hidden, prior=prior)
+    if prior is not None:
+        configure_prior_kl(
+            actor, getattr(cfg, "kl_space", "box"), float(getattr(cfg, "prior_min_std", 0.0))
+        )
     features = None
     if macro_decoder is not None:
         features = MacroFeatures(macro_decoder, include_latent=not macro_only)
@@ -264,6 +273,7 @@ def make_sac(
         num_qvalue_nets=2,
         loss_function="l2",
         alpha_init=cfg.alpha_init,
+        max_alpha=getattr(cfg, "max_alpha", None),
         action_spec=action_spec,
         target_entropy=target_entropy,
         delay_qvalue=True,
@@ -272,6 +282,8 @@ def make_sac(
     loss.make_value_estimator(ValueEstimators.TD0, gamma=cfg.gamma)
     use_smdp_discount(loss.value_estimator, smdp)
     impl = adam_options(getattr(cfg, "optimizer", "default"))
+    alpha_lr = getattr(cfg, "alpha_lr", None)
+    alpha_lr = cfg.lr if alpha_lr is None else float(alpha_lr)
     optimizers = {
         "actor": torch.optim.Adam(
             loss.actor_network_params.flatten_keys().values(), lr=cfg.lr, **impl
@@ -279,7 +291,7 @@ def make_sac(
         "critic": torch.optim.Adam(
             loss.qvalue_network_params.flatten_keys().values(), lr=cfg.lr, **impl
         ),
-        "alpha": torch.optim.Adam([loss.log_alpha], lr=cfg.lr, **impl),
+        "alpha": torch.optim.Adam([loss.log_alpha], lr=alpha_lr, **impl),
     }
     updater = SoftUpdate(loss, tau=cfg.tau)
     buffer = make_replay_buffer(cfg, scratch_dir)

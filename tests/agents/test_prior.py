@@ -158,7 +158,12 @@ def test_sac_with_a_prior_tunes_alpha_toward_target_kl():
     assert float(agent.loss.target_entropy) == -0.5
     batch = _sac_batch()
     stats = agent.update(batch)
-    assert sorted(stats) == ["alpha", "kl_prior", "loss_actor", "loss_qvalue"]
+    assert sorted(k for k in stats if not k.startswith("prior_")) == [
+        "alpha",
+        "kl_prior",
+        "loss_actor",
+        "loss_qvalue",
+    ]
     # the temperature's gradient pushes alpha up while KL_hat > target_kl, down below
     losses = agent.loss(batch)
     kl_hat = float(-losses["entropy"])

@@ -1,0 +1,163 @@
+"""Where a prior-regularised latent SAC run's KL-to-prior comes from.
+
+Two readings of a run folder trained with ``algo.prior`` set:
+
+* :func:`log_summary`: its CSV logs over windows of env steps: ``kl_prior`` (what alpha is
+  tuned on), ``alpha``, the box-space ``KL_hat`` split into the pre-tanh Gaussian term, the
+  tanh Jacobian and the prior's negative log-density (``prior_*``, logged by
+  :meth:`easrl.agents.sac.SACAgent.update`), the share of latent coordinates beyond 0.8 of
+  the box's half-width, the macro length and the eval success;
+* :func:`prior_geometry`: from its checkpoint, the prior and the policy on the states it last
+  trained on: the prior's standard deviations (and how many sit at the fit's floor), its
+  means against the box, the policy's pre-tanh means and scales, and the KL split.
+
+``python -m paper.probes.prior_kl RUN_DIR [RUN_DIR ...] [--window 2000] [--geometry]``
+
+Examples:
+    >>> import tempfile
+    >>> log_summary(tempfile.mkdtemp(), window=1000)
+    []
+"""
+
+from __future__ import annotations
+
+import argparse
+import csv
+import json
+import math
+import os
+from pathlib import Path
+from typing import Any
+
+__all__ = ["log_summary", "prior_geometry", "read_scalar"]
+
+TRAIN_KEYS = (
+    "kl_prior",
+    "alpha",
+    "prior_kl_hat",
+    "prior_kl_gaussian",
+    "prior_kl_jacobian",
+    "prior_kl_prior_nll",
+    "prior_kl_analytic",
+    "prior_edge_fraction",
+    "prior_policy_scale",
+    "prior_policy_abs_loc",
+    "prior_prior_scale",
+    "macro_length",
+)
+
+
+def read_scalar(run: str | os.PathLike, group: str, name: str) -> list[tuple[int, float]]:
+    """``[(env_step, value)]`` of one CSV scalar of ``run`` (``group`` ``train`` or ``eval``).
+
+    Examples:
+        >>> import tempfile
+        >>> read_scalar(tempfile.mkdtemp(), "train", "alpha")
+        []
+    """
+    rows: list[tuple[int, float]] = []
+    for path in sorted(Path(run).glob(f"logs/*/scalars/{group}/{name}.csv")):
+        with open(path, newline="") as handle:
+            for row in csv.reader(handle):
+                if len(row) == 2 and row[0].strip().isdigit():
+                    rows.append((int(row[0]), float(row[1])))
+    return sorted(rows)
+
+
+def log_summary(run: str | os.PathLike, window: int = 2000) -> list[dict[str, Any]]:
+    """Means of the train scalars per window of ``window`` env steps, with eval success.
+
+    One row per window that holds a logged value: ``steps`` (the window's end) and each of
+    :data:`TRAIN_KEYS` that the run logged (``nan`` where the window has none), plus
+    ``eval_success`` / ``eval_macro_length`` of the last evaluation in the window.
+    """
+    series = {key: read_scalar(run, "train", key) for key in TRAIN_KEYS}
+    success = read_scalar(run, "eval", "success_rate")
+    eval_length = read_scalar(run, "eval", "macro_length_mean")
+    last = max([s for rows in series.values() for s, _ in rows] + [s for s, _ in success] + [0])
+    rows = []
+    for end in range(window, last + window, window):
+        row: dict[str, Any] = {"steps": end}
+        for key, values in series.items():
+            inside = [v for s, v in values if end - window < s <= end]
+            if values:
+                row[key] = sum(inside) / len(inside) if inside else math.nan
+        for key, values in (("eval_success", success), ("eval_macro_length", eval_length)):
+            inside = [v for s, v in values if end - window < s <= end]
+            if inside:
+                row[key] = inside[-1]
+        if len(row) > 1:
+            rows.append(row)
+    return rows
+
+
+def prior_geometry(run: str | os.PathLike, states: int = 2048, floor: float = -1.5) -> dict:
+    """The prior and the policy on the latest ``states`` replayed states of ``run``.
+
+    ``floor`` is the fit's ``min_log_std`` (the prior's standard deviation cannot go below
+    ``exp(floor)``); ``at_floor`` is the share of prior standard deviations within 5% of it.
+    """
+    import torch
+
+    from easrl.agents.prior import box_centre_and_half_width, kl_parts
+    from paper.probes.probed_run import load_probed_run
+
+    trainer, batch = load_probed_run(run, states)
+    with torch.no_grad():
+        dist = trainer.agent.actor.get_dist(batch)
+        centre, half = box_centre_and_half_width(dist)
+        prior_scale = dist.prior_scale
+        prior_loc = dist.prior_loc
+        quantiles = torch.tensor([0.05, 0.5, 0.95])
+        scale_q = torch.quantile(prior_scale.flatten(), quantiles).tolist()
+        loc_pre = dist.loc
+        return {
+            "states": int(batch.shape[0]),
+            "box_half_width": float(half.mean()),
+            "prior_std_q05_q50_q95": [round(v, 3) for v in scale_q],
+            "prior_std_at_floor": float((prior_scale < 1.05 * math.exp(floor)).float().mean()),
+            "prior_mean_beyond_box": float(((prior_loc - centre).abs() > half).float().mean()),
+            "prior_mean_abs_over_half": float(((prior_loc - centre).abs() / half).mean()),
+            "edge_nll_per_unit": float(
+                (0.5 * ((half - (prior_loc - centre).abs()) / prior_scale).pow(2)).mean()
+            ),
+            "policy_abs_loc_q50_q95": [
+                round(v, 3) for v in torch.quantile(loc_pre.abs().flatten(), quantiles[1:]).tolist()
+            ],
+            "policy_scale_q05_q50": [
+                round(v, 4) for v in torch.quantile(dist.scale.flatten(), quantiles[:2]).tolist()
+            ],
+            "kl_parts": kl_parts(dist),
+        }
+
+
+def _markdown(rows: list[dict[str, Any]]) -> str:
+    keys = sorted({k for row in rows for k in row}, key=lambda k: (k != "steps", k))
+    lines = ["| " + " | ".join(keys) + " |", "|" + "---|" * len(keys)]
+    for row in rows:
+        cells = []
+        for key in keys:
+            value = row.get(key, "")
+            cells.append(f"{value:.3g}" if isinstance(value, float) else str(value))
+        lines.append("| " + " | ".join(cells) + " |")
+    return "\n".join(lines)
+
+
+def main(argv: list[str] | None = None) -> None:
+    parser = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
+    parser.add_argument("runs", nargs="+", help="run folders trained with algo.prior set")
+    parser.add_argument("--window", type=int, default=2000, help="env steps per row")
+    parser.add_argument("--geometry", action="store_true", help="also read the checkpoint")
+    args = parser.parse_args(argv)
+    import torch
+
+    torch.set_num_threads(1)
+    for run in args.runs:
+        print(f"## {run}")
+        print(_markdown(log_summary(run, args.window)))
+        if args.geometry:
+            print(json.dumps(prior_geometry(run), indent=1))
+
+
+if __name__ == "__main__":
+    main()
