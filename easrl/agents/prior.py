@@ -206,11 +206,13 @@ def kl_parts(dist: PriorRegularisedTanhNormal, edge: float = 0.8) -> dict[str, f
     units), beside how far out the draws and the two distributions sit.
 
     Returns:
-        ``kl_hat`` (the sum), ``kl_gaussian`` (``log N(u; loc, scale)``), ``kl_jacobian``
+        ``kl_hat`` (the sum; ``kl_hat_max`` its largest draw), ``kl_gaussian``
+        (``log N(u; loc, scale)``), ``kl_jacobian``
         (``-log|dz/du|``, the tanh-and-scale Jacobian), ``kl_prior_nll`` (``-log p(z)``),
         ``kl_analytic`` (the ``pre_tanh`` divergence, :func:`pre_tanh_kl`), ``edge_fraction``
         (share of coordinates beyond ``edge`` of the box's half-width), ``policy_scale``,
-        ``policy_abs_loc`` (pre-tanh) and ``prior_scale`` (means over units and batch).
+        ``policy_abs_loc`` (pre-tanh; ``policy_abs_loc_max`` the largest) and ``prior_scale``
+        (means over units and batch).
 
     Examples:
         >>> import torch
@@ -232,8 +234,10 @@ def kl_parts(dist: PriorRegularisedTanhNormal, edge: float = 0.8) -> dict[str, f
         prior_nll = -dist.prior_log_prob(z)
         centre, half = box_centre_and_half_width(dist)
         beyond = ((z - centre).abs() > edge * half).float().mean()
+        kl_hat = gaussian + jacobian + prior_nll
         return {
-            "kl_hat": float((gaussian + jacobian + prior_nll).mean()),
+            "kl_hat": float(kl_hat.mean()),
+            "kl_hat_max": float(kl_hat.max()),
             "kl_gaussian": float(gaussian.mean()),
             "kl_jacobian": float(jacobian.mean()),
             "kl_prior_nll": float(prior_nll.mean()),
@@ -241,6 +245,7 @@ def kl_parts(dist: PriorRegularisedTanhNormal, edge: float = 0.8) -> dict[str, f
             "edge_fraction": float(beyond),
             "policy_scale": float(dist.scale.mean()),
             "policy_abs_loc": float(dist.loc.abs().mean()),
+            "policy_abs_loc_max": float(dist.loc.abs().max()),
             "prior_scale": float(dist.effective_prior_scale.mean()),
         }
 

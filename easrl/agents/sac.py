@@ -84,7 +84,8 @@ class SACAgent:
             stats["entropy"] = float(losses["entropy"].detach())
         else:  # SACLoss's "entropy" is -log_prob = -(log pi - log p)
             stats["kl_prior"] = -float(losses["entropy"].detach())
-            with torch.no_grad():
+            # its own draw, off the global random stream the run's sampling follows
+            with torch.no_grad(), torch.random.fork_rng(devices=[]):
                 parts = kl_parts(self.actor.get_dist(batch))
             stats.update({f"prior_{k}": v for k, v in parts.items()})
         return stats

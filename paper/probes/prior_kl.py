@@ -11,7 +11,10 @@ Two readings of a run folder trained with ``algo.prior`` set:
   trained on: the prior's standard deviations (and how many sit at the fit's floor), its
   means against the box, the policy's pre-tanh means and scales, and the KL split.
 
-``python -m paper.probes.prior_kl RUN_DIR [RUN_DIR ...] [--window 2000] [--geometry]``
+* :func:`kl_floor`: how far a copy of its actor gets toward the prior when trained on the
+  divergence alone (no critic).
+
+``python -m paper.probes.prior_kl RUN_DIR [...] [--window 2000] [--geometry] [--floor STEPS]``
 
 Examples:
     >>> import tempfile
@@ -29,12 +32,13 @@ import os
 from pathlib import Path
 from typing import Any
 
-__all__ = ["log_summary", "prior_geometry", "read_scalar"]
+__all__ = ["kl_floor", "log_summary", "prior_geometry", "read_scalar"]
 
 TRAIN_KEYS = (
     "kl_prior",
     "alpha",
     "prior_kl_hat",
+    "prior_kl_hat_max",
     "prior_kl_gaussian",
     "prior_kl_jacobian",
     "prior_kl_prior_nll",
@@ -42,6 +46,7 @@ TRAIN_KEYS = (
     "prior_edge_fraction",
     "prior_policy_scale",
     "prior_policy_abs_loc",
+    "prior_policy_abs_loc_max",
     "prior_prior_scale",
     "macro_length",
 )
@@ -97,6 +102,8 @@ def prior_geometry(run: str | os.PathLike, states: int = 2048, floor: float = -1
     ``floor`` is the fit's ``min_log_std`` (the prior's standard deviation cannot go below
     ``exp(floor)``); ``at_floor`` is the share of prior standard deviations within 5% of it.
     """
+    import copy
+
     import torch
 
     from easrl.agents.prior import box_centre_and_half_width, kl_parts
@@ -111,6 +118,8 @@ def prior_geometry(run: str | os.PathLike, states: int = 2048, floor: float = -1
         quantiles = torch.tensor([0.05, 0.5, 0.95])
         scale_q = torch.quantile(prior_scale.flatten(), quantiles).tolist()
         loc_pre = dist.loc
+        box = copy.copy(dist)
+        box.kl_space = "box"
         return {
             "states": int(batch.shape[0]),
             "box_half_width": float(half.mean()),
@@ -128,7 +137,61 @@ def prior_geometry(run: str | os.PathLike, states: int = 2048, floor: float = -1
                 round(v, 4) for v in torch.quantile(dist.scale.flatten(), quantiles[:2]).tolist()
             ],
             "kl_parts": kl_parts(dist),
+            # the noise a one-draw soft target carries: spread of KL_hat over draws at a state
+            "box_kl_hat_std_within_state": float(box.rsample_and_log_prob((16,))[1].std(0).mean()),
         }
+
+
+def kl_floor(
+    run: str | os.PathLike, steps: int = 2000, states: int = 2048, kl_space: str = "box"
+) -> dict[str, float]:
+    """How close the run's policy can get to the prior with nothing else to follow.
+
+    A copy of the actor is trained for ``steps`` Adam steps (the run's ``algo.lr``) on the
+    ``kl_space`` divergence alone, over the latest ``states`` replayed states; returns the
+    box-space ``KL_hat`` (mean of 16 draws a state) and the closed-form ``pre_tanh`` one
+    before and after. A floor far below the run's ``kl_prior`` says the critic, not the
+    policy's form, holds the divergence up.
+    """
+    import copy
+
+    import torch
+
+    from easrl.agents.prior import configure_prior_kl, pre_tanh_kl
+    from paper.probes.probed_run import load_probed_run
+
+    trainer, batch = load_probed_run(run, states)
+    actor = copy.deepcopy(trainer.agent.actor)
+    configure_prior_kl(actor, kl_space)
+    params = [p for p in actor.parameters() if p.requires_grad]
+    opt = torch.optim.Adam(params, lr=float(trainer.cfg.algo.lr))
+
+    def measure() -> tuple[float, float]:
+        with torch.no_grad():
+            dist = actor.get_dist(batch)
+            configure_prior_kl(actor, "box")
+            box = actor.get_dist(batch)
+            configure_prior_kl(actor, kl_space)
+            _, kl_hat = box.rsample_and_log_prob((16,))
+            return float(kl_hat.mean()), float(pre_tanh_kl(dist).mean())
+
+    before = measure()
+    generator = torch.Generator().manual_seed(0)
+    for _ in range(int(steps)):
+        index = torch.randint(0, batch.shape[0], (256,), generator=generator)
+        _, kl = actor.get_dist(batch[index]).rsample_and_log_prob()
+        opt.zero_grad(set_to_none=True)
+        kl.mean().backward()
+        opt.step()
+    after = measure()
+    return {
+        "kl_space": kl_space,
+        "steps": int(steps),
+        "box_kl_before": before[0],
+        "pre_tanh_kl_before": before[1],
+        "box_kl_after": after[0],
+        "pre_tanh_kl_after": after[1],
+    }
 
 
 def _markdown(rows: list[dict[str, Any]]) -> str:
@@ -148,6 +211,9 @@ def main(argv: list[str] | None = None) -> None:
     parser.add_argument("runs", nargs="+", help="run folders trained with algo.prior set")
     parser.add_argument("--window", type=int, default=2000, help="env steps per row")
     parser.add_argument("--geometry", action="store_true", help="also read the checkpoint")
+    parser.add_argument(
+        "--floor", type=int, default=0, help="also fit the actor on the KL alone (steps)"
+    )
     args = parser.parse_args(argv)
     import torch
 
@@ -157,6 +223,9 @@ def main(argv: list[str] | None = None) -> None:
         print(_markdown(log_summary(run, args.window)))
         if args.geometry:
             print(json.dumps(prior_geometry(run), indent=1))
+        if args.floor:
+            for kl_space in ("box", "pre_tanh"):
+                print(json.dumps(kl_floor(run, args.floor, kl_space=kl_space)))
 
 
 if __name__ == "__main__":
