@@ -150,8 +150,10 @@ class SACConfig:
     ``"box"`` (one draw of ``log pi(z) - log p(z)`` over the squashed latent, tanh Jacobian
     included) or ``"pre_tanh"`` (closed-form KL of the policy's pre-tanh Gaussian against
     the prior in pre-tanh units). ``prior_min_std`` floors the prior's standard deviation
-    (0: as fitted); ``max_alpha`` caps alpha (``None``: no cap); ``alpha_lr`` is alpha's
-    learning rate (``None``: ``lr``).
+    (0: as fitted); ``prior_obs_clip`` clips the observation a learned prior reads to that
+    many demo standard deviations (``None``: off; off the demos its MLP extrapolates);
+    ``max_alpha`` caps alpha (``None``: no cap); ``alpha_lr`` is alpha's learning rate
+    (``None``: ``lr``).
 
     Examples:
         >>> from easrl.config import SACConfig
@@ -183,6 +185,7 @@ class SACConfig:
     target_kl: float = 5.0
     kl_space: str = "box"
     prior_min_std: float = 0.0
+    prior_obs_clip: float | None = None
     max_alpha: float | None = None
     alpha_lr: float | None = None
 
@@ -627,6 +630,9 @@ def validate(cfg: Any) -> None:
         if kl_space not in ("box", "pre_tanh"):
             _fail(f"algo.kl_space={kl_space!r} is unknown; pick one of box, pre_tanh")
         _check_range(cfg.algo, "prior_min_std", 0.0, None, "algo.")
+        if getattr(cfg.algo, "prior_obs_clip", None) is not None:
+            _check_range(cfg.algo, "prior_obs_clip", 0.0, None, "algo.", low_open=True,
+                         hint=" (demo stds) or null")  # fmt: skip
     if cfg.algo.name == "sac":
         for key in ("max_alpha", "alpha_lr"):
             if getattr(cfg.algo, key, None) is not None:
