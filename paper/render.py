@@ -151,7 +151,7 @@ def _section(
     found = spec.verdicts(rs)
     if found:
         lines += ["*Ours vs the paper:*", "", *[f"- {v}" for v in found], ""]
-    png = plot_experiment(spec, rs, docs_dir / f"results_{spec.name}.png")
+    png = (spec.plot or plot_experiment)(spec, rs, docs_dir / f"results_{spec.name}.png")
     if png is not None:
         lines += [f"![{spec.title}]({png.name})", ""]
     if rs.ceiling:

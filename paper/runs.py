@@ -45,6 +45,7 @@ TRAIN_CURVE_POINTS = 40  # training curves are binned to at most this many point
 
 GROUP_DEFAULTS = {
     "env.time_penalty": 0.0,
+    "level": "-",
     "decoder.model.epochs": 150,
     "decoder.model.units": [4, 2, 1],
     "algo.clip_targets": False,
@@ -59,6 +60,10 @@ NOT_APPLICABLE = {
 }
 """Group keys that mean nothing for some runs: ``key: (other key, value)`` gives ``"-"``
 for runs whose ``other key`` has that value (primitive-action runs use no decoder)."""
+
+COLUMN_SOURCES = {"level": "env.level"}
+"""Group columns named apart from the config key they read (``level``: a difficulty
+ladder's rung, ``env.level`` in the run's config)."""
 
 ROW_FALLBACKS = {"total_env_steps": "total_env_steps_cfg"}
 """Where a ``runs.csv`` row written before a group key existed keeps that key's value."""
@@ -618,7 +623,7 @@ def _run_group_value(run: Run, key: str) -> str:
     """A run's value of group key ``key`` for ``runs.csv``."""
     if _not_applicable(key, lambda k: _fmt_value(run.value(k))):
         return "-"
-    value = run.value(key, GROUP_DEFAULTS.get(key))
+    value = run.value(COLUMN_SOURCES.get(key, key), GROUP_DEFAULTS.get(key))
     return _fmt_value(GROUP_DEFAULTS.get(key) if value is None else value)
 
 

@@ -97,6 +97,9 @@ class ContinuousWorldPhysics:
         wall_half_thickness: WallGap only: the wall spans ``|x| < wall_half_thickness``.
         gap_low: WallGap only: lower end of the gap in the wall.
         gap_high: WallGap only: upper end of the gap in the wall.
+        goal_fraction: how far along the way from the start to the variant's goal corner
+            the goal sits, in ``(0, 1]`` (1: the corner itself; smaller values give nearer
+            goals, the easy rungs of a search-difficulty ladder).
 
     Examples:
         >>> ContinuousWorldPhysics().cruise_step
@@ -117,6 +120,7 @@ class ContinuousWorldPhysics:
     wall_half_thickness: float = 0.05
     gap_low: float = -1.0
     gap_high: float = -0.6
+    goal_fraction: float = 1.0
 
     def __post_init__(self) -> None:
         positive = ("dt", "accel", "max_speed", "box_size", "goal_radius")
@@ -127,6 +131,11 @@ class ContinuousWorldPhysics:
             raise ValueError(
                 f"physics damping * dt must lie in [0, 1), got {self.damping * self.dt}; "
                 "lower damping or dt"
+            )
+        if not 0 < self.goal_fraction <= 1:
+            raise ValueError(
+                f"physics goal_fraction must lie in (0, 1] (the share of the way from the start "
+                f"to the goal corner), got {self.goal_fraction}"
             )
         if self.gap_low >= self.gap_high:
             raise ValueError(
@@ -397,6 +406,8 @@ class ContinuousWorldEnv(EnvBase):
         side = side * c["side_free"] + c["side_fixed"]
         start = side * c["start_pos"] + u[:, 2:4] * c["start_jit2"] - c["start_jit"]
         goal = side * c["goal_pos"] + u[:, 4:6] * c["goal_jit2"] - c["goal_jit"]
+        if self.physics.goal_fraction != 1.0:
+            goal = start + self.physics.goal_fraction * (goal - start)
         return start, goal
 
     def _reset(self, tensordict: TensorDictBase | None = None, **kwargs: Any) -> TensorDictBase:

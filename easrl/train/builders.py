@@ -358,6 +358,7 @@ def make_env(
         max_episode_steps=cfg.env.max_episode_steps,
         sparse=cfg.env.sparse,
         time_penalty=float(getattr(cfg.env, "time_penalty", 0.0) or 0.0),
+        **dict(getattr(cfg.env, "physics", None) or {}),
     )
     if cfg.action_space.kind == "primitive":
         return TransformedEnv(base, RewardSum())

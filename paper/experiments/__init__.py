@@ -14,7 +14,16 @@ Examples:
 
 from __future__ import annotations
 
-from paper.experiments import beta, fetch, search, smdp, time_penalty, transfer
+from paper.experiments import (
+    beta,
+    fetch,
+    search,
+    search_ladder,
+    smdp,
+    smdp_horizon,
+    time_penalty,
+    transfer,
+)
 from paper.experiments.spec import ExperimentSpec
 
 __all__ = ["EXPERIMENTS", "PAPER_SEEDS", "README_EXPERIMENTS", "ExperimentSpec", "spec_of"]
@@ -23,7 +32,8 @@ PAPER_SEEDS = (894492, 101745, 828267, 782861, 412907, 219180, 489237, 584400, 7
 """The ten seeds of every experiment in the paper (METHOD.md)."""
 
 EXPERIMENTS: dict[str, ExperimentSpec] = {
-    module.SPEC.name: module.SPEC for module in (search, transfer, beta, time_penalty, smdp, fetch)
+    module.SPEC.name: module.SPEC
+    for module in (search, transfer, beta, time_penalty, smdp, fetch, search_ladder, smdp_horizon)
 }
 """Every experiment by name, in the page's order."""
 

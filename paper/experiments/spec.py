@@ -20,6 +20,7 @@ from __future__ import annotations
 
 from collections.abc import Callable
 from dataclasses import dataclass
+from pathlib import Path
 
 from paper.runs import ResultSet
 from paper.tables import setting_label
@@ -58,6 +59,8 @@ class ExperimentSpec:
         name_setting: ``(spec, group key) -> label`` of a compared setting in plot legends.
         panels: the curves plotted, one panel each.
         threshold: the success rate an experiment that counts env steps to success uses.
+        plot: ``(spec, results, png path) -> path or None``: the experiment's own figure;
+            ``None``: the learning curves of :func:`paper.plots.plot_experiment`.
 
     Examples:
         >>> from paper.experiments import EXPERIMENTS
@@ -74,6 +77,7 @@ class ExperimentSpec:
     name_setting: Callable[[ExperimentSpec, tuple[str, ...]], str] = setting_label
     panels: tuple[Panel, ...] = CURVE_PANELS
     threshold: float = 0.8
+    plot: Callable[[ExperimentSpec, ResultSet, Path], Path | None] | None = None
 
     @property
     def command(self) -> str:

@@ -41,6 +41,7 @@ def write_run(
     decoder_epochs=1000,
     decoder_units=(4, 2, 1),
     algo_extra=None,
+    env_extra=None,
 ) -> Path:
     """A run folder as scripts/train.py leaves it (two evaluations, a train curve)."""
     run_dir.mkdir(parents=True)
@@ -56,6 +57,7 @@ def write_run(
             "goal_conditioned": False,
             "demo_env": demo_env,
             "num_envs": 8,
+            **(env_extra or {}),
         },
         "algo": {"name": algo, "lr": 3e-4, **(algo_extra or {})},
         "action_space": {"name": space, "kind": space, "smdp": smdp, "reward_mode": "discounted"},

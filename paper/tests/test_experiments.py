@@ -261,3 +261,77 @@ def test_fetch_table_shows_best_success_and_late_chunk_length(tmp_path):
     row = next(line for line in md.splitlines() if line.startswith("| FetchPickAndPlace |"))
     cells = [c.strip() for c in row.strip("|").split("|")]
     assert cells[8:11] == ["0.10 ± 0.00", "0.30 ± 0.00", "3.0 ± 0.0"]
+
+
+def _ladder_job(level, space, seed, final, first=0.0, total=200_000):
+    return dict(
+        env="ContinuousWorld-DownAndUp",
+        space=space,
+        seed=seed,
+        total=total,
+        success=(first, final),
+        sparse=True,
+        env_extra={"level": level, "physics": {"goal_fraction": 1.0}},
+    )
+
+
+def test_search_ladder_rows_per_level_level_column_and_figure(tmp_path):
+    """runs.csv has a ``level`` column; the table has a row per level and action space with
+    the runs that reached 0.9 and their median env steps; the figure is drawn."""
+    jobs = [
+        _ladder_job(level, space, s, final, first)
+        for level, space, first, final in (
+            (0, "latent", 0.95, 1.0),
+            (0, "primitive", 0.5, 0.95),
+            (3, "latent", 0.3, 0.9),
+            (3, "primitive", 0.0, 0.1),
+        )
+        for s in SEEDS
+    ]
+    md = rendered(tmp_path, "search_ladder", jobs)
+    rows = (tmp_path / "results" / "search_ladder" / "runs.csv").read_text().splitlines()
+    assert "level" in rows[0].split(",") and "action_space.name" in rows[0].split(",")
+    level0 = "| 0 | goal 15% of the way, 200 steps |"
+    assert f"{level0} latent | 200,000 env steps | 3 | 1.00 ± 0.00 |" in md
+    assert "| 3/3 | 100,000 |" in md  # level 0 latent: reached 0.9 at the first evaluation
+    assert f"{level0} primitive |" in md and "| 3/3 | 200,000 |" in md
+    assert "| 0/3 | never |" in md  # level 3 primitive
+    assert (
+        "Level 3 at 200,000 env steps: EASRL-PPO final eval success 0.90 ± 0.00 (n=3) is higher "
+        "than primitive PPO 0.10 ± 0.00 (n=3)."
+    ) in md
+    assert "primitive PPO stays <= 0.2 (CIs apart): 3 (**agrees** with the paper)." in md
+    assert (tmp_path / "docs" / "results_search_ladder.png").stat().st_size > 1000
+
+
+def test_search_ladder_says_plainly_when_no_level_shows_the_gap(tmp_path):
+    jobs = [
+        _ladder_job(level, space, s, final)
+        for level, space, final in ((2, "latent", 0.4), (2, "primitive", 0.6))
+        for s in SEEDS
+    ]
+    md = rendered(tmp_path, "search_ladder", jobs)
+    assert "is not distinguishable from primitive PPO" not in md
+    assert "is lower than primitive PPO 0.60 ± 0.00 (n=3)." in md
+    assert "(CIs apart): none (**not confirmed**)." in md
+
+
+def test_smdp_horizon_pairs_the_matched_arms(tmp_path):
+    jobs = [
+        dict(
+            space="latent",
+            seed=s,
+            smdp=smdp,
+            success=(0.0, final),
+            algo_extra={"gamma": gamma},
+            env_extra={"level": None},
+        )
+        for smdp, gamma, final in ((True, 0.999, 0.8), (False, 0.99, 0.2), (True, 0.99, 0.2))
+        for s in SEEDS
+    ]
+    md = rendered(tmp_path, "smdp_horizon", jobs)
+    assert "| ContinuousWorld-WallGap | - | True | 0.999 | 300000 | 3 | 0.80 ± 0.00 |" in md
+    assert (
+        "WallGap: gamma**k at 0.999 (matched horizon), final eval success 0.80 ± 0.00 (n=3), is "
+        "higher than constant gamma at 0.99 0.20 ± 0.00 (n=3)."
+    ) in md

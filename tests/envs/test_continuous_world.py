@@ -447,3 +447,26 @@ def test_compute_reward_matches_steps() -> None:
         )
         assert torch.equal(reward, td["next", "reward"])
         assert torch.equal(terminated, td["next", "terminated"])
+
+
+@pytest.mark.parametrize("fraction", [0.15, 0.5])
+def test_goal_fraction_puts_the_goal_on_the_way_to_the_corner(fraction: float) -> None:
+    """The same seed draws the same start and corner goal; ``goal_fraction`` moves the goal
+    that share of the way from the start toward it."""
+    full = ContinuousWorldEnv("DownAndUp", batch_size=[64])
+    near = ContinuousWorldEnv("DownAndUp", batch_size=[64], goal_fraction=fraction)
+    full.set_seed(3)
+    near.set_seed(3)
+    a, b = full.reset(), near.reset()
+    start = a["achieved_goal"]
+    assert torch.equal(start, b["achieved_goal"])
+    expected = start + fraction * (a["desired_goal"] - start)
+    assert torch.allclose(b["desired_goal"], expected, atol=1e-6)
+    ratio = (b["desired_goal"] - start).norm(dim=-1) / (a["desired_goal"] - start).norm(dim=-1)
+    assert torch.allclose(ratio, torch.full_like(ratio, fraction), atol=1e-5)
+
+
+@pytest.mark.parametrize("bad", [0.0, -0.5, 1.5])
+def test_goal_fraction_out_of_range_is_named(bad: float) -> None:
+    with pytest.raises(ValueError, match=r"goal_fraction must lie in \(0, 1\]"):
+        ContinuousWorldEnv("DownAndUp", batch_size=[2], goal_fraction=bad)

@@ -1,0 +1,12 @@
+# ContinuousWorld search ladder, level 1 of 0-4 (docs/search_ladder.md): DownAndUp with a
+# sparse reward (only the +200 goal bonus), the goal 50% of the way to the opposite corner
+# (physics.goal_fraction=0.5) and 200 steps per episode. The decoder is fitted on the full
+# DownAndUp demos.
+name: ContinuousWorld-DownAndUp
+max_episode_steps: 200
+sparse: true
+goal_conditioned: false
+demo_env: ContinuousWorld-DownAndUp
+physics:
+  goal_fraction: 0.5
+level: 1

@@ -1,0 +1,12 @@
+# ContinuousWorld search ladder, level 2 of 0-4 (docs/search_ladder.md): DownAndUp with a
+# sparse reward (only the +200 goal bonus), the goal at the opposite corner
+# (physics.goal_fraction=1.0) and 200 steps per episode. The decoder is fitted on the full
+# DownAndUp demos.
+name: ContinuousWorld-DownAndUp
+max_episode_steps: 200
+sparse: true
+goal_conditioned: false
+demo_env: ContinuousWorld-DownAndUp
+physics:
+  goal_fraction: 1.0
+level: 2
