@@ -68,6 +68,20 @@ def check_kl_space(kl_space: str) -> str:
     return kl_space
 
 
+def check_obs_clip(obs_clip: float | None) -> float | None:
+    """``obs_clip`` as a float (``None`` stays ``None``) if it is ``> 0``, else a ``ValueError``.
+
+    Examples:
+        >>> check_obs_clip(5), check_obs_clip(None)
+        (5.0, None)
+    """
+    if obs_clip is None:
+        return None
+    if not float(obs_clip) > 0.0:
+        raise ValueError(f"algo.prior_obs_clip={obs_clip} must be > 0 (demo stds) or null (off)")
+    return float(obs_clip)
+
+
 def box_centre_and_half_width(dist: TanhNormal) -> tuple[Tensor, Tensor]:
     """The centre ``(high + low) / 2`` and half-width ``(high - low) / 2`` of a TanhNormal's box.
 
@@ -251,12 +265,17 @@ def kl_parts(dist: PriorRegularisedTanhNormal, edge: float = 0.8) -> dict[str, f
 
 
 def configure_prior_kl(
-    actor: nn.Module, kl_space: str = "box", prior_min_scale: float = 0.0
+    actor: nn.Module,
+    kl_space: str = "box",
+    prior_min_scale: float = 0.0,
+    prior_obs_clip: float | None = None,
 ) -> int:
     """Set where a prior-regularised actor measures its divergence (and the prior's floor).
 
     Updates the distribution keywords of every module of ``actor`` that builds a
-    :class:`PriorRegularisedTanhNormal`; returns how many it updated.
+    :class:`PriorRegularisedTanhNormal` (``kl_space``, ``prior_min_scale``) and the
+    observation clip of its :class:`PriorParameters` (``prior_obs_clip``); returns how many
+    distributions it updated.
 
     Examples:
         >>> from torchrl.data import Bounded
@@ -283,6 +302,8 @@ def configure_prior_kl(
                 "prior_min_scale": float(prior_min_scale),
             }
             updated += 1
+        if isinstance(module, PriorParameters):
+            module.obs_clip = check_obs_clip(prior_obs_clip)
     return updated
 
 
@@ -293,6 +314,12 @@ class PriorParameters(nn.Module):
     is frozen and run under ``no_grad``: the policy's losses differentiate ``log p(z)``
     with respect to ``z`` only.
 
+    ``obs_clip`` (``None``: off) clips each observation unit into ``obs_mean +- obs_clip *
+    obs_std`` (the demos' statistics a :class:`~easrl.decoders.prior.LearnedPrior` keeps)
+    before the prior reads it: on states far from every demo (an object knocked off the
+    table) the MLP extrapolates, and its means leave the latent box. A prior without
+    observation statistics (``N(0, I)``) is unaffected.
+
     Examples:
         >>> import torch
         >>> from easrl.decoders.prior import StandardNormalPrior
@@ -301,9 +328,20 @@ class PriorParameters(nn.Module):
         (torch.Size([3, 2]), False)
     """
 
-    def __init__(self, prior: nn.Module) -> None:
+    def __init__(self, prior: nn.Module, obs_clip: float | None = None) -> None:
         super().__init__()
         self.prior = prior.eval().requires_grad_(False)
+        self.obs_clip = check_obs_clip(obs_clip)
+
+    def clip_observation(self, observation: Tensor) -> Tensor:
+        """``observation`` clipped to ``obs_clip`` of the demos' spreads (as is without one)."""
+        mean, std = getattr(self.prior, "obs_mean", None), getattr(self.prior, "obs_std", None)
+        if self.obs_clip is None or mean is None or std is None:
+            return observation
+        observation = observation.to(mean.dtype)
+        return torch.maximum(
+            torch.minimum(observation, mean + self.obs_clip * std), mean - self.obs_clip * std
+        )
 
     @property
     def latent_dim(self) -> int:
@@ -311,7 +349,7 @@ class PriorParameters(nn.Module):
 
     def forward(self, observation: Tensor) -> tuple[Tensor, Tensor]:
         with torch.no_grad():
-            loc, scale = self.prior(observation)
+            loc, scale = self.prior(self.clip_observation(observation))
         return loc, scale
 
     def train(self, mode: bool = True) -> PriorParameters:

@@ -249,7 +249,10 @@ def make_sac(
     actor = make_actor(obs_sizes, action_spec, cfg.hidden, prior=prior)
     if prior is not None:
         configure_prior_kl(
-            actor, getattr(cfg, "kl_space", "box"), float(getattr(cfg, "prior_min_std", 0.0))
+            actor,
+            getattr(cfg, "kl_space", "box"),
+            float(getattr(cfg, "prior_min_std", 0.0)),
+            getattr(cfg, "prior_obs_clip", None),
         )
     features = None
     if macro_decoder is not None:

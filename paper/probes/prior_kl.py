@@ -136,10 +136,32 @@ def prior_geometry(run: str | os.PathLike, states: int = 2048, floor: float = -1
             "policy_scale_q05_q50": [
                 round(v, 4) for v in torch.quantile(dist.scale.flatten(), quantiles[:2]).tolist()
             ],
+            "prior_mean_abs_max": float(prior_loc.abs().max()),
+            **_outlying_states(trainer.agent.prior, batch, box),
             "kl_parts": kl_parts(dist),
             # the noise a one-draw soft target carries: spread of KL_hat over draws at a state
             "box_kl_hat_std_within_state": float(box.rsample_and_log_prob((16,))[1].std(0).mean()),
         }
+
+
+def _outlying_states(prior: Any, batch: Any, box: Any, far: float = 5.0) -> dict[str, Any]:
+    """How far the states sit from the demos (in the prior's normalised units) and what the
+    box-space ``KL_hat`` is on the near and the far ones."""
+    import torch
+
+    if prior is None or not hasattr(prior, "obs_mean"):
+        return {}
+    x = (batch["observation"].to(prior.obs_mean.dtype) - prior.obs_mean) / prior.obs_std
+    reach = x.abs().max(-1).values
+    kl_hat = box.rsample_and_log_prob((16,))[1].mean(0)
+    is_far = reach > far
+    quantiles = torch.tensor([0.5, 0.95, 1.0])
+    return {
+        "obs_max_abs_z_q50_q95_max": [round(v, 1) for v in torch.quantile(reach, quantiles)],
+        f"share_beyond_{far:g}_std": float(is_far.float().mean()),
+        "box_kl_hat_near": float(kl_hat[~is_far].mean()) if bool((~is_far).any()) else None,
+        "box_kl_hat_far": float(kl_hat[is_far].mean()) if bool(is_far.any()) else None,
+    }
 
 
 def kl_floor(

@@ -194,3 +194,33 @@ def test_configure_prior_kl_leaves_an_actor_without_a_prior_alone():
     from easrl.agents.networks import make_actor
 
     assert configure_prior_kl(make_actor({"observation": 3}, SPEC, [8]), "pre_tanh") == 0
+
+
+# -- the prior's observation clip ------------------------------------------------------
+def test_prior_obs_clip_holds_a_learned_prior_to_the_demos_range():
+    from easrl.agents.prior import PriorParameters
+
+    prior = LearnedPrior(2, 3, [8], obs_mean=[1.0, -1.0], obs_std=[0.5, 2.0])
+    clipped = PriorParameters(prior, obs_clip=2.0)
+    far = torch.tensor([[100.0, -100.0], [1.2, 0.0]])
+    assert torch.allclose(clipped.clip_observation(far), torch.tensor([[2.0, -5.0], [1.2, 0.0]]))
+    loc, scale = clipped(far)
+    edge_loc, _ = prior(torch.tensor([[2.0, -5.0]]))
+    assert torch.allclose(loc[0], edge_loc[0]) and loc.shape == (2, 3)
+    # off by default, and N(0, I) has no demo statistics to clip to
+    assert torch.equal(PriorParameters(prior).clip_observation(far), far)
+    assert torch.equal(PriorParameters(StandardNormalPrior(3), 2.0).clip_observation(far), far)
+    with pytest.raises(ValueError, match="algo.prior_obs_clip=0 must be > 0"):
+        PriorParameters(prior, obs_clip=0)
+
+
+def test_sac_passes_the_obs_clip_to_the_prior():
+    from easrl.agents.prior import PriorParameters
+
+    cfg = SACConfig(hidden=[8], prior_obs_clip=3.0)
+    agent = make_sac({"observation": 3}, SPEC, cfg, prior=LearnedPrior(3, 2, [8]))
+    (params,) = [m for m in agent.actor.modules() if isinstance(m, PriorParameters)]
+    assert params.obs_clip == 3.0
+    validate(TrainConfig(algo=SACConfig(prior="learned", prior_obs_clip=3.0)))
+    with pytest.raises(ConfigError, match="algo.prior_obs_clip=-2.0 must be > 0"):
+        validate(TrainConfig(algo=SACConfig(prior="learned", prior_obs_clip=-2.0)))
