@@ -46,6 +46,7 @@ TRAIN_CURVE_POINTS = 40  # training curves are binned to at most this many point
 GROUP_DEFAULTS = {
     "env.time_penalty": 0.0,
     "level": "-",
+    "algo.frames_per_batch": 512,
     "decoder.model.epochs": 150,
     "decoder.model.units": [4, 2, 1],
     "algo.clip_targets": False,

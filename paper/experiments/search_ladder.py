@@ -7,7 +7,9 @@ exists where EASRL succeeds while primitive-action PPO does not.
 
 Examples:
     >>> SPEC.group_by
-    ('level', 'action_space.name', 'total_env_steps')
+    ('level', 'action_space.name', 'algo.frames_per_batch', 'total_env_steps')
+    >>> arm_label("latent", "64"), arm_label("primitive", "512")
+    ('latent (64 decisions/batch)', 'primitive')
     >>> level_settings()[0]
     'goal 15% of the way, 200 steps'
 """
@@ -29,7 +31,15 @@ from paper.runs import ResultSet, floats, sort_key
 from paper.stats import compare, first_reach, format_ci, mean_ci
 from paper.tables import format_budget, markdown_table
 
-__all__ = ["SPEC", "REACH", "level_settings", "reach_steps", "ladder_table", "plot_ladder"]
+__all__ = [
+    "SPEC",
+    "REACH",
+    "arm_label",
+    "level_settings",
+    "reach_steps",
+    "ladder_table",
+    "plot_ladder",
+]
 
 REACH = 0.9
 """The eval success rate whose first crossing counts as "solved" (env steps to it)."""
@@ -37,6 +47,9 @@ REACH = 0.9
 GOAL_LEVEL = (0.8, 0.2)
 """The level sought: EASRL at or above the first success rate while primitive-action PPO
 stays at or below the second, their 95% CIs apart."""
+
+DEFAULT_BATCH = "512"
+"""PPO's policy steps per batch in ``conf/algo/ppo.yaml`` (an arm that sets another is named)."""
 
 CONF_ENV = Path(__file__).resolve().parents[2] / "conf" / "env"
 
@@ -51,6 +64,13 @@ def level_settings(conf_env: str | os.PathLike = CONF_ENV) -> dict[int, str]:
         where = "goal at the corner" if fraction == 1.0 else f"goal {fraction:.0%} of the way"
         out[int(cfg["level"])] = f"{where}, {cfg['max_episode_steps']} steps"
     return out
+
+
+def arm_label(space: str, frames_per_batch: str) -> str:
+    """An arm's name: its action space, with PPO's batch where it is not the default."""
+    if frames_per_batch in (DEFAULT_BATCH, "-", ""):
+        return space
+    return f"{space} ({frames_per_batch} decisions/batch)"
 
 
 def reach_steps(rs: ResultSet, runs: Sequence[Mapping[str, str]]) -> list[float | None]:
@@ -84,14 +104,14 @@ def ladder_table(spec: ExperimentSpec, rs: ResultSet) -> str:
         "train wall s per run",
     ]
     rows = []
-    for (level, space, budget), runs in rs.groups().items():
+    for (level, space, batch, budget), runs in rs.groups().items():
         reached, median = _reach_cell(reach_steps(rs, runs))
         level_int = int(level) if level.lstrip("-").isdigit() else None
         rows.append(
             [
                 level,
                 settings.get(level_int, "?") if level_int is not None else "-",
-                space,
+                arm_label(space, batch),
                 format_budget(budget),
                 str(len(runs)),
                 format_ci(mean_ci(floats(runs, "success_rate"))),
@@ -111,18 +131,16 @@ def judge(spec: ExperimentSpec, rs: ResultSet) -> list[str]:
     groups = rs.groups()
     out: list[str] = []
     found = []
-    for level, _, budget in sorted(
-        {k for k in groups if k[1] == "latent"}, key=lambda k: (sort_key(k[0]), sort_key(k[2]))
-    ):
-        mine, other = (
-            groups.get((level, "latent", budget)),
-            groups.get((level, "primitive", budget)),
-        )
-        if not (mine and other):
+    latent = sorted((k for k in groups if k[1] == "latent"), key=lambda k: [sort_key(v) for v in k])
+    for level, _, batch, budget in latent:
+        mine = groups[(level, "latent", batch, budget)]
+        other = groups.get((level, "primitive", DEFAULT_BATCH, budget))
+        if not other:
             continue
         d = compare(floats(mine, "success_rate"), floats(other, "success_rate"))
+        name = "EASRL-PPO" + ("" if batch == DEFAULT_BATCH else f" ({batch} decisions/batch)")
         out.append(
-            f"Level {level} at {format_budget(budget)}: EASRL-PPO final eval success "
+            f"Level {level} at {format_budget(budget)}: {name} final eval success "
             f"{stat(mine)} is {WORDS[d]} primitive PPO {stat(other)}."
         )
         high, low = GOAL_LEVEL
@@ -131,7 +149,7 @@ def judge(spec: ExperimentSpec, rs: ResultSet) -> list[str]:
             and mean_ci(floats(mine, "success_rate")).mean >= high
             and mean_ci(floats(other, "success_rate")).mean <= low
         ):
-            found.append(level)
+            found.append(level if batch == DEFAULT_BATCH else f"{level} ({batch}/batch)")
     if out:
         high, low = GOAL_LEVEL
         out.append(
@@ -157,13 +175,16 @@ def plot_ladder(spec: ExperimentSpec, rs: ResultSet, path: str | os.PathLike) ->
 
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
+    from matplotlib.ticker import FuncFormatter, MaxNLocator
 
-    spaces = sorted({k[1] for k in groups})
+    from paper.plots import steps_label
+
+    arms = sorted({(k[1], k[2]) for k in groups})
     fig, (ax_s, ax_r) = plt.subplots(1, 2, figsize=(8.4, 3.6))
     palette = plt.get_cmap("tab10").colors
     budget_max = 0.0
-    for si, space in enumerate(spaces):
-        keys = sorted((k for k in groups if k[1] == space), key=lambda k: sort_key(k[0]))
+    for si, (space, batch) in enumerate(arms):
+        keys = sorted((k for k in groups if k[1:3] == (space, batch)), key=lambda k: sort_key(k[0]))
         keys = [k for k in keys if k[0].lstrip("-").isdigit()]
         if not keys:
             continue
@@ -172,10 +193,11 @@ def plot_ladder(spec: ExperimentSpec, rs: ResultSet, path: str | os.PathLike) ->
         half = [0.0 if math.isnan(c.half_width) else c.half_width for c in cis]
         color = palette[si % len(palette)]
         style = dict(color=color, marker="o", lw=2.2 if space == "latent" else 1.2)
-        ax_s.errorbar(levels, [c.mean for c in cis], yerr=half, capsize=2, label=space, **style)
+        label = arm_label(space, batch)
+        ax_s.errorbar(levels, [c.mean for c in cis], yerr=half, capsize=2, label=label, **style)
         medians = []
         for k in keys:
-            budget = float(k[2])
+            budget = float(k[3])
             budget_max = max(budget_max, budget)
             steps = [budget if s is None else s for s in reach_steps(rs, groups[k])]
             medians.append(statistics.median(steps))
@@ -186,7 +208,9 @@ def plot_ladder(spec: ExperimentSpec, rs: ResultSet, path: str | os.PathLike) ->
     if budget_max:
         ax_r.axhline(budget_max, color="grey", ls="--", lw=0.8)
         ax_r.text(0, budget_max, " budget (never reached)", va="bottom", fontsize=7)
+    ax_r.yaxis.set_major_formatter(FuncFormatter(steps_label))
     for ax in (ax_s, ax_r):
+        ax.xaxis.set_major_locator(MaxNLocator(integer=True))
         ax.set_xlabel("ladder level (0 = easiest)")
         ax.grid(alpha=0.3)
     ax_s.legend(fontsize=7)
@@ -202,7 +226,7 @@ def plot_ladder(spec: ExperimentSpec, rs: ResultSet, path: str | os.PathLike) ->
 SPEC = ExperimentSpec(
     name="search_ladder",
     title="7. Search ladder (sparse ContinuousWorld levels): EASRL vs baselines",
-    group_by=("level", "action_space.name", "total_env_steps"),
+    group_by=("level", "action_space.name", "algo.frames_per_batch", "total_env_steps"),
     finding="EASRL outperforms primitive-action RL on tasks that need much search (long "
     "action sequences before any reward).",
     tabulate=ladder_table,

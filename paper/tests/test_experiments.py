@@ -263,8 +263,9 @@ def test_fetch_table_shows_best_success_and_late_chunk_length(tmp_path):
     assert cells[8:11] == ["0.10 ± 0.00", "0.30 ± 0.00", "3.0 ± 0.0"]
 
 
-def _ladder_job(level, space, seed, final, first=0.0, total=200_000):
+def _ladder_job(level, space, seed, final, first=0.0, total=200_000, batch=512):
     return dict(
+        algo_extra={"frames_per_batch": batch},
         env="ContinuousWorld-DownAndUp",
         space=space,
         seed=seed,
@@ -288,6 +289,7 @@ def test_search_ladder_rows_per_level_level_column_and_figure(tmp_path):
         )
         for s in SEEDS
     ]
+    jobs += [_ladder_job(3, "latent", s, 0.5, batch=64) for s in SEEDS]
     md = rendered(tmp_path, "search_ladder", jobs)
     rows = (tmp_path / "results" / "search_ladder" / "runs.csv").read_text().splitlines()
     assert "level" in rows[0].split(",") and "action_space.name" in rows[0].split(",")
@@ -299,6 +301,11 @@ def test_search_ladder_rows_per_level_level_column_and_figure(tmp_path):
     assert (
         "Level 3 at 200,000 env steps: EASRL-PPO final eval success 0.90 ± 0.00 (n=3) is higher "
         "than primitive PPO 0.10 ± 0.00 (n=3)."
+    ) in md
+    assert "| latent (64 decisions/batch) | 200,000 env steps | 3 | 0.50 ± 0.00 |" in md
+    assert (
+        "Level 3 at 200,000 env steps: EASRL-PPO (64 decisions/batch) final eval success "
+        "0.50 ± 0.00 (n=3) is higher than primitive PPO"
     ) in md
     assert "primitive PPO stays <= 0.2 (CIs apart): 3 (**agrees** with the paper)." in md
     assert (tmp_path / "docs" / "results_search_ladder.png").stat().st_size > 1000
