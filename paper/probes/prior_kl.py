@@ -157,7 +157,7 @@ def _outlying_states(prior: Any, batch: Any, box: Any, far: float = 5.0) -> dict
     is_far = reach > far
     quantiles = torch.tensor([0.5, 0.95, 1.0])
     return {
-        "obs_max_abs_z_q50_q95_max": [round(v, 1) for v in torch.quantile(reach, quantiles)],
+        "obs_max_abs_z_q50_q95_max": [round(v, 1) for v in torch.quantile(reach, quantiles).tolist()],
         f"share_beyond_{far:g}_std": float(is_far.float().mean()),
         "box_kl_hat_near": float(kl_hat[~is_far].mean()) if bool((~is_far).any()) else None,
         "box_kl_hat_far": float(kl_hat[is_far].mean()) if bool(is_far.any()) else None,
