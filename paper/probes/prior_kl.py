@@ -11,10 +11,12 @@ Two readings of a run folder trained with ``algo.prior`` set:
   trained on: the prior's standard deviations (and how many sit at the fit's floor), its
   means against the box, the policy's pre-tanh means and scales, and the KL split.
 
+* :func:`arm_summary`: one row of an arms table (tail means, extremes, final eval);
 * :func:`kl_floor`: how far a copy of its actor gets toward the prior when trained on the
   divergence alone (no critic).
 
 ``python -m paper.probes.prior_kl RUN_DIR [...] [--window 2000] [--geometry] [--floor STEPS]``
+``python -m paper.probes.prior_kl RUN_DIR [...] --summary``
 
 Examples:
     >>> import tempfile
@@ -32,7 +34,7 @@ import os
 from pathlib import Path
 from typing import Any
 
-__all__ = ["kl_floor", "log_summary", "prior_geometry", "read_scalar"]
+__all__ = ["arm_summary", "kl_floor", "log_summary", "prior_geometry", "read_scalar"]
 
 TRAIN_KEYS = (
     "kl_prior",
@@ -144,6 +146,44 @@ def prior_geometry(run: str | os.PathLike, states: int = 2048, floor: float = -1
         }
 
 
+def arm_summary(run: str | os.PathLike, tail: int = 2000) -> dict[str, Any]:
+    """One row of the arms table: the last ``tail`` env steps' means, the run's extremes and
+    its final evaluation (``metrics.json``).
+
+    Examples:
+        >>> import tempfile
+        >>> arm_summary(tempfile.mkdtemp())["env_steps"]
+        0
+    """
+    metrics_path = Path(run) / "metrics.json"
+    metrics = json.loads(metrics_path.read_text()) if metrics_path.exists() else {}
+    steps = int(metrics.get("env_steps", 0))
+
+    def tail_mean(name: str) -> float:
+        values = [v for s, v in read_scalar(run, "train", name) if s > steps - tail]
+        return sum(values) / len(values) if values else math.nan
+
+    def extreme(name: str) -> float:
+        values = [v for _, v in read_scalar(run, "train", name)]
+        return max(values) if values else math.nan
+
+    alpha = read_scalar(run, "train", "alpha")
+    critic = read_scalar(run, "train", "loss_qvalue")
+    return {
+        "env_steps": steps,
+        "kl_prior_tail": tail_mean("kl_prior"),
+        "kl_prior_max": extreme("kl_prior"),
+        "box_kl_hat_max": extreme("prior_kl_hat_max"),
+        "alpha_end": alpha[-1][1] if alpha else math.nan,
+        "loss_qvalue_end": critic[-1][1] if critic else math.nan,
+        "loss_qvalue_max": extreme("loss_qvalue"),
+        "edge_fraction_tail": tail_mean("prior_edge_fraction"),
+        "macro_length_tail": tail_mean("macro_length"),
+        "eval_success": metrics.get("success_rate", math.nan),
+        "eval_macro_length": metrics.get("macro_length_mean", math.nan),
+    }
+
+
 def _outlying_states(prior: Any, batch: Any, box: Any, far: float = 5.0) -> dict[str, Any]:
     """How far the states sit from the demos (in the prior's normalised units) and what the
     box-space ``KL_hat`` is on the near and the far ones."""
@@ -157,7 +197,9 @@ def _outlying_states(prior: Any, batch: Any, box: Any, far: float = 5.0) -> dict
     is_far = reach > far
     quantiles = torch.tensor([0.5, 0.95, 1.0])
     return {
-        "obs_max_abs_z_q50_q95_max": [round(v, 1) for v in torch.quantile(reach, quantiles).tolist()],
+        "obs_max_abs_z_q50_q95_max": [
+            round(v, 1) for v in torch.quantile(reach, quantiles).tolist()
+        ],
         f"share_beyond_{far:g}_std": float(is_far.float().mean()),
         "box_kl_hat_near": float(kl_hat[~is_far].mean()) if bool((~is_far).any()) else None,
         "box_kl_hat_far": float(kl_hat[is_far].mean()) if bool(is_far.any()) else None,
@@ -217,7 +259,9 @@ def kl_floor(
 
 
 def _markdown(rows: list[dict[str, Any]]) -> str:
-    keys = sorted({k for row in rows for k in row}, key=lambda k: (k != "steps", k))
+    keys = list(dict.fromkeys(k for row in rows for k in row))
+    if "steps" in keys:
+        keys = ["steps"] + sorted(k for k in keys if k != "steps")
     lines = ["| " + " | ".join(keys) + " |", "|" + "---|" * len(keys)]
     for row in rows:
         cells = []
@@ -233,6 +277,7 @@ def main(argv: list[str] | None = None) -> None:
     parser.add_argument("runs", nargs="+", help="run folders trained with algo.prior set")
     parser.add_argument("--window", type=int, default=2000, help="env steps per row")
     parser.add_argument("--geometry", action="store_true", help="also read the checkpoint")
+    parser.add_argument("--summary", action="store_true", help="one arms-table row per run")
     parser.add_argument(
         "--floor", type=int, default=0, help="also fit the actor on the KL alone (steps)"
     )
@@ -240,6 +285,9 @@ def main(argv: list[str] | None = None) -> None:
     import torch
 
     torch.set_num_threads(1)
+    if args.summary:
+        print(_markdown([{"run": Path(run).name, **arm_summary(run)} for run in args.runs]))
+        return
     for run in args.runs:
         print(f"## {run}")
         print(_markdown(log_summary(run, args.window)))
