@@ -8,6 +8,9 @@ Collects each demo set from its scripted expert, segments it with
 * ``onset+settle``: the same cuts through
   :func:`~easrl.demos.segmentation.drop_settling_cuts` (``settle_radius=3``; opt-in: it
   assumes 0 is rest in the velocity-like channels),
+* ``since-peak``: :data:`SINCE_PEAK` (the onset rise measured from the dip after the previous
+  peak, a lower rise, and the settle filter at radius 5 with binary channels such as a
+  gripper never counting as motion),
 
 and prints precision / recall / F1 of the cuts against the expert's phase switches (a cut
 matches a switch within ``±3`` steps, one to one; cuts are interior, never 0 or ``T``) and
@@ -55,6 +58,14 @@ PAPER_RULE: dict[str, Any] = {
 RECOMMENDED: dict[str, Any] = {}
 """Our settings: :class:`~easrl.demos.segmentation.SegmentationConfig`'s defaults."""
 
+SINCE_PEAK: dict[str, Any] = {
+    "onset_since_peak": True,
+    "onset_rise": 0.6,
+    "settle_radius": 5,
+    "settle_skip_binary": True,
+}
+"""The onset rule for switches a few steps apart, with the binary-aware settle filter."""
+
 SETTLE_RADIUS = 3
 TOLERANCE = 3
 
@@ -73,7 +84,7 @@ CHANNELS = {
     "RobotHand": ["x_vel", "y_vel", "rotation", "grasp"],
     "FetchPickAndPlace": ["dx", "dy", "dz", "gripper"],
 }
-METHODS = ("paper", "onset", "onset+settle")
+METHODS = ("paper", "onset", "onset+settle", "since-peak")
 
 
 def collect(set_name: str, n_demos: int, seed: int) -> tuple[list[torch.Tensor], list[list[int]]]:
@@ -93,11 +104,13 @@ def collect(set_name: str, n_demos: int, seed: int) -> tuple[list[torch.Tensor],
 
 
 def configs(quick: bool) -> dict[str, SegmentationConfig]:
-    """The two segmentations the benchmark trains (``quick``: 1000 AE updates)."""
+    """The segmentations the benchmark trains (``quick``: 1000 AE updates)."""
     paper, ours = SegmentationConfig(**PAPER_RULE), SegmentationConfig(**RECOMMENDED)
+    since_peak = SegmentationConfig(**{**RECOMMENDED, **SINCE_PEAK})
     if quick:
         paper, ours = replace(paper, max_updates=1000), replace(ours, max_updates=1000)
-    return {"paper": paper, "onset": ours}
+        since_peak = replace(since_peak, max_updates=1000)
+    return {"paper": paper, "onset": ours, "since-peak": since_peak}
 
 
 def run_set(set_name: str, n_demos: int, seed: int, quick: bool) -> dict[str, Any]:

@@ -128,6 +128,10 @@ class SegmentationConfig:
         onset_rise: onset rule: the share of a peak's distance gained within the last
             ``onset_window`` steps (``d[p] - min(d[p - k : p + 1]) >= onset_rise * d[p]``).
         onset_window: onset rule: ``k`` above, in steps (``None``: 3 times the window).
+        onset_since_peak: onset rule: the rise is measured over the steps since the previous
+            peak only, so a bump on a distance that stays high after a switch (an axis of a
+            proportional controller reaching its target) does not count by the quiet before
+            that switch.
         extra_windows: more window lengths; each gets its own autoencoder and its cuts are
             merged with the main window's (default ``[1]``; ``[]``: one scale, as the paper).
         merge_distance: multi-scale: a cut within this many steps of a cut from a shorter
@@ -135,6 +139,9 @@ class SegmentationConfig:
         settle_radius: drop a cut where channels only come to rest (every changing channel
             moves towards 0, another keeps moving) within this many steps of another cut
             (0: off; assumes 0 means rest in the velocity-like channels).
+        settle_skip_binary: settle filter: binary channels (at least 90% of a channel's
+            values within 5% of its largest magnitude, e.g. a gripper's open / close command)
+            never count as "still moving" (a held command is not motion).
         settle_tolerance: settle filter: a channel "changes" or "moves" when it differs by
             more than this many dataset standard deviations (per channel).
 
@@ -160,10 +167,12 @@ class SegmentationConfig:
     peak_rule: str = "onset"
     onset_rise: float = 0.8
     onset_window: int | None = None
+    onset_since_peak: bool = False
     extra_windows: list[int] = field(default_factory=lambda: [1])
     merge_distance: int = 2
     settle_radius: int = 0
     settle_tolerance: float = 0.5
+    settle_skip_binary: bool = False
 
     def __post_init__(self) -> None:
         if self.peak_rule not in PEAK_RULES:
@@ -390,6 +399,7 @@ def pick_onsets(
     rise: float,
     window: int,
     first: int = 0,
+    since_peak: bool = False,
 ) -> list[int]:
     """Cut points of one distance curve by the onset rule: peaks ``>= height``, at least
     ``min_distance`` apart, that gained ``>= rise`` of their height within the last
@@ -398,7 +408,9 @@ def pick_onsets(
 
     ``first`` is the first step whose distance is free of the edge padding (the segmentation
     window): a rise measured against the padding would turn a demo that starts mid-ramp into
-    a switch at its first steps.
+    a switch at its first steps. ``since_peak``: ``s`` is also at least the step after the
+    previous peak (of :func:`~scipy.signal.find_peaks`): a peak right after another one
+    must rise from the dip between them, not from the quiet before the first.
 
     Examples:
         >>> import torch
@@ -413,8 +425,12 @@ def pick_onsets(
     peaks, _ = find_peaks(d, height=max(height, 1e-12), distance=max(int(min_distance), 1))
     window, first = max(int(window), 1), max(int(first), 0)
     out = []
+    previous = None
     for p in peaks:
         start = max(first, p - window)
+        if since_peak and previous is not None:
+            start = max(start, min(previous + 1, p - 1))
+        previous = p
         if 0 < p < d.size and start < p and d[p] - d[start : p + 1].min() >= rise * d[p]:
             out.append(int(p))
     return out
@@ -489,7 +505,9 @@ def _scale_cuts(
     for d, r in zip(distances, raw):
         if cfg.peak_rule == "onset":
             height = cfg.min_peak_height * ref
-            peaks = pick_onsets(d, height, cfg.min_distance, cfg.onset_rise, onset_window, w)
+            peaks = pick_onsets(
+                d, height, cfg.min_distance, cfg.onset_rise, onset_window, w, cfg.onset_since_peak
+            )
         else:
             height = max(cfg.peak_height * float(d.max()), cfg.min_peak_height * ref)
             peaks = pick_peaks(d, height, cfg.min_distance)
@@ -514,6 +532,7 @@ def drop_settling_cuts(
     episodes: Sequence[Tensor],
     radius: int,
     tolerance: float = 0.5,
+    skip_binary: bool = False,
 ) -> list[list[int]]:
     """Drop the cuts where channels only come to rest, within ``radius`` steps of a cut of
     another kind (the filter ``SegmentationConfig.settle_radius`` applies).
@@ -523,7 +542,10 @@ def drop_settling_cuts(
     counts as a change and as moving: the cut *settles* when every changing channel moves
     towards 0 (same sign and smaller, or to about 0) while some channel still moves. A
     proportional controller's channels reach their targets one after another; a settling cut
-    near a switch is that switch's tail. Assumes 0 means rest in the moving channels.
+    near a switch is that switch's tail. Assumes 0 means rest in the moving channels;
+    ``skip_binary`` leaves binary channels (a gripper's open / close command held at +-1:
+    at least 90% of the values within 5% of the channel's largest magnitude) out of "some
+    channel still moves".
 
     Examples:
         >>> import torch
@@ -537,7 +559,11 @@ def drop_settling_cuts(
         raise ValueError(
             f"cut_points has {len(cut_points)} episodes but episodes has {len(episodes)}"
         )
-    tol = tolerance * torch.cat(episodes).std(0, unbiased=False).clamp_min(1e-6)
+    flat = torch.cat(episodes)
+    tol = tolerance * flat.std(0, unbiased=False).clamp_min(1e-6)
+    magnitude = flat.abs().max(0).values
+    binary = (flat.abs() >= 0.95 * magnitude).float().mean(0) >= 0.9
+    can_move = ~binary if skip_binary else torch.ones_like(binary)
     out = []
     for cuts, ep in zip(cut_points, episodes):
         last = ep.shape[0] - 1
@@ -549,7 +575,8 @@ def drop_settling_cuts(
                 (after.sign() == before.sign()) | (after.abs() <= tol)
             )
             starts = changed & ~towards_rest
-            settles.append(not bool(starts.any()) and bool((after.abs() > tol).any()))
+            moving = (after.abs() > tol) & can_move
+            settles.append(not bool(starts.any()) and bool(moving.any()))
         out.append(
             [
                 int(t)
@@ -613,7 +640,11 @@ def segment_episodes(
     cut_points = per_scale[0] if len(scales) == 1 else _merge_scales(per_scale, cfg.merge_distance)
     if cfg.settle_radius > 0:
         cut_points = drop_settling_cuts(
-            cut_points, episodes, int(cfg.settle_radius), float(cfg.settle_tolerance)
+            cut_points,
+            episodes,
+            int(cfg.settle_radius),
+            float(cfg.settle_tolerance),
+            cfg.settle_skip_binary,
         )
     return SegmentationResult(
         cut_points,

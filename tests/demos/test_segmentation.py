@@ -149,6 +149,17 @@ def test_onset_rule_keeps_jumps_and_drops_slow_bends():
     assert pick_onsets(d, 0.5, 2, rise=0.8, window=3, first=3) == []
 
 
+def test_onset_since_peak_measures_the_rise_from_the_dip_after_the_previous_peak():
+    # a bump on a distance that stays high after a switch: without since_peak it counts by
+    # the quiet before that switch; with it, by the dip since (1.6): too small a rise
+    bump = torch.tensor([0.0, 0.0, 0.0, 2.0, 1.6, 2.2, 0.3, 0.0, 0.0])
+    assert pick_onsets(bump, 0.5, 2, rise=0.6, window=6) == [3, 5]
+    assert pick_onsets(bump, 0.5, 2, rise=0.6, window=6, since_peak=True) == [3]
+    # a second switch 2 steps after the first, with a deep dip between them: kept
+    second = torch.tensor([0.0, 0.0, 0.0, 2.0, 0.3, 2.5, 0.3, 0.0])
+    assert pick_onsets(second, 0.5, 2, rise=0.6, window=6, since_peak=True) == [3, 5]
+
+
 def _hand_demos(n: int = 12):
     from easrl.demos.dataset import collect_demos
     from easrl.envs import make_env, make_expert
@@ -218,10 +229,27 @@ def test_drop_settling_cuts():
         drop_settling_cuts([[1], [2]], [a], radius=2)
     eps, truth = piecewise(n_eps=3)
     cfg = SegmentationConfig(epochs=40, max_updates=400, settle_radius=3)
+    assert not cfg.settle_skip_binary and not cfg.onset_since_peak  # opt-in
     res = segment_episodes(eps, cfg, progress=False)
     assert res.cut_points == drop_settling_cuts(
         segment_episodes(eps, FAST, progress=False).cut_points, eps, 3
     )
+
+
+def test_settle_filter_can_leave_a_held_gripper_out_of_motion():
+    """A held gripper command (always -1) is not motion: with ``skip_binary`` the final stop
+    of x and y is a stop (kept), not a settle next to y's start (dropped without it)."""
+    a = torch.zeros(16, 3)
+    a[:, 2] = -1.0  # gripper closed throughout
+    a[2:, 0] = 1.0  # x starts (2)
+    a[5:, 1] = 1.0  # y starts (5)
+    a[9:, :2] = 0.0  # x and y stop (9)
+    cuts = [[2, 5, 9]]
+    assert drop_settling_cuts(cuts, [a], radius=5) == [[2, 5]]
+    assert drop_settling_cuts(cuts, [a], radius=5, skip_binary=True) == [[2, 5, 9]]
+    b = a.clone()
+    b[7:, 0] = 0.0  # x alone comes to rest while y moves (7): a settle either way
+    assert drop_settling_cuts([[2, 5, 7, 9]], [b], radius=5, skip_binary=True) == [[2, 5, 9]]
 
 
 def test_benchmark_script_smoke(tmp_path, capsys):
