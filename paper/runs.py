@@ -47,6 +47,7 @@ GROUP_DEFAULTS = {
     "env.time_penalty": 0.0,
     "level": "-",
     "algo.frames_per_batch": 512,
+    "algo.prior": "none",
     "decoder.model.epochs": 150,
     "decoder.model.units": [4, 2, 1],
     "algo.clip_targets": False,

@@ -7,9 +7,9 @@ exists where EASRL succeeds while primitive-action PPO does not.
 
 Examples:
     >>> SPEC.group_by
-    ('level', 'action_space.name', 'algo.frames_per_batch', 'total_env_steps')
-    >>> arm_label("latent", "64"), arm_label("primitive", "512")
-    ('latent (64 decisions/batch)', 'primitive')
+    ('level', 'action_space.name', 'algo.frames_per_batch', 'algo.prior', 'total_env_steps')
+    >>> arm_label("latent", "64"), arm_label("primitive"), arm_label("latent", prior="learned")
+    ('latent (64 decisions/batch)', 'primitive', 'latent + learned prior')
     >>> level_settings()[0]
     'goal 15% of the way, 200 steps'
 """
@@ -66,11 +66,15 @@ def level_settings(conf_env: str | os.PathLike = CONF_ENV) -> dict[int, str]:
     return out
 
 
-def arm_label(space: str, frames_per_batch: str) -> str:
-    """An arm's name: its action space, with PPO's batch where it is not the default."""
-    if frames_per_batch in (DEFAULT_BATCH, "-", ""):
-        return space
-    return f"{space} ({frames_per_batch} decisions/batch)"
+def arm_label(space: str, frames_per_batch: str = DEFAULT_BATCH, prior: str = "none") -> str:
+    """An arm's name: its action space, with PPO's batch where it is not the default and
+    its KL-to-prior penalty where it has one."""
+    label = space
+    if prior not in ("none", "-", ""):
+        label += f" + {prior} prior"
+    if frames_per_batch not in (DEFAULT_BATCH, "-", ""):
+        label += f" ({frames_per_batch} decisions/batch)"
+    return label
 
 
 def reach_steps(rs: ResultSet, runs: Sequence[Mapping[str, str]]) -> list[float | None]:
@@ -104,14 +108,14 @@ def ladder_table(spec: ExperimentSpec, rs: ResultSet) -> str:
         "train wall s per run",
     ]
     rows = []
-    for (level, space, batch, budget), runs in rs.groups().items():
+    for (level, space, batch, prior, budget), runs in rs.groups().items():
         reached, median = _reach_cell(reach_steps(rs, runs))
         level_int = int(level) if level.lstrip("-").isdigit() else None
         rows.append(
             [
                 level,
                 settings.get(level_int, "?") if level_int is not None else "-",
-                arm_label(space, batch),
+                arm_label(space, batch, prior),
                 format_budget(budget),
                 str(len(runs)),
                 format_ci(mean_ci(floats(runs, "success_rate"))),
@@ -132,13 +136,13 @@ def judge(spec: ExperimentSpec, rs: ResultSet) -> list[str]:
     out: list[str] = []
     found = []
     latent = sorted((k for k in groups if k[1] == "latent"), key=lambda k: [sort_key(v) for v in k])
-    for level, _, batch, budget in latent:
-        mine = groups[(level, "latent", batch, budget)]
-        other = groups.get((level, "primitive", DEFAULT_BATCH, budget))
+    for level, _, batch, prior, budget in latent:
+        mine = groups[(level, "latent", batch, prior, budget)]
+        other = groups.get((level, "primitive", DEFAULT_BATCH, "none", budget))
         if not other:
             continue
         d = compare(floats(mine, "success_rate"), floats(other, "success_rate"))
-        name = "EASRL-PPO" + ("" if batch == DEFAULT_BATCH else f" ({batch} decisions/batch)")
+        name = "EASRL-PPO" + arm_label("latent", batch, prior).removeprefix("latent")
         out.append(
             f"Level {level} at {format_budget(budget)}: {name} final eval success "
             f"{stat(mine)} is {WORDS[d]} primitive PPO {stat(other)}."
@@ -149,7 +153,8 @@ def judge(spec: ExperimentSpec, rs: ResultSet) -> list[str]:
             and mean_ci(floats(mine, "success_rate")).mean >= high
             and mean_ci(floats(other, "success_rate")).mean <= low
         ):
-            found.append(level if batch == DEFAULT_BATCH else f"{level} ({batch}/batch)")
+            arm = arm_label("latent", batch, prior).removeprefix("latent")
+            found.append(f"{level}{f' ({arm.strip()})' if arm else ''}")
     if out:
         high, low = GOAL_LEVEL
         out.append(
@@ -179,12 +184,12 @@ def plot_ladder(spec: ExperimentSpec, rs: ResultSet, path: str | os.PathLike) ->
 
     from paper.plots import steps_label
 
-    arms = sorted({(k[1], k[2]) for k in groups})
+    arms = sorted({k[1:4] for k in groups})
     fig, (ax_s, ax_r) = plt.subplots(1, 2, figsize=(8.4, 3.6))
     palette = plt.get_cmap("tab10").colors
     budget_max = 0.0
-    for si, (space, batch) in enumerate(arms):
-        keys = sorted((k for k in groups if k[1:3] == (space, batch)), key=lambda k: sort_key(k[0]))
+    for si, arm in enumerate(arms):
+        keys = sorted((k for k in groups if k[1:4] == arm), key=lambda k: sort_key(k[0]))
         keys = [k for k in keys if k[0].lstrip("-").isdigit()]
         if not keys:
             continue
@@ -192,12 +197,12 @@ def plot_ladder(spec: ExperimentSpec, rs: ResultSet, path: str | os.PathLike) ->
         cis = [mean_ci(floats(groups[k], "success_rate")) for k in keys]
         half = [0.0 if math.isnan(c.half_width) else c.half_width for c in cis]
         color = palette[si % len(palette)]
-        style = dict(color=color, marker="o", lw=2.2 if space == "latent" else 1.2)
-        label = arm_label(space, batch)
+        style = dict(color=color, marker="o", lw=2.2 if arm[0] == "latent" else 1.2)
+        label = arm_label(*arm)
         ax_s.errorbar(levels, [c.mean for c in cis], yerr=half, capsize=2, label=label, **style)
         medians = []
         for k in keys:
-            budget = float(k[3])
+            budget = float(k[4])
             budget_max = max(budget_max, budget)
             steps = [budget if s is None else s for s in reach_steps(rs, groups[k])]
             medians.append(statistics.median(steps))
@@ -226,7 +231,13 @@ def plot_ladder(spec: ExperimentSpec, rs: ResultSet, path: str | os.PathLike) ->
 SPEC = ExperimentSpec(
     name="search_ladder",
     title="7. Search ladder (sparse ContinuousWorld levels): EASRL vs baselines",
-    group_by=("level", "action_space.name", "algo.frames_per_batch", "total_env_steps"),
+    group_by=(
+        "level",
+        "action_space.name",
+        "algo.frames_per_batch",
+        "algo.prior",
+        "total_env_steps",
+    ),
     finding="EASRL outperforms primitive-action RL on tasks that need much search (long "
     "action sequences before any reward).",
     tabulate=ladder_table,

@@ -263,9 +263,9 @@ def test_fetch_table_shows_best_success_and_late_chunk_length(tmp_path):
     assert cells[8:11] == ["0.10 ± 0.00", "0.30 ± 0.00", "3.0 ± 0.0"]
 
 
-def _ladder_job(level, space, seed, final, first=0.0, total=200_000, batch=512):
+def _ladder_job(level, space, seed, final, first=0.0, total=200_000, batch=512, prior="none"):
     return dict(
-        algo_extra={"frames_per_batch": batch},
+        algo_extra={"frames_per_batch": batch, "prior": prior},
         env="ContinuousWorld-DownAndUp",
         space=space,
         seed=seed,
@@ -290,6 +290,7 @@ def test_search_ladder_rows_per_level_level_column_and_figure(tmp_path):
         for s in SEEDS
     ]
     jobs += [_ladder_job(3, "latent", s, 0.5, batch=64) for s in SEEDS]
+    jobs += [_ladder_job(3, "latent", s, 0.85, prior="learned") for s in SEEDS]
     md = rendered(tmp_path, "search_ladder", jobs)
     rows = (tmp_path / "results" / "search_ladder" / "runs.csv").read_text().splitlines()
     assert "level" in rows[0].split(",") and "action_space.name" in rows[0].split(",")
@@ -307,7 +308,11 @@ def test_search_ladder_rows_per_level_level_column_and_figure(tmp_path):
         "Level 3 at 200,000 env steps: EASRL-PPO (64 decisions/batch) final eval success "
         "0.50 ± 0.00 (n=3) is higher than primitive PPO"
     ) in md
-    assert "primitive PPO stays <= 0.2 (CIs apart): 3 (**agrees** with the paper)." in md
+    assert "| latent + learned prior | 200,000 env steps | 3 | 0.85 ± 0.00 |" in md
+    assert (
+        "primitive PPO stays <= 0.2 (CIs apart): 3 (+ learned prior), 3 (**agrees** with the "
+        "paper)."
+    ) in md
     assert (tmp_path / "docs" / "results_search_ladder.png").stat().st_size > 1000
 
 
