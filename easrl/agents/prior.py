@@ -17,6 +17,12 @@ then optimise the regularised objectives unchanged:
   and, TanhNormal having no closed-form entropy, the entropy bonus is its sampled
   estimate ``-log_prob``, i.e. ``-KL_hat``: ``entropy_coeff`` weighs a KL penalty.
 
+SAC can measure the divergence in closed form instead (``kl_space="pre_tanh"``,
+:data:`KL_SPACES`), floor the prior's standard deviation (``prior_min_scale``) and clip the
+observation a learned prior reads to the demos' range (:class:`PriorParameters`'s
+``obs_clip``), all set by :func:`configure_prior_kl`; :func:`kl_parts` splits the box-space
+``KL_hat`` into its terms for the logs.
+
 The prior runs inside the actor (:class:`PriorParameters`), reading ``"observation"``;
 its weights travel with the actor's state dict but never train.
 
@@ -49,8 +55,10 @@ KL_SPACES = ("box", "pre_tanh")
 * ``"pre_tanh"``: the closed-form ``KL(N(loc, scale) || N((mu - c) / h, sigma / h))`` of the
   policy's pre-tanh Gaussian against the prior carried into pre-tanh units by the box's
   affine part ``z = c + h u`` (centre ``c``, half-width ``h``; :func:`pre_tanh_kl`). It
-  ignores the tanh: a policy pushed past the box's edges pays the prior's quadratic price for
-  its pre-tanh mean instead of a Jacobian term that rewards saturation.
+  ignores the tanh and has no sampling noise: a policy pushed past the box's edges pays the
+  prior's quadratic price for its pre-tanh mean, where the box estimate's pull back fades
+  with the tanh's slope to the Jacobian's 2 nats per unit. A ``log_prob`` that does not
+  depend on the action: for SAC only (PPO's ratio needs the box density).
 """
 
 
