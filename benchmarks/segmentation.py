@@ -3,14 +3,14 @@
 Collects each demo set from its scripted expert, segments it with
 
 * ``paper``: :data:`PAPER_RULE` (the paper's window 4 and 4 features, the height rule),
-* ``onset``: :class:`~easrl.demos.segmentation.SegmentationConfig`'s defaults (windows 2
-  and 1, the onset rule, a lower floor),
+* ``onset``: :data:`ONSET` (windows 2 and 1, the onset rule over a fixed span, a lower
+  floor; the default before the since-peak rule),
 * ``onset+settle``: the same cuts through
   :func:`~easrl.demos.segmentation.drop_settling_cuts` (``settle_radius=3``; opt-in: it
   assumes 0 is rest in the velocity-like channels),
-* ``since-peak``: :data:`SINCE_PEAK` (the onset rise measured from the dip after the previous
-  peak, a lower rise, and the settle filter at radius 5 with binary channels such as a
-  gripper never counting as motion),
+* ``since-peak``: :class:`~easrl.demos.segmentation.SegmentationConfig`'s defaults (the
+  onset rise measured since the previous peak, a lower rise, and the settle filter at radius
+  5 with binary channels such as a gripper never counting as motion),
 
 and prints precision / recall / F1 of the cuts against the expert's phase switches (a cut
 matches a switch within ``±3`` steps, one to one; cuts are interior, never 0 or ``T``) and
@@ -53,18 +53,20 @@ PAPER_RULE: dict[str, Any] = {
     "extra_windows": [],
     "peak_rule": "height",
     "min_peak_height": 0.1,
+    "settle_radius": 0,
 }
 """The paper's window with the height rule (the default before the onset rule)."""
 RECOMMENDED: dict[str, Any] = {}
-"""Our settings: :class:`~easrl.demos.segmentation.SegmentationConfig`'s defaults."""
-
-SINCE_PEAK: dict[str, Any] = {
-    "onset_since_peak": True,
-    "onset_rise": 0.6,
-    "settle_radius": 5,
-    "settle_skip_binary": True,
+"""Our settings: :class:`~easrl.demos.segmentation.SegmentationConfig`'s defaults (the
+since-peak onset rule and the binary-aware settle filter)."""
+ONSET: dict[str, Any] = {
+    "onset_since_peak": False,
+    "onset_rise": 0.8,
+    "settle_radius": 0,
+    "settle_skip_binary": False,
 }
-"""The onset rule for switches a few steps apart, with the binary-aware settle filter."""
+"""The onset rule before the since-peak rule (and without the settle filter)."""
+
 
 SETTLE_RADIUS = 3
 TOLERANCE = 3
@@ -105,8 +107,8 @@ def collect(set_name: str, n_demos: int, seed: int) -> tuple[list[torch.Tensor],
 
 def configs(quick: bool) -> dict[str, SegmentationConfig]:
     """The segmentations the benchmark trains (``quick``: 1000 AE updates)."""
-    paper, ours = SegmentationConfig(**PAPER_RULE), SegmentationConfig(**RECOMMENDED)
-    since_peak = SegmentationConfig(**{**RECOMMENDED, **SINCE_PEAK})
+    paper, ours = SegmentationConfig(**PAPER_RULE), SegmentationConfig(**ONSET)
+    since_peak = SegmentationConfig(**RECOMMENDED)
     if quick:
         paper, ours = replace(paper, max_updates=1000), replace(ours, max_updates=1000)
         since_peak = replace(since_peak, max_updates=1000)

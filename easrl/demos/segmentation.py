@@ -104,7 +104,8 @@ class SegmentationConfig:
     """Settings of :func:`segment_episodes`: the paper's supplement values, except windows of
     2 and 1 steps (the paper: 4) and the onset peak rule, which cut smooth proportional-control
     demos once per switch (docs/segmentation.md measures both). The paper's rule:
-    ``SegmentationConfig(window=4, extra_windows=[], peak_rule="height", min_peak_height=0.1)``.
+    ``SegmentationConfig(window=4, extra_windows=[], peak_rule="height", min_peak_height=0.1,
+    settle_radius=0)``.
 
     Args:
         window: window length ``w`` in steps (paper: 4; default 2).
@@ -165,14 +166,14 @@ class SegmentationConfig:
     min_distance: int | None = None
     refine_radius: int = 1
     peak_rule: str = "onset"
-    onset_rise: float = 0.8
+    onset_rise: float = 0.6
     onset_window: int | None = None
-    onset_since_peak: bool = False
+    onset_since_peak: bool = True
     extra_windows: list[int] = field(default_factory=lambda: [1])
     merge_distance: int = 2
-    settle_radius: int = 0
+    settle_radius: int = 5
     settle_tolerance: float = 0.5
-    settle_skip_binary: bool = False
+    settle_skip_binary: bool = True
 
     def __post_init__(self) -> None:
         if self.peak_rule not in PEAK_RULES:

@@ -20,7 +20,13 @@ from easrl.errors import DatasetError
 
 ROOT = Path(__file__).resolve().parents[2]
 # the paper's window 4 with the height rule (the default is windows 2 + 1 with the onset rule)
-PAPER = {"window": 4, "extra_windows": [], "peak_rule": "height", "min_peak_height": 0.1}
+PAPER = {
+    "window": 4,
+    "extra_windows": [],
+    "peak_rule": "height",
+    "min_peak_height": 0.1,
+    "settle_radius": 0,
+}
 FAST = SegmentationConfig(epochs=40, max_updates=400, **PAPER)
 ONSET: dict = {}  # the defaults
 
@@ -133,7 +139,8 @@ def test_defaults_are_the_onset_rule_and_the_yaml_matches():
 
     cfg = SegmentationConfig()
     assert (cfg.window, cfg.n_features, cfg.peak_rule, cfg.extra_windows) == (2, 4, "onset", [1])
-    assert cfg.min_distance == 2 and cfg.settle_radius == 0
+    assert cfg.min_distance == 2 and cfg.settle_radius == 5 and cfg.settle_skip_binary
+    assert cfg.onset_since_peak and cfg.onset_rise == 0.6
     assert SegmentationConfig(window=4, peak_rule="height").min_distance == 5
     assert SegmentationConfig(peak_rule="onset").min_distance == 2
     block = OmegaConf.to_container(OmegaConf.load(ROOT / "conf/decoder/favae.yaml"))["segmentation"]
@@ -228,8 +235,7 @@ def test_drop_settling_cuts():
     with pytest.raises(ValueError, match="episodes"):
         drop_settling_cuts([[1], [2]], [a], radius=2)
     eps, truth = piecewise(n_eps=3)
-    cfg = SegmentationConfig(epochs=40, max_updates=400, settle_radius=3)
-    assert not cfg.settle_skip_binary and not cfg.onset_since_peak  # opt-in
+    cfg = SegmentationConfig(epochs=40, max_updates=400, settle_radius=3, settle_skip_binary=False)
     res = segment_episodes(eps, cfg, progress=False)
     assert res.cut_points == drop_settling_cuts(
         segment_episodes(eps, FAST, progress=False).cut_points, eps, 3
