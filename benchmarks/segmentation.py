@@ -187,7 +187,7 @@ def figure(result: dict[str, Any], path: str, episode: int = 0) -> None:
     axes[0].set_ylabel("action")
     panels = (
         (axes[1], "paper", "tab:red", "paper: window 4, height rule"),
-        (axes[2], "onset", "tab:green", "ours: windows 2 + 1, onset rule"),
+        (axes[2], "since-peak", "tab:green", "ours: windows 2 + 1, since-peak onset rule"),
     )
     for ax, method, colour, label in panels:
         m = result["methods"][method]
