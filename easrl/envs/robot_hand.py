@@ -62,7 +62,7 @@ from tensordict import TensorDict, TensorDictBase
 from torchrl.data import Bounded, Categorical, Composite, Unbounded
 from torchrl.envs import EnvBase
 
-from easrl.envs.continuous_world import _CounterRNG, check_world_settings
+from easrl.envs.batched_world import CounterRNG, check_world_settings
 
 OBSERVATION_LAYOUT: dict[str, slice] = {
     "hand_pos": slice(0, 2),
@@ -350,7 +350,7 @@ class RobotHandEnv(EnvBase):
             "basket_x": const(ph.basket_x),
             "half": const(0.5),
         }
-        self._rng = _CounterRNG(_N_DRAWS, dev)
+        self._rng = CounterRNG(_N_DRAWS, dev)
 
     # ------------------------------------------------------------------ seeding / state
     def _set_seed(self, seed: int | None) -> None:
