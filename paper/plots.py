@@ -19,7 +19,7 @@ import numpy as np
 from paper.experiments.spec import ExperimentSpec
 from paper.runs import ResultSet, sort_key
 
-__all__ = ["plot_experiment", "longest_budget_groups", "mean_curve", "steps_label"]
+__all__ = ["plot_experiment", "longest_budget_groups", "mean_curve", "save_figure", "steps_label"]
 
 
 def mean_curve(
@@ -51,6 +51,18 @@ def mean_curve(
     else:
         half = np.zeros_like(mean)
     return grid, mean, half
+
+
+def save_figure(fig: Any, path: str | os.PathLike) -> Path:
+    """Write a matplotlib figure to the PNG ``path`` (its folder created) at the page's
+    resolution, close it, and return the path."""
+    import matplotlib.pyplot as plt
+
+    path = Path(path)
+    path.parent.mkdir(parents=True, exist_ok=True)
+    fig.savefig(path, dpi=70)
+    plt.close(fig)
+    return path
 
 
 def steps_label(x: float, _pos: Any = None) -> str:
@@ -135,8 +147,4 @@ def plot_experiment(spec: ExperimentSpec, rs: ResultSet, path: str | os.PathLike
     else:
         axes[0].legend(fontsize=7)
         fig.tight_layout()
-    path = Path(path)
-    path.parent.mkdir(parents=True, exist_ok=True)
-    fig.savefig(path, dpi=70)
-    plt.close(fig)
-    return path
+    return save_figure(fig, path)

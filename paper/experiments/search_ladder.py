@@ -182,7 +182,7 @@ def plot_ladder(spec: ExperimentSpec, rs: ResultSet, path: str | os.PathLike) ->
     import matplotlib.pyplot as plt
     from matplotlib.ticker import FuncFormatter, MaxNLocator
 
-    from paper.plots import steps_label
+    from paper.plots import save_figure, steps_label
 
     arms = sorted({k[1:4] for k in groups})
     fig, (ax_s, ax_r) = plt.subplots(1, 2, figsize=(8.4, 3.6))
@@ -221,11 +221,7 @@ def plot_ladder(spec: ExperimentSpec, rs: ResultSet, path: str | os.PathLike) ->
     ax_s.legend(fontsize=7)
     fig.suptitle(spec.title, fontsize=9)
     fig.tight_layout()
-    path = Path(path)
-    path.parent.mkdir(parents=True, exist_ok=True)
-    fig.savefig(path, dpi=70)
-    plt.close(fig)
-    return path
+    return save_figure(fig, path)
 
 
 SPEC = ExperimentSpec(
