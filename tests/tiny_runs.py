@@ -10,6 +10,9 @@ from __future__ import annotations
 
 from typing import Any
 
+import torch
+from tensordict import TensorDict
+
 from easrl.config import ActionSpaceConfig, EnvConfig, LoggerConfig, SACConfig, TrainConfig
 from easrl.decoders.simple import RawChunkDecoder
 
@@ -56,3 +59,20 @@ def tiny_sac_config(
 def tiny_decoder() -> RawChunkDecoder:
     """The decoder :func:`tiny_sac_config`'s action space expects (2-D actions, 3 steps)."""
     return RawChunkDecoder(action_dim=2, chunk_length=3)
+
+
+def sac_batch(n: int = 8, obs: int = 3, seed: int = 0) -> TensorDict:
+    """A replay batch of ``n`` random transitions with ``obs``-d observations and 2-d actions
+    in ``[-2, 2]`` (reward -1, never done), for one SAC update."""
+    g = torch.Generator().manual_seed(seed)
+    return TensorDict(
+        {
+            "observation": torch.randn(n, obs, generator=g),
+            "action": torch.rand(n, 2, generator=g) * 4 - 2,
+            ("next", "observation"): torch.randn(n, obs, generator=g),
+            ("next", "reward"): -torch.ones(n, 1),
+            ("next", "done"): torch.zeros(n, 1, dtype=torch.bool),
+            ("next", "terminated"): torch.zeros(n, 1, dtype=torch.bool),
+        },
+        [n],
+    )

@@ -6,6 +6,7 @@ import math
 import pytest
 import torch
 from tensordict import TensorDict
+from tiny_runs import sac_batch
 from torchrl.data import Bounded
 from torchrl.modules import TanhNormal
 from torchrl.modules.distributions.utils import has_analytic_entropy
@@ -44,21 +45,6 @@ from easrl.errors import CheckpointError, ConfigError, SpecMismatchError
 SPEC = Bounded(-3.0, 3.0, shape=(2,))
 
 
-def _sac_batch(n=8, obs=3, seed=0):
-    g = torch.Generator().manual_seed(seed)
-    return TensorDict(
-        {
-            "observation": torch.randn(n, obs, generator=g),
-            "action": torch.rand(n, 2, generator=g) * 4 - 2,
-            ("next", "observation"): torch.randn(n, obs, generator=g),
-            ("next", "reward"): -torch.ones(n, 1),
-            ("next", "done"): torch.zeros(n, 1, dtype=torch.bool),
-            ("next", "terminated"): torch.zeros(n, 1, dtype=torch.bool),
-        },
-        [n],
-    )
-
-
 # -- shapes ---------------------------------------------------------------------------------
 def test_prior_shapes_and_the_actor_writes_the_prior_parameters():
     obs = torch.randn(4, 5, 3)
@@ -91,7 +77,7 @@ def test_prior_none_builds_todays_actor():
     for (ka, a), (kb, b) in zip(plain.state_dict().items(), again.state_dict().items()):
         assert ka == kb and torch.equal(a, b)
     agent = make_sac({"observation": 3}, SPEC, SACConfig(hidden=[8]))
-    assert agent.prior is None and sorted(agent.update(_sac_batch())) == [
+    assert agent.prior is None and sorted(agent.update(sac_batch())) == [
         "alpha",
         "entropy",
         "loss_actor",
@@ -156,7 +142,7 @@ def test_sac_with_a_prior_tunes_alpha_toward_target_kl():
     cfg = SACConfig(hidden=[16], target_kl=0.5, alpha_init=0.1)
     agent = make_sac({"observation": 3}, SPEC, cfg, prior=LearnedPrior(3, 2, [8]))
     assert float(agent.loss.target_entropy) == -0.5
-    batch = _sac_batch()
+    batch = sac_batch()
     stats = agent.update(batch)
     assert sorted(k for k in stats if not k.startswith("prior_")) == [
         "alpha",

@@ -7,7 +7,7 @@ import math
 
 import pytest
 import torch
-from tensordict import TensorDict
+from tiny_runs import sac_batch
 from torch.distributions import Normal, kl_divergence
 from torchrl.data import Bounded
 
@@ -25,21 +25,6 @@ from easrl.decoders.prior import LearnedPrior, StandardNormalPrior
 from easrl.errors import ConfigError
 
 SPEC = Bounded(-3.0, 3.0, shape=(2,))
-
-
-def _batch(n: int = 8, obs: int = 3, seed: int = 0) -> TensorDict:
-    g = torch.Generator().manual_seed(seed)
-    return TensorDict(
-        {
-            "observation": torch.randn(n, obs, generator=g),
-            "action": torch.rand(n, 2, generator=g) * 4 - 2,
-            ("next", "observation"): torch.randn(n, obs, generator=g),
-            ("next", "reward"): -torch.ones(n, 1),
-            ("next", "done"): torch.zeros(n, 1, dtype=torch.bool),
-            ("next", "terminated"): torch.zeros(n, 1, dtype=torch.bool),
-        },
-        [n],
-    )
 
 
 def _dist(loc, scale, prior_loc, prior_scale, low=-3.0, high=3.0, **kwargs):
@@ -159,7 +144,7 @@ def test_sac_reads_the_kl_settings():
     cfg = SACConfig(hidden=[8], kl_space="pre_tanh", prior_min_std=0.5, max_alpha=0.2,
                     alpha_lr=5e-2, alpha_init=0.1, target_kl=0.01)  # fmt: skip
     agent = make_sac({"observation": 3}, SPEC, cfg, prior=LearnedPrior(3, 2, [8]))
-    batch = _batch()
+    batch = sac_batch()
     dist = agent.actor.get_dist(batch)
     assert dist.kl_space == "pre_tanh" and dist.prior_min_scale == 0.5
     assert agent.optimizers["alpha"].param_groups[0]["lr"] == 5e-2
@@ -175,11 +160,11 @@ def test_sac_reads_the_kl_settings():
 
 def test_sac_defaults_keep_the_box_estimate():
     agent = make_sac({"observation": 3}, SPEC, SACConfig(hidden=[8]), prior=StandardNormalPrior(2))
-    dist = agent.actor.get_dist(_batch())
+    dist = agent.actor.get_dist(sac_batch())
     assert dist.kl_space == "box" and dist.prior_min_scale == 0.0
     assert agent.loss.max_log_alpha is None
     assert agent.optimizers["alpha"].param_groups[0]["lr"] == SACConfig().lr
-    stats = agent.update(_batch())
+    stats = agent.update(sac_batch())
     parts = {k: v for k, v in stats.items() if k.startswith("prior_")}
     assert math.isclose(
         parts["prior_kl_hat"],
