@@ -12,6 +12,8 @@ Usage (options: the ``training:`` block of ``conf/benchmark.yaml``):
     python scripts/benchmark.py training                          # 3,000 env steps per arm
     python scripts/benchmark.py training training.env_steps=500   # a quicker look
     python scripts/benchmark.py training "training.overrides=['algo.utd_basis=decisions']"
+    python scripts/benchmark.py training training.experiment=fetch_pick_and_place_prior \
+        "training.latent_overrides=['algo.utd_basis=decisions']"   # the skill-prior preset
 
 The first run on a fresh machine also builds the preset's decoder (demos, segmentation and
 a 1000-epoch FAVAE: several minutes), cached under ``artifacts/`` for the next.
@@ -27,6 +29,8 @@ from typing import Any
 import torch
 
 CONF_DIR = Path(__file__).resolve().parents[1] / "conf"
+PRIMITIVE_OVERRIDES = ("algo.prior=none",)
+"""The primitive arm is plain SAC+HER whatever the preset: a skill prior lives in a latent space."""
 
 
 def compose_config(overrides: Sequence[str]) -> Any:
@@ -120,8 +124,16 @@ def main(options: Mapping[str, Any], quick: bool = False) -> list[dict[str, floa
         *list(options["overrides"]),
     ]
     rows = [
-        run_arm("EASRL-SAC (latent)", [*common, "action_space=latent"], env_steps),
-        run_arm("SAC+HER (primitive)", [*common, "action_space=primitive"], env_steps),
+        run_arm(
+            "EASRL-SAC (latent)",
+            [*common, "action_space=latent", *list(options.get("latent_overrides") or [])],
+            env_steps,
+        ),
+        run_arm(
+            "SAC+HER (primitive)",
+            [*common, "action_space=primitive", *PRIMITIVE_OVERRIDES],
+            env_steps,
+        ),
     ]
     print(format_rows(rows))
     latent, primitive = rows[0]["env_steps_per_s"], rows[1]["env_steps_per_s"]

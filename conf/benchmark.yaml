@@ -43,6 +43,7 @@ training:           # EASRL-SAC vs SAC+HER training throughput, same env steps
   seed: 0
   eval_episodes: 1       # the final evaluation is not timed; keep it short
   overrides: []          # more training overrides for both arms, e.g. "['algo.utd_ratio=2']" (quoted)
+  latent_overrides: []   # overrides for the EASRL-SAC arm only, e.g. "['algo.utd_basis=decisions']"
 
 hydra:
   job:

@@ -118,6 +118,12 @@ class SACConfig:
     macro action counts once, however many env steps it ran) or ``"transitions"`` (per
     transition written to the replay buffer, hindsight copies and sub-macro pieces included).
 
+    ``actor_every`` delays the policy: the actor and alpha take a gradient step on every
+    ``actor_every``-th update only, the critics (and their soft targets) on all of them
+    (TD3's delayed policy updates; 1: plain SAC). A critic-only update costs about 45% of a
+    full one when the critic reads macro features (no decode of fresh latents with a
+    backward pass).
+
     ``optimizer`` picks PyTorch's Adam implementation: ``"default"`` (PyTorch's choice),
     ``"foreach"`` or ``"fused"`` (one kernel over all parameters; fastest on CPU).
 
@@ -173,6 +179,7 @@ class SACConfig:
     frames_per_batch: int = 8
     utd_ratio: float = 1.0
     utd_basis: str = "env_steps"
+    actor_every: int = 1
     optimizer: str = "default"
     alpha_init: float = 0.1
     target_entropy: str = "auto"
@@ -388,6 +395,7 @@ def _check_algo(algo: Any) -> None:
         _check_range(algo, "buffer_size", 1, None, w, integer=True)
         _check_range(algo, "init_random_frames", 0, None, w, integer=True)
         _check_range(algo, "utd_ratio", 0.0, None, w, low_open=True)
+        _check_range(algo, "actor_every", 1, None, w, integer=True)
         _check_range(algo, "alpha_init", 0.0, None, w, low_open=True)
         _check_range(algo, "sub_macro_samples", 0, None, w, integer=True)
         if getattr(algo, "q_init", None) is not None:

@@ -14,6 +14,7 @@ init_random_frames: 50     # policy steps of uniform random actions first
 frames_per_batch: 8
 utd_ratio: 1.0          # gradient updates per unit of utd_basis
 utd_basis: env_steps    # env_steps | decisions (policy steps) | transitions (written to the buffer)
+actor_every: 1          # actor and alpha step on every n-th update only (TD3's policy delay; 1: SAC)
 optimizer: default      # Adam implementation: default | foreach | fused
 alpha_init: 0.1
 hidden: [256, 256]

@@ -60,13 +60,27 @@ class SACAgent:
     cfg: SACConfig
     prior: nn.Module | None = None
 
-    def update(self, batch: TensorDictBase) -> dict[str, float]:
+    def update(self, batch: TensorDictBase, update_actor: bool = True) -> dict[str, float]:
         """One gradient step on each of critic, actor and alpha, then a soft target update.
+
+        With ``update_actor=False`` only the critics step (and the targets follow): the
+        delayed policy updates of TD3 (``algo.actor_every``). That skips the actor's
+        forward and backward pass, which for a critic reading macro features includes a
+        decode of fresh latents with its backward pass; the stats then hold
+        ``loss_qvalue`` only.
 
         With a prior the stats report ``kl_prior`` (the divergence alpha is tuned on,
         ``algo.kl_space``'s) in place of ``entropy``, and as ``prior_*`` the box-space
         ``KL_hat`` of one fresh draw split into its parts (:func:`~easrl.agents.prior.kl_parts`).
         """
+        if not update_actor:
+            loss_qvalue, _ = self.loss.qvalue_v2_loss(batch)
+            critic = self.optimizers["critic"]
+            critic.zero_grad(set_to_none=True)
+            loss_qvalue.backward()
+            critic.step()
+            self.target_updater.step()
+            return {"loss_qvalue": float(loss_qvalue.detach())}
         losses = self.loss(batch)
         total = losses["loss_qvalue"] + losses["loss_actor"] + losses["loss_alpha"]
         for opt in self.optimizers.values():

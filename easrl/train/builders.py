@@ -437,7 +437,8 @@ def make_update(cfg: Any, agent: SACAgent | PPOAgent, progress: dict[str, Any]) 
     SAC stores the transitions in its replay buffer, then, once past ``init_random_frames``
     and :data:`MIN_UPDATE_BATCH`, takes ``utd_ratio`` gradient steps per unit of
     ``algo.utd_basis`` (env steps, decisions or stored transitions; the fraction carried over
-    in ``progress["update_carry"]``). PPO takes its epochs over
+    in ``progress["update_carry"]``); the actor and alpha step on every ``algo.actor_every``-th
+    of them only (the critics on all). PPO takes its epochs over
     the one on-policy batch (one update).
     """
     algo, device = cfg.algo, cfg.device
@@ -457,11 +458,15 @@ def make_update(cfg: Any, agent: SACAgent | PPOAgent, progress: dict[str, Any]) 
         n_updates = int(progress["update_carry"])
         progress["update_carry"] -= n_updates
         stats: dict[str, float] = {}
+        actor_every = max(1, int(getattr(algo, "actor_every", 1)))
         for _ in range(n_updates):
             # long macro actions give few transitions: sample what there is until the
             # buffer holds a full batch
             batch_size = min(algo.batch_size, len(buffer))
-            stats = agent.update(buffer.sample(batch_size).to(device))
+            # the update count is checkpointed, so a resumed run keeps the actor's phase
+            update_actor = progress["updates"] % actor_every == 0
+            step = agent.update(buffer.sample(batch_size).to(device), update_actor=update_actor)
+            stats = {**stats, **step} if not update_actor else step
             progress["updates"] += 1
         return {f"train/{k}": v for k, v in stats.items()}
 

@@ -122,6 +122,27 @@ def test_sac_update_changes_actor_and_critic():
     assert sum(changed) >= 3
 
 
+def test_a_critic_only_update_leaves_actor_and_alpha_alone():
+    spec = Bounded(-3.0, 3.0, shape=(5,))
+    agent = make_sac({"observation": 4}, spec, SACConfig(hidden=[16], batch_size=8))
+    td = _sac_batch(spec, max_length=8)
+    loss = agent.loss
+    actor = [p.detach().clone() for p in loss.actor_network_params.values(True, True)]
+    critic = [p.detach().clone() for p in loss.qvalue_network_params.values(True, True)]
+    target = [p.detach().clone() for p in loss.target_qvalue_network_params.values(True, True)]
+    alpha = loss.log_alpha.detach().clone()
+    stats = agent.update(td, update_actor=False)
+    assert set(stats) == {"loss_qvalue"}
+    after = list(loss.actor_network_params.values(True, True))
+    assert all(torch.equal(b, p) for b, p in zip(actor, after))
+    assert torch.equal(alpha, loss.log_alpha)
+    after = list(loss.qvalue_network_params.values(True, True))
+    assert any(not torch.equal(b, p) for b, p in zip(critic, after))
+    after = list(loss.target_qvalue_network_params.values(True, True))
+    assert any(not torch.equal(b, p) for b, p in zip(target, after))  # targets follow
+    assert "step" not in agent.optimizers["actor"].state_dict()["state"].get(0, {})
+
+
 def test_ppo_update_runs_on_a_batch():
     spec = Bounded(-3.0, 3.0, shape=(3,))
     agent = make_ppo({"observation": 4}, spec, PPOConfig(hidden=[8], minibatch_size=8, epochs=2))

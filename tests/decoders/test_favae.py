@@ -155,3 +155,17 @@ def test_traversal_plot(trained, tmp_path):
     assert 0 < path.stat().st_size < 200_000
     with pytest.raises(ValueError, match="out of range"):
         plot_traversal(dec, ladder=1, unit=3)
+
+
+def test_channels_last_decode_matches_the_sequential_output_stack():
+    """decode_steps is a faster layout of self.out: same values and input gradients."""
+    torch.manual_seed(0)
+    model = FAVAE(action_dim=3, max_length=20, units=[4, 2, 1])
+    seq = torch.randn(5, model.channels, 20, requires_grad=True)
+    reference = model.out(seq).transpose(1, 2)
+    fast = model.decode_steps(seq)
+    assert fast.shape == (5, 20, 5)
+    torch.testing.assert_close(fast, reference, rtol=1e-5, atol=1e-5)
+    (g_ref,) = torch.autograd.grad(reference.square().sum(), seq)
+    (g_fast,) = torch.autograd.grad(fast.square().sum(), seq)
+    torch.testing.assert_close(g_fast, g_ref, rtol=1e-5, atol=1e-5)

@@ -121,6 +121,25 @@ def test_sac_update_schedule_counts_decisions_or_stored_transitions(tmp_path, ba
     assert run.progress["updates"] == (batch.numel() if basis == "decisions" else stored)
 
 
+def test_a_delayed_actor_steps_on_every_nth_update(tmp_path):
+    cfg = tiny_sac_config()
+    cfg.algo.actor_every = 3
+    cfg.algo.batch_size = 4
+    run, batch = _run_and_first_batch(cfg, tmp_path)
+    run.progress["policy_steps"] = cfg.algo.init_random_frames
+    steps = int(batch["next", "chunk_length"].sum())
+    run.update(run.relabel(batch), steps, batch.numel())
+    updates = run.progress["updates"]
+    assert updates == steps >= 4
+
+    def adam_steps(name):
+        state = run.agent.optimizers[name].state_dict()["state"]
+        return int(next(iter(state.values()))["step"])
+
+    assert adam_steps("critic") == updates
+    assert adam_steps("actor") == adam_steps("alpha") == (updates + 2) // 3  # updates 0, 3, ...
+
+
 def test_restore_run_rebuilds_the_trained_run(tmp_path):
     run = make_run(tiny_sac_config(), tmp_path / "run", tiny_decoder())
     summary = train(run)

@@ -272,9 +272,10 @@ def _assert_same_run(a: dict, b: dict) -> None:
     _assert_same(_stored(a["buffer"]), _stored(b["buffer"]))
 
 
-@pytest.mark.parametrize("position_control", [False, True])  # sub-macro pieces off / on
+# sub-macro pieces off / on; a delayed actor (its phase must survive the restart)
+@pytest.mark.parametrize("position_control, actor_every", [(False, 1), (True, 1), (False, 3)])
 def test_a_killed_and_resumed_run_ends_as_an_uninterrupted_one(
-    tmp_path, monkeypatch, position_control
+    tmp_path, monkeypatch, position_control, actor_every
 ):
     import easrl.train.loop as loop
 
@@ -282,6 +283,7 @@ def test_a_killed_and_resumed_run_ends_as_an_uninterrupted_one(
         c = _cfg(steps=240, checkpoint_every=48)
         c.eval_every = 96
         c.env.position_control = position_control
+        c.algo.actor_every = actor_every
         return c
 
     _train(cfg(), tmp_path / "whole")
