@@ -17,6 +17,7 @@ from __future__ import annotations
 from paper.experiments import (
     beta,
     fetch,
+    fetch_pick_and_place,
     search,
     search_ladder,
     smdp,
@@ -33,7 +34,17 @@ PAPER_SEEDS = (894492, 101745, 828267, 782861, 412907, 219180, 489237, 584400, 7
 
 EXPERIMENTS: dict[str, ExperimentSpec] = {
     module.SPEC.name: module.SPEC
-    for module in (search, transfer, beta, time_penalty, smdp, fetch, search_ladder, smdp_horizon)
+    for module in (
+        search,
+        transfer,
+        beta,
+        time_penalty,
+        smdp,
+        fetch,
+        search_ladder,
+        smdp_horizon,
+        fetch_pick_and_place,
+    )
 }
 """Every experiment by name, in the page's order."""
 

@@ -8,6 +8,7 @@ import json
 from fake_runs import SEEDS, rendered, rendered_after_appending, write_sweep
 
 from paper.report import EXPERIMENTS, collect, render
+from paper.runs import read_csv
 
 
 def test_search_compares_arms_at_equal_budget(tmp_path):
@@ -347,3 +348,111 @@ def test_smdp_horizon_pairs_the_matched_arms(tmp_path):
         "WallGap: gamma**k at 0.999 (matched horizon), final eval success 0.80 ± 0.00 (n=3), is "
         "higher than constant gamma at 0.99 0.20 ± 0.00 (n=3)."
     ) in md
+
+
+def _pnp_job(space, prior, seed, final, *, env="FetchPickAndPlace", macro=(10.0, 4.0), **algo):
+    """A run of the skill-prior experiment; ``algo`` adds SAC settings (an update schedule),
+    which runs made before those keys existed do not have."""
+    return dict(
+        env=env,
+        algo="sac",
+        space=space,
+        seed=seed,
+        total=200_000,
+        success=(0.1, final),
+        macro=(1.0, 1.0) if space == "primitive" else macro,
+        demo_env="FetchPickAndPlace",
+        algo_extra={"prior": prior, **algo},
+    )
+
+
+def _section(md: str, name: str) -> str:
+    return md.split("## " + EXPERIMENTS[name].title)[1].split("\n## ")[0]
+
+
+def test_fetch_pick_and_place_rows_per_arm_verdicts_and_figure(tmp_path):
+    """runs.csv keeps the run columns and adds the prior, its KL measure and the update
+    schedule (defaulted for runs without them); one row per task and arm; each EASRL-SAC
+    arm is compared with SAC+HER of its task; the goal is met only by the arm that clears
+    all three parts."""
+    jobs = [
+        _pnp_job(space, prior, s, final)
+        for space, prior, final in (
+            ("latent", "none", 0.5),
+            ("latent", "standard", 0.7),
+            ("latent", "learned", 0.9),
+            ("primitive", "none", 0.2),
+        )
+        for s in SEEDS
+    ]
+    jobs += [_pnp_job("latent", "learned", s, 0.6, env="FetchPush") for s in SEEDS]
+    jobs += [_pnp_job("primitive", "none", s, 0.6, env="FetchPush") for s in SEEDS]
+    md = _section(rendered(tmp_path, "fetch_pick_and_place", jobs), "fetch_pick_and_place")
+    folder = tmp_path / "results" / "fetch_pick_and_place"
+    header = (folder / "runs.csv").read_text().splitlines()[0].split(",")
+    for column in (
+        *("env.name", "action_space.name", "algo.prior", "algo.kl_space", "algo.utd_basis"),
+        *("algo.utd_ratio", "algo.actor_every", "total_env_steps", "seed", "status"),
+        *("success_rate", "macro_length_mean"),
+    ):
+        assert column in header
+    runs = read_csv(folder / "runs.csv")
+    assert {r["algo.prior"] for r in runs} == {"none", "standard", "learned"}
+    keys = ("algo.kl_space", "algo.utd_basis", "algo.utd_ratio", "algo.actor_every")
+    defaults = {tuple(r[k] for k in keys) for r in runs}
+    assert defaults == {("box", "env_steps", "1.0", "1")}  # the runs' configs lack these keys
+    arm = "1 update per env step | 200000 | 3"
+    assert f"| FetchPickAndPlace | EASRL-SAC | learned | {arm} | 0.90 ± 0.00 | 0.90 ± 0.00 |" in md
+    assert f"| FetchPickAndPlace | EASRL-SAC | none | {arm} | 0.50 ± 0.00 |" in md
+    assert f"| FetchPickAndPlace | SAC+HER | none | {arm} | 0.20 ± 0.00 |" in md
+    assert f"| FetchPush | EASRL-SAC | learned | {arm} | 0.60 ± 0.00 |" in md
+    assert md.count("| FetchPickAndPlace |") == 4 and md.count("| FetchPush |") == 2
+    assert "| 3/3 | 200,000 |" in md  # the learned prior reached 0.8 at the last evaluation
+    assert (
+        "FetchPickAndPlace at 200,000 env steps: EASRL-SAC + learned prior final eval success "
+        "0.90 ± 0.00 (n=3) is higher than SAC+HER 0.20 ± 0.00 (n=3): **agrees** with the paper."
+    ) in md
+    assert (
+        "FetchPush at 200,000 env steps: EASRL-SAC + learned prior final eval success "
+        "0.60 ± 0.00 (n=3) is not distinguishable from SAC+HER 0.60 ± 0.00 (n=3)"
+    ) in md
+    goal = "Goal on FetchPickAndPlace within 200,000 env steps, "
+    assert (
+        f"{goal}EASRL-SAC + learned prior: **met**: mean final eval "
+        "success 0.90 ± 0.00 (n=3), >= 0.8: yes; above SAC+HER 0.20 ± 0.00 (n=3): yes; "
+        "executed macro length"
+    ) in md
+    assert f"{goal}EASRL-SAC: **not met**: mean final eval" in md
+    assert md.count("**met**") == 1 and md.count("**not met**") == 2
+    assert "Goal on FetchPush" not in md
+    assert (tmp_path / "docs" / "results_fetch_pick_and_place.png").stat().st_size > 1000
+
+
+def test_fetch_pick_and_place_goal_not_met_names_each_part(tmp_path):
+    """High success with short macros and no gap to SAC+HER misses the goal, and says which
+    parts failed; another KL measure and update schedule make an arm of their own, compared
+    with the one SAC+HER arm."""
+    schedule = dict(utd_basis="decisions", utd_ratio=2.0, actor_every=2)
+    jobs = [_pnp_job("latent", "learned", s, 0.85, macro=(2.0, 1.0)) for s in SEEDS]
+    jobs += [_pnp_job("primitive", "none", s, 0.85) for s in SEEDS]
+    jobs += [_pnp_job("latent", "learned", s, 0.3, kl_space="pre_tanh", **schedule) for s in SEEDS]
+    md = _section(rendered(tmp_path, "fetch_pick_and_place", jobs), "fetch_pick_and_place")
+    assert "**met**" not in md
+    line = next(x for x in md.splitlines() if x.startswith("- Goal") and "(2 updates" not in x)
+    assert "EASRL-SAC + learned prior: **not met**" in line
+    assert ">= 0.8: yes; above SAC+HER 0.85 ± 0.00 (n=3): no (95% CIs overlap)" in line
+    assert "env steps (training episodes, last 25%), >= 3: no." in line
+    words = "2 updates per decision, actor every 2nd update"
+    assert f"| EASRL-SAC | learned (pre-tanh KL) | {words} | 200000 | 3 | 0.30 ± 0.00 |" in md
+    assert (
+        f"EASRL-SAC + learned prior (pre-tanh KL) ({words}) final eval success 0.30 ± 0.00 "
+        "(n=3) is lower than SAC+HER 0.85 ± 0.00 (n=3): **disagrees** with the paper."
+    ) in md
+
+
+def test_fetch_pick_and_place_without_results_is_listed_as_not_run(tmp_path):
+    md = render(tmp_path / "results", tmp_path / "docs").read_text()
+    section = _section(md, "fetch_pick_and_place")
+    assert "**Not run yet.**" in section
+    assert "python scripts/train.py -m experiment=fetch_pick_and_place" in section
+    assert not (tmp_path / "docs" / "results_fetch_pick_and_place.png").exists()

@@ -1,0 +1,401 @@
+"""Experiment 9: a skill prior for EASRL-SAC on FetchPickAndPlace. Latent SAC on the
+pick-and-place decoder with no prior, the standard ``N(0, I)`` prior or a learned
+``p(z | s)`` (the policy kept near it by a KL term, SPiRL's regulariser), against SAC + HER
+on primitive actions; FetchPush on the same decoder tests transfer
+(``conf/experiment/fetch_pick_and_place.yaml``; ``fetch_pick_and_place_prior.yaml`` runs the
+priors with the closed-form pre-tanh KL, ``algo.kl_space=pre_tanh``).
+
+How the KL is measured (``algo.kl_space``) and each SAC update schedule (``algo.utd_basis``,
+``algo.utd_ratio``, ``algo.actor_every``) make arms of their own; arms are compared at
+equal task and budget.
+
+Examples:
+    >>> arm_label("latent", "learned"), arm_label("primitive", "none")
+    ('EASRL-SAC + learned prior', 'SAC+HER')
+    >>> arm_label("latent", "learned", "pre_tanh", "decisions", "2.0", "2")
+    'EASRL-SAC + learned prior (pre-tanh KL) (2 updates per decision, actor every 2nd update)'
+    >>> schedule_label("env_steps", "1.0", "1")
+    '1 update per env step'
+"""
+
+from __future__ import annotations
+
+import math
+import os
+import statistics
+from collections.abc import Mapping, Sequence
+from pathlib import Path
+from typing import NamedTuple
+
+from paper.experiments.spec import ExperimentSpec
+from paper.experiments.wording import WORDS, stat, tag
+from paper.runs import ResultSet, floats, sort_key
+from paper.stats import CI, compare, first_reach, format_ci, mean_ci
+from paper.tables import format_budget, markdown_table
+
+__all__ = [
+    "SPEC",
+    "GOAL",
+    "Setting",
+    "arm_label",
+    "schedule_label",
+    "baseline",
+    "tabulate",
+    "judge",
+    "plot_arms",
+]
+
+GOAL = ("FetchPickAndPlace", 0.8, 200_000, 3.0)
+"""The project's goal: on this task, within this many env steps, EASRL-SAC's mean final eval
+success is at least this, above SAC+HER's (95% CIs apart), and its executed macros are at
+least this many env steps long on average (training episodes, last 25% of env steps)."""
+
+DEFAULT_SCHEDULE = ("env_steps", 1.0, 1)
+"""``(algo.utd_basis, algo.utd_ratio, algo.actor_every)`` of the preset: one update per env
+step, the actor on every update."""
+
+DEFAULT_KL_SPACE = "box"
+"""``algo.kl_space`` of ``fetch_pick_and_place.yaml`` (a one-draw estimate of the squashed
+latent's KL): an arm that measures the KL otherwise is named."""
+
+PRIOR_ORDER = ("none", "standard", "learned")
+"""The priors in the order the table and verdicts list their arms."""
+
+_BASIS_WORDS = {"env_steps": "env step", "decisions": "decision", "transitions": "transition"}
+
+
+class Setting(NamedTuple):
+    """A group key of this experiment (the values of ``SPEC.group_by``), by name.
+
+    Examples:
+        >>> key = Setting("FetchPush", "latent", "learned", "box", "env_steps", "1.0", "1", "2e5")
+        >>> key.arm, key.label
+        (('latent', 'learned', 'box', 'env_steps', '1.0', '1'), 'EASRL-SAC + learned prior')
+    """
+
+    env: str
+    space: str
+    prior: str
+    kl_space: str
+    basis: str
+    ratio: str
+    actor_every: str
+    budget: str
+
+    @property
+    def arm(self) -> tuple[str, ...]:
+        """What the arm is, whatever the task and budget."""
+        return tuple(self)[1:7]
+
+    @property
+    def schedule(self) -> tuple[str, float, int]:
+        """The update schedule, comparable by value with :data:`DEFAULT_SCHEDULE`."""
+        return _schedule(self.basis, self.ratio, self.actor_every)
+
+    @property
+    def label(self) -> str:
+        """The arm's name (:func:`arm_label`)."""
+        return arm_label(*self.arm)
+
+    @property
+    def primitive(self) -> bool:
+        return self.space == "primitive"
+
+    @property
+    def budget_steps(self) -> float:
+        return sort_key(self.budget)[1]
+
+
+Groups = Mapping[Setting, list[dict[str, str]]]
+
+
+def _schedule(basis: str, ratio: str, actor_every: str) -> tuple[str, float, int]:
+    try:
+        rate = float(ratio)
+    except ValueError:
+        rate = math.nan
+    try:
+        every = int(float(actor_every))
+    except ValueError:
+        every = 0
+    return basis, rate, every
+
+
+def schedule_label(basis: str, ratio: str, actor_every: str) -> str:
+    """An update schedule in words: updates per unit of ``basis``, and the policy delay
+    where the actor does not step on every update."""
+    _, rate, every = _schedule(basis, ratio, actor_every)
+    count = ratio if math.isnan(rate) else f"{rate:g}"
+    label = f"{count} update{'' if rate == 1.0 else 's'} per {_BASIS_WORDS.get(basis, basis)}"
+    if every > 1:
+        nth = {2: "2nd", 3: "3rd"}.get(every, f"{every}th")
+        label += f", actor every {nth} update"
+    return label
+
+
+def _prior_label(prior: str, kl_space: str) -> str:
+    """The prior column: the prior, and how its KL is measured where not the preset's way."""
+    if prior in ("none", "-", "") or kl_space in (DEFAULT_KL_SPACE, "-", ""):
+        return prior
+    return f"{prior} ({kl_space.replace('_', '-')} KL)"
+
+
+def arm_label(
+    space: str,
+    prior: str,
+    kl_space: str = DEFAULT_KL_SPACE,
+    basis: str = "env_steps",
+    ratio: str = "1.0",
+    actor_every: str = "1",
+) -> str:
+    """An arm's name: EASRL-SAC (latent) with its prior, or SAC+HER (primitive), with its
+    update schedule where it is not the preset's."""
+    label = "SAC+HER" if space == "primitive" else "EASRL-SAC"
+    if space not in ("primitive", "latent"):
+        label += f" ({space})"
+    if prior not in ("none", "-", ""):
+        label += f" + {prior} prior"
+        if kl_space not in (DEFAULT_KL_SPACE, "-", ""):
+            label += f" ({kl_space.replace('_', '-')} KL)"
+    if _schedule(basis, ratio, actor_every) != DEFAULT_SCHEDULE:
+        label += f" ({schedule_label(basis, ratio, actor_every)})"
+    return label
+
+
+def _settings(rs: ResultSet) -> dict[Setting, list[dict[str, str]]]:
+    return {Setting(*key): runs for key, runs in rs.groups().items()}
+
+
+def arm_order(key: Setting) -> tuple:
+    """Where a group goes: the goal's task first, then by budget, the EASRL-SAC arms (no
+    prior, standard, learned; the preset's KL and update schedule first), SAC+HER last."""
+    return (
+        key.env != GOAL[0],
+        key.env,
+        key.budget_steps,
+        key.primitive,
+        key.space,
+        PRIOR_ORDER.index(key.prior) if key.prior in PRIOR_ORDER else len(PRIOR_ORDER),
+        key.prior,
+        key.kl_space != DEFAULT_KL_SPACE,
+        key.kl_space,
+        key.schedule != DEFAULT_SCHEDULE,
+        key.schedule,
+    )
+
+
+def reach_steps(rs: ResultSet, runs: Sequence[Mapping[str, str]], threshold: float) -> list:
+    """Per run, the env steps of its first evaluation at or above ``threshold`` (``None``:
+    never reached)."""
+    return [first_reach(rs.curve(r["run"], "eval", "success_rate"), threshold) for r in runs]
+
+
+def _macro_late(runs: Sequence[Mapping[str, str]]) -> tuple[CI, str]:
+    """The executed macro length of the runs' training episodes over the last 25% of env
+    steps (the final evaluation's where no training curve was logged), and which it is."""
+    late = mean_ci(floats(runs, "train_macro_late"))
+    if late.n:
+        return late, "training episodes, last 25%"
+    return mean_ci(floats(runs, "macro_length_mean")), "final evaluation"
+
+
+def tabulate(spec: ExperimentSpec, rs: ResultSet) -> str:
+    """One row per task and arm: seeds, final and best eval success, how many runs reached
+    ``spec.threshold`` eval success and the median env steps they took, the executed macro
+    length of training episodes over the last 25% of env steps, env steps per run."""
+    t = spec.threshold
+    header = [
+        "task",
+        "arm",
+        "prior",
+        "update schedule",
+        "budget (env steps)",
+        "seeds",
+        "final eval success",
+        "best eval success",
+        f"reached {t:g}",
+        f"median env steps to {t:g}",
+        "executed macro length, last 25%",
+        "env steps per run",
+    ]
+    rows = []
+    groups = _settings(rs)
+    for key in sorted(groups, key=arm_order):
+        runs = groups[key]
+        reached = [s for s in reach_steps(rs, runs, t) if s is not None]
+        curves = [rs.curve(r["run"], "eval", "success_rate") for r in runs]
+        best = [max(v for _, v in curve) for curve in curves if curve]
+        rows.append(
+            [
+                key.env,
+                arm_label(key.space, "none"),
+                _prior_label(key.prior, key.kl_space),
+                schedule_label(key.basis, key.ratio, key.actor_every),
+                key.budget,
+                str(len(runs)),
+                format_ci(mean_ci(floats(runs, "success_rate"))),
+                format_ci(mean_ci(best)),
+                f"{len(reached)}/{len(runs)}",
+                f"{statistics.median(reached):,.0f}" if reached else "never",
+                format_ci(_macro_late(runs)[0], 1),
+                format_ci(mean_ci(floats(runs, "env_steps")), 0),
+            ]
+        )
+    return markdown_table(header, rows)
+
+
+def baseline(groups: Groups, key: Setting) -> tuple[Setting, list[dict[str, str]]] | None:
+    """SAC+HER of the arm's task and budget: the runs with the arm's update schedule, else
+    with the preset's (``None`` where neither was run)."""
+    primitive = [
+        k
+        for k in groups
+        if k.primitive and (k.env, k.budget) == (key.env, key.budget) and k.prior in ("none", "-")
+    ]
+    for schedule in (key.schedule, DEFAULT_SCHEDULE):
+        for k in primitive:
+            if k.schedule == schedule:
+                return k, groups[k]
+    return None
+
+
+def _latent_keys(groups: Groups) -> list[Setting]:
+    return sorted((k for k in groups if not k.primitive), key=arm_order)
+
+
+def goal_verdict(groups: Groups, key: Setting) -> str:
+    """Whether the arm ``key`` met :data:`GOAL`, each of its three parts with its numbers."""
+    task, success_at, budget, macro_at = GOAL
+    runs = groups[key]
+    success = mean_ci(floats(runs, "success_rate"))
+    met = success.mean >= success_at
+    parts = [f"mean final eval success {stat(runs)}, >= {success_at:g}: {'yes' if met else 'no'}"]
+    base = baseline(groups, key)
+    if base is None:
+        parts.append(f"above SAC+HER: no SAC+HER run at {format_budget(key.budget)} to compare")
+        met = False
+    else:
+        d = compare(floats(runs, "success_rate"), floats(base[1], "success_rate"))
+        answer = {"higher": "yes", "lower": "no (lower)", "overlap": "no (95% CIs overlap)"}[d]
+        parts.append(f"above {base[0].label} {stat(base[1])}: {answer}")
+        met = met and d == "higher"
+    macro, which = _macro_late(runs)
+    long_enough = macro.n > 0 and macro.mean >= macro_at
+    parts.append(
+        f"executed macro length {format_ci(macro, 1)} env steps ({which}), >= {macro_at:g}: "
+        + ("yes" if long_enough else "no")
+    )
+    met = met and long_enough
+    shorter = "" if key.budget_steps == budget else f" at {format_budget(key.budget)}"
+    return (
+        f"Goal on {task} within {budget:,} env steps, {key.label}{shorter}: "
+        f"{'**met**' if met else '**not met**'}: " + "; ".join(parts) + "."
+    )
+
+
+def judge(spec: ExperimentSpec, rs: ResultSet) -> list[str]:
+    """Each EASRL-SAC arm against SAC+HER of its task and budget (final eval success; the
+    paper expects EASRL higher), then, per EASRL-SAC arm on the :data:`GOAL`'s task within
+    its budget, whether the goal was met."""
+    groups = _settings(rs)
+    out: list[str] = []
+    for key in _latent_keys(groups):
+        base = baseline(groups, key)
+        if base is None:
+            continue
+        mine = groups[key]
+        d = compare(floats(mine, "success_rate"), floats(base[1], "success_rate"))
+        out.append(
+            f"{key.env} at {format_budget(key.budget)}: {key.label} final eval success "
+            f"{stat(mine)} is {WORDS[d]} {base[0].label} {stat(base[1])}: {tag(d, 'higher')}."
+        )
+    task, _, budget, _ = GOAL
+    goal_keys = [k for k in _latent_keys(groups) if k.env == task and k.budget_steps <= budget]
+    out += [goal_verdict(groups, k) for k in goal_keys]
+    if not goal_keys:
+        out.append(
+            f"Goal on {task} within {budget:,} env steps: not tested (no EASRL-SAC run on "
+            f"{task} with a budget of at most {budget:,} env steps)."
+        )
+    return out
+
+
+PLOT_PANELS = (
+    ("eval", "success_rate", "eval success rate", GOAL[1]),
+    ("train", "macro_length", "executed macro length (env steps)", GOAL[3]),
+)
+"""The figure's two panels per task: ``(source, metric, y-axis label, the goal's line)``."""
+
+
+def plot_arms(spec: ExperimentSpec, rs: ResultSet, path: str | os.PathLike) -> Path | None:
+    """Two panels per task, one line per arm (each at its longest budget; mean and 95% CI
+    band over seeds): eval success and the executed macro length of training episodes,
+    against env steps, the goal's levels dashed. ``None`` (and no file) where there is
+    nothing to draw."""
+    from paper.plots import longest_budget_groups, mean_curve, save_figure, steps_label
+
+    groups = {Setting(*k): v for k, v in longest_budget_groups(spec, rs.groups()).items()}
+    if not groups:
+        return None
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+    from matplotlib.ticker import FuncFormatter
+
+    envs = sorted({k.env for k in groups}, key=lambda env: (env != GOAL[0], env))
+    arms = [k.arm for k in sorted(groups, key=arm_order)]
+    arms = list(dict.fromkeys(arms))  # one colour per arm, the same on every task
+    palette = plt.get_cmap("tab10").colors
+    fig, axes = plt.subplots(len(envs), 2, figsize=(8.4, 3.2 * len(envs)), squeeze=False)
+    for row, env in enumerate(envs):
+        for key in sorted((k for k in groups if k.env == env), key=arm_order):
+            runs = groups[key]
+            color = palette[arms.index(key.arm) % len(palette)]
+            for ax, (source, metric, _, _) in zip(axes[row], PLOT_PANELS):
+                res = mean_curve([rs.curve(r["run"], source, metric) for r in runs])
+                if res is None:
+                    continue
+                grid, mean, half = res
+                lw = 1.2 if key.primitive else 2.0
+                ax.plot(grid, mean, color=color, lw=lw, label=f"{key.label} (n={len(runs)})")
+                ax.fill_between(grid, mean - half, mean + half, color=color, alpha=0.15)
+        for ax, (_, metric, ylabel, goal) in zip(axes[row], PLOT_PANELS):
+            ax.set_title(env, fontsize=8)
+            ax.set_ylabel(ylabel)
+            ax.set_xlabel("env steps (primitive)")
+            ax.xaxis.set_major_formatter(FuncFormatter(steps_label))
+            ax.axhline(goal, color="grey", ls="--", lw=0.8)
+            ax.grid(alpha=0.3)
+            if metric == "success_rate":
+                ax.set_ylim(-0.05, 1.05)
+        if axes[row][0].get_legend_handles_labels()[0]:
+            axes[row][0].legend(fontsize=7)
+    fig.suptitle(spec.title, fontsize=9)
+    fig.tight_layout()
+    return save_figure(fig, path)
+
+
+SPEC = ExperimentSpec(
+    name="fetch_pick_and_place",
+    title="9. Skill prior on FetchPickAndPlace (KL to a prior)",
+    group_by=(
+        "env.name",
+        "action_space.name",
+        "algo.prior",
+        "algo.kl_space",
+        "algo.utd_basis",
+        "algo.utd_ratio",
+        "algo.actor_every",
+        "total_env_steps",
+    ),
+    finding="EASRL (RobotHand in the paper) learns the target tasks better than "
+    "primitive-action RL; the paper's EASRL has no skill prior (the KL-to-prior term is "
+    "SPiRL's). The project's goal: EASRL-SAC at >= 0.8 mean final eval success on "
+    "FetchPickAndPlace within 200,000 env steps, above SAC+HER, with executed macros of at "
+    "least 3 env steps on average.",
+    tabulate=tabulate,
+    judge=judge,
+    plot=plot_arms,
+    threshold=0.8,
+)
