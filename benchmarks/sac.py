@@ -3,7 +3,8 @@
 A critic that scores a latent by its decoded macro action (``algo.critic_input=macro``, the
 Fetch default) runs the FAVAE decoder inside every update: once for the actor's fresh
 latents (with a backward pass through it) and once for the target's next latents. This
-prints the cost of each critic input relative to the plain ``z`` critic, in the same run.
+prints the cost of each critic input relative to the plain ``z`` critic, in the same run,
+and the cost of a critic-only update (the skipped actor steps of ``algo.actor_every``).
 
 Usage (options: the ``sac:`` block of ``conf/benchmark.yaml``):
     python scripts/benchmark.py sac [sac.decoder=PATH] [sac.batch=256] [sac.updates=40]
@@ -71,13 +72,12 @@ def main(options: Mapping[str, Any], quick: bool = False) -> list[tuple[str, flo
     dec = _decoder(options["decoder"])
     spec = Bounded(-3.0, 3.0, shape=(dec.latent_dim,))
     rows = []
-    for name, kwargs in [
-        ("latent (z only)", {}),
-        ("latent+macro", {"macro_decoder": dec}),
-        (
-            "macro + sub-macro data",
-            {"macro_decoder": dec, "macro_only": True, "precomputed_features": True},
-        ),
+    macro = {"macro_decoder": dec, "macro_only": True, "precomputed_features": True}
+    for name, kwargs, update_actor in [
+        ("latent (z only)", {}, True),
+        ("latent+macro", {"macro_decoder": dec}, True),
+        ("macro + sub-macro data", macro, True),
+        ("  the same, critic only", macro, False),  # the skipped steps of algo.actor_every
     ]:
         agent = make_sac(OBS, spec, SACConfig(batch_size=batch), **kwargs)
         td = _batch(spec, batch, dec.latent_dim)
@@ -85,10 +85,10 @@ def main(options: Mapping[str, Any], quick: bool = False) -> list[tuple[str, flo
             # replayed transitions carry their macro features (pieces have no z)
             td[MACRO_FEATURES_KEY] = torch.randn(batch, dec.action_dim + 1)
         for _ in range(3):
-            agent.update(td)
+            agent.update(td, update_actor=update_actor)
         start = time.perf_counter()
         for _ in range(updates):
-            agent.update(td)
+            agent.update(td, update_actor=update_actor)
         rows.append((name, (time.perf_counter() - start) / updates * 1e3))
     base = rows[0][1]
     print(

@@ -535,6 +535,20 @@ def validate_decoder_config(decoder: Any, where: str = "decoder") -> None:
             _fail(f"{where}.{key}: {str(err).splitlines()[0]}")
 
 
+def _check_device(device: str) -> None:
+    """``device`` names a torch device this machine has (a one-line error otherwise)."""
+    import torch
+
+    try:
+        kind = torch.device(device).type
+    except RuntimeError:
+        _fail(f"device={device!r} is not a torch device; use device=cpu or device=cuda")
+    if kind == "cuda" and not torch.cuda.is_available():
+        _fail(f"device={device!r} but torch finds no CUDA GPU on this machine; use device=cpu")
+    if kind not in ("cpu", "cuda"):
+        _fail(f"device={device!r}: easrl trains on cpu or cuda; use device=cpu or device=cuda")
+
+
 def validate(cfg: Any) -> None:
     """Checks Hydra's types cannot express, before any expensive work.
 
@@ -580,6 +594,7 @@ def validate(cfg: Any) -> None:
     _check_range(cfg.demos, "seed", 0, SEED_LIMIT - 1, "demos.", integer=True)
     _check_range(cfg.demos, "n_episodes", 1, None, "demos.", integer=True)
     _check_range(cfg, "threads", 1, None, integer=True, hint=" (torch threads)")
+    _check_device(str(getattr(cfg, "device", "cpu")))
     _check_range(cfg, "her_k", 0, None, integer=True)
     _check_range(cfg.env, "max_episode_steps", 1, None, "env.", integer=True)
     _check_range(cfg.env, "num_envs", 1, None, "env.", integer=True)

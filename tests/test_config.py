@@ -4,6 +4,7 @@ import os
 from pathlib import Path
 
 import pytest
+import torch
 from hydra import compose, initialize_config_dir
 from hydra.errors import ConfigCompositionException, MissingConfigException
 from omegaconf.errors import ConfigAttributeError, ValidationError
@@ -134,6 +135,8 @@ def test_help_lists_groups(capsys):
         (["algo.tau=2"], r"algo\.tau=2\.0 must be > 0 and <= 1"),
         (["algo.target_entropy=lots"], r"algo\.target_entropy='lots' must be 'auto' or a number"),
         (["threads=0"], r"threads=0 must be >= 1 \(torch threads\)"),
+        (["device=tpu"], r"device='tpu' is not a torch device; use device=cpu"),
+        (["algo.actor_every=0"], r"algo\.actor_every=0 must be >= 1"),
         (["env.num_envs=0"], r"env\.num_envs=0 must be >= 1"),
         (["action_space.latent_low=3"], r"latent_low=3\.0 must be < latent_high=3\.0"),
         (["decoder.model.lr=abc"], r"decoder\.model\.lr='abc' must be float"),
@@ -174,3 +177,11 @@ def test_read_only_artifacts_folder_is_refused_before_any_work(tmp_path):
     assert not folder.exists()
     validate(_compose(f"artifacts_dir={tmp_path / 'new' / 'artifacts'}"))
     assert not (tmp_path / "new").exists(), "validate must not create folders"
+
+
+@pytest.mark.skipif(torch.cuda.is_available(), reason="this machine has a CUDA GPU")
+def test_device_cuda_without_a_gpu_is_one_line_naming_the_fix():
+    from easrl.errors import ConfigError
+
+    with pytest.raises(ConfigError, match=r"^device='cuda' but torch finds no CUDA GPU.*=cpu$"):
+        validate(_compose("device=cuda"))
