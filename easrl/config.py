@@ -159,7 +159,9 @@ class SACConfig:
     (0: as fitted); ``prior_obs_clip`` clips the observation a learned prior reads to that
     many demo standard deviations (``None``: off; off the demos its MLP extrapolates);
     ``max_alpha`` caps alpha (``None``: no cap); ``alpha_lr`` is alpha's learning rate
-    (``None``: ``lr``).
+    (``None``: ``lr``). ``prior_init_steps`` starts the policy at the prior, as SPiRL does:
+    before the first gradient update, that many Adam steps fit the actor to the prior
+    (closed-form KL over replayed warm-up states; 0: off).
 
     Examples:
         >>> from easrl.config import SACConfig
@@ -195,6 +197,7 @@ class SACConfig:
     prior_obs_clip: float | None = None
     max_alpha: float | None = None
     alpha_lr: float | None = None
+    prior_init_steps: int = 0
 
 
 @dataclass
@@ -396,6 +399,15 @@ def _check_algo(algo: Any) -> None:
         _check_range(algo, "init_random_frames", 0, None, w, integer=True)
         _check_range(algo, "utd_ratio", 0.0, None, w, low_open=True)
         _check_range(algo, "actor_every", 1, None, w, integer=True)
+        _check_range(algo, "prior_init_steps", 0, None, w, integer=True)
+        if int(getattr(algo, "prior_init_steps", 0) or 0) and getattr(algo, "prior", "none") in (
+            None,
+            "none",
+        ):
+            _fail(
+                f"algo.prior_init_steps={algo.prior_init_steps} fits the policy to a skill prior "
+                "but algo.prior=none; set algo.prior=standard or learned, or prior_init_steps=0"
+            )
         _check_range(algo, "alpha_init", 0.0, None, w, low_open=True)
         _check_range(algo, "sub_macro_samples", 0, None, w, integer=True)
         if getattr(algo, "q_init", None) is not None:

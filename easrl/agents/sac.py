@@ -13,7 +13,7 @@ Examples:
 
 from __future__ import annotations
 
-from collections.abc import Mapping
+from collections.abc import Callable, Mapping
 from dataclasses import dataclass
 from typing import Any
 
@@ -106,6 +106,41 @@ class SACAgent:
 
     def modules(self) -> dict[str, nn.Module]:
         return {"loss": self.loss}
+
+    def fit_actor_to_prior(self, sample: Callable[[], TensorDictBase], steps: int) -> float:
+        """Start the policy at the skill prior: ``steps`` Adam steps on ``KL(pi || p)``.
+
+        SPiRL starts its policy as the prior; here the actor (which reads other inputs than
+        the prior) is fitted to it by minimising the closed-form pre-tanh KL
+        (:func:`~easrl.agents.prior.pre_tanh_kl`) over the states ``sample()`` returns
+        (replayed batches), with its own Adam so the actor's optimiser state starts clean.
+        Returns the mean KL over the last step.
+
+        Examples:
+            >>> import torch
+            >>> from tensordict import TensorDict
+            >>> from torchrl.data import Bounded
+            >>> from easrl.decoders.prior import StandardNormalPrior
+            >>> agent = make_sac({"observation": 3}, Bounded(-3.0, 3.0, shape=(2,)),
+            ...     SACConfig(hidden=[16]), prior=StandardNormalPrior(2))
+            >>> batch = lambda: TensorDict({"observation": torch.randn(64, 3)}, [64])
+            >>> first = agent.fit_actor_to_prior(batch, 1)
+            >>> agent.fit_actor_to_prior(batch, 300) < first / 10
+            True
+        """
+        from easrl.agents.prior import pre_tanh_kl
+
+        if self.prior is None:
+            raise ValueError("fit_actor_to_prior needs a prior; set algo.prior")
+        params = [p for p in self.actor.parameters() if p.requires_grad]
+        opt = torch.optim.Adam(params, lr=self.cfg.lr)
+        kl = torch.zeros(())
+        for _ in range(int(steps)):
+            kl = pre_tanh_kl(self.actor.get_dist(sample())).mean()
+            opt.zero_grad(set_to_none=True)
+            kl.backward()
+            opt.step()
+        return float(kl.detach())
 
 
 class BoundedTargetSACLoss(SACLoss):

@@ -438,7 +438,8 @@ def make_update(cfg: Any, agent: SACAgent | PPOAgent, progress: dict[str, Any]) 
     and :data:`MIN_UPDATE_BATCH`, takes ``utd_ratio`` gradient steps per unit of
     ``algo.utd_basis`` (env steps, decisions or stored transitions; the fraction carried over
     in ``progress["update_carry"]``); the actor and alpha step on every ``algo.actor_every``-th
-    of them only (the critics on all). PPO takes its epochs over
+    of them only (the critics on all). With ``algo.prior_init_steps``, the first update is
+    preceded by that many steps fitting the actor to the skill prior. PPO takes its epochs over
     the one on-policy batch (one update).
     """
     algo, device = cfg.algo, cfg.device
@@ -458,6 +459,12 @@ def make_update(cfg: Any, agent: SACAgent | PPOAgent, progress: dict[str, Any]) 
         n_updates = int(progress["update_carry"])
         progress["update_carry"] -= n_updates
         stats: dict[str, float] = {}
+        init_steps = int(getattr(algo, "prior_init_steps", 0) or 0)
+        if init_steps and progress["updates"] == 0 and n_updates:
+            # SPiRL's start: the policy begins as the prior (on the warm-up's states)
+            batch_size = min(algo.batch_size, len(buffer))
+            kl = agent.fit_actor_to_prior(lambda: buffer.sample(batch_size).to(device), init_steps)
+            stats["prior_init_kl"] = kl
         actor_every = max(1, int(getattr(algo, "actor_every", 1)))
         for _ in range(n_updates):
             # long macro actions give few transitions: sample what there is until the
@@ -466,7 +473,7 @@ def make_update(cfg: Any, agent: SACAgent | PPOAgent, progress: dict[str, Any]) 
             # the update count is checkpointed, so a resumed run keeps the actor's phase
             update_actor = progress["updates"] % actor_every == 0
             step = agent.update(buffer.sample(batch_size).to(device), update_actor=update_actor)
-            stats = {**stats, **step} if not update_actor else step
+            stats = {**stats, **step}
             progress["updates"] += 1
         return {f"train/{k}": v for k, v in stats.items()}
 

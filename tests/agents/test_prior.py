@@ -245,11 +245,37 @@ def test_prior_file_round_trip_and_corruption(tmp_path):
 
 
 # -- config and the observation-spec refusal ----------------------------------------------
+def test_fitting_the_actor_to_the_prior_moves_the_actor_only():
+    from easrl.agents.prior import pre_tanh_kl
+
+    agent = make_sac(
+        {"observation": 3}, SPEC, SACConfig(hidden=[16]), prior=LearnedPrior(3, 2, [8])
+    )
+    states = TensorDict({"observation": torch.randn(64, 3)}, [64])
+    prior_weights = [p.detach().clone() for p in agent.prior.parameters()]
+    critic = [p.detach().clone() for p in agent.loss.qvalue_network_params.values(True, True)]
+    before = float(pre_tanh_kl(agent.actor.get_dist(states)).mean())
+    last = agent.fit_actor_to_prior(lambda: states, 300)
+    assert last < before / 4
+    assert float(pre_tanh_kl(agent.actor.get_dist(states)).mean()) < before / 4
+    assert all(torch.equal(b, p) for b, p in zip(prior_weights, agent.prior.parameters()))
+    after = agent.loss.qvalue_network_params.values(True, True)
+    assert all(torch.equal(b, p) for b, p in zip(critic, after))
+    plain = make_sac({"observation": 3}, SPEC, SACConfig(hidden=[8]))
+    with pytest.raises(ValueError, match="needs a prior; set algo.prior"):
+        plain.fit_actor_to_prior(lambda: states, 1)
+
+
 def test_validate_prior_settings():
     def cfg(**algo):
         return TrainConfig(algo=SACConfig(**algo))
 
     validate(cfg(prior="standard"))
+    validate(cfg(prior="standard", prior_init_steps=100))
+    with pytest.raises(ConfigError, match="prior_init_steps=100 .* but algo.prior=none"):
+        validate(cfg(prior_init_steps=100))
+    with pytest.raises(ConfigError, match="algo.prior_init_steps=-1 must be >= 0"):
+        validate(cfg(prior="standard", prior_init_steps=-1))
     with pytest.raises(ConfigError, match="algo.prior='gauss' is unknown"):
         validate(cfg(prior="gauss"))
     with pytest.raises(ConfigError, match="algo.target_kl=0"):

@@ -140,6 +140,29 @@ def test_a_delayed_actor_steps_on_every_nth_update(tmp_path):
     assert adam_steps("actor") == adam_steps("alpha") == (updates + 2) // 3  # updates 0, 3, ...
 
 
+def test_prior_init_fits_the_actor_to_the_prior_once_before_the_first_update(tmp_path):
+    from easrl.agents.prior import pre_tanh_kl
+
+    cfg = tiny_sac_config()
+    cfg.algo.prior = "standard"
+    cfg.algo.prior_init_steps = 200
+    cfg.algo.batch_size = 4
+    run, batch = _run_and_first_batch(cfg, tmp_path)
+    run.progress["policy_steps"] = cfg.algo.init_random_frames
+    transitions = run.relabel(batch)
+    before = float(pre_tanh_kl(run.agent.actor.get_dist(batch)).mean())
+    critic = [p.detach().clone() for p in run.agent.loss.qvalue_network_params.values(True, True)]
+    # no update due yet: the actor is not touched
+    assert run.update(transitions, 0, 0) == {} and run.progress["updates"] == 0
+    assert float(pre_tanh_kl(run.agent.actor.get_dist(batch)).mean()) == before
+    stats = run.update([], 1, 1)  # the first gradient update: fitted first, then one step
+    assert run.progress["updates"] == 1
+    assert stats["train/prior_init_kl"] < before / 4
+    after = list(run.agent.loss.qvalue_network_params.values(True, True))
+    assert any(not torch.equal(b, p) for b, p in zip(critic, after))  # the update ran too
+    assert "train/prior_init_kl" not in run.update([], 1, 1)  # once only
+
+
 def test_restore_run_rebuilds_the_trained_run(tmp_path):
     run = make_run(tiny_sac_config(), tmp_path / "run", tiny_decoder())
     summary = train(run)
