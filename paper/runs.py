@@ -52,6 +52,7 @@ GROUP_DEFAULTS = {
     "algo.utd_basis": "env_steps",
     "algo.utd_ratio": 1.0,
     "algo.actor_every": 1,
+    "algo.prior_init_steps": 0,
     "decoder.model.epochs": 150,
     "decoder.model.units": [4, 2, 1],
     "algo.clip_targets": False,

@@ -5,7 +5,8 @@ on primitive actions; FetchPush on the same decoder tests transfer
 (``conf/experiment/fetch_pick_and_place.yaml``; ``fetch_pick_and_place_prior.yaml`` runs the
 priors with the closed-form pre-tanh KL, ``algo.kl_space=pre_tanh``).
 
-How the KL is measured (``algo.kl_space``) and each SAC update schedule (``algo.utd_basis``,
+How the KL is measured (``algo.kl_space``), a policy started at the prior
+(``algo.prior_init_steps``, SPiRL's start) and each SAC update schedule (``algo.utd_basis``,
 ``algo.utd_ratio``, ``algo.actor_every``) make arms of their own; arms are compared at
 equal task and budget.
 
@@ -14,6 +15,8 @@ Examples:
     ('EASRL-SAC + learned prior', 'SAC+HER')
     >>> arm_label("latent", "learned", "pre_tanh", "decisions", "2.0", "2")
     'EASRL-SAC + learned prior (pre-tanh KL) (2 updates per decision, actor every 2nd update)'
+    >>> arm_label("latent", "learned", prior_init="1000")
+    'EASRL-SAC + learned prior, policy started at the prior (1,000 steps)'
     >>> schedule_label("env_steps", "1.0", "1")
     '1 update per env step'
 """
@@ -38,6 +41,7 @@ __all__ = [
     "GOAL",
     "Setting",
     "arm_label",
+    "prior_init_label",
     "schedule_label",
     "baseline",
     "tabulate",
@@ -58,6 +62,10 @@ DEFAULT_KL_SPACE = "box"
 """``algo.kl_space`` of ``fetch_pick_and_place.yaml`` (a one-draw estimate of the squashed
 latent's KL): an arm that measures the KL otherwise is named."""
 
+DEFAULT_PRIOR_INIT = 0
+"""``algo.prior_init_steps`` of the presets: the policy starts where its initialisation puts
+it, not at the prior; an arm whose policy was first fitted to the prior is named."""
+
 PRIOR_ORDER = ("none", "standard", "learned")
 """The priors in the order the table and verdicts list their arms."""
 
@@ -68,9 +76,13 @@ class Setting(NamedTuple):
     """A group key of this experiment (the values of ``SPEC.group_by``), by name.
 
     Examples:
-        >>> key = Setting("FetchPush", "latent", "learned", "box", "env_steps", "1.0", "1", "2e5")
+        >>> key = Setting(
+        ...     "FetchPush", "latent", "learned", "box", "env_steps", "1.0", "1", "0", "2e5"
+        ... )
         >>> key.arm, key.label
-        (('latent', 'learned', 'box', 'env_steps', '1.0', '1'), 'EASRL-SAC + learned prior')
+        (('latent', 'learned', 'box', 'env_steps', '1.0', '1', '0'), 'EASRL-SAC + learned prior')
+        >>> key._replace(prior_init="1000").label
+        'EASRL-SAC + learned prior, policy started at the prior (1,000 steps)'
     """
 
     env: str
@@ -80,12 +92,18 @@ class Setting(NamedTuple):
     basis: str
     ratio: str
     actor_every: str
+    prior_init: str
     budget: str
 
     @property
     def arm(self) -> tuple[str, ...]:
         """What the arm is, whatever the task and budget."""
-        return tuple(self)[1:7]
+        return tuple(self)[1:8]
+
+    @property
+    def prior_init_steps(self) -> int:
+        """The Adam steps that fitted the policy to the prior before SAC (:func:`_init_steps`)."""
+        return _init_steps(self.prior_init)
 
     @property
     def schedule(self) -> tuple[str, float, int]:
@@ -121,6 +139,31 @@ def _schedule(basis: str, ratio: str, actor_every: str) -> tuple[str, float, int
     return basis, rate, every
 
 
+def _init_steps(prior_init: str) -> int:
+    """``algo.prior_init_steps`` as a number: ``0`` where not given (``"-"``, empty), ``-1``
+    where not a number (named as it was written)."""
+    if prior_init in ("-", ""):
+        return DEFAULT_PRIOR_INIT
+    try:
+        return int(float(prior_init))
+    except ValueError:
+        return -1
+
+
+def prior_init_label(prior_init: str) -> str:
+    """Words for a policy started at the prior (empty where it was not).
+
+    Examples:
+        >>> prior_init_label("1000"), prior_init_label("0")
+        ('policy started at the prior (1,000 steps)', '')
+    """
+    steps = _init_steps(prior_init)
+    if steps == DEFAULT_PRIOR_INIT:
+        return ""
+    count = prior_init if steps < 0 else f"{steps:,}"
+    return f"policy started at the prior ({count} step{'' if steps == 1 else 's'})"
+
+
 def schedule_label(basis: str, ratio: str, actor_every: str) -> str:
     """An update schedule in words: updates per unit of ``basis``, and the policy delay
     where the actor does not step on every update."""
@@ -133,11 +176,15 @@ def schedule_label(basis: str, ratio: str, actor_every: str) -> str:
     return label
 
 
-def _prior_label(prior: str, kl_space: str) -> str:
-    """The prior column: the prior, and how its KL is measured where not the preset's way."""
-    if prior in ("none", "-", "") or kl_space in (DEFAULT_KL_SPACE, "-", ""):
-        return prior
-    return f"{prior} ({kl_space.replace('_', '-')} KL)"
+def _prior_label(prior: str, kl_space: str, prior_init: str = "0") -> str:
+    """The prior column: the prior, how its KL is measured where not the preset's way, and
+    the policy's start at the prior where it had one."""
+    label = prior
+    if prior not in ("none", "-", "") and kl_space not in (DEFAULT_KL_SPACE, "-", ""):
+        label += f" ({kl_space.replace('_', '-')} KL)"
+    if start := prior_init_label(prior_init):
+        label += f", {start}"
+    return label
 
 
 def arm_label(
@@ -147,9 +194,10 @@ def arm_label(
     basis: str = "env_steps",
     ratio: str = "1.0",
     actor_every: str = "1",
+    prior_init: str = "0",
 ) -> str:
-    """An arm's name: EASRL-SAC (latent) with its prior, or SAC+HER (primitive), with its
-    update schedule where it is not the preset's."""
+    """An arm's name: EASRL-SAC (latent) with its prior, or SAC+HER (primitive), with the
+    policy's start at the prior and its update schedule where they are not the preset's."""
     label = "SAC+HER" if space == "primitive" else "EASRL-SAC"
     if space not in ("primitive", "latent"):
         label += f" ({space})"
@@ -157,6 +205,8 @@ def arm_label(
         label += f" + {prior} prior"
         if kl_space not in (DEFAULT_KL_SPACE, "-", ""):
             label += f" ({kl_space.replace('_', '-')} KL)"
+    if start := prior_init_label(prior_init):
+        label += f", {start}"
     if _schedule(basis, ratio, actor_every) != DEFAULT_SCHEDULE:
         label += f" ({schedule_label(basis, ratio, actor_every)})"
     return label
@@ -168,7 +218,8 @@ def _settings(rs: ResultSet) -> dict[Setting, list[dict[str, str]]]:
 
 def arm_order(key: Setting) -> tuple:
     """Where a group goes: the goal's task first, then by budget, the EASRL-SAC arms (no
-    prior, standard, learned; the preset's KL and update schedule first), SAC+HER last."""
+    prior, standard, learned; the preset's KL, policy start and update schedule first),
+    SAC+HER last."""
     return (
         key.env != GOAL[0],
         key.env,
@@ -179,6 +230,9 @@ def arm_order(key: Setting) -> tuple:
         key.prior,
         key.kl_space != DEFAULT_KL_SPACE,
         key.kl_space,
+        key.prior_init_steps != DEFAULT_PRIOR_INIT,
+        key.prior_init_steps,
+        key.prior_init,
         key.schedule != DEFAULT_SCHEDULE,
         key.schedule,
     )
@@ -229,7 +283,7 @@ def tabulate(spec: ExperimentSpec, rs: ResultSet) -> str:
             [
                 key.env,
                 arm_label(key.space, "none"),
-                _prior_label(key.prior, key.kl_space),
+                _prior_label(key.prior, key.kl_space, key.prior_init),
                 schedule_label(key.basis, key.ratio, key.actor_every),
                 key.budget,
                 str(len(runs)),
@@ -387,6 +441,7 @@ SPEC = ExperimentSpec(
         "algo.utd_basis",
         "algo.utd_ratio",
         "algo.actor_every",
+        "algo.prior_init_steps",
         "total_env_steps",
     ),
     finding="EASRL (RobotHand in the paper) learns the target tasks better than "

@@ -392,15 +392,17 @@ def test_fetch_pick_and_place_rows_per_arm_verdicts_and_figure(tmp_path):
     header = (folder / "runs.csv").read_text().splitlines()[0].split(",")
     for column in (
         *("env.name", "action_space.name", "algo.prior", "algo.kl_space", "algo.utd_basis"),
-        *("algo.utd_ratio", "algo.actor_every", "total_env_steps", "seed", "status"),
+        *("algo.utd_ratio", "algo.actor_every", "algo.prior_init_steps", "total_env_steps"),
+        *("seed", "status"),
         *("success_rate", "macro_length_mean"),
     ):
         assert column in header
     runs = read_csv(folder / "runs.csv")
     assert {r["algo.prior"] for r in runs} == {"none", "standard", "learned"}
     keys = ("algo.kl_space", "algo.utd_basis", "algo.utd_ratio", "algo.actor_every")
+    keys += ("algo.prior_init_steps",)
     defaults = {tuple(r[k] for k in keys) for r in runs}
-    assert defaults == {("box", "env_steps", "1.0", "1")}  # the runs' configs lack these keys
+    assert defaults == {("box", "env_steps", "1.0", "1", "0")}  # the configs lack these keys
     arm = "1 update per env step | 200000 | 3"
     assert f"| FetchPickAndPlace | EASRL-SAC | learned | {arm} | 0.90 ± 0.00 | 0.90 ± 0.00 |" in md
     assert f"| FetchPickAndPlace | EASRL-SAC | none | {arm} | 0.50 ± 0.00 |" in md
@@ -448,6 +450,34 @@ def test_fetch_pick_and_place_goal_not_met_names_each_part(tmp_path):
         f"EASRL-SAC + learned prior (pre-tanh KL) ({words}) final eval success 0.30 ± 0.00 "
         "(n=3) is lower than SAC+HER 0.85 ± 0.00 (n=3): **disagrees** with the paper."
     ) in md
+
+
+def test_fetch_pick_and_place_policy_started_at_the_prior_is_an_arm_of_its_own(tmp_path):
+    """Runs whose policy was first fitted to the prior are not pooled with those that were
+    not: their own row (named in the prior column), verdict against SAC+HER and goal line."""
+    jobs = [_pnp_job("latent", "learned", s, 0.5) for s in SEEDS]
+    jobs += [_pnp_job("latent", "learned", s, 0.9, prior_init_steps=1000) for s in SEEDS]
+    jobs += [_pnp_job("primitive", "none", s, 0.2) for s in SEEDS]
+    md = _section(rendered(tmp_path, "fetch_pick_and_place", jobs), "fetch_pick_and_place")
+    runs = read_csv(tmp_path / "results" / "fetch_pick_and_place" / "runs.csv")
+    assert sorted(r["algo.prior_init_steps"] for r in runs) == ["0"] * 6 + ["1000"] * 3
+    arm = "1 update per env step | 200000 | 3"
+    started = "policy started at the prior (1,000 steps)"
+    assert f"| EASRL-SAC | learned | {arm} | 0.50 ± 0.00 |" in md
+    assert f"| EASRL-SAC | learned, {started} | {arm} | 0.90 ± 0.00 |" in md
+    assert f"| SAC+HER | none | {arm} | 0.20 ± 0.00 |" in md
+    assert md.count("| FetchPickAndPlace |") == 3
+    rows = [x for x in md.splitlines() if x.startswith("| FetchPickAndPlace |")]
+    assert started not in rows[0] and started in rows[1]  # the preset's start first
+    at = "FetchPickAndPlace at 200,000 env steps: "
+    assert (
+        f"{at}EASRL-SAC + learned prior, {started} final eval success 0.90 ± 0.00 (n=3) is "
+        "higher than SAC+HER 0.20 ± 0.00 (n=3): **agrees** with the paper."
+    ) in md
+    assert f"{at}EASRL-SAC + learned prior final eval success 0.50 ± 0.00 (n=3)" in md
+    goal = "Goal on FetchPickAndPlace within 200,000 env steps, "
+    assert f"{goal}EASRL-SAC + learned prior, {started}: **met**:" in md
+    assert f"{goal}EASRL-SAC + learned prior: **not met**:" in md
 
 
 def test_fetch_pick_and_place_without_results_is_listed_as_not_run(tmp_path):
