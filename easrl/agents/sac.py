@@ -60,7 +60,9 @@ class SACAgent:
     cfg: SACConfig
     prior: nn.Module | None = None
 
-    def update(self, batch: TensorDictBase, update_actor: bool = True) -> dict[str, float]:
+    def update(
+        self, batch: TensorDictBase, update_actor: bool = True, diagnostics: bool = True
+    ) -> dict[str, float]:
         """One gradient step on each of critic, actor and alpha, then a soft target update.
 
         With ``update_actor=False`` only the critics step (and the targets follow): the
@@ -71,7 +73,9 @@ class SACAgent:
 
         With a prior the stats report ``kl_prior`` (the divergence alpha is tuned on,
         ``algo.kl_space``'s) in place of ``entropy``, and as ``prior_*`` the box-space
-        ``KL_hat`` of one fresh draw split into its parts (:func:`~easrl.agents.prior.kl_parts`).
+        ``KL_hat`` of one fresh draw split into its parts (:func:`~easrl.agents.prior.kl_parts`);
+        ``diagnostics=False`` skips those parts (an extra actor pass; the loop logs only the
+        last update of each batch).
         """
         if not update_actor:
             loss_qvalue, _ = self.loss.qvalue_v2_loss(batch)
@@ -98,6 +102,8 @@ class SACAgent:
             stats["entropy"] = float(losses["entropy"].detach())
         else:  # SACLoss's "entropy" is -log_prob = -(log pi - log p)
             stats["kl_prior"] = -float(losses["entropy"].detach())
+            if not diagnostics:
+                return stats
             # its own draw, off the global random stream the run's sampling follows
             with torch.no_grad(), torch.random.fork_rng(devices=[]):
                 parts = kl_parts(self.actor.get_dist(batch))

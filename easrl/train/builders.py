@@ -466,13 +466,17 @@ def make_update(cfg: Any, agent: SACAgent | PPOAgent, progress: dict[str, Any]) 
             kl = agent.fit_actor_to_prior(lambda: buffer.sample(batch_size).to(device), init_steps)
             stats["prior_init_kl"] = kl
         actor_every = max(1, int(getattr(algo, "actor_every", 1)))
-        for _ in range(n_updates):
+        for index in range(n_updates):
             # long macro actions give few transitions: sample what there is until the
             # buffer holds a full batch
             batch_size = min(algo.batch_size, len(buffer))
             # the update count is checkpointed, so a resumed run keeps the actor's phase
             update_actor = progress["updates"] % actor_every == 0
-            step = agent.update(buffer.sample(batch_size).to(device), update_actor=update_actor)
+            step = agent.update(
+                buffer.sample(batch_size).to(device),
+                update_actor=update_actor,
+                diagnostics=index == n_updates - 1,  # only the batch's last update is logged
+            )
             stats = {**stats, **step}
             progress["updates"] += 1
         return {f"train/{k}": v for k, v in stats.items()}

@@ -160,7 +160,9 @@ def test_prior_init_fits_the_actor_to_the_prior_once_before_the_first_update(tmp
     assert stats["train/prior_init_kl"] < before / 4
     after = list(run.agent.loss.qvalue_network_params.values(True, True))
     assert any(not torch.equal(b, p) for b, p in zip(critic, after))  # the update ran too
-    assert "train/prior_init_kl" not in run.update([], 1, 1)  # once only
+    later = run.update([], 3, 3)  # three updates: the last one logs the KL's parts
+    assert "train/prior_init_kl" not in later  # fitted once only
+    assert {"train/kl_prior", "train/prior_kl_hat", "train/prior_kl_analytic"} <= set(later)
 
 
 def test_restore_run_rebuilds_the_trained_run(tmp_path):
