@@ -1,8 +1,11 @@
 """Benchmark training throughput: EASRL-SAC against our primitive SAC+HER, same env steps.
 
 Both arms run the real training loop (:func:`easrl.train.run.run_from_config`) on
-FetchPickAndPlace with the ``paper_fetch`` preset: EASRL-SAC in the preset decoder's latent
-space (``action_space=latent``) and SAC+HER on primitive actions (``action_space=primitive``).
+FetchPickAndPlace with the Fetch preset of EASRL-SAC (``fetch_pick_and_place_prior``: the
+learned skill prior, 2 updates per decision): EASRL-SAC in the preset decoder's latent space
+(``action_space=latent``) and our SAC+HER on primitive actions (``action_space=primitive``
+with :data:`PRIMITIVE_OVERRIDES`: no prior, 1 update per env step, no alpha cap, i.e. the
+SAC+HER of the ``paper_fetch`` and ``fetch_pick_and_place`` sweeps).
 Each runs ``training.env_steps`` env steps after its random warm-up (the loop's timers start
 at the first gradient update) and reports env steps/s, ms per update, updates per env step,
 and the ms per env step spent collecting vs updating. The last line reads
@@ -11,9 +14,9 @@ and the ms per env step spent collecting vs updating. The last line reads
 Usage (options: the ``training:`` block of ``conf/benchmark.yaml``):
     python scripts/benchmark.py training                          # 3,000 env steps per arm
     python scripts/benchmark.py training training.env_steps=500   # a quicker look
-    python scripts/benchmark.py training "training.overrides=['algo.utd_basis=decisions']"
-    python scripts/benchmark.py training training.experiment=fetch_pick_and_place_prior \
-        "training.latent_overrides=['algo.utd_basis=decisions']"   # the skill-prior preset
+    python scripts/benchmark.py training \
+        "training.latent_overrides=['algo.utd_basis=env_steps','algo.utd_ratio=1']"
+    python scripts/benchmark.py training training.experiment=paper_fetch   # no prior (experiment 6)
 
 The first run on a fresh machine also builds the preset's decoder (demos, segmentation and
 a 1000-epoch FAVAE: several minutes), cached under ``artifacts/`` for the next.
@@ -29,8 +32,15 @@ from typing import Any
 import torch
 
 CONF_DIR = Path(__file__).resolve().parents[1] / "conf"
-PRIMITIVE_OVERRIDES = ("algo.prior=none",)
-"""The primitive arm is plain SAC+HER whatever the preset: a skill prior lives in a latent space."""
+PRIMITIVE_OVERRIDES = (
+    "algo.prior=none",
+    "algo.utd_basis=env_steps",
+    "algo.utd_ratio=1",
+    "algo.max_alpha=null",
+)
+"""The primitive arm is plain SAC+HER whatever the preset: a skill prior lives in a latent
+space, and SAC+HER takes one update per env step (for primitive actions a decision *is* an
+env step, so a preset's "2 per decision" would double its updates)."""
 
 
 def compose_config(overrides: Sequence[str]) -> Any:

@@ -37,7 +37,7 @@ segmentation:       # Algorithm 1's cuts against the experts' phase switches: pa
   markdown: false        # print a Markdown table too
 
 training:           # EASRL-SAC vs SAC+HER training throughput, same env steps
-  experiment: paper_fetch  # the preset both arms use (action_space=latent / primitive)
+  experiment: fetch_pick_and_place_prior  # the preset both arms use (latent / primitive: plain SAC+HER)
   env: FetchPickAndPlace
   env_steps: 3000        # env steps timed per arm, after its random warm-up
   seed: 0
