@@ -214,11 +214,17 @@ class ActionSpaceConfig:
         chunk_length: ``raw_chunk``: the fixed chunk length.
         max_repeat: ``action_repeat``: the longest repetition.
         decoder_path: use this decoder checkpoint instead of building one.
+        utd_basis, utd_ratio: the SAC update schedule this action space asks for
+            (``conf/algo/sac.yaml`` reads ``algo.utd_basis`` and ``algo.utd_ratio`` from
+            these unless they are set): 1 update per env step for primitive actions, 2 per
+            decision (per macro action) for the learned latent space.
 
     Examples:
         >>> from easrl.config import ActionSpaceConfig
         >>> ActionSpaceConfig(name="raw_chunk", kind="raw_chunk", chunk_length=5).smdp
         True
+        >>> ActionSpaceConfig().utd_basis, ActionSpaceConfig().utd_ratio
+        ('env_steps', 1.0)
     """
 
     name: str = "latent"
@@ -230,6 +236,8 @@ class ActionSpaceConfig:
     chunk_length: int = 4
     max_repeat: int = 8
     decoder_path: str | None = None
+    utd_basis: str = "env_steps"
+    utd_ratio: float = 1.0
 
 
 @dataclass

@@ -185,3 +185,25 @@ def test_device_cuda_without_a_gpu_is_one_line_naming_the_fix():
 
     with pytest.raises(ConfigError, match=r"^device='cuda' but torch finds no CUDA GPU.*=cpu$"):
         validate(_compose("device=cuda"))
+
+
+@pytest.mark.parametrize(
+    "overrides, schedule",
+    [
+        ((), ("decisions", 2.0)),  # latent SAC: 2 updates per macro action
+        (("action_space=primitive",), ("env_steps", 1.0)),  # SAC+HER: 1 per env step
+        (("action_space=vae",), ("env_steps", 1.0)),
+        (("algo.utd_ratio=4",), ("decisions", 4.0)),  # the algo keys still override
+        (("experiment=paper_fetch",), ("env_steps", 1.0)),  # pinned: its results' schedule
+        (("experiment=paper_search", "algo=sac"), ("env_steps", 1.0)),
+        (("experiment=fetch_pick_and_place_prior",), ("decisions", 2.0)),
+        (
+            ("experiment=fetch_pick_and_place_prior", "action_space=primitive", "algo.prior=none"),
+            ("env_steps", 1.0),
+        ),
+    ],
+)
+def test_the_action_space_picks_the_sac_update_schedule(overrides, schedule):
+    cfg = _compose(*overrides)
+    assert (cfg.algo.utd_basis, float(cfg.algo.utd_ratio)) == schedule
+    validate(cfg)

@@ -12,8 +12,11 @@ buffer_size: 100000
 memmap_buffer: false
 init_random_frames: 50     # policy steps of uniform random actions first
 frames_per_batch: 8
-utd_ratio: 1.0          # gradient updates per unit of utd_basis
-utd_basis: env_steps    # env_steps | decisions (policy steps) | transitions (written to the buffer)
+# gradient updates per unit of utd_basis: env_steps | decisions (policy steps) | transitions
+# (written to the buffer). The action space picks them (conf/action_space/*.yaml): 1 per env
+# step for primitive actions, 2 per decision for latent macro actions (docs/throughput.md).
+utd_ratio: ${action_space.utd_ratio}
+utd_basis: ${action_space.utd_basis}
 actor_every: 1          # actor and alpha step on every n-th update only (TD3's policy delay; 1: SAC)
 optimizer: default      # Adam implementation: default | foreach | fused
 alpha_init: 0.1

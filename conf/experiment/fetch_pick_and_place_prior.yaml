@@ -3,21 +3,19 @@
 # (docs/prior.md, docs/throughput.md): the learned skill prior p(z|s) in place of SAC's
 # entropy, the closed-form pre-tanh KL, the prior's observation clipped to 5 demo stds, a
 # 10-nat target (reachable for 24 latents, so alpha settles), alpha capped at 1 as a guard,
-# and 2 gradient updates per decision (per macro action, as SPiRL counts them) instead of 1
-# per env step: macros run 4-14 env steps, so that is 3-7x fewer updates per env step.
+# and (the latent action space's default) 2 gradient updates per decision, per macro action
+# as SPiRL counts them: macros run 4-14 env steps, so 3-7x fewer updates per env step.
 #   python scripts/train.py experiment=fetch_pick_and_place_prior       # one run (learned prior)
 #   python scripts/train.py -m experiment=fetch_pick_and_place_prior    # standard, learned x 3 seeds
-# Its SAC+HER baseline (one update per env step, no prior, no alpha cap):
+# Its SAC+HER baseline (primitive actions: 1 update per env step; no prior, no alpha cap):
 #   python scripts/train.py experiment=fetch_pick_and_place_prior action_space=primitive \
-#       algo.prior=none algo.utd_basis=env_steps algo.utd_ratio=1 algo.max_alpha=null
+#       algo.prior=none algo.max_alpha=null
 defaults:
   - fetch_pick_and_place
   - _self_
 
 algo:
   prior: learned
-  utd_basis: decisions
-  utd_ratio: 2
   target_kl: 10.0
   kl_space: pre_tanh
   prior_obs_clip: 5.0

@@ -23,6 +23,11 @@ decoder:
     units: [12, 8, 4]
     epochs: 1000
 
+# the update schedule its results were measured with: 1 per env step for both arms
+algo:
+  utd_basis: env_steps
+  utd_ratio: 1
+
 total_env_steps: 200000
 eval_every: 5000
 eval_episodes: 20

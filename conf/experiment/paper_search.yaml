@@ -18,6 +18,11 @@ defaults:
   - override /logger: csv
   - _self_
 
+# SAC's arms all on one update schedule (1 per env step), whatever their action space
+action_space:
+  utd_basis: env_steps
+  utd_ratio: 1
+
 env:
   num_envs: 32           # worlds batched per collector (ContinuousWorld runs them natively;
                          # the per-step framework cost, not physics, bounds primitive runs)
