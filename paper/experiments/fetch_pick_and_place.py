@@ -381,6 +381,10 @@ PLOT_PANELS = (
 """The figure's two panels per task: ``(source, metric, y-axis label, the goal's line)``."""
 
 
+BAND_LIMITS = {"success_rate": (0.0, 1.0), "macro_length": (1.0, None)}
+"""The range a plotted CI band is clipped to: a rate lies in [0, 1], a macro runs >= 1 step."""
+
+
 def plot_arms(spec: ExperimentSpec, rs: ResultSet, path: str | os.PathLike) -> Path | None:
     """Two panels per task, one line per arm (each at its longest budget; mean and 95% CI
     band over seeds): eval success and the executed macro length of training episodes,
@@ -413,7 +417,10 @@ def plot_arms(spec: ExperimentSpec, rs: ResultSet, path: str | os.PathLike) -> P
                 grid, mean, half = res
                 lw = 1.2 if key.primitive else 2.0
                 ax.plot(grid, mean, color=color, lw=lw, label=f"{key.label} (n={len(runs)})")
-                ax.fill_between(grid, mean - half, mean + half, color=color, alpha=0.15)
+                low, high = BAND_LIMITS.get(metric, (None, None))  # a t band of few seeds
+                band_low = (mean - half).clip(min=low) if low is not None else mean - half
+                band_high = (mean + half).clip(max=high) if high is not None else mean + half
+                ax.fill_between(grid, band_low, band_high, color=color, alpha=0.15)
         for ax, (_, metric, ylabel, goal) in zip(axes[row], PLOT_PANELS):
             ax.set_title(env, fontsize=8)
             ax.set_ylabel(ylabel)
