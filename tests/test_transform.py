@@ -403,7 +403,10 @@ def test_readme_section_runs(tmp_path, monkeypatch):
 
 # -- defaults, repr, the guarded gym fast path ----------------------------------------------
 def test_check_bounds_defaults_agree_with_the_hydra_config():
-    from easrl.transform_config import LatentActionTransformConfig
+    from config_store import torchrl_configs
+
+    with torchrl_configs():  # importing it registers TorchRL's groups: keep them out after
+        from easrl.transform_config import LatentActionTransformConfig
 
     assert LatentActionTransform(RawChunkDecoder(action_dim=2, chunk_length=2)).check_bounds
     assert LatentActionTransformConfig.check_bounds is True

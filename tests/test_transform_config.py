@@ -15,8 +15,8 @@ from types import SimpleNamespace
 import gymnasium_robotics  # noqa: F401  (registers FetchReach-v4)
 import pytest
 import torch
+from config_store import torchrl_configs
 from hydra import compose, initialize_config_dir
-from hydra.core.config_store import ConfigStore
 from hydra.core.global_hydra import GlobalHydra
 from hydra.errors import InstantiationException
 from hydra.utils import instantiate
@@ -43,37 +43,19 @@ env:
 """
 
 
-def _entries(repo: dict, prefix: tuple = ()) -> set[tuple]:
-    out = set()
-    for key, value in repo.items():
-        if isinstance(value, dict):
-            out |= _entries(value, prefix + (key,))
-        else:
-            out.add(prefix + (key,))
-    return out
-
-
 @pytest.fixture(scope="module")
 def tc():
-    """TorchRL's config classes and easrl.transform_config; their ConfigStore entries are
-    removed again afterwards (only those: Hydra's own plugins stay registered)."""
-    store = ConfigStore.instance()
-    before = _entries(store.repo)
-    configs = importlib.import_module("torchrl.trainers.algorithms.configs")
-    module = importlib.import_module("easrl.transform_config")
-    module.register_configs()
-    added = _entries(store.repo) - before
-    yield SimpleNamespace(
-        module=module,
-        GymEnvConfig=configs.GymEnvConfig,
-        TransformedEnvConfig=configs.TransformedEnvConfig,
-        LatentActionTransformConfig=module.LatentActionTransformConfig,
-    )
-    for path in added:
-        node = store.repo
-        for key in path[:-1]:
-            node = node[key]
-        node.pop(path[-1], None)
+    """TorchRL's config classes and easrl.transform_config, with their ConfigStore entries
+    in the store for this module's tests only (:func:`config_store.torchrl_configs`)."""
+    with torchrl_configs():
+        configs = importlib.import_module("torchrl.trainers.algorithms.configs")
+        module = importlib.import_module("easrl.transform_config")
+        yield SimpleNamespace(
+            module=module,
+            GymEnvConfig=configs.GymEnvConfig,
+            TransformedEnvConfig=configs.TransformedEnvConfig,
+            LatentActionTransformConfig=module.LatentActionTransformConfig,
+        )
 
 
 @pytest.fixture()
