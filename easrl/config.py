@@ -161,7 +161,11 @@ class SACConfig:
     ``max_alpha`` caps alpha (``None``: no cap); ``alpha_lr`` is alpha's learning rate
     (``None``: ``lr``). ``prior_init_steps`` starts the policy at the prior, as SPiRL does:
     before the first gradient update, that many Adam steps fit the actor to the prior
-    (closed-form KL over replayed warm-up states; 0: off).
+    (closed-form KL over replayed warm-up states; 0: off). ``kl_in_target`` keeps the
+    ``-alpha * KL`` (without a prior: ``-alpha * log pi``) term in the TD target, as SAC and
+    SPiRL do; ``False`` bootstraps from ``min Q(s', a')`` alone, so the divergence only
+    regularises the policy (BRAC's "policy regularisation" form) and the critics learn the
+    task's return whatever alpha is.
 
     Examples:
         >>> from easrl.config import SACConfig
@@ -198,6 +202,7 @@ class SACConfig:
     max_alpha: float | None = None
     alpha_lr: float | None = None
     prior_init_steps: int = 0
+    kl_in_target: bool = True
 
 
 @dataclass

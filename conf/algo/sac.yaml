@@ -30,3 +30,4 @@ sub_macro_samples: 8          # with critic_input macro: pieces of each executed
 prior: none          # skill prior: none | standard (N(0, I)) | learned (p(z|s) fitted on the demos)
 target_kl: 5.0       # with a prior: alpha is tuned so that KL(pi || prior) stays near this (nats)
 prior_init_steps: 0  # with a prior: fit the policy to it for this many steps before the first update (SPiRL's start)
+kl_in_target: true   # the TD target carries -alpha * KL (SAC, SPiRL); false: min Q' only, the KL regularises the policy alone

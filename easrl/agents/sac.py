@@ -159,8 +159,13 @@ class BoundedTargetSACLoss(SACLoss):
     stops overestimated Q-values of rarely visited actions from propagating through the
     targets; it matters most in a latent action box that the replay data covers thinly.
 
+    With ``soft_target=False`` the bootstrapped value is ``min_i Q_i(s', a')`` without SAC's
+    ``-alpha * log_prob`` term (with a skill prior, ``log_prob`` is the KL to the prior): the
+    entropy or divergence then shapes the policy only, never the critics' targets.
+
     Args:
         value_bounds: ``(low, high)``; either may be ``None`` (unbounded on that side).
+        soft_target: keep ``-alpha * log_prob`` in the TD target (SAC's soft value).
         *args, **kwargs: :class:`~torchrl.objectives.SACLoss`'s.
 
     Examples:
@@ -175,9 +180,15 @@ class BoundedTargetSACLoss(SACLoss):
     """
 
     def __init__(
-        self, *args: Any, value_bounds: tuple[float | None, float | None] | None = None, **kwargs
+        self,
+        *args: Any,
+        value_bounds: tuple[float | None, float | None] | None = None,
+        soft_target: bool = True,
+        **kwargs,
     ) -> None:
         super().__init__(*args, **kwargs)
+        self.soft_target = bool(soft_target)
+        self._in_hard_target = False
         if value_bounds is not None:
             low, high = value_bounds
             if low is not None and high is not None and low > high:
@@ -188,8 +199,18 @@ class BoundedTargetSACLoss(SACLoss):
         # the actor scores fresh latents: precomputed sub-macro features must not stand in
         return super().actor_loss(tensordict.exclude(MACRO_FEATURES_KEY))
 
+    @property
+    def _alpha(self) -> torch.Tensor:
+        alpha = super()._alpha
+        # SACLoss's target reads alpha here: zero drops -alpha * log_prob from it
+        return torch.zeros_like(alpha) if getattr(self, "_in_hard_target", False) else alpha
+
     def _compute_target_v2(self, tensordict: TensorDictBase) -> torch.Tensor:
-        target = super()._compute_target_v2(tensordict)
+        self._in_hard_target = not self.soft_target
+        try:
+            target = super()._compute_target_v2(tensordict)
+        finally:
+            self._in_hard_target = False
         if self.value_bounds is None:
             return target
         low, high = self.value_bounds
@@ -337,6 +358,7 @@ def make_sac(
         target_entropy=target_entropy,
         delay_qvalue=True,
         value_bounds=value_bounds,
+        soft_target=bool(getattr(cfg, "kl_in_target", True)),
     )
     loss.make_value_estimator(ValueEstimators.TD0, gamma=cfg.gamma)
     use_smdp_discount(loss.value_estimator, smdp)

@@ -297,6 +297,48 @@ def test_sac_targets_are_clipped_to_the_value_bounds():
         make_sac({"observation": 4}, spec, SACConfig(hidden=[16]), value_bounds=(1.0, 0.0))
 
 
+def test_sac_without_the_kl_in_the_target_bootstraps_from_q_alone():
+    """``algo.kl_in_target=false``: alpha (and so the KL to the prior) leaves the TD target,
+    but still weighs the actor's loss."""
+    from easrl.decoders.prior import StandardNormalPrior
+
+    spec = Bounded(-3.0, 3.0, shape=(2,))
+    B = 16
+    td = TensorDict(
+        {
+            "observation": torch.randn(B, 4),
+            "action": spec.rand((B,)),
+            ("next", "observation"): torch.randn(B, 4),
+            ("next", "reward"): -torch.ones(B, 1),
+            ("next", "chunk_length"): torch.randint(1, 5, (B, 1)),
+            ("next", "done"): torch.zeros(B, 1, dtype=torch.bool),
+            ("next", "terminated"): torch.zeros(B, 1, dtype=torch.bool),
+        },
+        [B],
+    )
+
+    def targets(kl_in_target: bool, log_alpha: float) -> tuple[torch.Tensor, torch.Tensor]:
+        torch.manual_seed(0)
+        cfg = SACConfig(hidden=[16], target_kl=1.0, kl_in_target=kl_in_target)
+        agent = make_sac({"observation": 4}, spec, cfg, prior=StandardNormalPrior(2))
+        agent.loss.log_alpha.data.fill_(log_alpha)
+        torch.manual_seed(1)
+        target = agent.loss._compute_target_v2(td.clone())
+        torch.manual_seed(2)
+        actor_loss, _ = agent.loss.actor_loss(td.clone())
+        return target, actor_loss
+
+    soft_low, actor_low = targets(True, -10.0)
+    soft_high, actor_high = targets(True, 2.0)
+    hard_low, hard_actor_low = targets(False, -10.0)
+    hard_high, hard_actor_high = targets(False, 2.0)
+    assert not torch.allclose(soft_low, soft_high)  # SAC's soft target moves with alpha
+    assert torch.allclose(hard_low, hard_high)  # this one does not
+    assert torch.allclose(hard_low, soft_low, atol=1e-3)  # alpha = e^-10: nearly the same
+    assert torch.allclose(hard_actor_high, actor_high)  # the actor's loss keeps alpha * KL
+    assert not torch.allclose(hard_actor_low, hard_actor_high)
+
+
 def test_sac_q_init_sets_what_the_untrained_critics_score():
     """``q_init`` starts both critics (and their targets) at that value for every action."""
     spec = Bounded(-3.0, 3.0, shape=(3,))
