@@ -6,9 +6,10 @@ on primitive actions; FetchPush on the same decoder tests transfer
 priors with the closed-form pre-tanh KL, ``algo.kl_space=pre_tanh``).
 
 How the KL is measured (``algo.kl_space``), a policy started at the prior
-(``algo.prior_init_steps``, SPiRL's start) and each SAC update schedule (``algo.utd_basis``,
-``algo.utd_ratio``, ``algo.actor_every``) make arms of their own; arms are compared at
-equal task and budget.
+(``algo.prior_init_steps``, SPiRL's start), a TD target without the KL
+(``algo.kl_in_target=false``: the KL regularises the policy alone, BRAC's form) and each
+SAC update schedule (``algo.utd_basis``, ``algo.utd_ratio``, ``algo.actor_every``) make arms
+of their own; arms are compared at equal task and budget.
 
 Examples:
     >>> arm_label("latent", "learned"), arm_label("primitive", "none")
@@ -17,6 +18,8 @@ Examples:
     'EASRL-SAC + learned prior (pre-tanh KL) (2 updates per decision, actor every 2nd update)'
     >>> arm_label("latent", "learned", prior_init="1000")
     'EASRL-SAC + learned prior, policy started at the prior (1,000 steps)'
+    >>> arm_label("latent", "learned", kl_in_target="False")
+    'EASRL-SAC + learned prior, TD target without the KL'
     >>> schedule_label("env_steps", "1.0", "1")
     '1 update per env step'
 """
@@ -42,6 +45,7 @@ __all__ = [
     "Setting",
     "arm_label",
     "prior_init_label",
+    "kl_in_target_label",
     "schedule_label",
     "baseline",
     "tabulate",
@@ -66,6 +70,14 @@ DEFAULT_PRIOR_INIT = 0
 """``algo.prior_init_steps`` of the presets: the policy starts where its initialisation puts
 it, not at the prior; an arm whose policy was first fitted to the prior is named."""
 
+DEFAULT_KL_IN_TARGET = "True"
+"""``algo.kl_in_target`` of the presets, as the group key reads it: the TD target carries
+``-alpha * KL`` (SAC's, SPiRL's), also for runs made before the key existed; an arm that
+bootstraps from ``min Q'`` alone is named."""
+
+_TRUE_WORDS = ("true", "1", "yes", "on", "-", "")
+_FALSE_WORDS = ("false", "0", "no", "off")
+
 PRIOR_ORDER = ("none", "standard", "learned")
 """The priors in the order the table and verdicts list their arms."""
 
@@ -77,12 +89,16 @@ class Setting(NamedTuple):
 
     Examples:
         >>> key = Setting(
-        ...     "FetchPush", "latent", "learned", "box", "env_steps", "1.0", "1", "0", "2e5"
+        ...     "FetchPush", "latent", "learned", "box", "env_steps", "1.0", "1", "0", "True", "2e5"
         ... )
-        >>> key.arm, key.label
-        (('latent', 'learned', 'box', 'env_steps', '1.0', '1', '0'), 'EASRL-SAC + learned prior')
+        >>> key.arm
+        ('latent', 'learned', 'box', 'env_steps', '1.0', '1', '0', 'True')
+        >>> key.label
+        'EASRL-SAC + learned prior'
         >>> key._replace(prior_init="1000").label
         'EASRL-SAC + learned prior, policy started at the prior (1,000 steps)'
+        >>> key._replace(kl_in_target="False").label
+        'EASRL-SAC + learned prior, TD target without the KL'
     """
 
     env: str
@@ -93,12 +109,13 @@ class Setting(NamedTuple):
     ratio: str
     actor_every: str
     prior_init: str
+    kl_in_target: str
     budget: str
 
     @property
     def arm(self) -> tuple[str, ...]:
         """What the arm is, whatever the task and budget."""
-        return tuple(self)[1:8]
+        return tuple(self)[1:9]
 
     @property
     def prior_init_steps(self) -> int:
@@ -125,6 +142,30 @@ class Setting(NamedTuple):
 
 
 Groups = Mapping[Setting, list[dict[str, str]]]
+
+
+def _kl_in_target(value: str) -> str:
+    """``algo.kl_in_target`` as one spelling: ``"True"`` where true or not given (``"-"``,
+    empty: runs made before the key existed), ``"False"`` where false, else as written."""
+    word = value.strip().lower()
+    if word in _TRUE_WORDS:
+        return DEFAULT_KL_IN_TARGET
+    if word in _FALSE_WORDS:
+        return "False"
+    return value
+
+
+def _by_setting(
+    groups: Mapping[tuple[str, ...], list[dict[str, str]]],
+) -> dict[Setting, list[dict[str, str]]]:
+    """The groups keyed by :class:`Setting`, ``algo.kl_in_target`` in one spelling (the runs
+    of one arm pooled however their configs wrote it, or whether they had it)."""
+    out: dict[Setting, list[dict[str, str]]] = {}
+    for values, runs in groups.items():
+        key = Setting(*values)
+        key = key._replace(kl_in_target=_kl_in_target(key.kl_in_target))
+        out.setdefault(key, []).extend(runs)
+    return out
 
 
 def _schedule(basis: str, ratio: str, actor_every: str) -> tuple[str, float, int]:
@@ -164,6 +205,25 @@ def prior_init_label(prior_init: str) -> str:
     return f"policy started at the prior ({count} step{'' if steps == 1 else 's'})"
 
 
+def kl_in_target_label(kl_in_target: str, prior: str = "learned") -> str:
+    """Words for a TD target without the KL (without a prior: the entropy term); empty where
+    the target has it, as SAC's does.
+
+    Examples:
+        >>> kl_in_target_label("false"), kl_in_target_label("False", "none")
+        ('TD target without the KL', 'TD target without the entropy term')
+        >>> kl_in_target_label("True"), kl_in_target_label("-")
+        ('', '')
+    """
+    value = _kl_in_target(kl_in_target)
+    if value == DEFAULT_KL_IN_TARGET:
+        return ""
+    term = "entropy term" if prior in ("none", "-", "") else "KL"
+    if value == "False":
+        return f"TD target without the {term}"
+    return f"TD target {term}: {value}"
+
+
 def schedule_label(basis: str, ratio: str, actor_every: str) -> str:
     """An update schedule in words: updates per unit of ``basis``, and the policy delay
     where the actor does not step on every update."""
@@ -176,14 +236,18 @@ def schedule_label(basis: str, ratio: str, actor_every: str) -> str:
     return label
 
 
-def _prior_label(prior: str, kl_space: str, prior_init: str = "0") -> str:
-    """The prior column: the prior, how its KL is measured where not the preset's way, and
-    the policy's start at the prior where it had one."""
+def _prior_label(
+    prior: str, kl_space: str, prior_init: str = "0", kl_in_target: str = DEFAULT_KL_IN_TARGET
+) -> str:
+    """The prior column: the prior, how its KL is measured where not the preset's way, the
+    policy's start at the prior where it had one, and a TD target without the KL."""
     label = prior
     if prior not in ("none", "-", "") and kl_space not in (DEFAULT_KL_SPACE, "-", ""):
         label += f" ({kl_space.replace('_', '-')} KL)"
     if start := prior_init_label(prior_init):
         label += f", {start}"
+    if target := kl_in_target_label(kl_in_target, prior):
+        label += f", {target}"
     return label
 
 
@@ -195,9 +259,11 @@ def arm_label(
     ratio: str = "1.0",
     actor_every: str = "1",
     prior_init: str = "0",
+    kl_in_target: str = DEFAULT_KL_IN_TARGET,
 ) -> str:
     """An arm's name: EASRL-SAC (latent) with its prior, or SAC+HER (primitive), with the
-    policy's start at the prior and its update schedule where they are not the preset's."""
+    policy's start at the prior, its TD target and its update schedule where they are not
+    the preset's."""
     label = "SAC+HER" if space == "primitive" else "EASRL-SAC"
     if space not in ("primitive", "latent"):
         label += f" ({space})"
@@ -207,18 +273,21 @@ def arm_label(
             label += f" ({kl_space.replace('_', '-')} KL)"
     if start := prior_init_label(prior_init):
         label += f", {start}"
+    if target := kl_in_target_label(kl_in_target, prior):
+        label += f", {target}"
     if _schedule(basis, ratio, actor_every) != DEFAULT_SCHEDULE:
         label += f" ({schedule_label(basis, ratio, actor_every)})"
     return label
 
 
 def _settings(rs: ResultSet) -> dict[Setting, list[dict[str, str]]]:
-    return {Setting(*key): runs for key, runs in rs.groups().items()}
+    return _by_setting(rs.groups())
 
 
 def arm_order(key: Setting) -> tuple:
     """Where a group goes: the goal's task first, then by budget, the EASRL-SAC arms (no
-    prior, standard, learned; the preset's KL, policy start and update schedule first),
+    prior, standard, learned; the preset's KL, policy start, TD target and update schedule
+    first),
     SAC+HER last."""
     return (
         key.env != GOAL[0],
@@ -233,6 +302,8 @@ def arm_order(key: Setting) -> tuple:
         key.prior_init_steps != DEFAULT_PRIOR_INIT,
         key.prior_init_steps,
         key.prior_init,
+        key.kl_in_target != DEFAULT_KL_IN_TARGET,
+        key.kl_in_target,
         key.schedule != DEFAULT_SCHEDULE,
         key.schedule,
     )
@@ -283,7 +354,7 @@ def tabulate(spec: ExperimentSpec, rs: ResultSet) -> str:
             [
                 key.env,
                 arm_label(key.space, "none"),
-                _prior_label(key.prior, key.kl_space, key.prior_init),
+                _prior_label(key.prior, key.kl_space, key.prior_init, key.kl_in_target),
                 schedule_label(key.basis, key.ratio, key.actor_every),
                 key.budget,
                 str(len(runs)),
@@ -300,16 +371,18 @@ def tabulate(spec: ExperimentSpec, rs: ResultSet) -> str:
 
 def baseline(groups: Groups, key: Setting) -> tuple[Setting, list[dict[str, str]]] | None:
     """SAC+HER of the arm's task and budget: the runs with the arm's update schedule, else
-    with the preset's (``None`` where neither was run)."""
+    with the preset's; of those, the runs with the arm's TD target, else with SAC's
+    (``None`` where none was run)."""
     primitive = [
         k
         for k in groups
         if k.primitive and (k.env, k.budget) == (key.env, key.budget) and k.prior in ("none", "-")
     ]
     for schedule in (key.schedule, DEFAULT_SCHEDULE):
-        for k in primitive:
-            if k.schedule == schedule:
-                return k, groups[k]
+        for target in (key.kl_in_target, DEFAULT_KL_IN_TARGET):
+            for k in sorted(primitive, key=arm_order):
+                if (k.schedule, k.kl_in_target) == (schedule, target):
+                    return k, groups[k]
     return None
 
 
@@ -392,7 +465,7 @@ def plot_arms(spec: ExperimentSpec, rs: ResultSet, path: str | os.PathLike) -> P
     nothing to draw."""
     from paper.plots import longest_budget_groups, mean_curve, save_figure, steps_label
 
-    groups = {Setting(*k): v for k, v in longest_budget_groups(spec, rs.groups()).items()}
+    groups = {Setting(*k): v for k, v in longest_budget_groups(spec, _settings(rs)).items()}
     if not groups:
         return None
     import matplotlib
@@ -449,6 +522,7 @@ SPEC = ExperimentSpec(
         "algo.utd_ratio",
         "algo.actor_every",
         "algo.prior_init_steps",
+        "algo.kl_in_target",
         "total_env_steps",
     ),
     finding="EASRL (RobotHand in the paper) learns the target tasks better than "

@@ -392,8 +392,8 @@ def test_fetch_pick_and_place_rows_per_arm_verdicts_and_figure(tmp_path):
     header = (folder / "runs.csv").read_text().splitlines()[0].split(",")
     for column in (
         *("env.name", "action_space.name", "algo.prior", "algo.kl_space", "algo.utd_basis"),
-        *("algo.utd_ratio", "algo.actor_every", "algo.prior_init_steps", "total_env_steps"),
-        *("seed", "status"),
+        *("algo.utd_ratio", "algo.actor_every", "algo.prior_init_steps", "algo.kl_in_target"),
+        *("total_env_steps", "seed", "status"),
         *("success_rate", "macro_length_mean"),
     ):
         assert column in header
@@ -478,6 +478,60 @@ def test_fetch_pick_and_place_policy_started_at_the_prior_is_an_arm_of_its_own(t
     goal = "Goal on FetchPickAndPlace within 200,000 env steps, "
     assert f"{goal}EASRL-SAC + learned prior, {started}: **met**:" in md
     assert f"{goal}EASRL-SAC + learned prior: **not met**:" in md
+
+
+def test_fetch_pick_and_place_td_target_without_the_kl_is_an_arm_of_its_own(tmp_path):
+    """Runs whose TD target bootstraps from min Q' alone (``algo.kl_in_target=false``) are
+    an arm of their own: their row (named in the prior column), verdict and goal line; runs
+    made before the key existed pool with those that set it true, SAC's target."""
+    jobs = [_pnp_job("latent", "learned", s, 0.5) for s in SEEDS]
+    jobs += [_pnp_job("latent", "learned", s + 100, 0.5, kl_in_target=True) for s in SEEDS]
+    jobs += [_pnp_job("latent", "learned", s, 0.9, kl_in_target=False) for s in SEEDS]
+    jobs += [_pnp_job("primitive", "none", s, 0.2) for s in SEEDS]
+    md = _section(rendered(tmp_path, "fetch_pick_and_place", jobs), "fetch_pick_and_place")
+    runs = read_csv(tmp_path / "results" / "fetch_pick_and_place" / "runs.csv")
+    assert [r["algo.kl_in_target"] for r in runs].count("False") == 3
+    assert [r["algo.kl_in_target"] for r in runs].count("True") >= 3
+    arm = "1 update per env step | 200000"
+    without = "TD target without the KL"
+    assert f"| EASRL-SAC | learned | {arm} | 6 | 0.50 ± 0.00 |" in md  # unset and true pooled
+    assert f"| EASRL-SAC | learned, {without} | {arm} | 3 | 0.90 ± 0.00 |" in md
+    assert f"| SAC+HER | none | {arm} | 3 | 0.20 ± 0.00 |" in md
+    rows = [x for x in md.splitlines() if x.startswith("| FetchPickAndPlace |")]
+    assert len(rows) == 3
+    assert without not in rows[0] and without in rows[1]  # SAC's TD target first
+    at = "FetchPickAndPlace at 200,000 env steps: "
+    assert (
+        f"{at}EASRL-SAC + learned prior, {without} final eval success 0.90 ± 0.00 (n=3) is "
+        "higher than SAC+HER 0.20 ± 0.00 (n=3): **agrees** with the paper."
+    ) in md
+    assert f"{at}EASRL-SAC + learned prior final eval success 0.50 ± 0.00 (n=6)" in md
+    goal = "Goal on FetchPickAndPlace within 200,000 env steps, "
+    assert f"{goal}EASRL-SAC + learned prior, {without}: **met**:" in md
+    assert f"{goal}EASRL-SAC + learned prior: **not met**:" in md
+
+
+def test_fetch_pick_and_place_sac_her_without_the_entropy_term_is_an_arm_of_its_own(tmp_path):
+    """SAC+HER with ``algo.kl_in_target=false`` (no prior: the TD target without the entropy
+    term) is a row of its own; an EASRL-SAC arm is compared with the SAC+HER of its own TD
+    target, SAC's where that was not run."""
+    jobs = [_pnp_job("latent", "learned", s, 0.5) for s in SEEDS]
+    jobs += [_pnp_job("latent", "learned", s, 0.9, kl_in_target=False) for s in SEEDS]
+    jobs += [_pnp_job("primitive", "none", s, 0.2) for s in SEEDS]
+    jobs += [_pnp_job("primitive", "none", s, 0.7, kl_in_target=False) for s in SEEDS]
+    md = _section(rendered(tmp_path, "fetch_pick_and_place", jobs), "fetch_pick_and_place")
+    arm = "1 update per env step | 200000 | 3"
+    assert f"| SAC+HER | none, TD target without the entropy term | {arm} | 0.70 ± 0.00 |" in md
+    at = "FetchPickAndPlace at 200,000 env steps: "
+    assert (
+        f"{at}EASRL-SAC + learned prior, TD target without the KL final eval success "
+        "0.90 ± 0.00 (n=3) is higher than SAC+HER, TD target without the entropy term "
+        "0.70 ± 0.00 (n=3)"
+    ) in md
+    assert (
+        f"{at}EASRL-SAC + learned prior final eval success 0.50 ± 0.00 (n=3) is higher than "
+        "SAC+HER 0.20 ± 0.00 (n=3)"
+    ) in md
 
 
 def test_fetch_pick_and_place_without_results_is_listed_as_not_run(tmp_path):
