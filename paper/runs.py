@@ -53,6 +53,7 @@ GROUP_DEFAULTS = {
     "algo.utd_ratio": 1.0,
     "algo.actor_every": 1,
     "algo.prior_init_steps": 0,
+    "algo.kl_in_target": True,
     "decoder.model.epochs": 150,
     "decoder.model.units": [4, 2, 1],
     "algo.clip_targets": False,
