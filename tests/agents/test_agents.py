@@ -269,21 +269,26 @@ def test_sac_with_macro_features_keeps_the_decoder_frozen_and_trains():
     assert sum(changed) >= 3
 
 
-def test_sac_targets_are_clipped_to_the_value_bounds():
-    spec = Bounded(-1.0, 1.0, shape=(2,))
-    B = 32
-    td = TensorDict(
+def _macro_transitions(spec: Bounded, reward: torch.Tensor) -> TensorDict:
+    """Not-done macro transitions with 4-d observations, chunk lengths 1-4 and ``reward``."""
+    B = reward.shape[0]
+    return TensorDict(
         {
             "observation": torch.randn(B, 4),
             "action": spec.rand((B,)),
             ("next", "observation"): torch.randn(B, 4),
-            ("next", "reward"): torch.linspace(-50.0, 50.0, B)[:, None],
+            ("next", "reward"): reward,
             ("next", "chunk_length"): torch.randint(1, 5, (B, 1)),
             ("next", "done"): torch.zeros(B, 1, dtype=torch.bool),
             ("next", "terminated"): torch.zeros(B, 1, dtype=torch.bool),
         },
         [B],
     )
+
+
+def test_sac_targets_are_clipped_to_the_value_bounds():
+    spec = Bounded(-1.0, 1.0, shape=(2,))
+    td = _macro_transitions(spec, torch.linspace(-50.0, 50.0, 32)[:, None])
     free = make_sac({"observation": 4}, spec, SACConfig(hidden=[16]))
     bounded = make_sac({"observation": 4}, spec, SACConfig(hidden=[16]), value_bounds=(-20.0, 0.0))
     t_free = free.loss._compute_target_v2(td.clone())
@@ -303,19 +308,7 @@ def test_sac_without_the_kl_in_the_target_bootstraps_from_q_alone():
     from easrl.decoders.prior import StandardNormalPrior
 
     spec = Bounded(-3.0, 3.0, shape=(2,))
-    B = 16
-    td = TensorDict(
-        {
-            "observation": torch.randn(B, 4),
-            "action": spec.rand((B,)),
-            ("next", "observation"): torch.randn(B, 4),
-            ("next", "reward"): -torch.ones(B, 1),
-            ("next", "chunk_length"): torch.randint(1, 5, (B, 1)),
-            ("next", "done"): torch.zeros(B, 1, dtype=torch.bool),
-            ("next", "terminated"): torch.zeros(B, 1, dtype=torch.bool),
-        },
-        [B],
-    )
+    td = _macro_transitions(spec, -torch.ones(16, 1))
 
     def targets(kl_in_target: bool, log_alpha: float) -> tuple[torch.Tensor, torch.Tensor]:
         torch.manual_seed(0)
