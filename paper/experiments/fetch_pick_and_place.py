@@ -72,11 +72,8 @@ it, not at the prior; an arm whose policy was first fitted to the prior is named
 
 DEFAULT_KL_IN_TARGET = "True"
 """``algo.kl_in_target`` of the presets, as the group key reads it: the TD target carries
-``-alpha * KL`` (SAC's, SPiRL's), also for runs made before the key existed; an arm that
-bootstraps from ``min Q'`` alone is named."""
-
-_TRUE_WORDS = ("true", "1", "yes", "on", "-", "")
-_FALSE_WORDS = ("false", "0", "no", "off")
+``-alpha * KL`` (SAC's, SPiRL's; runs made before the key existed read it so, through
+:data:`paper.runs.GROUP_DEFAULTS`); an arm that bootstraps from ``min Q'`` alone is named."""
 
 PRIOR_ORDER = ("none", "standard", "learned")
 """The priors in the order the table and verdicts list their arms."""
@@ -144,30 +141,6 @@ class Setting(NamedTuple):
 Groups = Mapping[Setting, list[dict[str, str]]]
 
 
-def _kl_in_target(value: str) -> str:
-    """``algo.kl_in_target`` as one spelling: ``"True"`` where true or not given (``"-"``,
-    empty: runs made before the key existed), ``"False"`` where false, else as written."""
-    word = value.strip().lower()
-    if word in _TRUE_WORDS:
-        return DEFAULT_KL_IN_TARGET
-    if word in _FALSE_WORDS:
-        return "False"
-    return value
-
-
-def _by_setting(
-    groups: Mapping[tuple[str, ...], list[dict[str, str]]],
-) -> dict[Setting, list[dict[str, str]]]:
-    """The groups keyed by :class:`Setting`, ``algo.kl_in_target`` in one spelling (the runs
-    of one arm pooled however their configs wrote it, or whether they had it)."""
-    out: dict[Setting, list[dict[str, str]]] = {}
-    for values, runs in groups.items():
-        key = Setting(*values)
-        key = key._replace(kl_in_target=_kl_in_target(key.kl_in_target))
-        out.setdefault(key, []).extend(runs)
-    return out
-
-
 def _schedule(basis: str, ratio: str, actor_every: str) -> tuple[str, float, int]:
     try:
         rate = float(ratio)
@@ -210,18 +183,15 @@ def kl_in_target_label(kl_in_target: str, prior: str = "learned") -> str:
     the target has it, as SAC's does.
 
     Examples:
-        >>> kl_in_target_label("false"), kl_in_target_label("False", "none")
+        >>> kl_in_target_label("False"), kl_in_target_label("False", "none")
         ('TD target without the KL', 'TD target without the entropy term')
-        >>> kl_in_target_label("True"), kl_in_target_label("-")
-        ('', '')
+        >>> kl_in_target_label("True")
+        ''
     """
-    value = _kl_in_target(kl_in_target)
-    if value == DEFAULT_KL_IN_TARGET:
+    if kl_in_target != "False":
         return ""
     term = "entropy term" if prior in ("none", "-", "") else "KL"
-    if value == "False":
-        return f"TD target without the {term}"
-    return f"TD target {term}: {value}"
+    return f"TD target without the {term}"
 
 
 def schedule_label(basis: str, ratio: str, actor_every: str) -> str:
@@ -281,7 +251,7 @@ def arm_label(
 
 
 def _settings(rs: ResultSet) -> dict[Setting, list[dict[str, str]]]:
-    return _by_setting(rs.groups())
+    return {Setting(*key): runs for key, runs in rs.groups().items()}
 
 
 def arm_order(key: Setting) -> tuple:
@@ -465,7 +435,7 @@ def plot_arms(spec: ExperimentSpec, rs: ResultSet, path: str | os.PathLike) -> P
     nothing to draw."""
     from paper.plots import longest_budget_groups, mean_curve, save_figure, steps_label
 
-    groups = {Setting(*k): v for k, v in longest_budget_groups(spec, _settings(rs)).items()}
+    groups = {Setting(*k): v for k, v in longest_budget_groups(spec, rs.groups()).items()}
     if not groups:
         return None
     import matplotlib
