@@ -223,6 +223,9 @@ class ActionSpaceConfig:
             (``conf/algo/sac.yaml`` reads ``algo.utd_basis`` and ``algo.utd_ratio`` from
             these unless they are set): 1 update per env step for primitive actions, 2 per
             decision (per macro action) for the learned latent space.
+        min_macro_length: execute at least this many decoded steps per decision (default
+            1: the decoder's own length); the critic's macro features see the same floor
+            (:attr:`easrl.decoders.base.ActionSequenceDecoder.min_length`).
 
     Examples:
         >>> from easrl.config import ActionSpaceConfig
@@ -243,6 +246,7 @@ class ActionSpaceConfig:
     decoder_path: str | None = None
     utd_basis: str = "env_steps"
     utd_ratio: float = 1.0
+    min_macro_length: int = 1
 
 
 @dataclass
@@ -655,6 +659,12 @@ def validate(cfg: Any) -> None:
         )
     _check_range(space, "chunk_length", 1, None, "action_space.", integer=True)
     _check_range(space, "max_repeat", 1, None, "action_space.", integer=True)
+    _check_range(space, "min_macro_length", 1, None, "action_space.", integer=True)
+    if space.kind == "primitive" and int(space.min_macro_length) != 1:
+        _fail(
+            f"action_space.min_macro_length={space.min_macro_length} floors decoded macro "
+            "actions and action_space=primitive has none; drop the option"
+        )
     if space.decoder_path:
         from pathlib import Path
 

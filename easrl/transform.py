@@ -93,7 +93,9 @@ class LatentActionTransform(Transform):
 
     Args:
         decoder: the :class:`~easrl.decoders.base.ActionSequenceDecoder` (any device; latents
-            are moved to it and the actions back to the env's device).
+            are moved to it and the actions back to the env's device). Its ``min_length``
+            (default 1) floors the executed length: ``decoder.min_length = 3`` runs at least
+            3 decoded steps per latent action.
 
     Keyword Args:
         latent_low, latent_high: bounds of the latent box (scalars or one per unit).
@@ -479,8 +481,8 @@ class LatentActionTransform(Transform):
     def decode(self, z: Tensor) -> tuple[Tensor, Tensor]:
         """Check, bound and decode latents ``[*B, latent_dim]`` into ``(actions, lengths)``.
 
-        Returns ``actions [*B, L, A]`` and ``lengths [*B]`` (int64, in ``[1, L]``) on
-        ``z``'s device.
+        Returns ``actions [*B, L, A]`` and ``lengths [*B]`` (int64, in
+        ``[decoder.min_length, L]``) on ``z``'s device.
         """
         z = self._check_latent(z)
         dec = self.decoder
@@ -488,7 +490,7 @@ class LatentActionTransform(Transform):
         with torch.no_grad():
             actions, lengths = dec.decode(z.to(dec_device, torch.float32))
         actions = actions.to(z.device, getattr(self, "_action_dtype", actions.dtype))
-        lengths = lengths.to(z.device, torch.int64).clamp(1, actions.shape[-2])
+        lengths = dec.floor_lengths(lengths).to(z.device, torch.int64)
         return actions, lengths
 
     def _inv_call(self, tensordict: TensorDictBase) -> TensorDictBase:

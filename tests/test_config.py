@@ -146,6 +146,11 @@ def test_help_lists_groups(capsys):
         (["decoder.model.kernel_size=4"], r"decoder\.model: .*kernel_size must be odd"),
         (["decoder.max_length=0"], r"decoder\.max_length=0 must be a whole number >= 1"),
         (["action_space.decoder_path=nope.pt"], r"decoder_path='nope\.pt' is not a file"),
+        (["action_space.min_macro_length=0"], r"action_space\.min_macro_length=0 must be >= 1"),
+        (
+            ["action_space=primitive", "action_space.min_macro_length=3"],
+            r"min_macro_length=3 floors decoded macro actions and action_space=primitive",
+        ),
     ],
 )
 def test_validate_names_the_key_and_the_fix(overrides, message):

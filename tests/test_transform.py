@@ -121,6 +121,23 @@ def test_variable_lengths_in_batch_equal_hand_loop():
     hand.close()
 
 
+def test_decoder_min_length_floors_the_executed_macro():
+    """``decoder.min_length`` runs at least that many decoded steps, the rest as decoded."""
+    dec = ActionRepeatDecoder(action_dim=4, max_repeat=9)
+    z = torch.tensor([[0.3, -0.2, 0.5, 1.0, -1.0], [-0.4, 0.6, -0.1, -1.0, 1.5]])
+    assert dec.decode(z)[1].tolist() == [3, 8]
+    dec.min_length = 5
+    transform = LatentActionTransform(dec)
+    actions, lengths = transform.decode(z)
+    assert lengths.tolist() == [5, 8]
+    env = TransformedEnv(fetch(num_envs=2, seed=5), transform)
+    out = env.step(env.reset().set("action", z))["next"]
+    assert out["chunk_length"].squeeze(-1).tolist() == [5, 8]
+    env.close()
+    with pytest.raises(ValueError, match=r"min_length must be a whole number in \[1, 9\]"):
+        dec.min_length = 10
+
+
 # -- early done inside a chunk, semi-MDP discount, stacks -------------------------------
 @pytest.mark.parametrize("path", ["gym", "generic"])
 def test_early_done_stops_chunk_without_extra_steps(path):

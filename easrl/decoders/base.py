@@ -89,6 +89,13 @@ class ActionSequenceDecoder(nn.Module):
         action_low, action_high: the env's action bounds (scalars or one per channel);
             decoded actions are clipped to them.
 
+    Attributes:
+        min_length: the shortest macro action that is executed (default 1: as decoded).
+            An execution setting, not part of the weights or :meth:`config`: the
+            :class:`~easrl.transform.LatentActionTransform` runs at least this many of the
+            decoded steps, and :meth:`decode_with_mask` reports the same floored mask, so a
+            critic that reads the macro sees what the env executes.
+
     Examples:
         >>> import torch
         >>> from easrl.decoders import ConstantChunkDecoder
@@ -96,6 +103,9 @@ class ActionSequenceDecoder(nn.Module):
         >>> actions, length = dec(torch.zeros(3, 1))
         >>> actions.shape, length.tolist()
         (torch.Size([3, 4, 2]), [2, 2, 2])
+        >>> dec.min_length = 3
+        >>> dec.decode_with_mask(torch.zeros(1, 1))[1].tolist()
+        [[1.0, 1.0, 1.0, 0.0]]
     """
 
     kind: ClassVar[str] = ""
@@ -117,12 +127,31 @@ class ActionSequenceDecoder(nn.Module):
         self.latent_dim = int(latent_dim)
         self.action_dim = int(action_dim)
         self.max_length = int(max_length)
+        self._min_length = 1
         low = as_bound(action_low, action_dim, "action_low")
         high = as_bound(action_high, action_dim, "action_high")
         if low.device.type != "meta" and not bool((low <= high).all()):
             raise ValueError(f"action_low {low.tolist()} must be <= action_high {high.tolist()}")
         self.register_buffer("action_low", low)
         self.register_buffer("action_high", high)
+
+    @property
+    def min_length(self) -> int:
+        """The shortest executed macro action (``1 <= min_length <= max_length``)."""
+        return self._min_length
+
+    @min_length.setter
+    def min_length(self, value: int) -> None:
+        if isinstance(value, bool) or int(value) != value or not 1 <= value <= self.max_length:
+            raise ValueError(
+                f"{type(self).__name__}.min_length must be a whole number in [1, "
+                f"{self.max_length}] (its longest macro action), got {value!r}"
+            )
+        self._min_length = int(value)
+
+    def floor_lengths(self, lengths: Tensor) -> Tensor:
+        """``lengths`` raised to :attr:`min_length` (and capped at ``max_length``)."""
+        return lengths.clamp(self._min_length, self.max_length)
 
     # -- the interface -------------------------------------------------------------------
     def decode(self, z: Tensor) -> tuple[Tensor, Tensor]:
@@ -137,11 +166,12 @@ class ActionSequenceDecoder(nn.Module):
 
         For gradient-based users (a critic that scores ``z`` by its macro action): decoders
         whose length comes from differentiable scores override this so that ``running``
-        carries a gradient (straight-through); the default mask is constant.
+        carries a gradient (straight-through); the default mask is constant. Lengths are
+        floored at :attr:`min_length`, as the transform executes them.
         """
         actions, lengths = self.decode(z)
         steps = torch.arange(actions.shape[-2], device=actions.device)
-        return actions, (steps < lengths.unsqueeze(-1)).to(actions.dtype)
+        return actions, (steps < self.floor_lengths(lengths).unsqueeze(-1)).to(actions.dtype)
 
     def config(self) -> dict[str, Any]:
         """Plain-typed keyword arguments that rebuild this decoder (weights excluded)."""

@@ -412,16 +412,18 @@ class FAVAEDecoder(ActionSequenceDecoder):
 
         Forward it is the hard mask of :meth:`decode`'s length; backward it is the soft
         probability of still running, ``prod_{m <= j} sigmoid(on_m - off_m)`` (step 0
-        always runs), so gradients reach the macro's length as well as its actions.
+        always runs), so gradients reach the macro's length as well as its actions. With a
+        :attr:`min_length` floor the first ``min_length`` steps always run.
         """
         out = self.decode_raw(z)
         A = self.action_dim
         actions = self.clip_actions(out[..., :A] * self.action_std + self.action_mean)
-        lengths = self.lengths_of(out)
+        lengths = self.floor_lengths(self.lengths_of(out))
         steps = torch.arange(self.max_length, device=out.device)
         hard = (steps < lengths.unsqueeze(-1)).to(actions.dtype)
         p_run = torch.sigmoid(out[..., A] - out[..., A + 1]).to(actions.dtype)
-        p_run = torch.cat([torch.ones_like(p_run[..., :1]), p_run[..., 1:]], dim=-1)
+        floor = self.min_length
+        p_run = torch.cat([torch.ones_like(p_run[..., :floor]), p_run[..., floor:]], dim=-1)
         soft = torch.cumprod(p_run, dim=-1)
         return actions, hard + (soft - soft.detach())
 

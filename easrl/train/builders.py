@@ -200,6 +200,33 @@ def make_decoder(
     return dec, identified(dec, info)
 
 
+def apply_min_macro_length(cfg: Any, decoder: ActionSequenceDecoder | None) -> None:
+    """Set ``decoder.min_length`` to ``action_space.min_macro_length`` (the env's transform
+    and the critic's macro features then execute and score the same floored macros).
+
+    Raises:
+        ValueError: the floor exceeds the decoder's longest macro action.
+
+    Examples:
+        >>> from easrl.config import ActionSpaceConfig, TrainConfig
+        >>> from easrl.decoders import ActionRepeatDecoder
+        >>> dec = ActionRepeatDecoder(action_dim=2, max_repeat=8)
+        >>> apply_min_macro_length(TrainConfig(action_space=ActionSpaceConfig(
+        ...     min_macro_length=3)), dec)
+        >>> dec.min_length
+        3
+    """
+    if decoder is None:
+        return
+    floor = int(getattr(cfg.action_space, "min_macro_length", 1) or 1)
+    if floor > decoder.max_length:
+        raise ValueError(
+            f"action_space.min_macro_length={floor} exceeds the decoder's longest macro "
+            f"action ({decoder.max_length} env steps); use a value in [1, {decoder.max_length}]"
+        )
+    decoder.min_length = floor
+
+
 def identified(decoder: ActionSequenceDecoder, info: dict[str, Any]) -> dict[str, Any]:
     """``info`` with the decoder file's absolute path and the decoder's fingerprint.
 
@@ -598,13 +625,15 @@ def make_run(
     Args:
         cfg: a :class:`~easrl.config.TrainConfig`-shaped config.
         run_dir: the run's folder (created; logs, ``checkpoint.pt``, ``metrics.json``).
-        decoder: the decoder of a non-primitive action space (:func:`make_decoder`).
+        decoder: the decoder of a non-primitive action space (:func:`make_decoder`); its
+            ``min_length`` is set here (:func:`apply_min_macro_length`).
         decoder_info: where it came from (recorded in the checkpoint and the summary).
     """
     run_dir = Path(run_dir)
     run_dir.mkdir(parents=True, exist_ok=True)
     torch.set_num_threads(int(cfg.threads))
     seed_everything(int(cfg.seed))
+    apply_min_macro_length(cfg, decoder)
     relabel = make_relabel(cfg, decoder)
     stack_steps = relabel.needs_step_stacks and decoder is not None
     env = make_env(cfg, decoder, int(cfg.env.num_envs), int(cfg.seed), stack_steps=stack_steps)

@@ -85,6 +85,29 @@ def test_decode_with_mask_is_hard_forward_and_soft_backward(trained):
     assert z.grad is not None and z.grad.abs().sum() > 0
 
 
+def test_min_length_floors_the_mask_and_keeps_the_gradient_past_the_floor(trained):
+    """With ``min_length`` the first steps always run (no gradient there); the rest is as before."""
+    _, dec, _ = trained
+    z = (torch.randn(64, dec.latent_dim) * 2).requires_grad_(True)
+    _, raw_lengths = dec.decode(z.detach())
+    floor = int(raw_lengths.min()) + 2
+    dec.min_length = floor
+    try:
+        actions, mask = dec.decode_with_mask(z)
+        steps = torch.arange(dec.max_length)
+        floored = raw_lengths.clamp(min=floor)
+        assert torch.equal(mask.detach(), (steps < floored.unsqueeze(-1)).float())
+        assert bool((raw_lengths < floor).any())  # the floor changed some macros
+        grads = torch.autograd.grad(mask[:, :floor].sum(), z, allow_unused=True, retain_graph=True)[
+            0
+        ]
+        assert grads is None or grads.abs().sum() == 0  # always-run steps: constant
+        mask.sum().backward()
+        assert z.grad is not None and z.grad.abs().sum() > 0
+    finally:
+        dec.min_length = 1
+
+
 def test_decode_bad_latents(trained):
     _, dec, _ = trained
     with pytest.raises(LatentActionError, match="NaN"):

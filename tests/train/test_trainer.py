@@ -164,6 +164,36 @@ def test_fetch_reach_runs_with_her(algo, space, tiny_decoders, tmp_path):
     _check_run(summary, tmp_path / "run", cfg)
 
 
+def test_min_macro_length_floors_every_macro_the_run_executes(tiny_decoders, tmp_path):
+    """``action_space.min_macro_length`` reaches the env's transform and the critic's
+    macro features; every executed macro is at least that long unless an episode ended."""
+    from easrl.decoders.base import load_decoder
+    from easrl.train.builders import make_run
+
+    path = tiny_decoders["latent", 2]
+    floor = load_decoder(path).max_length
+    cfg = _cfg("ContinuousWorld-DownOnly", "sac", "latent", tmp_path, path, steps=96)
+    cfg.action_space.min_macro_length = floor
+    summary = run_from_config(cfg, tmp_path / "run")
+    _check_run(summary, tmp_path / "run", cfg)
+    run = make_run(cfg, tmp_path / "parts", decoder=load_decoder(path))
+    z = torch.rand(16, run.decoder.latent_dim) * 6 - 3
+    assert run.decoder.min_length == floor
+    assert bool((run.decoder.decode_with_mask(z)[1].sum(-1) == floor).all())  # the critic's view
+    td = run.env.reset()
+    for _ in range(6):
+        td = run.env.step(run.env.rand_action(td))
+        k, ended = td["next", "chunk_length"].squeeze(-1), td["next", "done"].squeeze(-1)
+        assert bool(((k == floor) | ended).all()), k.tolist()
+        td = run.env.step_mdp(td)
+        if bool(ended.any()):
+            td = run.env.reset()
+    cfg.action_space.min_macro_length = floor + 1
+    too_long = rf"min_macro_length={floor + 1} exceeds .* \[1, {floor}\]"
+    with pytest.raises(ValueError, match=too_long):
+        make_run(cfg, tmp_path / "too-long", decoder=load_decoder(path))
+
+
 def test_smdp_flag_changes_the_targets(tiny_decoders, tmp_path):
     from easrl.decoders.base import load_decoder
     from easrl.train.builders import make_run
