@@ -54,6 +54,7 @@ GROUP_DEFAULTS = {
     "algo.actor_every": 1,
     "algo.prior_init_steps": 0,
     "algo.kl_in_target": True,
+    "action_space.min_macro_length": 1,
     "decoder.model.epochs": 150,
     "decoder.model.units": [4, 2, 1],
     "algo.clip_targets": False,
@@ -65,9 +66,11 @@ for keys set to ``None`` (``algo.q_init``: PyTorch's initialisation)."""
 NOT_APPLICABLE = {
     "decoder.model.epochs": ("action_space.name", "primitive"),
     "decoder.model.units": ("action_space.name", "primitive"),
+    "action_space.min_macro_length": ("action_space.name", "primitive"),
 }
 """Group keys that mean nothing for some runs: ``key: (other key, value)`` gives ``"-"``
-for runs whose ``other key`` has that value (primitive-action runs use no decoder)."""
+for runs whose ``other key`` has that value (primitive-action runs use no decoder and
+execute no macro actions)."""
 
 COLUMN_SOURCES = {"level": "env.level"}
 """Group columns named apart from the config key they read (``level``: a difficulty

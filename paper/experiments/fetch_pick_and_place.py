@@ -7,9 +7,10 @@ priors with the closed-form pre-tanh KL, ``algo.kl_space=pre_tanh``).
 
 How the KL is measured (``algo.kl_space``), a policy started at the prior
 (``algo.prior_init_steps``, SPiRL's start), a TD target without the KL
-(``algo.kl_in_target=false``: the KL regularises the policy alone, BRAC's form) and each
-SAC update schedule (``algo.utd_basis``, ``algo.utd_ratio``, ``algo.actor_every``) make arms
-of their own; arms are compared at equal task and budget.
+(``algo.kl_in_target=false``: the KL regularises the policy alone, BRAC's form), a floor on
+the executed macro length (``action_space.min_macro_length``; SAC+HER has no macros) and
+each SAC update schedule (``algo.utd_basis``, ``algo.utd_ratio``, ``algo.actor_every``) make
+arms of their own; arms are compared at equal task and budget.
 
 Examples:
     >>> arm_label("latent", "learned"), arm_label("primitive", "none")
@@ -20,6 +21,8 @@ Examples:
     'EASRL-SAC + learned prior, policy started at the prior (1,000 steps)'
     >>> arm_label("latent", "learned", kl_in_target="False")
     'EASRL-SAC + learned prior, TD target without the KL'
+    >>> arm_label("latent", "learned", min_macro_length="3")
+    'EASRL-SAC + learned prior, macros >= 3 env steps'
     >>> schedule_label("env_steps", "1.0", "1")
     '1 update per env step'
 """
@@ -46,6 +49,7 @@ __all__ = [
     "arm_label",
     "prior_init_label",
     "kl_in_target_label",
+    "min_macro_length_label",
     "schedule_label",
     "baseline",
     "tabulate",
@@ -75,6 +79,12 @@ DEFAULT_KL_IN_TARGET = "True"
 ``-alpha * KL`` (SAC's, SPiRL's; runs made before the key existed read it so, through
 :data:`paper.runs.GROUP_DEFAULTS`); an arm that bootstraps from ``min Q'`` alone is named."""
 
+DEFAULT_MIN_MACRO_LENGTH = 1
+"""``action_space.min_macro_length`` of the presets: each decision executes the decoder's own
+length (runs made before the key existed read it so, through
+:data:`paper.runs.GROUP_DEFAULTS`; SAC+HER's runs read ``"-"``, through
+:data:`paper.runs.NOT_APPLICABLE`); an arm whose macros were floored longer is named."""
+
 PRIOR_ORDER = ("none", "standard", "learned")
 """The priors in the order the table and verdicts list their arms."""
 
@@ -86,16 +96,19 @@ class Setting(NamedTuple):
 
     Examples:
         >>> key = Setting(
-        ...     "FetchPush", "latent", "learned", "box", "env_steps", "1.0", "1", "0", "True", "2e5"
+        ...     "FetchPush", "latent", "learned", "box", "env_steps", "1.0", "1", "0", "True", "1",
+        ...     "2e5",
         ... )
         >>> key.arm
-        ('latent', 'learned', 'box', 'env_steps', '1.0', '1', '0', 'True')
+        ('latent', 'learned', 'box', 'env_steps', '1.0', '1', '0', 'True', '1')
         >>> key.label
         'EASRL-SAC + learned prior'
         >>> key._replace(prior_init="1000").label
         'EASRL-SAC + learned prior, policy started at the prior (1,000 steps)'
         >>> key._replace(kl_in_target="False").label
         'EASRL-SAC + learned prior, TD target without the KL'
+        >>> key._replace(min_macro_length="3").label
+        'EASRL-SAC + learned prior, macros >= 3 env steps'
     """
 
     env: str
@@ -107,17 +120,23 @@ class Setting(NamedTuple):
     actor_every: str
     prior_init: str
     kl_in_target: str
+    min_macro_length: str
     budget: str
 
     @property
     def arm(self) -> tuple[str, ...]:
         """What the arm is, whatever the task and budget."""
-        return tuple(self)[1:9]
+        return tuple(self)[1:10]
 
     @property
     def prior_init_steps(self) -> int:
         """The Adam steps that fitted the policy to the prior before SAC (:func:`_init_steps`)."""
         return _init_steps(self.prior_init)
+
+    @property
+    def min_macro_steps(self) -> int:
+        """The floor on the executed macro length in env steps (:func:`_min_macro_steps`)."""
+        return _min_macro_steps(self.min_macro_length)
 
     @property
     def schedule(self) -> tuple[str, float, int]:
@@ -162,6 +181,33 @@ def _init_steps(prior_init: str) -> int:
         return int(float(prior_init))
     except ValueError:
         return -1
+
+
+def _min_macro_steps(min_macro_length: str) -> int:
+    """``action_space.min_macro_length`` as a number: ``1`` where not given or not
+    applicable (``"-"``, empty: SAC+HER), ``-1`` where not a number (named as it was
+    written)."""
+    if min_macro_length in ("-", ""):
+        return DEFAULT_MIN_MACRO_LENGTH
+    try:
+        return int(float(min_macro_length))
+    except ValueError:
+        return -1
+
+
+def min_macro_length_label(min_macro_length: str) -> str:
+    """Words for a floor on the executed macro length (empty where there is none: each
+    decision executes the decoder's own length, or SAC+HER's single step).
+
+    Examples:
+        >>> min_macro_length_label("3"), min_macro_length_label("1"), min_macro_length_label("-")
+        ('macros >= 3 env steps', '', '')
+    """
+    steps = _min_macro_steps(min_macro_length)
+    if steps == DEFAULT_MIN_MACRO_LENGTH:
+        return ""
+    count = min_macro_length if steps < 0 else f"{steps:,}"
+    return f"macros >= {count} env steps"
 
 
 def prior_init_label(prior_init: str) -> str:
@@ -230,10 +276,11 @@ def arm_label(
     actor_every: str = "1",
     prior_init: str = "0",
     kl_in_target: str = DEFAULT_KL_IN_TARGET,
+    min_macro_length: str = str(DEFAULT_MIN_MACRO_LENGTH),
 ) -> str:
     """An arm's name: EASRL-SAC (latent) with its prior, or SAC+HER (primitive), with the
-    policy's start at the prior, its TD target and its update schedule where they are not
-    the preset's."""
+    policy's start at the prior, its TD target, its floor on the macro length and its
+    update schedule where they are not the preset's."""
     label = "SAC+HER" if space == "primitive" else "EASRL-SAC"
     if space not in ("primitive", "latent"):
         label += f" ({space})"
@@ -245,6 +292,8 @@ def arm_label(
         label += f", {start}"
     if target := kl_in_target_label(kl_in_target, prior):
         label += f", {target}"
+    if floor := min_macro_length_label(min_macro_length):
+        label += f", {floor}"
     if _schedule(basis, ratio, actor_every) != DEFAULT_SCHEDULE:
         label += f" ({schedule_label(basis, ratio, actor_every)})"
     return label
@@ -256,9 +305,8 @@ def _settings(rs: ResultSet) -> dict[Setting, list[dict[str, str]]]:
 
 def arm_order(key: Setting) -> tuple:
     """Where a group goes: the goal's task first, then by budget, the EASRL-SAC arms (no
-    prior, standard, learned; the preset's KL, policy start, TD target and update schedule
-    first),
-    SAC+HER last."""
+    prior, standard, learned; the preset's KL, policy start, TD target, macro length and
+    update schedule first), SAC+HER last."""
     return (
         key.env != GOAL[0],
         key.env,
@@ -274,6 +322,9 @@ def arm_order(key: Setting) -> tuple:
         key.prior_init,
         key.kl_in_target != DEFAULT_KL_IN_TARGET,
         key.kl_in_target,
+        key.min_macro_steps != DEFAULT_MIN_MACRO_LENGTH,
+        key.min_macro_steps,
+        key.min_macro_length,
         key.schedule != DEFAULT_SCHEDULE,
         key.schedule,
     )
@@ -323,7 +374,7 @@ def tabulate(spec: ExperimentSpec, rs: ResultSet) -> str:
         rows.append(
             [
                 key.env,
-                arm_label(key.space, "none"),
+                arm_label(key.space, "none", min_macro_length=key.min_macro_length),
                 _prior_label(key.prior, key.kl_space, key.prior_init, key.kl_in_target),
                 schedule_label(key.basis, key.ratio, key.actor_every),
                 key.budget,
@@ -342,7 +393,8 @@ def tabulate(spec: ExperimentSpec, rs: ResultSet) -> str:
 def baseline(groups: Groups, key: Setting) -> tuple[Setting, list[dict[str, str]]] | None:
     """SAC+HER of the arm's task and budget: the runs with the arm's update schedule, else
     with the preset's; of those, the runs with the arm's TD target, else with SAC's
-    (``None`` where none was run)."""
+    (``None`` where none was run). The arm's floor on the macro length plays no part:
+    SAC+HER executes no macros, and a floored arm meets the SAC+HER of its unfloored twin."""
     primitive = [
         k
         for k in groups
@@ -493,6 +545,7 @@ SPEC = ExperimentSpec(
         "algo.actor_every",
         "algo.prior_init_steps",
         "algo.kl_in_target",
+        "action_space.min_macro_length",
         "total_env_steps",
     ),
     finding="EASRL (RobotHand in the paper) learns the target tasks better than "

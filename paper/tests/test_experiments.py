@@ -4,7 +4,9 @@ finding, on fake sweeps collected and rendered as the scripts do."""
 from __future__ import annotations
 
 import json
+from pathlib import Path
 
+import yaml
 from fake_runs import SEEDS, rendered, rendered_after_appending, write_sweep
 
 from paper.report import EXPERIMENTS, collect, render
@@ -366,6 +368,28 @@ def _pnp_job(space, prior, seed, final, *, env="FetchPickAndPlace", macro=(10.0,
     )
 
 
+def _pnp_rendered(tmp_path: Path, jobs: list[dict]) -> str:
+    """The skill-prior experiment's section after collecting ``jobs`` as one sweep; a job's
+    ``action_space`` entry adds keys to its run's ``action_space`` config (runs made before
+    those keys existed do not have them)."""
+    extras = [job.pop("action_space", {}) for job in jobs]
+    sweep = write_sweep(tmp_path / "sweep", ["experiment=fetch_pick_and_place"], jobs)
+    for i, extra in enumerate(extras):
+        if not extra:
+            continue
+        run = sweep / f"{i}-job"
+        config_file, metrics_file = run / ".hydra" / "config.yaml", run / "metrics.json"
+        config = yaml.safe_load(config_file.read_text())
+        config["action_space"].update(extra)
+        config_file.write_text(yaml.safe_dump(config))
+        metrics = json.loads(metrics_file.read_text())
+        metrics["config"] = config
+        metrics_file.write_text(json.dumps(metrics))
+    collect("fetch_pick_and_place", [sweep], tmp_path / "results")
+    md = render(tmp_path / "results", tmp_path / "docs").read_text()
+    return _section(md, "fetch_pick_and_place")
+
+
 def _section(md: str, name: str) -> str:
     return md.split("## " + EXPERIMENTS[name].title)[1].split("\n## ")[0]
 
@@ -393,12 +417,14 @@ def test_fetch_pick_and_place_rows_per_arm_verdicts_and_figure(tmp_path):
     for column in (
         *("env.name", "action_space.name", "algo.prior", "algo.kl_space", "algo.utd_basis"),
         *("algo.utd_ratio", "algo.actor_every", "algo.prior_init_steps", "algo.kl_in_target"),
-        *("total_env_steps", "seed", "status"),
+        *("action_space.min_macro_length", "total_env_steps", "seed", "status"),
         *("success_rate", "macro_length_mean"),
     ):
         assert column in header
     runs = read_csv(folder / "runs.csv")
     assert {r["algo.prior"] for r in runs} == {"none", "standard", "learned"}
+    floors = {(r["action_space.name"], r["action_space.min_macro_length"]) for r in runs}
+    assert floors == {("latent", "1"), ("primitive", "-")}  # SAC+HER executes no macros
     keys = ("algo.kl_space", "algo.utd_basis", "algo.utd_ratio", "algo.actor_every")
     keys += ("algo.prior_init_steps",)
     defaults = {tuple(r[k] for k in keys) for r in runs}
@@ -532,6 +558,82 @@ def test_fetch_pick_and_place_sac_her_without_the_entropy_term_is_an_arm_of_its_
         f"{at}EASRL-SAC + learned prior final eval success 0.50 ± 0.00 (n=3) is higher than "
         "SAC+HER 0.20 ± 0.00 (n=3)"
     ) in md
+
+
+def test_fetch_pick_and_place_floored_macro_length_is_an_arm_of_its_own(tmp_path):
+    """Runs whose executed macros were floored (``action_space.min_macro_length=3``) are an
+    arm of their own: their row (named in the arm column), verdict and goal line; runs made
+    before the key existed pool with those that set it to 1, and SAC+HER's runs (no macros)
+    pool whether or not they record it. The floored arm is compared with the same SAC+HER
+    as the unfloored one."""
+    jobs = [_pnp_job("latent", "learned", s, 0.5) for s in SEEDS]
+    jobs += [
+        dict(_pnp_job("latent", "learned", s + 100, 0.5), action_space={"min_macro_length": 1})
+        for s in SEEDS
+    ]
+    jobs += [
+        dict(_pnp_job("latent", "learned", s, 0.9), action_space={"min_macro_length": 3})
+        for s in SEEDS
+    ]
+    jobs += [_pnp_job("primitive", "none", s, 0.2) for s in SEEDS]
+    jobs += [
+        dict(_pnp_job("primitive", "none", s + 100, 0.2), action_space={"min_macro_length": 1})
+        for s in SEEDS
+    ]
+    md = _pnp_rendered(tmp_path, jobs)
+    runs = read_csv(tmp_path / "results" / "fetch_pick_and_place" / "runs.csv")
+    floors = [(r["action_space.name"], r["action_space.min_macro_length"]) for r in runs]
+    assert (
+        sorted(floors) == [("latent", "1")] * 6 + [("latent", "3")] * 3 + [("primitive", "-")] * 6
+    )
+    arm = "1 update per env step | 200000"
+    floored = "macros >= 3 env steps"
+    assert f"| EASRL-SAC | learned | {arm} | 6 | 0.50 ± 0.00 |" in md  # unset and 1 pooled
+    assert f"| EASRL-SAC, {floored} | learned | {arm} | 3 | 0.90 ± 0.00 |" in md
+    assert f"| SAC+HER | none | {arm} | 6 | 0.20 ± 0.00 |" in md
+    rows = [x for x in md.splitlines() if x.startswith("| FetchPickAndPlace |")]
+    assert len(rows) == 3
+    assert floored not in rows[0] and floored in rows[1]  # the decoder's own length first
+    assert "macros >= -" not in md and "SAC+HER, macros" not in md
+    at = "FetchPickAndPlace at 200,000 env steps: "
+    assert (
+        f"{at}EASRL-SAC + learned prior, {floored} final eval success 0.90 ± 0.00 (n=3) is "
+        "higher than SAC+HER 0.20 ± 0.00 (n=6): **agrees** with the paper."
+    ) in md
+    assert (
+        f"{at}EASRL-SAC + learned prior final eval success 0.50 ± 0.00 (n=6) is "
+        "higher than SAC+HER 0.20 ± 0.00 (n=6)"
+    ) in md
+    goal = "Goal on FetchPickAndPlace within 200,000 env steps, "
+    assert f"{goal}EASRL-SAC + learned prior, {floored}: **met**:" in md
+    assert f"{goal}EASRL-SAC + learned prior: **not met**:" in md
+    assert md.count("**met**") == 1
+
+
+def test_fetch_pick_and_place_floored_arm_meets_sac_her_of_its_td_target(tmp_path):
+    """The floor on the macro length plays no part in choosing SAC+HER: a floored arm
+    without the KL in its TD target meets the SAC+HER without the entropy term, as the
+    unfloored one does."""
+    no_kl = dict(kl_in_target=False)
+    jobs = [_pnp_job("latent", "learned", s, 0.9, **no_kl) for s in SEEDS]
+    jobs += [
+        dict(_pnp_job("latent", "learned", s, 0.8, **no_kl), action_space={"min_macro_length": 3})
+        for s in SEEDS
+    ]
+    jobs += [_pnp_job("primitive", "none", s, 0.2) for s in SEEDS]
+    jobs += [_pnp_job("primitive", "none", s, 0.7, **no_kl) for s in SEEDS]
+    md = _pnp_rendered(tmp_path, jobs)
+    at = "FetchPickAndPlace at 200,000 env steps: EASRL-SAC + learned prior, "
+    sac_her = "SAC+HER, TD target without the entropy term 0.70 ± 0.00 (n=3)"
+    assert (
+        f"{at}TD target without the KL final eval success 0.90 ± 0.00 (n=3) is higher than "
+        f"{sac_her}"
+    ) in md
+    assert (
+        f"{at}TD target without the KL, macros >= 3 env steps final eval success "
+        f"0.80 ± 0.00 (n=3) is higher than {sac_her}"
+    ) in md
+    assert md.count(" is higher than ") == 2
 
 
 def test_fetch_pick_and_place_without_results_is_listed_as_not_run(tmp_path):
