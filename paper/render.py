@@ -30,7 +30,7 @@ from paper.probes.ceiling_record import (
     load_ceiling_entries,
 )
 from paper.probes.records import PROBES_FILE, format_probes, load_probe_entries
-from paper.runs import ResultSet, load_result_set
+from paper.runs import ResultSet, group_value, load_result_set
 from paper.tables import markdown_table
 
 __all__ = ["HEADER", "README_SECTION", "VERDICT_WORDS", "load_results", "render"]
@@ -163,7 +163,8 @@ def _section(
         lines += [
             "Failed runs: "
             + "; ".join(
-                f"seed {r['seed']} {' / '.join(r[k] for k in spec.group_by)}: {r['error'][:120]}"
+                f"seed {r['seed']} {' / '.join(group_value(r, k) for k in spec.group_by)}: "
+                f"{r['error'][:120]}"
                 for r in failed[:5]
             ),
             "",
