@@ -430,9 +430,11 @@ def goal_verdict(groups: Groups, key: Setting) -> str:
         met = met and d == "higher"
     macro, which = _macro_late(runs)
     long_enough = macro.n > 0 and macro.mean >= macro_at
+    floored = key.min_macro_length not in ("", "-", "1")
     parts.append(
         f"executed macro length {format_ci(macro, 1)} env steps ({which}), >= {macro_at:g}: "
         + ("yes" if long_enough else "no")
+        + (f" (floored at {key.min_macro_length})" if floored else "")
     )
     met = met and long_enough
     shorter = "" if key.budget_steps == budget else f" at {format_budget(key.budget)}"

@@ -608,6 +608,7 @@ def test_fetch_pick_and_place_floored_macro_length_is_an_arm_of_its_own(tmp_path
     assert f"{goal}EASRL-SAC + learned prior, {floored}: **met**:" in md
     assert f"{goal}EASRL-SAC + learned prior: **not met**:" in md
     assert md.count("**met**") == 1
+    assert md.count("(floored at 3)") == 1  # the floored arm's macro verdict says why
 
 
 def test_fetch_pick_and_place_floored_arm_meets_sac_her_of_its_td_target(tmp_path):
