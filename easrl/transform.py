@@ -205,6 +205,7 @@ class LatentActionTransform(Transform):
         *,
         decoder_device: str | torch.device = "cpu",
         action_key: NestedKey | None = None,
+        min_length: int = 1,
         **kwargs: Any,
     ) -> LatentActionTransform:
         """Build the transform from a decoder checkpoint (:func:`easrl.decoders.base.save_decoder`).
@@ -216,6 +217,7 @@ class LatentActionTransform(Transform):
                 runs when the transform is appended to an env.
             decoder_device: where the decoder lives.
             action_key: the env's action key (default: its only one).
+            min_length: the shortest executed macro action (the decoder's ``min_length``).
             **kwargs: the other :class:`LatentActionTransform` keyword arguments.
 
         Raises:
@@ -231,8 +233,11 @@ class LatentActionTransform(Transform):
             >>> t = LatentActionTransform.from_checkpoint(path, latent_low=-1.0, latent_high=1.0)
             >>> t.decoder.latent_dim
             12
+            >>> LatentActionTransform.from_checkpoint(path, min_length=2).decoder.min_length
+            2
         """
         decoder = load_decoder(path, map_location=decoder_device)
+        decoder.min_length = min_length
         transform = cls(decoder, action_key=action_key, **kwargs)
         transform._source = str(path)
         if env is not None:

@@ -84,7 +84,8 @@ class LatentActionTransformConfig(TransformConfig):
     """Configuration of :class:`~easrl.transform.LatentActionTransform` (from a checkpoint).
 
     Fields mirror the transform's keyword arguments; ``checkpoint`` is the decoder file
-    (``easrl.decoders.base.save_decoder``) and ``decoder_device`` where the decoder lives.
+    (``easrl.decoders.base.save_decoder``), ``decoder_device`` where the decoder lives and
+    ``min_length`` the shortest executed macro action (the decoder's ``min_length``).
 
     Examples:
         >>> import tempfile
@@ -112,6 +113,7 @@ class LatentActionTransformConfig(TransformConfig):
     action_key: Any = None
     execution: str = "auto"
     check_bounds: bool = True
+    min_length: int = 1
     _target_: str = "easrl.transform_config.make_latent_action_transform"
 
     def __post_init__(self) -> None:

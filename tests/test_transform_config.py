@@ -105,3 +105,17 @@ def test_dataclass_configs_and_spec_check(tc, checkpoint):
 def test_module_doctest(tc):
     result = doctest.testmod(tc.module)
     assert result.failed == 0 and result.attempted > 0
+
+
+def test_min_length_floors_the_executed_macro(tc, checkpoint):
+    """``min_length`` in the config reaches the decoder: a 1-step repeat runs 4 steps."""
+    cfg = tc.TransformedEnvConfig(
+        base_env=tc.GymEnvConfig(env_name="FetchReach-v4"),
+        transform=tc.LatentActionTransformConfig(checkpoint=str(checkpoint), min_length=4),
+    )
+    env = instantiate(cfg)
+    z = torch.zeros(5)
+    z[-1] = -3.0  # the shortest repeat count the decoder can decode
+    assert env.transform.decoder.decode(z[None])[1].item() == 1
+    out = env.step(env.reset().set("action", z))
+    assert out["next", "chunk_length"].item() == 4
