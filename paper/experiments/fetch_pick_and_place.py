@@ -34,7 +34,7 @@ import os
 import statistics
 from collections.abc import Mapping, Sequence
 from pathlib import Path
-from typing import NamedTuple
+from typing import Any, NamedTuple
 
 from paper.experiments.spec import ExperimentSpec
 from paper.experiments.wording import WORDS, stat, tag
@@ -502,7 +502,11 @@ def plot_arms(spec: ExperimentSpec, rs: ResultSet, path: str | os.PathLike) -> P
     arms = [k.arm for k in sorted(groups, key=arm_order)]
     arms = list(dict.fromkeys(arms))  # one colour per arm, the same on every task
     palette = plt.get_cmap("tab10").colors
-    fig, axes = plt.subplots(len(envs), 2, figsize=(8.4, 3.2 * len(envs)), squeeze=False)
+    legend_in = 0.22 * (len(groups) + 1)  # one line per task and arm below the panels
+    fig, axes = plt.subplots(
+        len(envs), 2, figsize=(8.4, 3.2 * len(envs) + legend_in), squeeze=False
+    )
+    labels: dict[str, Any] = {}
     for row, env in enumerate(envs):
         for key in sorted((k for k in groups if k.env == env), key=arm_order):
             runs = groups[key]
@@ -513,7 +517,9 @@ def plot_arms(spec: ExperimentSpec, rs: ResultSet, path: str | os.PathLike) -> P
                     continue
                 grid, mean, half = res
                 lw = 1.2 if key.primitive else 2.0
-                ax.plot(grid, mean, color=color, lw=lw, label=f"{key.label} (n={len(runs)})")
+                label = f"{env}: {key.label} (n={len(runs)})"
+                (line,) = ax.plot(grid, mean, color=color, lw=lw)
+                labels.setdefault(label, line)
                 low, high = BAND_LIMITS.get(metric, (None, None))  # a t band of few seeds
                 band_low = (mean - half).clip(min=low) if low is not None else mean - half
                 band_high = (mean + half).clip(max=high) if high is not None else mean + half
@@ -527,10 +533,11 @@ def plot_arms(spec: ExperimentSpec, rs: ResultSet, path: str | os.PathLike) -> P
             ax.grid(alpha=0.3)
             if metric == "success_rate":
                 ax.set_ylim(-0.05, 1.05)
-        if axes[row][0].get_legend_handles_labels()[0]:
-            axes[row][0].legend(fontsize=7)
     fig.suptitle(spec.title, fontsize=9)
-    fig.tight_layout()
+    height = fig.get_figheight()
+    if labels:  # one legend for all panels, below them, so long arm names stay readable
+        fig.legend(labels.values(), labels.keys(), loc="lower center", fontsize=7, frameon=False)
+    fig.tight_layout(rect=(0, legend_in / height if labels else 0, 1, 1))
     return save_figure(fig, path)
 
 
