@@ -172,27 +172,26 @@ def _schedule(basis: str, ratio: str, actor_every: str) -> tuple[str, float, int
     return basis, rate, every
 
 
-def _init_steps(prior_init: str) -> int:
-    """``algo.prior_init_steps`` as a number: ``0`` where not given (``"-"``, empty), ``-1``
-    where not a number (named as it was written)."""
-    if prior_init in ("-", ""):
-        return DEFAULT_PRIOR_INIT
+def _whole_number(value: str, default: int) -> int:
+    """A group key's value as a whole number: ``default`` where not given or not applicable
+    (``"-"``, empty), ``-1`` where not a number (named as it was written)."""
+    if value in ("-", ""):
+        return default
     try:
-        return int(float(prior_init))
+        return int(float(value))
     except ValueError:
         return -1
+
+
+def _init_steps(prior_init: str) -> int:
+    """``algo.prior_init_steps`` as a number (0 where not given)."""
+    return _whole_number(prior_init, DEFAULT_PRIOR_INIT)
 
 
 def _min_macro_steps(min_macro_length: str) -> int:
-    """``action_space.min_macro_length`` as a number: ``1`` where not given or not
-    applicable (``"-"``, empty: SAC+HER), ``-1`` where not a number (named as it was
-    written)."""
-    if min_macro_length in ("-", ""):
-        return DEFAULT_MIN_MACRO_LENGTH
-    try:
-        return int(float(min_macro_length))
-    except ValueError:
-        return -1
+    """``action_space.min_macro_length`` as a number (1 where not given or, for SAC+HER,
+    not applicable)."""
+    return _whole_number(min_macro_length, DEFAULT_MIN_MACRO_LENGTH)
 
 
 def min_macro_length_label(min_macro_length: str) -> str:
@@ -430,7 +429,7 @@ def goal_verdict(groups: Groups, key: Setting) -> str:
         met = met and d == "higher"
     macro, which = _macro_late(runs)
     long_enough = macro.n > 0 and macro.mean >= macro_at
-    floored = key.min_macro_length not in ("", "-", "1")
+    floored = key.min_macro_steps != DEFAULT_MIN_MACRO_LENGTH
     parts.append(
         f"executed macro length {format_ci(macro, 1)} env steps ({which}), >= {macro_at:g}: "
         + ("yes" if long_enough else "no")
