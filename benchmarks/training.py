@@ -4,8 +4,9 @@ Both arms run the real training loop (:func:`easrl.train.run.run_from_config`) o
 FetchPickAndPlace with the Fetch preset of EASRL-SAC (``fetch_pick_and_place_prior``: the
 learned skill prior, 2 updates per decision): EASRL-SAC in the preset decoder's latent space
 (``action_space=latent``) and our SAC+HER on primitive actions (``action_space=primitive``
-with :data:`PRIMITIVE_OVERRIDES`: no prior, 1 update per env step, no alpha cap, i.e. the
-SAC+HER of the ``paper_fetch`` and ``fetch_pick_and_place`` sweeps).
+with :data:`PRIMITIVE_OVERRIDES`: no prior, 1 update per env step, no alpha cap, SAC's
+entropy in the TD target, no macro floor, i.e. the SAC+HER of the ``paper_fetch`` and
+``fetch_pick_and_place`` sweeps and of ``experiment=fetch_pick_and_place_her``).
 Each runs ``training.env_steps`` env steps after its random warm-up (the loop's timers start
 at the first gradient update) and reports env steps/s, ms per update, updates per env step,
 and the ms per env step spent collecting vs updating. The last line reads
@@ -37,6 +38,8 @@ PRIMITIVE_OVERRIDES = (
     "algo.utd_basis=env_steps",
     "algo.utd_ratio=1",
     "algo.max_alpha=null",
+    "algo.kl_in_target=true",
+    "action_space.min_macro_length=1",
 )
 """The primitive arm is plain SAC+HER whatever the preset: a skill prior lives in a latent
 space, and SAC+HER takes one update per env step (for primitive actions a decision *is* an

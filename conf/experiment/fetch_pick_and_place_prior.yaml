@@ -8,8 +8,7 @@
 #   python scripts/train.py experiment=fetch_pick_and_place_prior       # one run (learned prior)
 #   python scripts/train.py -m experiment=fetch_pick_and_place_prior    # standard, learned x 3 seeds
 # Its SAC+HER baseline (primitive actions: 1 update per env step; no prior, no alpha cap):
-#   python scripts/train.py experiment=fetch_pick_and_place_prior action_space=primitive \
-#       algo.prior=none algo.max_alpha=null
+#   python scripts/train.py experiment=fetch_pick_and_place_her
 defaults:
   - fetch_pick_and_place
   - _self_

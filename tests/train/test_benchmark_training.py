@@ -26,7 +26,8 @@ def test_the_primitive_arm_is_plain_sac_her_whatever_the_preset():
     plain = bench.compose_config(
         ["experiment=paper_fetch", "env=FetchPickAndPlace", "action_space=primitive"]
     )
-    assert cfg.algo.prior == "none" and cfg.algo.max_alpha is None
+    assert cfg.algo.prior == "none" and cfg.algo.max_alpha is None and cfg.algo.kl_in_target
+    assert cfg.action_space.min_macro_length == 1
     for key in ("utd_basis", "utd_ratio", "lr", "gamma", "tau", "batch_size", "hidden"):
         assert cfg.algo[key] == plain.algo[key], key
     assert cfg.her == plain.her and cfg.her_k == plain.her_k

@@ -1,0 +1,27 @@
+# @package _global_
+# The SAC+HER baseline of the Fetch preset (fetch_pick_and_place_prior): the same env, budget,
+# evaluation and SAC settings on primitive actions, with plain SAC's entropy bonus (no prior,
+# no alpha cap, the entropy in the TD target), 1 update per env step and no macro floor.
+#   python scripts/train.py experiment=fetch_pick_and_place_her                  # one run
+#   python scripts/train.py -m experiment=fetch_pick_and_place_her               # 3 seeds
+#   python scripts/train.py experiment=fetch_pick_and_place_her env=FetchPush    # transfer task
+defaults:
+  - fetch_pick_and_place_prior
+  - override /action_space: primitive
+  - _self_
+
+algo:
+  prior: none
+  max_alpha: null
+  kl_in_target: true
+
+action_space:
+  min_macro_length: 1
+
+hydra:
+  sweep:
+    dir: multirun/fetch_pick_and_place_her/${now:%Y-%m-%d_%H-%M-%S}
+  sweeper:
+    params:
+      algo.prior: none   # replaces the latent preset's sweep over priors
+      seed: 894492,101745,828267
