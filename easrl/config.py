@@ -663,7 +663,8 @@ def validate(cfg: Any) -> None:
     if space.kind == "primitive" and int(space.min_macro_length) != 1:
         _fail(
             f"action_space.min_macro_length={space.min_macro_length} floors decoded macro "
-            "actions and action_space=primitive has none; drop the option"
+            "actions and action_space=primitive has none; set action_space.min_macro_length=1 "
+            "(a preset's SAC+HER baseline, e.g. experiment=fetch_pick_and_place_her, does)"
         )
     if space.decoder_path:
         from pathlib import Path

@@ -203,7 +203,12 @@ def test_device_cuda_without_a_gpu_is_one_line_naming_the_fix():
         (("experiment=paper_search", "algo=sac"), ("env_steps", 1.0)),
         (("experiment=fetch_pick_and_place_prior",), ("decisions", 2.0)),
         (
-            ("experiment=fetch_pick_and_place_prior", "action_space=primitive", "algo.prior=none"),
+            (
+                "experiment=fetch_pick_and_place_prior",
+                "action_space=primitive",
+                "algo.prior=none",
+                "action_space.min_macro_length=1",
+            ),
             ("env_steps", 1.0),
         ),
     ],

@@ -4,7 +4,11 @@
 # entropy, the closed-form pre-tanh KL, the prior's observation clipped to 5 demo stds, a
 # 10-nat target (reachable for 24 latents, so alpha settles), alpha capped at 1 as a guard,
 # and (the latent action space's default) 2 gradient updates per decision, per macro action
-# as SPiRL counts them: macros run 4-14 env steps, so 3-7x fewer updates per env step.
+# as SPiRL counts them. The TD target bootstraps min Q' without the -alpha * KL term (the KL
+# regularises the policy alone) and every decision executes at least 3 decoded steps: on 4
+# seeds at 200k, final eval 0.50 against 0.47 with the KL in the target and no floor (200
+# episodes: 0.50 against 0.46), mean eval over the run 0.42 against 0.20, worst seed 0.34
+# against 0.08, at 2.5x the updates (docs/prior.md; experiment 9 of docs/results.md).
 #   python scripts/train.py experiment=fetch_pick_and_place_prior       # one run (learned prior)
 #   python scripts/train.py -m experiment=fetch_pick_and_place_prior    # standard, learned x 3 seeds
 # Its SAC+HER baseline (primitive actions: 1 update per env step; no prior, no alpha cap):
@@ -19,6 +23,10 @@ algo:
   kl_space: pre_tanh
   prior_obs_clip: 5.0
   max_alpha: 1.0
+  kl_in_target: false
+
+action_space:
+  min_macro_length: 3
 
 hydra:
   sweep:

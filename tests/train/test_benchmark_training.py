@@ -9,7 +9,8 @@ def test_the_latent_arm_is_the_fetch_preset_with_a_learned_prior_and_updates_per
     cfg = bench.compose_config(
         ["experiment=fetch_pick_and_place_prior", "env=FetchPickAndPlace", "action_space=latent"]
     )
-    assert cfg.algo.prior == "learned"
+    assert cfg.algo.prior == "learned" and not cfg.algo.kl_in_target
+    assert cfg.action_space.min_macro_length == 3
     assert (cfg.algo.utd_basis, float(cfg.algo.utd_ratio)) == ("decisions", 2.0)
     assert cfg.total_env_steps == 200_000
 
