@@ -165,7 +165,10 @@ class SACConfig:
     ``-alpha * KL`` (without a prior: ``-alpha * log pi``) term in the TD target, as SAC and
     SPiRL do; ``False`` bootstraps from ``min Q(s', a')`` alone, so the divergence only
     regularises the policy (BRAC's "policy regularisation" form) and the critics learn the
-    task's return whatever alpha is.
+    task's return whatever alpha is. ``demo_fraction`` fills that share of every gradient
+    batch with transitions cut from the base-task demos (:mod:`easrl.agents.demo_replay`:
+    ``demo_windows`` windows per demo step, lengths drawn from the decoder's segments, with
+    ``her_k`` hindsight goals each; 0: off); latent actions need ``critic_input`` ``macro``.
 
     Examples:
         >>> from easrl.config import SACConfig
@@ -203,6 +206,8 @@ class SACConfig:
     alpha_lr: float | None = None
     prior_init_steps: int = 0
     kl_in_target: bool = True
+    demo_fraction: float = 0.0
+    demo_windows: int = 2
 
 
 @dataclass
@@ -696,6 +701,19 @@ def validate(cfg: Any) -> None:
         for key in ("max_alpha", "alpha_lr"):
             if getattr(cfg.algo, key, None) is not None:
                 _check_range(cfg.algo, key, 0.0, None, "algo.", low_open=True, hint=" (or null)")
+    if cfg.algo.name == "sac":
+        fraction = float(getattr(cfg.algo, "demo_fraction", 0.0) or 0.0)
+        if not 0.0 <= fraction < 1.0:
+            _fail(
+                f"algo.demo_fraction={fraction} must be >= 0 and < 1 (the share of each "
+                "gradient batch drawn from the demos; 0: off)"
+            )
+        _check_range(cfg.algo, "demo_windows", 1, None, "algo.", integer=True)
+        if fraction and not is_fetch(cfg.env.name):
+            _fail(
+                f"algo.demo_fraction={fraction} replays goal-conditioned Fetch demos and "
+                f"{cfg.env.name} is not a Fetch task; set algo.demo_fraction=0"
+            )
     if prior != "none" and cfg.algo.name == "ppo":
         _check_range(cfg.algo, "prior_coef", 0.0, None, "algo.")
     if prior != "none" and kind == "primitive":

@@ -31,3 +31,5 @@ prior: none          # skill prior: none | standard (N(0, I)) | learned (p(z|s) 
 target_kl: 5.0       # with a prior: alpha is tuned so that KL(pi || prior) stays near this (nats)
 prior_init_steps: 0  # with a prior: fit the policy to it for this many steps before the first update (SPiRL's start)
 kl_in_target: true   # the TD target carries -alpha * KL (SAC, SPiRL); false: min Q' only, the KL regularises the policy alone
+demo_fraction: 0.0   # share of every gradient batch drawn from the base-task demos (easrl.agents.demo_replay; 0: off)
+demo_windows: 2      # with demo_fraction: demo windows per demo step (lengths from the decoder's segments)

@@ -35,6 +35,7 @@ from torchrl.collectors import Collector
 from torchrl.data import ReplayBuffer
 from torchrl.envs import EnvBase, RewardSum, TransformedEnv
 
+from easrl.agents.demo_replay import DemoReplay, demo_transitions
 from easrl.agents.her import HindsightRelabeller
 from easrl.agents.networks import GOAL_KEYS, observation_sizes
 from easrl.agents.ppo import PPOAgent, make_ppo
@@ -330,6 +331,84 @@ def make_prior(
     return prior, {"kind": "learned", **info}
 
 
+def make_demo_replay(
+    cfg: Any, decoder: ActionSequenceDecoder | None, obs_size: int
+) -> DemoReplay | None:
+    """The demo transitions ``algo.demo_fraction`` mixes into SAC's batches (``None``: off).
+
+    The windows of ``env.demo_env``'s demos (:func:`~easrl.agents.demo_replay.demo_transitions`):
+    macro transitions of the decoder's segment lengths for a latent action space, whose
+    critics must then read macro features (``critic_input`` ``macro``, with sub-macro
+    relabelling's precomputed features); one-step transitions for primitive actions. They
+    are cut with their own generator (``seed + 3``), so they are the same on every resume.
+
+    Raises:
+        SpecMismatchError: the demos' observations or actions differ from the task's, or the
+            critics read latents (no demo window has one).
+    """
+    fraction = float(getattr(cfg.algo, "demo_fraction", 0.0) or 0.0)
+    if cfg.algo.name != "sac" or fraction == 0.0:
+        return None
+    from easrl.decoders.build import demo_observation_size, ensure_demos
+    from easrl.errors import SpecMismatchError
+
+    with torch.random.fork_rng(devices=[]):  # demos not cached yet leave the run's streams
+        np_state, py_state = np.random.get_state(), random.getstate()
+        demos, _ = ensure_demos(
+            cfg.env.demo_env,
+            int(cfg.demos.n_episodes),
+            int(cfg.demos.seed),
+            cfg.artifacts_dir,
+            progress=bool(cfg.progress),
+        )
+        np.random.set_state(np_state)
+        random.setstate(py_state)
+    size = demo_observation_size(demos)
+    if size != int(obs_size):
+        raise SpecMismatchError(
+            f"algo.demo_fraction: the demos of {cfg.env.demo_env} have {size}-d observations "
+            f"but {cfg.env.name} gives {obs_size}-d ones; set algo.demo_fraction=0 (or "
+            "env.demo_env to a task with this env's observations)"
+        )
+    segment_lengths = latent_dim = None
+    max_length = 1
+    if decoder is not None:
+        if critic_input(cfg, decoder) != "macro" or not int(cfg.algo.sub_macro_samples):
+            raise SpecMismatchError(
+                "algo.demo_fraction replays demo action sequences, which have no latent: the "
+                "critics must read macro features only; set algo.critic_input=macro and "
+                "algo.sub_macro_samples > 0, or algo.demo_fraction=0"
+            )
+        segment_lengths = _segment_lengths(decoder, demos)
+        max_length, latent_dim = int(decoder.max_length), int(decoder.latent_dim)
+    transitions = demo_transitions(
+        demos.td,
+        goal_reward_fn(cfg),
+        segment_lengths,
+        max_length,
+        latent_dim,
+        windows_per_step=int(cfg.algo.demo_windows),
+        her_k=int(cfg.her_k) if her_enabled(cfg) else 0,
+        gamma=float(cfg.algo.gamma),
+        reward_mode=cfg.action_space.reward_mode,
+        generator=torch.Generator().manual_seed(int(cfg.seed) + 3),
+    )
+    return DemoReplay(transitions, fraction)
+
+
+def _segment_lengths(decoder: ActionSequenceDecoder, demos: Any) -> list[int]:
+    """The lengths of the decoder's demo segments (its recorded cuts; else its ``L_max``)."""
+    cuts = (getattr(decoder, "checkpoint_meta", None) or {}).get("cut_points")
+    episodes = demos.episode_lengths
+    if cuts is None or len(cuts) != len(episodes):
+        return [int(decoder.max_length)]
+    lengths = []
+    for points, total in zip(cuts, episodes):
+        bounds = [0, *sorted(int(c) for c in points), int(total)]
+        lengths += [b - a for a, b in zip(bounds, bounds[1:]) if b > a]
+    return lengths
+
+
 def make_relabel(cfg: Any, decoder: ActionSequenceDecoder | None) -> ReplayRelabelling | KeepBatch:
     """SAC's replay relabelling (HER, then sub-macro pieces, each when on); PPO keeps batches.
 
@@ -458,18 +537,29 @@ def make_agent(
     )
 
 
-def make_update(cfg: Any, agent: SACAgent | PPOAgent, progress: dict[str, Any]) -> Update:
+def make_update(
+    cfg: Any,
+    agent: SACAgent | PPOAgent,
+    progress: dict[str, Any],
+    demo_replay: DemoReplay | None = None,
+) -> Update:
     """The agent's :data:`Update`; it counts its gradient updates in ``progress["updates"]``.
 
     SAC stores the transitions in its replay buffer, then, once past ``init_random_frames``
     and :data:`MIN_UPDATE_BATCH`, takes ``utd_ratio`` gradient steps per unit of
     ``algo.utd_basis`` (env steps, decisions or stored transitions; the fraction carried over
     in ``progress["update_carry"]``); the actor and alpha step on every ``algo.actor_every``-th
-    of them only (the critics on all). With ``algo.prior_init_steps``, the first update is
+    of them only (the critics on all). ``demo_replay`` fills its share of every gradient
+    batch (:func:`make_demo_replay`). With ``algo.prior_init_steps``, the first update is
     preceded by that many steps fitting the actor to the skill prior. PPO takes its epochs over
     the one on-policy batch (one update).
     """
     algo, device = cfg.algo, cfg.device
+
+    def sample(buffer: ReplayBuffer, batch_size: int) -> TensorDictBase:
+        if demo_replay is None:
+            return buffer.sample(batch_size)
+        return demo_replay.sample(buffer, batch_size)
 
     def sac_update(
         transitions: list[TensorDictBase], env_steps: int, decisions: int
@@ -500,7 +590,7 @@ def make_update(cfg: Any, agent: SACAgent | PPOAgent, progress: dict[str, Any]) 
             # the update count is checkpointed, so a resumed run keeps the actor's phase
             update_actor = progress["updates"] % actor_every == 0
             step = agent.update(
-                buffer.sample(batch_size).to(device),
+                sample(buffer, batch_size).to(device),
                 update_actor=update_actor,
                 diagnostics=index == n_updates - 1,  # only the batch's last update is logged
             )
@@ -612,6 +702,7 @@ class RunParts:
     progress: dict[str, Any] = field(default_factory=new_progress)
     history: list[dict[str, float]] = field(default_factory=list)
     wandb_id: str | None = None
+    demo_replay: DemoReplay | None = None
 
 
 def make_run(
@@ -639,6 +730,8 @@ def make_run(
     env = make_env(cfg, decoder, int(cfg.env.num_envs), int(cfg.seed), stack_steps=stack_steps)
     eval_env = make_eval_env(cfg, decoder)
     agent = make_agent(cfg, env, decoder, run_dir, relabel.sub_macro is not None)
+    obs_size = observation_sizes(env, ["observation"])["observation"]
+    demo_replay = make_demo_replay(cfg, decoder, obs_size)
     progress = new_progress()
     return RunParts(
         cfg=cfg,
@@ -649,8 +742,9 @@ def make_run(
         eval_env=eval_env,
         agent=agent,
         relabel=relabel,
-        update=make_update(cfg, agent, progress),
+        update=make_update(cfg, agent, progress, demo_replay),
         replay=agent.buffer if isinstance(agent, SACAgent) else None,
         success_fn=success_fn_for(cfg.env.name),
         progress=progress,
+        demo_replay=demo_replay,
     )

@@ -305,17 +305,38 @@ def test_a_killed_and_resumed_run_ends_as_an_uninterrupted_one(
     _assert_same_run(_final_state(tmp_path / "whole"), _final_state(tmp_path / "killed"))
 
 
-def test_a_killed_and_resumed_her_run_ends_as_an_uninterrupted_one(tmp_path, monkeypatch):
+# plain SAC+HER; with demo replay on primitive actions; with demo macro windows (raw chunks)
+@pytest.mark.parametrize("space, demo_fraction", [("primitive", 0.0), ("primitive", 0.5),
+                                                  ("raw_chunk", 0.5)])  # fmt: skip
+def test_a_killed_and_resumed_her_run_ends_as_an_uninterrupted_one(
+    tmp_path, monkeypatch, space, demo_fraction
+):
     """Fetch with hindsight relabelling: unfinished episodes at a checkpoint are relabelled
-    the same way whether the run goes on or dies there and is resumed."""
+    the same way whether the run goes on or dies there and is resumed; demo replay's
+    transitions and draws are the same after a resume too."""
     import easrl.train.loop as loop
-    from easrl.config import ActionSpaceConfig, EnvConfig, SACConfig, TrainConfig
+    from easrl.config import ActionSpaceConfig, DemosConfig, EnvConfig, SACConfig, TrainConfig
 
     def cfg():
         return TrainConfig(
-            env=EnvConfig(name="FetchReach", max_episode_steps=20),
-            algo=SACConfig(hidden=[16], init_random_frames=10, batch_size=16, buffer_size=2000),
-            action_space=ActionSpaceConfig(name="primitive", kind="primitive"),
+            env=EnvConfig(
+                name="FetchReach",
+                max_episode_steps=20,
+                position_control=True,
+                demo_env="FetchReach",
+            ),
+            algo=SACConfig(
+                hidden=[16],
+                init_random_frames=10,
+                batch_size=16,
+                buffer_size=2000,
+                demo_fraction=demo_fraction,
+            ),
+            action_space=ActionSpaceConfig(
+                name=space, kind=space, chunk_length=3, latent_low=-1.0, latent_high=1.0
+            ),
+            demos=DemosConfig(n_episodes=2),
+            artifacts_dir=str(tmp_path / "artifacts"),
             logger=LoggerConfig(wandb=False),
             total_env_steps=90,
             eval_every=0,
@@ -325,7 +346,16 @@ def test_a_killed_and_resumed_her_run_ends_as_an_uninterrupted_one(tmp_path, mon
             plot=False,
         )
 
-    train(make_run(cfg(), tmp_path / "whole"))
+    def decoder():
+        if space == "primitive":
+            return None
+        from easrl.decoders.simple import RawChunkDecoder
+
+        return RawChunkDecoder(action_dim=4, chunk_length=3)
+
+    whole = make_run(cfg(), tmp_path / "whole", decoder())
+    assert (whole.demo_replay is None) == (demo_fraction == 0)
+    train(whole)
     real_save, calls = loop.save, []
 
     def save_then_die(run, *args):
@@ -336,9 +366,9 @@ def test_a_killed_and_resumed_her_run_ends_as_an_uninterrupted_one(tmp_path, mon
 
     monkeypatch.setattr(loop, "save", save_then_die)
     with pytest.raises(_Killed):
-        train(make_run(cfg(), tmp_path / "killed"))
+        train(make_run(cfg(), tmp_path / "killed", decoder()))
     monkeypatch.setattr(loop, "save", real_save)
-    train(make_run(cfg(), tmp_path / "killed"))
+    train(make_run(cfg(), tmp_path / "killed", decoder()))
     _assert_same_run(_final_state(tmp_path / "whole"), _final_state(tmp_path / "killed"))
 
 
