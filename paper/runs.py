@@ -55,6 +55,7 @@ GROUP_DEFAULTS = {
     "algo.prior_init_steps": 0,
     "algo.kl_in_target": True,
     "action_space.min_macro_length": 1,
+    "algo.demo_fraction": 0.0,
     "decoder.model.epochs": 150,
     "decoder.model.units": [4, 2, 1],
     "algo.clip_targets": False,

@@ -8,9 +8,12 @@ priors with the closed-form pre-tanh KL, ``algo.kl_space=pre_tanh``).
 How the KL is measured (``algo.kl_space``), a policy started at the prior
 (``algo.prior_init_steps``, SPiRL's start), a TD target without the KL
 (``algo.kl_in_target=false``: the KL regularises the policy alone, BRAC's form), a floor on
-the executed macro length (``action_space.min_macro_length``; SAC+HER has no macros) and
-each SAC update schedule (``algo.utd_basis``, ``algo.utd_ratio``, ``algo.actor_every``) make
-arms of their own; arms are compared at equal task and budget.
+the executed macro length (``action_space.min_macro_length``; SAC+HER has no macros), demo
+replay (``algo.demo_fraction``: that share of every SAC gradient batch drawn from transitions
+cut out of the base-task demos, for EASRL-SAC and SAC+HER alike) and each SAC update schedule
+(``algo.utd_basis``, ``algo.utd_ratio``, ``algo.actor_every``) make arms of their own; arms
+are compared at equal task and budget, and SAC+HER without demo replay is the baseline
+wherever it was run.
 
 Examples:
     >>> arm_label("latent", "learned"), arm_label("primitive", "none")
@@ -23,12 +26,17 @@ Examples:
     'EASRL-SAC + learned prior, TD target without the KL'
     >>> arm_label("latent", "learned", min_macro_length="3")
     'EASRL-SAC + learned prior, macros >= 3 env steps'
+    >>> arm_label("latent", "learned", min_macro_length="3", demo_fraction="0.5")
+    'EASRL-SAC + learned prior, macros >= 3 env steps, demo replay (0.5 of each batch)'
+    >>> arm_label("primitive", "none", demo_fraction="0.5")
+    'SAC+HER, demo replay (0.5 of each batch)'
     >>> schedule_label("env_steps", "1.0", "1")
     '1 update per env step'
 """
 
 from __future__ import annotations
 
+import itertools
 import math
 import os
 import statistics
@@ -50,6 +58,7 @@ __all__ = [
     "prior_init_label",
     "kl_in_target_label",
     "min_macro_length_label",
+    "demo_fraction_label",
     "schedule_label",
     "baseline",
     "tabulate",
@@ -85,6 +94,12 @@ length (runs made before the key existed read it so, through
 :data:`paper.runs.GROUP_DEFAULTS`; SAC+HER's runs read ``"-"``, through
 :data:`paper.runs.NOT_APPLICABLE`); an arm whose macros were floored longer is named."""
 
+DEFAULT_DEMO_FRACTION = 0.0
+"""``algo.demo_fraction`` of the presets: every SAC gradient batch is drawn from the replay
+buffer alone (runs made before the key existed read it so, through
+:data:`paper.runs.GROUP_DEFAULTS`); an arm that drew a share of each batch from the base-task
+demos is named, SAC+HER's as well as EASRL-SAC's."""
+
 PRIOR_ORDER = ("none", "standard", "learned")
 """The priors in the order the table and verdicts list their arms."""
 
@@ -97,10 +112,10 @@ class Setting(NamedTuple):
     Examples:
         >>> key = Setting(
         ...     "FetchPush", "latent", "learned", "box", "env_steps", "1.0", "1", "0", "True", "1",
-        ...     "2e5",
+        ...     "0.0", "2e5",
         ... )
         >>> key.arm
-        ('latent', 'learned', 'box', 'env_steps', '1.0', '1', '0', 'True', '1')
+        ('latent', 'learned', 'box', 'env_steps', '1.0', '1', '0', 'True', '1', '0.0')
         >>> key.label
         'EASRL-SAC + learned prior'
         >>> key._replace(prior_init="1000").label
@@ -109,6 +124,8 @@ class Setting(NamedTuple):
         'EASRL-SAC + learned prior, TD target without the KL'
         >>> key._replace(min_macro_length="3").label
         'EASRL-SAC + learned prior, macros >= 3 env steps'
+        >>> key._replace(demo_fraction="0.5").label
+        'EASRL-SAC + learned prior, demo replay (0.5 of each batch)'
     """
 
     env: str
@@ -121,12 +138,13 @@ class Setting(NamedTuple):
     prior_init: str
     kl_in_target: str
     min_macro_length: str
+    demo_fraction: str
     budget: str
 
     @property
     def arm(self) -> tuple[str, ...]:
         """What the arm is, whatever the task and budget."""
-        return tuple(self)[1:10]
+        return tuple(self)[1:11]
 
     @property
     def prior_init_steps(self) -> int:
@@ -137,6 +155,16 @@ class Setting(NamedTuple):
     def min_macro_steps(self) -> int:
         """The floor on the executed macro length in env steps (:func:`_min_macro_steps`)."""
         return _min_macro_steps(self.min_macro_length)
+
+    @property
+    def demo_share(self) -> float:
+        """The share of each SAC gradient batch drawn from the demos (:func:`_demo_share`)."""
+        return _demo_share(self.demo_fraction)
+
+    @property
+    def demo_replay(self) -> bool:
+        """Whether a share of each SAC gradient batch came from the demos."""
+        return self.demo_share != DEFAULT_DEMO_FRACTION
 
     @property
     def schedule(self) -> tuple[str, float, int]:
@@ -192,6 +220,35 @@ def _min_macro_steps(min_macro_length: str) -> int:
     """``action_space.min_macro_length`` as a number (1 where not given or, for SAC+HER,
     not applicable)."""
     return _whole_number(min_macro_length, DEFAULT_MIN_MACRO_LENGTH)
+
+
+def _demo_share(demo_fraction: str) -> float:
+    """``algo.demo_fraction`` as a number: 0 where not given (``"-"``, empty), ``-1`` where not
+    a number (named as it was written)."""
+    if demo_fraction in ("-", ""):
+        return DEFAULT_DEMO_FRACTION
+    try:
+        share = float(demo_fraction)
+    except ValueError:
+        return -1.0
+    return -1.0 if math.isnan(share) else share
+
+
+def demo_fraction_label(demo_fraction: str) -> str:
+    """Words for demo replay: the share of each SAC gradient batch drawn from transitions cut
+    out of the base-task demos (empty where there was none).
+
+    Examples:
+        >>> demo_fraction_label("0.5"), demo_fraction_label("0.0"), demo_fraction_label("-")
+        ('demo replay (0.5 of each batch)', '', '')
+        >>> demo_fraction_label("half")
+        'demo replay (half of each batch)'
+    """
+    share = _demo_share(demo_fraction)
+    if share == DEFAULT_DEMO_FRACTION:
+        return ""
+    amount = demo_fraction if share < 0 else f"{share:g}"
+    return f"demo replay ({amount} of each batch)"
 
 
 def min_macro_length_label(min_macro_length: str) -> str:
@@ -276,10 +333,11 @@ def arm_label(
     prior_init: str = "0",
     kl_in_target: str = DEFAULT_KL_IN_TARGET,
     min_macro_length: str = str(DEFAULT_MIN_MACRO_LENGTH),
+    demo_fraction: str = str(DEFAULT_DEMO_FRACTION),
 ) -> str:
     """An arm's name: EASRL-SAC (latent) with its prior, or SAC+HER (primitive), with the
-    policy's start at the prior, its TD target, its floor on the macro length and its
-    update schedule where they are not the preset's."""
+    policy's start at the prior, its TD target, its floor on the macro length, its demo
+    replay and its update schedule where they are not the preset's."""
     label = "SAC+HER" if space == "primitive" else "EASRL-SAC"
     if space not in ("primitive", "latent"):
         label += f" ({space})"
@@ -293,6 +351,8 @@ def arm_label(
         label += f", {target}"
     if floor := min_macro_length_label(min_macro_length):
         label += f", {floor}"
+    if replay := demo_fraction_label(demo_fraction):
+        label += f", {replay}"
     if _schedule(basis, ratio, actor_every) != DEFAULT_SCHEDULE:
         label += f" ({schedule_label(basis, ratio, actor_every)})"
     return label
@@ -304,8 +364,8 @@ def _settings(rs: ResultSet) -> dict[Setting, list[dict[str, str]]]:
 
 def arm_order(key: Setting) -> tuple:
     """Where a group goes: the goal's task first, then by budget, the EASRL-SAC arms (no
-    prior, standard, learned; the preset's KL, policy start, TD target, macro length and
-    update schedule first), SAC+HER last."""
+    prior, standard, learned; the preset's KL, policy start, TD target, macro length, demo
+    replay and update schedule first), SAC+HER last."""
     return (
         key.env != GOAL[0],
         key.env,
@@ -324,6 +384,9 @@ def arm_order(key: Setting) -> tuple:
         key.min_macro_steps != DEFAULT_MIN_MACRO_LENGTH,
         key.min_macro_steps,
         key.min_macro_length,
+        key.demo_replay,
+        key.demo_share,
+        key.demo_fraction,
         key.schedule != DEFAULT_SCHEDULE,
         key.schedule,
     )
@@ -373,7 +436,12 @@ def tabulate(spec: ExperimentSpec, rs: ResultSet) -> str:
         rows.append(
             [
                 key.env,
-                arm_label(key.space, "none", min_macro_length=key.min_macro_length),
+                arm_label(
+                    key.space,
+                    "none",
+                    min_macro_length=key.min_macro_length,
+                    demo_fraction=key.demo_fraction,
+                ),
                 _prior_label(key.prior, key.kl_space, key.prior_init, key.kl_in_target),
                 schedule_label(key.basis, key.ratio, key.actor_every),
                 key.budget,
@@ -390,20 +458,24 @@ def tabulate(spec: ExperimentSpec, rs: ResultSet) -> str:
 
 
 def baseline(groups: Groups, key: Setting) -> tuple[Setting, list[dict[str, str]]] | None:
-    """SAC+HER of the arm's task and budget: the runs with the arm's update schedule, else
-    with the preset's; of those, the runs with the arm's TD target, else with SAC's
-    (``None`` where none was run). The arm's floor on the macro length plays no part:
-    SAC+HER executes no macros, and a floored arm meets the SAC+HER of its unfloored twin."""
+    """SAC+HER of the arm's task and budget: without demo replay wherever that was run (the
+    goal's baseline, whether or not the arm replays demos), SAC+HER with demo replay only
+    where it was not; of those, the runs with the arm's update schedule, else with the
+    preset's; of those, the runs with the arm's TD target, else with SAC's (``None`` where
+    none was run). The arm's floor on the macro length plays no part: SAC+HER executes no
+    macros, and a floored arm meets the SAC+HER of its unfloored twin."""
     primitive = [
         k
         for k in groups
         if k.primitive and (k.env, k.budget) == (key.env, key.budget) and k.prior in ("none", "-")
     ]
-    for schedule in (key.schedule, DEFAULT_SCHEDULE):
-        for target in (key.kl_in_target, DEFAULT_KL_IN_TARGET):
-            for k in sorted(primitive, key=arm_order):
-                if (k.schedule, k.kl_in_target) == (schedule, target):
-                    return k, groups[k]
+    preferences = itertools.product(
+        (False, True), (key.schedule, DEFAULT_SCHEDULE), (key.kl_in_target, DEFAULT_KL_IN_TARGET)
+    )
+    for wanted in preferences:
+        for k in sorted(primitive, key=arm_order):
+            if (k.demo_replay, k.schedule, k.kl_in_target) == wanted:
+                return k, groups[k]
     return None
 
 
@@ -554,6 +626,7 @@ SPEC = ExperimentSpec(
         "algo.prior_init_steps",
         "algo.kl_in_target",
         "action_space.min_macro_length",
+        "algo.demo_fraction",
         "total_env_steps",
     ),
     finding="EASRL (RobotHand in the paper) learns the target tasks better than "

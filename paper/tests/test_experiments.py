@@ -417,8 +417,8 @@ def test_fetch_pick_and_place_rows_per_arm_verdicts_and_figure(tmp_path):
     for column in (
         *("env.name", "action_space.name", "algo.prior", "algo.kl_space", "algo.utd_basis"),
         *("algo.utd_ratio", "algo.actor_every", "algo.prior_init_steps", "algo.kl_in_target"),
-        *("action_space.min_macro_length", "total_env_steps", "seed", "status"),
-        *("success_rate", "macro_length_mean"),
+        *("action_space.min_macro_length", "algo.demo_fraction", "total_env_steps", "seed"),
+        *("status", "success_rate", "macro_length_mean"),
     ):
         assert column in header
     runs = read_csv(folder / "runs.csv")
@@ -426,9 +426,9 @@ def test_fetch_pick_and_place_rows_per_arm_verdicts_and_figure(tmp_path):
     floors = {(r["action_space.name"], r["action_space.min_macro_length"]) for r in runs}
     assert floors == {("latent", "1"), ("primitive", "-")}  # SAC+HER executes no macros
     keys = ("algo.kl_space", "algo.utd_basis", "algo.utd_ratio", "algo.actor_every")
-    keys += ("algo.prior_init_steps",)
+    keys += ("algo.prior_init_steps", "algo.demo_fraction")
     defaults = {tuple(r[k] for k in keys) for r in runs}
-    assert defaults == {("box", "env_steps", "1.0", "1", "0")}  # the configs lack these keys
+    assert defaults == {("box", "env_steps", "1.0", "1", "0", "0.0")}  # the configs lack these
     arm = "1 update per env step | 200000 | 3"
     assert f"| FetchPickAndPlace | EASRL-SAC | learned | {arm} | 0.90 ± 0.00 | 0.90 ± 0.00 |" in md
     assert f"| FetchPickAndPlace | EASRL-SAC | none | {arm} | 0.50 ± 0.00 |" in md
@@ -633,6 +633,84 @@ def test_fetch_pick_and_place_floored_arm_meets_sac_her_of_its_td_target(tmp_pat
     assert (
         f"{at}TD target without the KL, macros >= 3 env steps final eval success "
         f"0.80 ± 0.00 (n=3) is higher than {sac_her}"
+    ) in md
+    assert md.count(" is higher than ") == 2
+
+
+def test_fetch_pick_and_place_demo_replay_is_an_arm_of_its_own(tmp_path):
+    """Runs that drew a share of each SAC batch from the demos (``algo.demo_fraction=0.5``)
+    are an arm of their own beside the same arm without it (named in the arm column), for
+    EASRL-SAC and SAC+HER alike; runs made before the key existed pool with those that set
+    it to 0. Every EASRL-SAC arm, the demo-replay one too, meets SAC+HER without demo replay."""
+    replay = dict(demo_fraction=0.5)
+    jobs = [_pnp_job("latent", "learned", s, 0.5) for s in SEEDS]
+    jobs += [_pnp_job("latent", "learned", s + 100, 0.5, demo_fraction=0.0) for s in SEEDS]
+    jobs += [_pnp_job("latent", "learned", s, 0.9, **replay) for s in SEEDS]
+    jobs += [_pnp_job("primitive", "none", s, 0.2) for s in SEEDS]
+    jobs += [_pnp_job("primitive", "none", s, 0.7, **replay) for s in SEEDS]
+    md = _section(rendered(tmp_path, "fetch_pick_and_place", jobs), "fetch_pick_and_place")
+    runs = read_csv(tmp_path / "results" / "fetch_pick_and_place" / "runs.csv")
+    shares = sorted((r["action_space.name"], r["algo.demo_fraction"]) for r in runs)
+    assert shares == (
+        [("latent", "0.0")] * 6
+        + [("latent", "0.5")] * 3
+        + [("primitive", "0.0")] * 3
+        + [("primitive", "0.5")] * 3
+    )
+    arm = "1 update per env step | 200000"
+    words = "demo replay (0.5 of each batch)"
+    rows = [x for x in md.splitlines() if x.startswith("| FetchPickAndPlace |")]
+    assert [row.split(" | ")[1:5] for row in rows] == [
+        ["EASRL-SAC", "learned", "1 update per env step", "200000"],
+        [f"EASRL-SAC, {words}", "learned", "1 update per env step", "200000"],
+        ["SAC+HER", "none", "1 update per env step", "200000"],
+        [f"SAC+HER, {words}", "none", "1 update per env step", "200000"],
+    ]  # each arm without demo replay first, SAC+HER last
+    assert f"| EASRL-SAC | learned | {arm} | 6 | 0.50 ± 0.00 |" in md  # unset and 0 pooled
+    assert f"| EASRL-SAC, {words} | learned | {arm} | 3 | 0.90 ± 0.00 |" in md
+    assert f"| SAC+HER | none | {arm} | 3 | 0.20 ± 0.00 |" in md
+    assert f"| SAC+HER, {words} | none | {arm} | 3 | 0.70 ± 0.00 |" in md
+    at = "FetchPickAndPlace at 200,000 env steps: "
+    assert (
+        f"{at}EASRL-SAC + learned prior, {words} final eval success 0.90 ± 0.00 (n=3) is "
+        "higher than SAC+HER 0.20 ± 0.00 (n=3): **agrees** with the paper."
+    ) in md
+    assert (
+        f"{at}EASRL-SAC + learned prior final eval success 0.50 ± 0.00 (n=6) is "
+        "higher than SAC+HER 0.20 ± 0.00 (n=3)"
+    ) in md
+    assert f"than SAC+HER, {words}" not in md and f"above SAC+HER, {words}" not in md
+    goal = "Goal on FetchPickAndPlace within 200,000 env steps, "
+    assert (
+        f"{goal}EASRL-SAC + learned prior, {words}: **met**: mean final eval success "
+        "0.90 ± 0.00 (n=3), >= 0.8: yes; above SAC+HER 0.20 ± 0.00 (n=3): yes;"
+    ) in md
+    assert f"{goal}EASRL-SAC + learned prior: **not met**:" in md
+    assert md.count("**met**") == 1
+
+
+def test_fetch_pick_and_place_sac_her_with_demo_replay_is_the_baseline_only_where_alone(
+    tmp_path,
+):
+    """SAC+HER without demo replay is the baseline wherever it was run, even where the
+    demo-replay SAC+HER has the arm's TD target and it has not; SAC+HER with demo replay
+    stands in only at a task where no SAC+HER without it was run, and is named as such."""
+    replay, no_kl = dict(demo_fraction=0.5), dict(kl_in_target=False)
+    jobs = [_pnp_job("latent", "learned", s, 0.9, **no_kl) for s in SEEDS]
+    jobs += [_pnp_job("primitive", "none", s, 0.2) for s in SEEDS]
+    jobs += [_pnp_job("primitive", "none", s, 0.7, **replay, **no_kl) for s in SEEDS]
+    jobs += [_pnp_job("latent", "learned", s, 0.6, env="FetchPush") for s in SEEDS]
+    jobs += [_pnp_job("primitive", "none", s, 0.3, env="FetchPush", **replay) for s in SEEDS]
+    md = _section(rendered(tmp_path, "fetch_pick_and_place", jobs), "fetch_pick_and_place")
+    words = "demo replay (0.5 of each batch)"
+    assert (
+        "FetchPickAndPlace at 200,000 env steps: EASRL-SAC + learned prior, TD target without "
+        "the KL final eval success 0.90 ± 0.00 (n=3) is higher than SAC+HER 0.20 ± 0.00 (n=3)"
+    ) in md
+    assert "above SAC+HER 0.20 ± 0.00 (n=3): yes" in md
+    assert (
+        "FetchPush at 200,000 env steps: EASRL-SAC + learned prior final eval success "
+        f"0.60 ± 0.00 (n=3) is higher than SAC+HER, {words} 0.30 ± 0.00 (n=3)"
     ) in md
     assert md.count(" is higher than ") == 2
 
