@@ -3,7 +3,8 @@
 :func:`make_run` calls the builders in a fixed order, which fixes the run's random streams
 (building an env or a network draws from torch's global generator): seed everything, the
 relabelling (its own generators, ``seed + 1`` for HER and ``seed + 2`` for sub-macro
-draws), the env, the evaluation env (``seed + 10000``), the agent, its update. The loop
+draws), the env, the evaluation env (``seed + 10000``), the agent, the demo windows of
+``algo.demo_fraction`` (their own generator, ``seed + 3``), its update. The loop
 (:func:`easrl.train.loop.train`) then only calls what these return; where SAC and PPO
 differ, it is here.
 
@@ -343,8 +344,8 @@ def make_demo_replay(
     are cut with their own generator (``seed + 3``), so they are the same on every resume.
 
     Raises:
-        SpecMismatchError: the demos' observations or actions differ from the task's, or the
-            critics read latents (no demo window has one).
+        SpecMismatchError: the demos' observations differ from the task's, or the critics
+            read latents (no demo window has one).
     """
     fraction = float(getattr(cfg.algo, "demo_fraction", 0.0) or 0.0)
     if cfg.algo.name != "sac" or fraction == 0.0:
