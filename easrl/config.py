@@ -165,10 +165,8 @@ class SACConfig:
     ``-alpha * KL`` (without a prior: ``-alpha * log pi``) term in the TD target, as SAC and
     SPiRL do; ``False`` bootstraps from ``min Q(s', a')`` alone, so the divergence only
     regularises the policy (BRAC's "policy regularisation" form) and the critics learn the
-    task's return whatever alpha is. ``demo_fraction`` fills that share of every gradient
-    batch with transitions cut from the base-task demos (:mod:`easrl.agents.demo_replay`:
-    ``demo_windows`` windows per demo step, lengths drawn from the decoder's segments, with
-    ``her_k`` hindsight goals each; 0: off); latent actions need ``critic_input`` ``macro``.
+    task's return whatever alpha is. ``demo_fraction`` fills that share of every batch with
+    ``demo_windows`` demo windows per demo step (:mod:`easrl.agents.demo_replay`; 0: off).
 
     Examples:
         >>> from easrl.config import SACConfig
@@ -710,10 +708,7 @@ def validate(cfg: Any) -> None:
             )
         _check_range(cfg.algo, "demo_windows", 1, None, "algo.", integer=True)
         if fraction and not is_fetch(cfg.env.name):
-            _fail(
-                f"algo.demo_fraction={fraction} replays goal-conditioned Fetch demos and "
-                f"{cfg.env.name} is not a Fetch task; set algo.demo_fraction=0"
-            )
+            _fail(f"algo.demo_fraction: {cfg.env.name} is not a Fetch task; set it to 0")
     if prior != "none" and cfg.algo.name == "ppo":
         _check_range(cfg.algo, "prior_coef", 0.0, None, "algo.")
     if prior != "none" and kind == "primitive":

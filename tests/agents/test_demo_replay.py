@@ -130,5 +130,5 @@ def test_demo_replay_refuses_what_it_cannot_replay(tmp_path):
         validate(_fetch_cfg(tmp_path, demo_fraction=1.0))
     cw = _fetch_cfg(tmp_path, demo_fraction=0.5)
     cw.env = EnvConfig(name="ContinuousWorld-DownOnly", goal_conditioned=False)
-    with pytest.raises(ValueError, match="not a Fetch task; set algo.demo_fraction=0"):
+    with pytest.raises(ValueError, match="not a Fetch task; set it to 0"):
         validate(cw)
