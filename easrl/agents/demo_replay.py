@@ -49,8 +49,8 @@ from tensordict import TensorDict, TensorDictBase
 from torch import Tensor
 from torchrl.data import ReplayBuffer
 
-from easrl.agents.networks import summarise_macro
-from easrl.agents.sub_macro import MACRO_FEATURES_KEY
+from easrl.agents.her import HindsightRelabeller
+from easrl.agents.sub_macro import MACRO_FEATURES_KEY, macro_features
 from easrl.errors import DatasetError
 
 RewardFn = Callable[[Tensor, Tensor], Tensor]
@@ -105,8 +105,8 @@ def demo_transitions(
     macro = segment_lengths is not None
     if macro and len(segment_lengths) == 0:
         raise DatasetError("no demo segments to draw window lengths from; refit the decoder")
-    if reward_mode not in ("sum", "discounted"):
-        raise ValueError(f"reward_mode must be 'sum' or 'discounted', got {reward_mode!r}")
+    # the window's reward: HER's chunk reward (it checks reward_mode), over the demo's steps
+    hindsight = HindsightRelabeller(reward_fn, k=0, reward_mode=reward_mode, gamma=gamma)
     first, end = _episode_bounds(demos.get("episode").reshape(-1))
     n = first.numel()
     per = int(windows_per_step) if macro else 1
@@ -120,7 +120,6 @@ def demo_transitions(
     length = torch.minimum(length, end[start] - start)
     width = int(max_length) if macro else 1
     steps = torch.arange(width)
-    valid = steps < length[:, None]  # [W, L]
     index = torch.minimum(start[:, None] + steps, (start + length - 1)[:, None])
     last = start + length - 1
     # the demo's goal, then her_k future achieved goals (HER's "future": at or after the end)
@@ -134,12 +133,12 @@ def demo_transitions(
     copies = len(goals)
     goal = torch.cat(goals, 0)
     rep = lambda x: x.repeat(copies, *[1] * (x.ndim - 1))  # noqa: E731
-    stacks = rep(future_ag[index])  # [W', L, G]
-    per_step = reward_fn(stacks, goal[:, None, :].expand_as(stacks))
-    weights = rep(valid).to(per_step.dtype)
-    if reward_mode == "discounted":
-        weights = weights * float(gamma) ** steps.to(per_step.dtype)
-    reward = (per_step * weights).sum(-1, keepdim=True).float()
+    windows = TensorDict(
+        {("next", "chunk", "achieved_goal"): rep(future_ag[index]),  # [W', L, G]
+         ("next", "chunk_length"): rep(length[:, None])},
+        batch_size=[goal.shape[0]],
+    )  # fmt: skip
+    reward = hindsight.chunk_reward(windows, goal).float()
     nxt = demos.get("next")
     out = TensorDict(
         {
@@ -157,8 +156,8 @@ def demo_transitions(
         out.set(("next", flag), rep(nxt.get(flag)[last].reshape(-1, 1).bool()))
     actions = demos.get("action").float()
     if macro:
-        window = actions[index] * valid[..., None].to(actions.dtype)
-        out.set(MACRO_FEATURES_KEY, rep(summarise_macro(window, valid.to(actions.dtype))))
+        features = macro_features(actions[index], torch.zeros_like(length), length)
+        out.set(MACRO_FEATURES_KEY, rep(features))
         out.set("action", torch.zeros(goal.shape[0], int(latent_dim)))
         out.set(("next", "chunk_length"), rep(length[:, None]))
     else:
