@@ -37,7 +37,8 @@ class ConfigError(EasrlError, ValueError):
     """A setting is out of range, of the wrong type, or contradicts another one.
 
     Examples:
-        >>> from easrl.config import SACConfig, TrainConfig, validate
+        >>> from easrl.config import SACConfig, TrainConfig
+        >>> from easrl.config_validation import validate
         >>> from easrl.errors import ConfigError
         >>> try:
         ...     validate(TrainConfig(algo=SACConfig(), eval_every=-1))

@@ -22,7 +22,7 @@ from hydra.utils import to_absolute_path
 from omegaconf import DictConfig
 
 from easrl.checkpoint import check_writable_dir
-from easrl.config import SEED_LIMIT
+from easrl.config_validation import SEED_LIMIT
 from easrl.demos.dataset import DemoDataset, collect_demos
 from easrl.envs import check_env_name, is_fetch, make_env, make_expert
 from easrl.errors import ConfigError, one_line_errors, run_script

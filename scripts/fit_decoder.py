@@ -30,7 +30,7 @@ from omegaconf import DictConfig, OmegaConf
 from torchrl.record.loggers.csv import CSVLogger
 
 from easrl.checkpoint import check_writable_dir
-from easrl.config import validate_decoder_config
+from easrl.config_validation import validate_decoder_config
 from easrl.decoders.base import save_decoder
 from easrl.decoders.build import build_decoder_from_demos, config_hash
 from easrl.demos.dataset import check_action_bounds

@@ -9,7 +9,8 @@ from hydra import compose, initialize_config_dir
 from hydra.errors import ConfigCompositionException, MissingConfigException
 from omegaconf.errors import ConfigAttributeError, ValidationError
 
-from easrl.config import ACTION_SPACE_KINDS, TrainConfig, register_configs, validate
+from easrl.config import ACTION_SPACE_KINDS, TrainConfig, register_configs
+from easrl.config_validation import validate
 from easrl.errors import UnknownEnvError
 
 CONF = str(Path(__file__).resolve().parents[1] / "conf")

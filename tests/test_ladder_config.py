@@ -6,7 +6,8 @@ from pathlib import Path
 import pytest
 from hydra import compose, initialize_config_dir
 
-from easrl.config import register_configs, validate
+from easrl.config import register_configs
+from easrl.config_validation import validate
 from easrl.errors import ConfigError
 from easrl.train.builders import make_env
 

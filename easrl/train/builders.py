@@ -332,16 +332,37 @@ def make_prior(
     return prior, {"kind": "learned", **info}
 
 
+def _run_demos(cfg: Any, env_name: str) -> Any:
+    """``env_name``'s demos (``cfg.demos``' count and seed; cached), off the run's streams."""
+    from easrl.decoders.build import ensure_demos
+
+    with torch.random.fork_rng(devices=[]):  # demos not cached yet leave the run's streams
+        np_state, py_state = np.random.get_state(), random.getstate()
+        demos, _ = ensure_demos(
+            env_name,
+            int(cfg.demos.n_episodes),
+            int(cfg.demos.seed),
+            cfg.artifacts_dir,
+            progress=bool(cfg.progress),
+        )
+        np.random.set_state(np_state)
+        random.setstate(py_state)
+    return demos
+
+
 def make_demo_replay(
     cfg: Any, decoder: ActionSequenceDecoder | None, obs_size: int
 ) -> DemoReplay | None:
     """The demo transitions ``algo.demo_fraction`` mixes into SAC's batches (``None``: off).
 
-    The windows of ``env.demo_env``'s demos (:func:`~easrl.agents.demo_replay.demo_transitions`):
-    macro transitions of the decoder's segment lengths for a latent action space, whose
-    critics must then read macro features (``critic_input`` ``macro``, with sub-macro
-    relabelling's precomputed features); one-step transitions for primitive actions. They
-    are cut with their own generator (``seed + 3``), so they are the same on every resume.
+    The windows of ``algo.demo_env``'s demos (``None``: ``env.demo_env``'s, the decoder's own;
+    :func:`~easrl.agents.demo_replay.demo_transitions`): macro transitions of the decoder's
+    segment lengths for a latent action space, whose critics must then read macro features
+    (``critic_input`` ``macro``, with sub-macro relabelling's precomputed features); one-step
+    transitions for primitive actions. The demos of another task than the decoder's (e.g.
+    FetchReach's own, under the pick-and-place decoder) take their window lengths from the
+    decoder's demo segments all the same. They are cut with their own generator
+    (``seed + 3``), so they are the same on every resume.
 
     Raises:
         SpecMismatchError: the demos' observations differ from the task's, or the critics
@@ -350,26 +371,17 @@ def make_demo_replay(
     fraction = float(getattr(cfg.algo, "demo_fraction", 0.0) or 0.0)
     if cfg.algo.name != "sac" or fraction == 0.0:
         return None
-    from easrl.decoders.build import demo_observation_size, ensure_demos
+    from easrl.decoders.build import demo_observation_size
     from easrl.errors import SpecMismatchError
 
-    with torch.random.fork_rng(devices=[]):  # demos not cached yet leave the run's streams
-        np_state, py_state = np.random.get_state(), random.getstate()
-        demos, _ = ensure_demos(
-            cfg.env.demo_env,
-            int(cfg.demos.n_episodes),
-            int(cfg.demos.seed),
-            cfg.artifacts_dir,
-            progress=bool(cfg.progress),
-        )
-        np.random.set_state(np_state)
-        random.setstate(py_state)
+    demo_env = getattr(cfg.algo, "demo_env", None) or cfg.env.demo_env
+    demos = _run_demos(cfg, demo_env)
     size = demo_observation_size(demos)
     if size != int(obs_size):
         raise SpecMismatchError(
-            f"algo.demo_fraction: the demos of {cfg.env.demo_env} have {size}-d observations "
-            f"but {cfg.env.name} gives {obs_size}-d ones; set algo.demo_fraction=0 (or "
-            "env.demo_env to a task with this env's observations)"
+            f"algo.demo_fraction: the demos of {demo_env} have {size}-d observations but "
+            f"{cfg.env.name} gives {obs_size}-d ones; set algo.demo_env={cfg.env.name} (its "
+            "own demos), or algo.demo_fraction=0"
         )
     segment_lengths = latent_dim = None
     max_length = 1
@@ -380,7 +392,8 @@ def make_demo_replay(
                 "critics must read macro features only; set algo.critic_input=macro and "
                 "algo.sub_macro_samples > 0, or algo.demo_fraction=0"
             )
-        segment_lengths = _segment_lengths(decoder, demos)
+        own = demos if demo_env == cfg.env.demo_env else _run_demos(cfg, cfg.env.demo_env)
+        segment_lengths = _segment_lengths(decoder, own)
         max_length, latent_dim = int(decoder.max_length), int(decoder.latent_dim)
     transitions = demo_transitions(
         demos.td,

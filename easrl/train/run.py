@@ -83,7 +83,7 @@ def run_from_config(cfg: Any, run_dir: str | os.PathLike, catch_errors: bool = F
     """
     import traceback
 
-    from easrl.config import validate
+    from easrl.config_validation import validate
 
     start = time.perf_counter()
     try:

@@ -8,7 +8,8 @@ from tensordict import TensorDict
 from torchrl.data import LazyTensorStorage, ReplayBuffer
 
 from easrl.agents.demo_replay import DemoReplay, demo_transitions
-from easrl.config import ActionSpaceConfig, DemosConfig, EnvConfig, SACConfig, TrainConfig, validate
+from easrl.config import ActionSpaceConfig, DemosConfig, EnvConfig, SACConfig, TrainConfig
+from easrl.config_validation import validate
 from easrl.decoders.build import ensure_demos
 from easrl.decoders.simple import RawChunkDecoder
 from easrl.envs.fetch import fetch_compute_reward
@@ -124,7 +125,7 @@ def test_demo_replay_refuses_what_it_cannot_replay(tmp_path):
     latent = _fetch_cfg(tmp_path, demo_fraction=0.5, critic_input="latent")
     with pytest.raises(SpecMismatchError, match="algo.critic_input=macro"):
         make_demo_replay(latent, decoder, 10)
-    with pytest.raises(SpecMismatchError, match="10-d observations but FetchReach gives 25-d"):
+    with pytest.raises(SpecMismatchError, match="25-d ones; set algo.demo_env=FetchReach"):
         make_demo_replay(_fetch_cfg(tmp_path, demo_fraction=0.5), decoder, 25)
     with pytest.raises(ValueError, match="algo.demo_fraction=1.0 must be >= 0 and < 1"):
         validate(_fetch_cfg(tmp_path, demo_fraction=1.0))
@@ -132,3 +133,23 @@ def test_demo_replay_refuses_what_it_cannot_replay(tmp_path):
     cw.env = EnvConfig(name="ContinuousWorld-DownOnly", goal_conditioned=False)
     with pytest.raises(ValueError, match="not a Fetch task; set it to 0"):
         validate(cw)
+    elsewhere = _fetch_cfg(tmp_path, demo_fraction=0.5, demo_env="ContinuousWorld-DownOnly")
+    with pytest.raises(ValueError, match="algo.demo_env=ContinuousWorld-DownOnly is not a Fetch"):
+        validate(elsewhere)
+
+
+def test_demo_replay_replays_another_tasks_demos_in_the_decoders_segment_lengths(tmp_path):
+    """FetchReach under a FetchPush decoder replays FetchReach's own demos (10-d), cut in
+    the lengths of the decoder's segments of its FetchPush demos (every 2 steps here)."""
+    cfg = _fetch_cfg(tmp_path, demo_fraction=0.5, demo_env="FetchReach")
+    cfg.env.demo_env = "FetchPush"
+    push, _ = ensure_demos("FetchPush", 2, 0, tmp_path, progress=False)
+    decoder = RawChunkDecoder(action_dim=4, chunk_length=3)
+    decoder.checkpoint_meta = {
+        "cut_points": [list(range(2, int(t), 2)) for t in push.episode_lengths]
+    }
+    replay = make_demo_replay(cfg, decoder, 10)
+    assert replay.transitions["observation"].shape[-1] == 10
+    lengths = replay.transitions["next", "chunk_length"].flatten()
+    assert int(lengths.max()) == 2  # the segments' length, not the decoder's L_max of 3
+    validate(cfg)

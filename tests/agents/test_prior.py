@@ -23,8 +23,8 @@ from easrl.config import (
     PPOConfig,
     SACConfig,
     TrainConfig,
-    validate,
 )
+from easrl.config_validation import validate
 from easrl.decoders.build import check_prior_observations, prior_cache_path
 from easrl.decoders.favae import FAVAEDecoder
 from easrl.decoders.prior import (

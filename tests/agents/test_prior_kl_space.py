@@ -20,7 +20,8 @@ from easrl.agents.prior import (
     pre_tanh_kl,
 )
 from easrl.agents.sac import make_sac
-from easrl.config import SACConfig, TrainConfig, validate
+from easrl.config import SACConfig, TrainConfig
+from easrl.config_validation import validate
 from easrl.decoders.prior import LearnedPrior, StandardNormalPrior
 from easrl.errors import ConfigError
 
