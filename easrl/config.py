@@ -165,8 +165,9 @@ class SACConfig:
     SPiRL do; ``False`` bootstraps from ``min Q(s', a')`` alone, so the divergence only
     regularises the policy (BRAC's "policy regularisation" form) and the critics learn the
     task's return whatever alpha is. ``demo_fraction`` fills that share of every batch with
-    ``demo_windows`` windows per step of ``demo_env``'s demos (``None``: ``env.demo_env``'s;
-    :mod:`easrl.agents.demo_replay`; 0: off).
+    ``demo_windows`` windows per demo step (:mod:`easrl.agents.demo_replay`; 0: off).
+    ``demo_env`` names the task whose demos the agent uses, for demo replay and the learned
+    prior alike (``None``: ``env.demo_env``'s, the decoder's own).
 
     Examples:
         >>> from easrl.config import SACConfig

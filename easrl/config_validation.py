@@ -384,8 +384,9 @@ def validate(cfg: Any) -> None:
         _check_range(cfg.algo, "demo_windows", 1, None, "algo.", integer=True)
         if fraction and not is_fetch(cfg.env.name):
             _fail(f"algo.demo_fraction: {cfg.env.name} is not a Fetch task; set it to 0")
-        if getattr(cfg.algo, "demo_env", None) and not is_fetch(cfg.algo.demo_env):
-            _fail(f"algo.demo_env={cfg.algo.demo_env} is not a Fetch task; name one, or null")
+        demo_env = getattr(cfg.algo, "demo_env", None)
+        if demo_env is not None and not is_fetch(demo_env) and fraction:
+            _fail(f"algo.demo_env={demo_env} is not a Fetch task; demo replay needs one, or null")
     if prior != "none" and cfg.algo.name == "ppo":
         _check_range(cfg.algo, "prior_coef", 0.0, None, "algo.")
     if prior != "none" and kind == "primitive":

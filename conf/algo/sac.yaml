@@ -33,4 +33,4 @@ prior_init_steps: 0  # with a prior: fit the policy to it for this many steps be
 kl_in_target: true   # the TD target carries -alpha * KL (SAC, SPiRL); false: min Q' only, the KL regularises the policy alone
 demo_fraction: 0.0   # share of every gradient batch drawn from the base-task demos (easrl.agents.demo_replay; 0: off)
 demo_windows: 2      # with demo_fraction: demo windows per demo step (lengths from the decoder's segments)
-demo_env: null       # with demo_fraction: the task whose demos are replayed (null: env.demo_env, the decoder's)
+demo_env: null       # the task whose demos demo replay and the learned prior use (null: env.demo_env, the decoder's)

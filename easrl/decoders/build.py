@@ -345,8 +345,8 @@ def check_prior_observations(demo_size: int, target_size: int, demo_env: str, en
         raise SpecMismatchError(
             f"algo.prior=learned: the demos of {demo_env} have {demo_size}-d observations but "
             f"{env} gives {target_size}-d ones, so a prior fitted on them cannot read this "
-            "env's states; use algo.prior=standard (or env.demo_env with this env's "
-            "observations)"
+            f"env's states; use algo.prior=standard, or algo.demo_env={env} (a prior on its "
+            "own demos)"
         )
 
 
@@ -376,6 +376,33 @@ def prior_cache_path(
     return Path(artifacts_dir) / "priors" / f"prior-{demo_env}-{key}.pt"
 
 
+def recorded_cut_points(
+    decoder: ActionSequenceDecoder, demo_path: str | Path, n_episodes: int
+) -> list[list[int]] | None:
+    """The cut points the decoder's build recorded, if they are cuts of these demos.
+
+    ``None`` when the decoder recorded none, was fitted on other demos (its ``meta["demos"]``
+    names another folder: e.g. FetchReach's demos under a pick-and-place decoder), or
+    recorded another number of episodes.
+
+    Examples:
+        >>> from easrl.decoders.simple import RawChunkDecoder
+        >>> dec = RawChunkDecoder(action_dim=2, chunk_length=3)
+        >>> dec.checkpoint_meta = {"demos": "artifacts/demos/A-1", "cut_points": [[2], [3]]}
+        >>> recorded_cut_points(dec, "artifacts/demos/A-1", 2)
+        [[2], [3]]
+        >>> recorded_cut_points(dec, "artifacts/demos/B-2", 2) is None
+        True
+    """
+    meta = getattr(decoder, "checkpoint_meta", None) or {}
+    cuts, fitted_on = meta.get("cut_points"), meta.get("demos")
+    if cuts is None or len(cuts) != int(n_episodes):
+        return None
+    if fitted_on is not None and Path(str(fitted_on)).name != Path(str(demo_path)).name:
+        return None
+    return [list(map(int, c)) for c in cuts]
+
+
 def ensure_prior(
     decoder: ActionSequenceDecoder,
     demo_env: str,
@@ -390,9 +417,10 @@ def ensure_prior(
 ):
     """The learned skill prior ``p(z | s)`` of ``decoder`` on ``demo_env``'s demos, fitted once.
 
-    Each demo segment (the decoder's cut points: the ones its build recorded, else the
-    segmentation run again with ``segmentation``, the decoder's own settings by default)
-    gives one pair (segment start observation, the decoder's posterior of the segment);
+    Each demo segment (the cut points the decoder's build recorded when ``demo_env``'s demos
+    are its own; else the segmentation run on them with ``segmentation``, the decoder's own
+    settings by default, e.g. for FetchReach's demos under a pick-and-place decoder) gives
+    one pair (segment start observation, the decoder's posterior of the segment);
     :func:`easrl.decoders.prior.fit_prior` fits the prior on them and reports its held-out
     log-likelihood. The prior is cached under ``artifacts_dir/priors`` (keyed by
     :func:`prior_cache_path`) with its fit report beside it (``.json``). Fitting draws
@@ -435,8 +463,8 @@ def ensure_prior(
         )
     actions = demos.action_episodes()
     meta = getattr(decoder, "checkpoint_meta", None) or {}
-    cut_points = meta.get("cut_points")
-    if cut_points is None or len(cut_points) != len(actions):
+    cut_points = recorded_cut_points(decoder, demo_path, len(actions))
+    if cut_points is None:
         seg_settings = segmentation
         if seg_settings is None:
             seg_settings = (meta.get("decoder_config") or {}).get("segmentation")
@@ -445,7 +473,7 @@ def ensure_prior(
             if isinstance(seg_settings, SegmentationConfig)
             else SegmentationConfig.from_dict(dict(seg_settings or {}))
         )
-        _log("segmenting the demos again for the prior (the decoder recorded no cuts)", progress)
+        _log(f"segmenting the {demo_env} demos for the prior (no recorded cuts of them)", progress)
         cut_points = segment_episodes(actions, seg_cfg, progress=progress).cut_points
     observations = [
         o.float() for o in torch.split(demos.td.get("observation"), [a.shape[0] for a in actions])

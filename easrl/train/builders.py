@@ -268,6 +268,12 @@ def observation_size_of(cfg: Any) -> int:
     return size
 
 
+def agent_demo_env(cfg: Any) -> str:
+    """The task whose demos the agent uses (demo replay, the learned prior): ``algo.demo_env``,
+    else the decoder's own ``env.demo_env``."""
+    return getattr(cfg.algo, "demo_env", None) or cfg.env.demo_env
+
+
 def check_prior_fits_env(cfg: Any, progress: bool = False) -> None:
     """Refuse ``algo.prior=learned`` when the demos' observations differ from the task's.
 
@@ -275,15 +281,16 @@ def check_prior_fits_env(cfg: Any, progress: bool = False) -> None:
     """
     from easrl.decoders.build import check_prior_observations, demo_observation_size, ensure_demos
 
+    demo_env = agent_demo_env(cfg)
     demos, _ = ensure_demos(
-        cfg.env.demo_env,
+        demo_env,
         int(cfg.demos.n_episodes),
         int(cfg.demos.seed),
         cfg.artifacts_dir,
         progress=progress,
     )
     check_prior_observations(
-        demo_observation_size(demos), observation_size_of(cfg), cfg.env.demo_env, cfg.env.name
+        demo_observation_size(demos), observation_size_of(cfg), demo_env, cfg.env.name
     )
 
 
@@ -296,9 +303,10 @@ def make_prior(
     """The skill prior ``algo.prior`` asks for (``None`` for ``"none"``) and its record.
 
     ``"standard"`` is ``N(0, I)`` over the decoder's latents; ``"learned"`` is fitted on
-    the base-task demos once and cached (:func:`easrl.decoders.build.ensure_prior`; a
-    second call loads the cached file). ``obs_size``: the env's ``"observation"`` size
-    (read from a probe env when not given), checked against the demos'.
+    ``algo.demo_env``'s demos (``None``: the decoder's own, ``env.demo_env``) once and
+    cached (:func:`easrl.decoders.build.ensure_prior`; a second call loads the cached
+    file). ``obs_size``: the env's ``"observation"`` size (read from a probe env when not
+    given), checked against the demos'.
     """
     kind = prior_kind(cfg)
     if kind == "none":
@@ -320,7 +328,7 @@ def make_prior(
     segmentation = (to_plain(cfg.decoder) or {}).get("segmentation") if cfg.decoder else None
     prior, info = ensure_prior(
         decoder,
-        cfg.env.demo_env,
+        agent_demo_env(cfg),
         int(cfg.demos.n_episodes),
         int(cfg.demos.seed),
         cfg.artifacts_dir,
@@ -332,13 +340,14 @@ def make_prior(
     return prior, {"kind": "learned", **info}
 
 
-def _run_demos(cfg: Any, env_name: str) -> Any:
-    """``env_name``'s demos (``cfg.demos``' count and seed; cached), off the run's streams."""
+def _run_demos(cfg: Any, env_name: str) -> tuple[Any, Any]:
+    """``(demos, folder)`` of ``env_name`` (``cfg.demos``' count and seed; cached), drawn off
+    the run's random streams."""
     from easrl.decoders.build import ensure_demos
 
     with torch.random.fork_rng(devices=[]):  # demos not cached yet leave the run's streams
         np_state, py_state = np.random.get_state(), random.getstate()
-        demos, _ = ensure_demos(
+        demos, path = ensure_demos(
             env_name,
             int(cfg.demos.n_episodes),
             int(cfg.demos.seed),
@@ -347,7 +356,7 @@ def _run_demos(cfg: Any, env_name: str) -> Any:
         )
         np.random.set_state(np_state)
         random.setstate(py_state)
-    return demos
+    return demos, path
 
 
 def make_demo_replay(
@@ -374,8 +383,8 @@ def make_demo_replay(
     from easrl.decoders.build import demo_observation_size
     from easrl.errors import SpecMismatchError
 
-    demo_env = getattr(cfg.algo, "demo_env", None) or cfg.env.demo_env
-    demos = _run_demos(cfg, demo_env)
+    demo_env = agent_demo_env(cfg)
+    demos, demo_path = _run_demos(cfg, demo_env)
     size = demo_observation_size(demos)
     if size != int(obs_size):
         raise SpecMismatchError(
@@ -392,8 +401,11 @@ def make_demo_replay(
                 "critics must read macro features only; set algo.critic_input=macro and "
                 "algo.sub_macro_samples > 0, or algo.demo_fraction=0"
             )
-        own = demos if demo_env == cfg.env.demo_env else _run_demos(cfg, cfg.env.demo_env)
-        segment_lengths = _segment_lengths(decoder, own)
+        if demo_env == cfg.env.demo_env:
+            own, own_path = demos, demo_path
+        else:  # the decoder's own demos, for its segments' lengths
+            own, own_path = _run_demos(cfg, cfg.env.demo_env)
+        segment_lengths = _segment_lengths(decoder, own, own_path)
         max_length, latent_dim = int(decoder.max_length), int(decoder.latent_dim)
     transitions = demo_transitions(
         demos.td,
@@ -410,11 +422,14 @@ def make_demo_replay(
     return DemoReplay(transitions, fraction)
 
 
-def _segment_lengths(decoder: ActionSequenceDecoder, demos: Any) -> list[int]:
-    """The lengths of the decoder's demo segments (its recorded cuts; else its ``L_max``)."""
-    cuts = (getattr(decoder, "checkpoint_meta", None) or {}).get("cut_points")
+def _segment_lengths(decoder: ActionSequenceDecoder, demos: Any, path: Any) -> list[int]:
+    """The lengths of the decoder's segments of its demos ``demos`` (stored at ``path``): its
+    recorded cuts (:func:`~easrl.decoders.build.recorded_cut_points`), else its ``L_max``."""
+    from easrl.decoders.build import recorded_cut_points
+
     episodes = demos.episode_lengths
-    if cuts is None or len(cuts) != len(episodes):
+    cuts = recorded_cut_points(decoder, path, len(episodes))
+    if cuts is None:
         return [int(decoder.max_length)]
     lengths = []
     for points, total in zip(cuts, episodes):

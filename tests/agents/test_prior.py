@@ -340,3 +340,44 @@ def test_a_run_reads_its_cached_prior_and_refuses_one_of_another_size(tmp_path):
     save_prior(LearnedPrior(7, decoder.latent_dim, [8]), path)
     with pytest.raises(SpecMismatchError, match="use algo.prior=standard"):
         make_run(cfg, tmp_path / "other", decoder)
+
+
+def test_recorded_cuts_are_used_only_for_the_decoders_own_demos():
+    from easrl.decoders.build import recorded_cut_points
+    from easrl.decoders.simple import RawChunkDecoder
+
+    decoder = RawChunkDecoder(action_dim=2, chunk_length=3)
+    assert recorded_cut_points(decoder, "artifacts/demos/A-1", 2) is None  # none recorded
+    decoder.checkpoint_meta = {"demos": "/elsewhere/demos/A-1", "cut_points": [[2], [1, 3]]}
+    assert recorded_cut_points(decoder, "artifacts/demos/A-1", 2) == [[2], [1, 3]]
+    assert recorded_cut_points(decoder, "artifacts/demos/B-7", 2) is None  # another task's
+    assert recorded_cut_points(decoder, "artifacts/demos/A-1", 3) is None  # another count
+
+
+def test_a_learned_prior_on_another_tasks_demos_reads_that_tasks_observations(tmp_path):
+    """FetchReach's own demos under a decoder fitted on FetchPush demos (as many episodes):
+    the prior is fitted on FetchReach's 10-d observations, its segments cut afresh, and a
+    run with ``algo.demo_env=FetchReach`` gets it where the decoder's demos are refused."""
+    from easrl.decoders.build import ensure_demos, ensure_prior
+    from easrl.train.builders import check_prior_fits_env, make_prior
+
+    _, push_path = ensure_demos("FetchPush", 2, 0, tmp_path, progress=False)
+    decoder = FAVAEDecoder(action_dim=4, max_length=10, units=[2, 1])
+    decoder.checkpoint_meta = {"demos": str(push_path), "cut_points": [[3], [3]]}
+    fit = {"max_steps": 20}
+    prior, info = ensure_prior(
+        decoder, "FetchReach", 2, 0, tmp_path, target_obs_size=10, fit=fit, progress=False
+    )
+    assert prior.obs_dim == 10 and not info["cached"]
+    assert "FetchReach" in info["path"] and "FetchReach" in prior.checkpoint_meta["demos"]
+    cfg = TrainConfig(
+        env=EnvConfig(name="FetchReach", demo_env="FetchPush"),
+        algo=SACConfig(prior="learned"),
+        artifacts_dir=str(tmp_path),
+    )
+    cfg.demos.n_episodes = 2
+    with pytest.raises(SpecMismatchError, match="algo.demo_env=FetchReach"):
+        check_prior_fits_env(cfg)  # the decoder's FetchPush demos: 25-d
+    cfg.algo.demo_env = "FetchReach"
+    check_prior_fits_env(cfg)
+    assert make_prior(cfg, decoder, obs_size=10)[0].obs_dim == 10
