@@ -274,21 +274,34 @@ def agent_demo_env(cfg: Any) -> str:
     return getattr(cfg.algo, "demo_env", None) or cfg.env.demo_env
 
 
+def _run_demos(cfg: Any, env_name: str, progress: bool | None = None) -> tuple[Any, Any]:
+    """``(demos, folder)`` of ``env_name`` (``cfg.demos``' count and seed; cached), drawn off
+    the run's random streams (``progress``: a bar while collecting; ``None``: ``cfg.progress``)."""
+    from easrl.decoders.build import ensure_demos
+
+    with torch.random.fork_rng(devices=[]):  # demos not cached yet leave the run's streams
+        np_state, py_state = np.random.get_state(), random.getstate()
+        demos, path = ensure_demos(
+            env_name,
+            int(cfg.demos.n_episodes),
+            int(cfg.demos.seed),
+            cfg.artifacts_dir,
+            progress=bool(cfg.progress if progress is None else progress),
+        )
+        np.random.set_state(np_state)
+        random.setstate(py_state)
+    return demos, path
+
+
 def check_prior_fits_env(cfg: Any, progress: bool = False) -> None:
     """Refuse ``algo.prior=learned`` when the demos' observations differ from the task's.
 
     Collects (or reuses) the demos, so it runs before the decoder is fitted.
     """
-    from easrl.decoders.build import check_prior_observations, demo_observation_size, ensure_demos
+    from easrl.decoders.build import check_prior_observations, demo_observation_size
 
     demo_env = agent_demo_env(cfg)
-    demos, _ = ensure_demos(
-        demo_env,
-        int(cfg.demos.n_episodes),
-        int(cfg.demos.seed),
-        cfg.artifacts_dir,
-        progress=progress,
-    )
+    demos, _ = _run_demos(cfg, demo_env, progress)
     check_prior_observations(
         demo_observation_size(demos), observation_size_of(cfg), demo_env, cfg.env.name
     )
@@ -338,25 +351,6 @@ def make_prior(
         progress=progress,
     )
     return prior, {"kind": "learned", **info}
-
-
-def _run_demos(cfg: Any, env_name: str) -> tuple[Any, Any]:
-    """``(demos, folder)`` of ``env_name`` (``cfg.demos``' count and seed; cached), drawn off
-    the run's random streams."""
-    from easrl.decoders.build import ensure_demos
-
-    with torch.random.fork_rng(devices=[]):  # demos not cached yet leave the run's streams
-        np_state, py_state = np.random.get_state(), random.getstate()
-        demos, path = ensure_demos(
-            env_name,
-            int(cfg.demos.n_episodes),
-            int(cfg.demos.seed),
-            cfg.artifacts_dir,
-            progress=bool(cfg.progress),
-        )
-        np.random.set_state(np_state)
-        random.setstate(py_state)
-    return demos, path
 
 
 def make_demo_replay(
