@@ -104,6 +104,49 @@ def _first_episodes(rollout: TensorDictBase) -> list[TensorDictBase]:
     return episodes
 
 
+def rollout_episodes(
+    env: EnvBase,
+    policy: Callable,
+    n_episodes: int,
+    seed: int,
+    max_policy_steps: int,
+    progress: bool = False,
+) -> list[TensorDictBase]:
+    """Run ``n_episodes`` deterministic episodes (the policy's mode), seeded by ``seed``.
+
+    Each is one env's first episode, a ``[T]`` tensordict of policy steps; batched envs
+    (``batch_size [N]``) run ``N`` episodes at a time. :func:`evaluate` summarises them;
+    a probe can read them whole.
+
+    Examples:
+        >>> from torchrl.envs import GymEnv
+        >>> from torchrl.envs.utils import RandomPolicy
+        >>> env = GymEnv("Pendulum-v1")
+        >>> episodes = rollout_episodes(env, RandomPolicy(env.action_spec), 2, 0, 5)
+        >>> [ep.shape for ep in episodes]
+        [torch.Size([5]), torch.Size([5])]
+    """
+    from tqdm.auto import tqdm
+
+    env.set_seed(int(seed))
+    per_call = max(1, int(torch.Size(env.batch_size).numel()))
+    episodes: list[TensorDictBase] = []
+    bar = tqdm(total=n_episodes, desc="evaluate", disable=not progress, leave=False)
+    with torch.no_grad(), set_exploration_type(ExplorationType.DETERMINISTIC):
+        while len(episodes) < n_episodes:
+            rollout = env.rollout(
+                max_policy_steps,
+                policy,
+                auto_reset=True,
+                break_when_any_done=per_call == 1,
+                break_when_all_done=per_call > 1,
+            )
+            episodes += _first_episodes(rollout)[: n_episodes - len(episodes)]
+            bar.update(min(per_call, bar.total - bar.n))
+    bar.close()
+    return episodes
+
+
 def evaluate(
     env: EnvBase,
     policy: Callable,
@@ -122,25 +165,10 @@ def evaluate(
         ``success_rate``, ``return_mean``, ``return_std``, ``macro_length_mean``,
         ``episode_env_steps_mean``, ``episodes``.
     """
-    from tqdm.auto import tqdm
-
-    env.set_seed(int(seed))
-    per_call = max(1, int(torch.Size(env.batch_size).numel()))
-    stats: list[dict[str, Any]] = []
-    bar = tqdm(total=n_episodes, desc="evaluate", disable=not progress, leave=False)
-    with torch.no_grad(), set_exploration_type(ExplorationType.DETERMINISTIC):
-        while len(stats) < n_episodes:
-            rollout = env.rollout(
-                max_policy_steps,
-                policy,
-                auto_reset=True,
-                break_when_any_done=per_call == 1,
-                break_when_all_done=per_call > 1,
-            )
-            for ep in _first_episodes(rollout)[: n_episodes - len(stats)]:
-                stats.append(episode_stats(ep, success_fn))
-            bar.update(min(per_call, bar.total - bar.n))
-    bar.close()
+    stats = [
+        episode_stats(ep, success_fn)
+        for ep in rollout_episodes(env, policy, n_episodes, seed, max_policy_steps, progress)
+    ]
     returns = torch.tensor([s["return"] for s in stats])
     return {
         "success_rate": float(sum(s["success"] for s in stats) / len(stats)),

@@ -48,7 +48,7 @@ __all__ = [
 PROBES_FILE = "macro_length_probes.json"
 """Per experiment folder: the probes' entries (one per probe and run)."""
 
-PROBE_KINDS = ("critic", "latent")
+PROBE_KINDS = ("critic", "latent", "failure")
 
 SAC_SETTINGS = (
     "critic_input",
@@ -58,6 +58,7 @@ SAC_SETTINGS = (
     "alpha_init",
     "prior",
     "target_kl",
+    "demo_fraction",
 )
 """SAC options the diagnosis varied: a run's ``setting`` lists those it changed."""
 
@@ -73,6 +74,9 @@ def probe_run_identity(cfg: TrainConfig, env_steps: int) -> dict[str, Any]:
         for key in SAC_SETTINGS
         if hasattr(cfg.algo, key) and getattr(cfg.algo, key) != getattr(defaults, key)
     ]
+    floor = int(getattr(cfg.action_space, "min_macro_length", 1) or 1)
+    if floor != 1:
+        changed.append(f"action_space.min_macro_length={floor}")
     if cfg.her is False:
         changed.append("her=false")
     model = _get(getattr(cfg, "decoder", None), "model") or {}
@@ -219,9 +223,40 @@ def _latent_table(entries: Sequence[Mapping[str, Any]]) -> list[str]:
     return lines
 
 
+def _failures_table(entries: Sequence[Mapping[str, Any]]) -> list[str]:
+    from paper.probes.failures import OUTCOMES
+
+    head = [
+        *_RUN_HEAD,
+        "episodes",
+        *[name.replace("_", " ") for name in OUTCOMES],
+        "success, goal in the air / on the table",
+        "macro length: success / failures",
+    ]
+    lines = ["| " + " | ".join(head) + " |", "|" + "---|" * len(head)]
+    for e in entries:
+        r = e["result"]
+        per = r["per_outcome"]
+        failed = [per[n] for n in OUTCOMES[1:] if per[n]["episodes"]]
+        n_failed = sum(p["episodes"] for p in failed)
+        fail_len = (
+            sum(p["macro_length"] * p["episodes"] for p in failed) / n_failed if n_failed else None
+        )
+        cells = [
+            str(r["episodes"]),
+            *[f"{r['shares'][n]:.2f}" for n in OUTCOMES],
+            f"{r['success_goal_in_air']:.2f} / {r['success_goal_on_table']:.2f}",
+            f"{per['success']['macro_length']:.1f} / "
+            + ("-" if fail_len is None else f"{fail_len:.1f}"),
+        ]
+        lines.append("| " + " | ".join(_run_cells(e["run"]) + cells) + " |")
+    return lines
+
+
 def format_probes(entries: Sequence[Mapping[str, Any]]) -> str:
     """The recorded probes as Markdown: one table per probe kind, with the commands."""
     parts = []
+    failures = [e for e in entries if e["probe"] == "failure"]
     critic = [e for e in entries if e["probe"] == "critic"]
     latent = [e for e in entries if e["probe"] == "latent"]
     if critic:
@@ -247,11 +282,26 @@ def format_probes(entries: Sequence[Mapping[str, Any]]) -> str:
             "",
         ]
     if parts:
-        commands = sorted({c for e in entries for c in e.get("commands", [])})
+        commands = sorted({c for e in critic + latent for c in e.get("commands", [])})
         parts.append(
             "Produced by " + "; ".join(f"`{c}`" for c in commands) + ", on the checkpoint of "
             "`python scripts/train.py experiment=paper_fetch env=<task> action_space=latent "
             "seed=<seed> total_env_steps=<env steps> <setting>` (or of a longer run's "
             "checkpoint at that step), on the run's own decoder."
         )
-    return "\n".join(parts).rstrip()
+    if failures:
+        commands = sorted({c for e in failures for c in e.get("commands", [])})
+        parts += [
+            "",
+            "**How the episodes fail** (`paper/scripts/failure_probe.py <run>`, on the run's "
+            "final checkpoint, the policy's mode): each evaluation episode sorted, first match "
+            "wins, into success (the object ends within 5 cm of the goal), left the goal "
+            "(within 5 cm at some step, outside at the end), untouched (the object never moved "
+            "1 cm), lifted elsewhere (lifted 2 cm or more, never near the goal) and pushed not "
+            "lifted (moved, never lifted, never near the goal).",
+            "",
+            *_failures_table(failures),
+            "",
+            "Produced by " + "; ".join(f"`{c}`" for c in commands) + ".",
+        ]
+    return "\n".join(parts).strip()

@@ -111,6 +111,7 @@ def test_every_script_explains_itself_with_help():
         ("decoder_ceiling", ("decoder ceiling", "through:", "chunks:", "a bare word is")),
         ("critic_probe", ("macro critic", "lengths:", "out:")),
         ("latent_probe", ("latent units", "samples:", "values:")),
+        ("failure_probe", ("fails", "episodes:", "left the goal")),
     ):
         out = run(name, "--help")
         assert out.returncode == 0, out.stderr
