@@ -244,8 +244,8 @@ def _failures_table(entries: Sequence[Mapping[str, Any]]) -> list[str]:
         )
         cells = [
             str(r["episodes"]),
-            *[f"{r['shares'][n]:.2f}" for n in OUTCOMES],
-            f"{r['success_goal_in_air']:.2f} / {r['success_goal_on_table']:.2f}",
+            *[f"{r['shares'][n]:.3f}" for n in OUTCOMES],
+            f"{r['success_goal_in_air']:.3f} / {r['success_goal_on_table']:.3f}",
             f"{per['success']['macro_length']:.1f} / "
             + ("-" if fail_len is None else f"{fail_len:.1f}"),
         ]

@@ -41,12 +41,12 @@ def _print_table(run: str, steps: int, result: dict) -> None:
     for name in OUTCOMES:
         per = result["per_outcome"][name]
         print(
-            f"  {name:<19}  {result['shares'][name]:5.2f}   {per['macro_length']:12.1f}"
+            f"  {name:<19}  {result['shares'][name]:6.3f}   {per['macro_length']:12.1f}"
             f"   {per['final_distance']:.3f}"
         )
     print(
-        f"  success with the goal in the air {result['success_goal_in_air']:.2f}, "
-        f"on the table {result['success_goal_on_table']:.2f}"
+        f"  success with the goal in the air {result['success_goal_in_air']:.3f}, "
+        f"on the table {result['success_goal_on_table']:.3f}"
     )
 
 
