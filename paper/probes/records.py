@@ -26,6 +26,7 @@ Examples:
 from __future__ import annotations
 
 import json
+import math
 import os
 import shlex
 from collections.abc import Mapping, Sequence
@@ -177,6 +178,8 @@ def load_probe_entries(path: str | os.PathLike) -> list[dict[str, Any]]:
 def _run_cells(run: Mapping[str, Any]) -> list[str]:
     units, epochs = run.get("decoder_units"), run.get("decoder_epochs")
     decoder = f"{units} x {epochs}" if units else "?"
+    if run.get("action_space") == "primitive":
+        decoder = "none (primitive actions)"
     return [
         str(run["env"]),
         decoder,
@@ -223,6 +226,11 @@ def _latent_table(entries: Sequence[Mapping[str, Any]]) -> list[str]:
     return lines
 
 
+def _num(value: float | None, digits: int) -> str:
+    """``value`` to ``digits`` decimals; ``-`` where there is none (no such episodes)."""
+    return "-" if value is None or math.isnan(value) else f"{value:.{digits}f}"
+
+
 def _failures_table(entries: Sequence[Mapping[str, Any]]) -> list[str]:
     from paper.probes.failures import OUTCOMES
 
@@ -245,9 +253,8 @@ def _failures_table(entries: Sequence[Mapping[str, Any]]) -> list[str]:
         cells = [
             str(r["episodes"]),
             *[f"{r['shares'][n]:.3f}" for n in OUTCOMES],
-            f"{r['success_goal_in_air']:.3f} / {r['success_goal_on_table']:.3f}",
-            f"{per['success']['macro_length']:.1f} / "
-            + ("-" if fail_len is None else f"{fail_len:.1f}"),
+            f"{_num(r['success_goal_in_air'], 3)} / {_num(r['success_goal_on_table'], 3)}",
+            f"{_num(per['success']['macro_length'], 1)} / {_num(fail_len, 1)}",
         ]
         lines.append("| " + " | ".join(_run_cells(e["run"]) + cells) + " |")
     return lines

@@ -40,10 +40,12 @@ def _print_table(run: str, steps: int, result: dict) -> None:
     print("  outcome              share   macro length   final distance (m)")
     for name in OUTCOMES:
         per = result["per_outcome"][name]
-        print(
-            f"  {name:<19}  {result['shares'][name]:6.3f}   {per['macro_length']:12.1f}"
-            f"   {per['final_distance']:.3f}"
+        length, final = (
+            (f"{per['macro_length']:12.1f}", f"{per['final_distance']:.3f}")
+            if per["episodes"]
+            else (f"{'-':>12}", "-")
         )
+        print(f"  {name:<19}  {result['shares'][name]:6.3f}   {length}   {final}")
     print(
         f"  success with the goal in the air {result['success_goal_in_air']:.3f}, "
         f"on the table {result['success_goal_on_table']:.3f}"

@@ -129,7 +129,8 @@ def test_the_script_sorts_a_trained_runs_episodes_and_records_them(tmp_path):
     ]
     md = format_probes([entry])
     assert md.startswith("**How the episodes fail**")
-    assert "| FetchPush | ? |" in md and "| 3 |" in md
+    assert "| FetchPush | none (primitive actions) |" in md and "| 3 |" in md
+    assert "nan" not in md  # a class with no episodes reads "-"
     assert md.endswith("Produced by `python paper/scripts/failure_probe.py <run> episodes=3 "
                        "progress=false json=true`.")  # fmt: skip
     table = _script(str(run), "episodes=2", "progress=false")
