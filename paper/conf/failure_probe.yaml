@@ -6,6 +6,7 @@ defaults:
   - _self_
 run: null          # a FetchPush / FetchPickAndPlace run folder or its checkpoint.pt
 episodes: 100      # evaluation episodes to sort
+policy: actor      # actor (the trained policy's mode) | prior_mean (the skill prior's mean)
 seed: 12345        # their seed (scripts/evaluate.py's default, so the success rates agree)
 progress: true     # a progress bar over the episodes
 json: false        # print JSON instead of a table
@@ -22,7 +23,8 @@ hydra:
       (lifted 2 cm or more, never near the goal) and pushed not lifted; with the success
       rate for goals in the air and on the table and each outcome's macro length. Any
       algorithm or action space; FetchPush and FetchPickAndPlace only (their achieved
-      goal is the object).
+      goal is the object). policy=prior_mean plays the run's skill prior's mean through
+      its decoder instead: what the demos' skills do without the goal.
 
       python paper/scripts/failure_probe.py multirun/fetch_pick_and_place/demo_replay/<run>
       python paper/scripts/failure_probe.py RUN episodes=200 json=true

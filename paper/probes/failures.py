@@ -41,8 +41,10 @@ from typing import Any
 
 import torch
 from tensordict import TensorDictBase
+from tensordict.nn import TensorDictModule
+from torch import Tensor, nn
 
-__all__ = ["OUTCOMES", "GOAL_RADIUS", "episode_outcome", "summarise"]
+__all__ = ["OUTCOMES", "GOAL_RADIUS", "episode_outcome", "summarise", "prior_mean_policy"]
 
 OUTCOMES = ("success", "left_the_goal", "untouched", "lifted_elsewhere", "pushed_not_lifted")
 """The outcome classes, in the order an episode is tested against them."""
@@ -135,3 +137,34 @@ def summarise(outcomes: Sequence[dict[str, Any]]) -> dict[str, Any]:
 
 def _mean(values: Sequence[float]) -> float:
     return float(torch.tensor(values).mean()) if values else float("nan")
+
+
+class _PriorMean(nn.Module):
+    def __init__(self, prior: nn.Module, low: Tensor, high: Tensor) -> None:
+        super().__init__()
+        self.prior = prior
+        self.register_buffer("low", low.clone())
+        self.register_buffer("high", high.clone())
+
+    def forward(self, observation: Tensor) -> Tensor:
+        loc, _ = self.prior(observation)
+        return torch.maximum(torch.minimum(loc, self.high), self.low)
+
+
+def prior_mean_policy(prior: nn.Module, low: Tensor, high: Tensor) -> TensorDictModule:
+    """A policy that plays a skill prior's mean ``mu(s)``, clipped to the latent box.
+
+    What the prior alone would do, through the run's decoder: the learned prior reads the
+    observation only (no goal), so it shows which skills the demos taught, not where to go.
+
+    Examples:
+        >>> import torch
+        >>> from tensordict import TensorDict
+        >>> from easrl.decoders.prior import StandardNormalPrior
+        >>> policy = prior_mean_policy(StandardNormalPrior(2), -torch.ones(2), torch.ones(2))
+        >>> policy(TensorDict({"observation": torch.zeros(3, 5)}, [3]))["action"].shape
+        torch.Size([3, 2])
+    """
+    return TensorDictModule(
+        _PriorMean(prior, low, high), in_keys=["observation"], out_keys=["action"]
+    )

@@ -1,7 +1,8 @@
 """How a trained Fetch object-task policy fails (paper.probes.failures).
 
 Loads a run's checkpoint, runs ``episodes`` deterministic evaluation episodes (the same
-seed and rule as ``scripts/evaluate.py``) and sorts each into success, left the goal,
+seed and rule as ``scripts/evaluate.py``; ``policy=prior_mean`` plays the skill prior's mean
+instead of the trained actor) and sorts each into success, left the goal,
 untouched, lifted elsewhere or pushed not lifted; prints the shares, the success rate for
 goals in the air and on the table, and each outcome's macro length and final distance.
 
@@ -60,7 +61,7 @@ def task(cfg: DictConfig) -> None:
     from easrl.train.checkpointing import restore_run
     from easrl.train.evaluation import rollout_episodes
     from paper.probes.failures import episode_outcome, summarise
-    from paper.probes.records import record_probe
+    from paper.probes.records import add_probe_entry, probe_command, probe_run_identity
 
     if not cfg.run:
         raise UsageError("name the run: python paper/scripts/failure_probe.py <run folder>")
@@ -76,18 +77,39 @@ def task(cfg: DictConfig) -> None:
             f"{cfg.run} trained on {run.cfg.env.name}; the probe reads the object's path, "
             f"so it needs one of {', '.join(OBJECT_TASKS)}"
         )
+    if cfg.policy not in ("actor", "prior_mean"):
+        raise UsageError(f"policy={cfg.policy} is not one of actor, prior_mean")
+    policy = run.agent.actor
+    if cfg.policy == "prior_mean":
+        from paper.probes.failures import prior_mean_policy
+
+        if getattr(run.agent, "prior", None) is None:
+            raise UsageError(
+                f"{cfg.run} trained without a skill prior (algo.prior=none); policy=prior_mean "
+                "needs a run with algo.prior=learned or standard"
+            )
+        box = run.eval_env.action_spec_unbatched.space
+        policy = prior_mean_policy(run.agent.prior, box.low, box.high)
     episodes = rollout_episodes(
         run.eval_env,
-        run.agent.actor,
+        policy,
         int(cfg.episodes),
         int(cfg.seed),
         int(run.cfg.env.max_episode_steps) + 1,
         progress=bool(cfg.progress),
     )
-    result = {**summarise([episode_outcome(ep) for ep in episodes]), "seed": int(cfg.seed)}
+    result = {
+        **summarise([episode_outcome(ep) for ep in episodes]),
+        "seed": int(cfg.seed),
+        "policy": str(cfg.policy),
+    }
     steps = int(run.progress["env_steps"])
     if cfg.out:
-        record_probe(cfg.out, "failure", run.cfg, steps, result, task_overrides())
+        identity = probe_run_identity(run.cfg, steps)
+        if cfg.policy == "prior_mean":  # its own row beside the trained actor's
+            identity["setting"] += "; policy: the skill prior's mean"
+        command = probe_command("failure", task_overrides())
+        add_probe_entry(cfg.out, "failure", identity, result, command)
         print(f"recorded in {cfg.out}", file=sys.stderr)
     if cfg.json:
         print(json.dumps({"run": str(cfg.run), "env_steps": steps, **result}))

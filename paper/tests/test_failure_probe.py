@@ -89,16 +89,27 @@ def _script(*args: str) -> subprocess.CompletedProcess:
     )
 
 
-def _fetch_run(tmp_path: Path, env: str) -> Path:
-    """A real, tiny SAC+HER run on ``env`` (primitive actions), trained and checkpointed."""
+def _fetch_run(tmp_path: Path, env: str, latent: bool = False) -> Path:
+    """A real, tiny SAC+HER run on ``env``, trained and checkpointed: primitive actions, or
+    (``latent``) 3-step raw chunks under the standard skill prior."""
     from easrl.config import ActionSpaceConfig, EnvConfig, LoggerConfig, SACConfig, TrainConfig
     from easrl.train.builders import make_run
     from easrl.train.loop import train
 
     cfg = TrainConfig(
         env=EnvConfig(name=env, max_episode_steps=10, position_control=True, demo_env=env),
-        algo=SACConfig(hidden=[16], init_random_frames=10, batch_size=16, buffer_size=500),
-        action_space=ActionSpaceConfig(name="primitive", kind="primitive"),
+        algo=SACConfig(
+            hidden=[16],
+            init_random_frames=10,
+            batch_size=16,
+            buffer_size=500,
+            prior="standard" if latent else "none",
+        ),
+        action_space=ActionSpaceConfig(
+            name="raw_chunk", kind="raw_chunk", chunk_length=3, latent_low=-1.0, latent_high=1.0
+        )
+        if latent
+        else ActionSpaceConfig(name="primitive", kind="primitive"),
         artifacts_dir=str(tmp_path / "artifacts"),
         logger=LoggerConfig(wandb=False),
         total_env_steps=30,
@@ -108,8 +119,14 @@ def _fetch_run(tmp_path: Path, env: str) -> Path:
         progress=False,
         plot=False,
     )
-    train(make_run(cfg, tmp_path / env, None))
-    return tmp_path / env
+    decoder = None
+    if latent:
+        from easrl.decoders.simple import RawChunkDecoder
+
+        decoder = RawChunkDecoder(action_dim=4, chunk_length=3)
+    folder = tmp_path / (env + ("-latent" if latent else ""))
+    train(make_run(cfg, folder, decoder))
+    return folder
 
 
 def test_the_script_sorts_a_trained_runs_episodes_and_records_them(tmp_path):
@@ -148,3 +165,24 @@ def test_a_task_without_an_object_is_refused_in_one_line(tmp_path):
     assert "FetchReach" in errors[0] and "FetchPickAndPlace" in errors[0]
     missing = _script(str(tmp_path / "nope"))
     assert missing.returncode != 0 and "does not exist" in missing.stderr
+
+
+def test_the_prior_mean_plays_through_the_decoder_and_gets_its_own_row(tmp_path):
+    run = _fetch_run(tmp_path, "FetchPush", latent=True)
+    record = tmp_path / "probes.json"
+    for policy in ("actor", "prior_mean"):
+        out = _script(str(run), "episodes=2", "progress=false", "json=true",
+                      f"policy={policy}", f"out={record}")  # fmt: skip
+        assert out.returncode == 0, out.stderr
+        result = json.loads(out.stdout.strip().splitlines()[-1])
+        assert result["policy"] == policy and result["episodes"] == 2
+        used = [p["macro_length"] for p in result["per_outcome"].values() if p["episodes"]]
+        # 3-step raw chunks in 10-step episodes: 3 + 3 + 3, then 1 step to the time limit
+        assert used and all(length == 2.5 for length in used)
+    actor, prior = load_probe_entries(record)
+    assert prior["run"]["setting"] == actor["run"]["setting"] + "; policy: the skill prior's mean"
+    primitive = _fetch_run(tmp_path, "FetchPush")
+    out = _script(str(primitive), "episodes=1", "policy=prior_mean")
+    assert out.returncode != 0 and "algo.prior=none" in out.stderr.strip().splitlines()[-1]
+    out = _script(str(primitive), "episodes=1", "policy=mean")
+    assert out.returncode != 0 and "actor, prior_mean" in out.stderr.strip().splitlines()[-1]
