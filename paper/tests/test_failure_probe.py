@@ -129,8 +129,14 @@ def _fetch_run(tmp_path: Path, env: str, latent: bool = False) -> Path:
     return folder
 
 
-def test_the_script_sorts_a_trained_runs_episodes_and_records_them(tmp_path):
-    run = _fetch_run(tmp_path, "FetchPush")
+@pytest.fixture(scope="module")
+def push_run(tmp_path_factory) -> Path:
+    """One tiny primitive FetchPush run for the tests of this module that only read it."""
+    return _fetch_run(tmp_path_factory.mktemp("push"), "FetchPush")
+
+
+def test_the_script_sorts_a_trained_runs_episodes_and_records_them(tmp_path, push_run):
+    run = push_run
     record = tmp_path / "probes.json"
     out = _script(str(run), "episodes=3", "progress=false", "json=true", f"out={record}")
     assert out.returncode == 0, out.stderr
@@ -167,7 +173,7 @@ def test_a_task_without_an_object_is_refused_in_one_line(tmp_path):
     assert missing.returncode != 0 and "does not exist" in missing.stderr
 
 
-def test_the_prior_mean_plays_through_the_decoder_and_gets_its_own_row(tmp_path):
+def test_the_prior_mean_plays_through_the_decoder_and_gets_its_own_row(tmp_path, push_run):
     run = _fetch_run(tmp_path, "FetchPush", latent=True)
     record = tmp_path / "probes.json"
     for policy in ("actor", "prior_mean"):
@@ -181,8 +187,7 @@ def test_the_prior_mean_plays_through_the_decoder_and_gets_its_own_row(tmp_path)
         assert used and all(length == 2.5 for length in used)
     actor, prior = load_probe_entries(record)
     assert prior["run"]["setting"] == actor["run"]["setting"] + "; policy: the skill prior's mean"
-    primitive = _fetch_run(tmp_path, "FetchPush")
-    out = _script(str(primitive), "episodes=1", "policy=prior_mean")
+    out = _script(str(push_run), "episodes=1", "policy=prior_mean")
     assert out.returncode != 0 and "algo.prior=none" in out.stderr.strip().splitlines()[-1]
-    out = _script(str(primitive), "episodes=1", "policy=mean")
+    out = _script(str(push_run), "episodes=1", "policy=mean")
     assert out.returncode != 0 and "actor, prior_mean" in out.stderr.strip().splitlines()[-1]
