@@ -37,9 +37,12 @@ Examples:
 
 from __future__ import annotations
 
+import contextlib
 import difflib
 import functools
+import io
 import os
+import sys
 from collections.abc import Callable
 from typing import Any
 
@@ -47,7 +50,31 @@ from typing import Any
 os.environ.setdefault("MUJOCO_GL", "egl")
 
 import gymnasium as gym  # noqa: E402
-import gymnasium_robotics  # noqa: E402
+
+
+def _import_gymnasium_robotics() -> Any:
+    """``import gymnasium_robotics`` without the notice it prints to stderr on import.
+
+    gymnasium-robotics 1.4 prints a notice about the Adroit hand envs' rewards on every
+    import; easrl uses no Adroit env, and the line would stand before every easrl error
+    message. Anything else written to stderr during the import is passed on.
+    """
+    captured = io.StringIO()
+    with contextlib.redirect_stderr(captured):
+        import gymnasium_robotics
+    text = captured.getvalue()
+    if "AdroitHand" in text and "reward functions were updated" in text:
+        text = "".join(
+            line
+            for line in text.splitlines(keepends=True)
+            if not ("AdroitHand" in line and "reward functions were updated" in line)
+        )
+    if text:
+        sys.stderr.write(text)
+    return gymnasium_robotics
+
+
+gymnasium_robotics = _import_gymnasium_robotics()
 import numpy as np  # noqa: E402
 import torch  # noqa: E402
 from torchrl.envs import EnvBase, GymWrapper, ParallelEnv, SerialEnv  # noqa: E402

@@ -165,10 +165,8 @@ def test_a_task_without_an_object_is_refused_in_one_line(tmp_path):
     run = _fetch_run(tmp_path, "FetchReach")
     out = _script(str(run), "episodes=2")
     assert out.returncode != 0 and "Traceback" not in out.stderr
-    # gymnasium-robotics prints its own notice on import; the refusal is the one error line
-    errors = [line for line in out.stderr.splitlines() if line.startswith("error: ")]
-    assert errors == [out.stderr.strip().splitlines()[-1]]
-    assert "FetchReach" in errors[0] and "FetchPickAndPlace" in errors[0]
+    assert len(out.stderr.strip().splitlines()) == 1 and out.stderr.startswith("error: ")
+    assert "FetchReach" in out.stderr and "FetchPickAndPlace" in out.stderr
     missing = _script(str(tmp_path / "nope"))
     assert missing.returncode != 0 and "does not exist" in missing.stderr
 

@@ -167,3 +167,13 @@ def test_parallel_env():
     td = env.rollout(3)
     assert td["observation"].shape == (2, 3, 10)
     env.close()
+
+
+def test_importing_the_fetch_envs_writes_nothing_to_stderr():
+    """gymnasium-robotics' import-time notice (about its Adroit envs) is held back, so an
+    easrl error message stays the one line on stderr; other output would pass through."""
+    out = subprocess.run(
+        [sys.executable, "-c", "import easrl.envs.fetch"], capture_output=True, text=True
+    )
+    assert out.returncode == 0, out.stderr
+    assert out.stderr == ""
