@@ -232,12 +232,12 @@ def _num(value: float | None, digits: int) -> str:
 
 
 def _failures_table(entries: Sequence[Mapping[str, Any]]) -> list[str]:
-    from paper.probes.failures import OUTCOMES
-
+    # the outcome classes in their recorded order (success first), without importing torch
+    outcomes = list(entries[0]["result"]["shares"])
     head = [
         *_RUN_HEAD,
         "episodes",
-        *[name.replace("_", " ") for name in OUTCOMES],
+        *[name.replace("_", " ") for name in outcomes],
         "success, goal in the air / on the table",
         "macro length: success / failures",
     ]
@@ -245,14 +245,14 @@ def _failures_table(entries: Sequence[Mapping[str, Any]]) -> list[str]:
     for e in entries:
         r = e["result"]
         per = r["per_outcome"]
-        failed = [per[n] for n in OUTCOMES[1:] if per[n]["episodes"]]
+        failed = [per[n] for n in outcomes[1:] if per[n]["episodes"]]
         n_failed = sum(p["episodes"] for p in failed)
         fail_len = (
             sum(p["macro_length"] * p["episodes"] for p in failed) / n_failed if n_failed else None
         )
         cells = [
             str(r["episodes"]),
-            *[f"{r['shares'][n]:.3f}" for n in OUTCOMES],
+            *[f"{r['shares'][n]:.3f}" for n in outcomes],
             f"{_num(r['success_goal_in_air'], 3)} / {_num(r['success_goal_on_table'], 3)}",
             f"{_num(per['success']['macro_length'], 1)} / {_num(fail_len, 1)}",
         ]
