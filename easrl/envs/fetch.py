@@ -62,13 +62,11 @@ def _import_gymnasium_robotics() -> Any:
     captured = io.StringIO()
     with contextlib.redirect_stderr(captured):
         import gymnasium_robotics
-    text = captured.getvalue()
-    if "AdroitHand" in text and "reward functions were updated" in text:
-        text = "".join(
-            line
-            for line in text.splitlines(keepends=True)
-            if not ("AdroitHand" in line and "reward functions were updated" in line)
-        )
+    text = "".join(
+        line
+        for line in captured.getvalue().splitlines(keepends=True)
+        if not ("AdroitHand" in line and "reward functions were updated" in line)
+    )
     if text:
         sys.stderr.write(text)
     return gymnasium_robotics

@@ -67,6 +67,8 @@ def task(cfg: DictConfig) -> None:
         raise UsageError("name the run: python paper/scripts/failure_probe.py <run folder>")
     if int(cfg.episodes) < 1:
         raise UsageError(f"episodes={cfg.episodes} sorts nothing; pass episodes=N, N >= 1")
+    if cfg.policy not in ("actor", "prior_mean"):
+        raise UsageError(f"policy={cfg.policy} is not one of actor, prior_mean")
     torch.set_num_threads(1)
     try:
         run = restore_run(cfg.run)
@@ -77,8 +79,6 @@ def task(cfg: DictConfig) -> None:
             f"{cfg.run} trained on {run.cfg.env.name}; the probe reads the object's path, "
             f"so it needs one of {', '.join(OBJECT_TASKS)}"
         )
-    if cfg.policy not in ("actor", "prior_mean"):
-        raise UsageError(f"policy={cfg.policy} is not one of actor, prior_mean")
     policy = run.agent.actor
     if cfg.policy == "prior_mean":
         from paper.probes.failures import prior_mean_policy
