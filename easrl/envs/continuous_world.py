@@ -63,10 +63,15 @@ from typing import Any
 import numpy as np
 import torch
 from tensordict import TensorDict, TensorDictBase
-from torchrl.data import Bounded, Categorical, Composite, Unbounded
+from torchrl.data import Bounded, Composite, Unbounded
 from torchrl.envs import EnvBase
 
-from easrl.envs.batched_world import CounterRNG, check_world_settings
+from easrl.envs.batched_world import (
+    BatchedWorld,
+    CounterRNG,
+    WorldPhysics,
+    check_world_settings,
+)
 
 VARIANTS: tuple[str, ...] = (
     "DownAndUp",
@@ -79,7 +84,7 @@ OBSERVATION_KEYS: tuple[str, ...] = ("observation", "achieved_goal", "desired_go
 
 
 @dataclasses.dataclass(frozen=True)
-class ContinuousWorldPhysics:
+class ContinuousWorldPhysics(WorldPhysics):
     """Physical constants of ContinuousWorld (all keyword arguments of the env).
 
     Attributes:
@@ -106,6 +111,7 @@ class ContinuousWorldPhysics:
         0.05
     """
 
+    _world = "ContinuousWorld"
     dt: float = 0.1
     accel: float = 0.5
     damping: float = 0.5
@@ -147,23 +153,6 @@ class ContinuousWorldPhysics:
         """Per-step velocity factor ``1 - damping * dt``."""
         return 1.0 - self.damping * self.dt
 
-    @property
-    def cruise_step(self) -> float:
-        """Largest per-axis displacement in one step (``max_speed * dt``)."""
-        return round(self.max_speed * self.dt, 12)
-
-    @classmethod
-    def from_kwargs(cls, **kwargs: Any) -> ContinuousWorldPhysics:
-        """Build from keyword arguments, naming any unknown one and the valid ones."""
-        names = [f.name for f in dataclasses.fields(cls)]
-        unknown = [k for k in kwargs if k not in names]
-        if unknown:
-            raise TypeError(
-                f"unknown ContinuousWorld physics argument(s) {unknown}; valid ones: "
-                f"{', '.join(names)}"
-            )
-        return cls(**kwargs)
-
 
 def check_variant(variant: str) -> str:
     """Return ``variant`` if it is a ContinuousWorld variant, else raise a clear error.
@@ -189,7 +178,7 @@ class _State:
     __slots__ = ("pos", "vel", "goal", "steps", "episodes")
 
 
-class ContinuousWorldEnv(EnvBase):
+class ContinuousWorldEnv(BatchedWorld, EnvBase):
     """A batched 2-D point-mass world (see the module docstring for physics and variants).
 
     Args:
@@ -215,6 +204,8 @@ class ContinuousWorldEnv(EnvBase):
     """
 
     _supports_set_state = False
+    _action_size = 2
+    _observation_size = 6
 
     def __init__(
         self,
@@ -303,14 +294,7 @@ class ContinuousWorldEnv(EnvBase):
             device=dev,
         )
         self.action_spec = Bounded(-1.0, 1.0, (n, 2), dtype=torch.float32, device=dev)
-        self.reward_spec = Unbounded((n, 1), dtype=torch.float32, device=dev)
-        self.done_spec = Composite(
-            done=Categorical(2, (n, 1), dtype=torch.bool, device=dev),
-            terminated=Categorical(2, (n, 1), dtype=torch.bool, device=dev),
-            truncated=Categorical(2, (n, 1), dtype=torch.bool, device=dev),
-            shape=batch_size,
-            device=dev,
-        )
+        self._set_reward_and_done_specs()
 
         self._st = _State()  # plain holder: nn.Module.__setattr__ costs ~4 us per tensor
         self._st.pos = torch.zeros(n, 2, device=dev)
@@ -318,19 +302,9 @@ class ContinuousWorldEnv(EnvBase):
         self._st.goal = torch.zeros(n, 2, device=dev)
         self._st.steps = torch.zeros(n, 1, device=dev, dtype=torch.int64)
         self._st.episodes = torch.zeros(n, device=dev, dtype=torch.int64)
-        self._worlds = torch.arange(n, device=dev, dtype=torch.int64) + self.world_offset
-        self._false = torch.zeros(n, 1, device=dev, dtype=torch.bool)
-        self._zero_reward = torch.zeros(n, 1, device=dev)
-        self._set_seed(None)
+        self._init_world_buffers()
 
-    # ------------------------------------------------------------------ seeding / state
-    def _set_seed(self, seed: int | None) -> None:
-        if seed is None:
-            seed = int(torch.randint(0, 2**31 - 1, ()).item())
-        self._seed = int(seed)
-        self._world_keys = self._rng.world_keys(self._seed, self._worlds)
-        self._st.episodes = torch.zeros_like(self._st.episodes)
-
+    # ------------------------------------------------------------------ state
     def _sample_starts(self) -> tuple[torch.Tensor, torch.Tensor]:
         """Start positions and goals ``[N, 2]`` of every world's next episode."""
         c = self._c
@@ -484,28 +458,25 @@ class ContinuousWorldEnv(EnvBase):
         vel = vel.masked_fill(torch.stack((from_side, in_gap), -1), c["0"])
         return torch.stack((nx, ny), -1), vel
 
-    def _output(
-        self,
-        reward: torch.Tensor | None,
-        terminated: torch.Tensor | None,
-        truncated: torch.Tensor | None,
-    ) -> TensorDictBase:
-        pos = self._st.pos
-        if terminated is None:
-            terminated = self._false.clone()
-        if truncated is None:
-            truncated = self._false.clone()
-        source = {
-            "observation": torch.cat((pos, self._st.vel, self._st.goal), -1),
-            "achieved_goal": pos,
-            "desired_goal": self._st.goal,
-            "terminated": terminated,
-            "truncated": truncated,
-            "done": terminated | truncated,
+    # ------------------------------------------------------------------ observations
+    def _observation(self) -> torch.Tensor:
+        st = self._st
+        return torch.cat((st.pos, st.vel, st.goal), -1)
+
+    def _observation_entries(self) -> dict[str, torch.Tensor]:
+        st = self._st  # the cat inline (not via _observation): one Python call less a step
+        return {
+            "observation": torch.cat((st.pos, st.vel, st.goal), -1),
+            "achieved_goal": st.pos,
+            "desired_goal": st.goal,
         }
-        if reward is not None:
-            source["reward"] = reward
-        return TensorDict._new_unsafe(source, batch_size=self.batch_size, device=self.device)
+
+    def _chunk_entries(self, stack: torch.Tensor) -> dict[str, torch.Tensor]:
+        return {
+            "observation": stack,
+            "achieved_goal": stack[..., :2].clone(),
+            "desired_goal": stack[..., 4:].clone(),
+        }
 
     def _check_action(self, action: torch.Tensor | None, shape: torch.Size) -> torch.Tensor:
         """Validate an unusual action (slow path) and return it as float32 on our device."""
@@ -539,10 +510,6 @@ class ContinuousWorldEnv(EnvBase):
             return super()._reset_proc_data(tensordict, tensordict_reset)
         tensordict.pop("_reset", None)
         return tensordict.update(tensordict_reset)
-
-    def _skip_tensordict(self, tensordict: TensorDictBase) -> TensorDictBase:
-        # every world masked out by "_step": nobody moves, reward 0, not done
-        return self._output(self._zero_reward.clone(), None, None)
 
     def _step(self, tensordict: TensorDictBase) -> TensorDictBase:
         action = tensordict.get("action", None)
@@ -621,73 +588,7 @@ class ContinuousWorldEnv(EnvBase):
             >>> out["chunk_length"].tolist(), out["chunk_rewards"].shape
             ([4, 1], torch.Size([2, 4, 1]))
         """
-        n = self.num_worlds
-        if actions.ndim != 3 or actions.shape[0] != n or actions.shape[2] != 2:
-            raise ValueError(
-                f"step_chunk: actions must have shape [N={n}, L, 2], got {list(actions.shape)}"
-            )
-        if lengths.shape != (n,):
-            raise ValueError(
-                f"step_chunk: lengths must have shape [{n}], got {list(lengths.shape)}"
-            )
-        if lengths.dtype.is_floating_point or lengths.dtype == torch.bool:
-            raise TypeError(f"step_chunk: lengths must be an integer tensor, got {lengths.dtype}")
-        big_l = actions.shape[1]
-        lengths = lengths.to(self.device, torch.int64)
-        if bool((lengths < 0).any()) or bool((lengths > big_l).any()):
-            raise ValueError(
-                f"step_chunk: lengths must lie in [0, L={big_l}], got "
-                f"min {int(lengths.min())}, max {int(lengths.max())}"
-            )
-        actions = actions.to(self.device, torch.float32)
-        dev = self.device
-        # which (world, t) may run, before early stops; per-step work below avoids Python
-        # scalars and indexing writes (each costs a few us at small N)
-        allowed = torch.arange(big_l, device=dev) < lengths[:, None]
-        step_mask = None if tensordict is None else tensordict.get("_step", None)
-        if step_mask is not None:
-            allowed &= step_mask.reshape(n, 1).to(dev, torch.bool)
-        alive = torch.ones(n, device=dev, dtype=torch.bool)
-        terminated = torch.zeros(n, 1, device=dev, dtype=torch.bool)
-        truncated = torch.zeros(n, 1, device=dev, dtype=torch.bool)
-        rewards: list[torch.Tensor] = []
-        actives: list[torch.Tensor] = []
-        stacks: list[torch.Tensor] | None = [] if return_stacks else None
-        zero = self._c["0"]
-        for t in range(big_l):
-            active = allowed[:, t] & alive
-            n_active = int(active.sum())
-            if not n_active:
-                break
-            reward, term, trunc = self._physics(actions[:, t], None if n_active == n else active)
-            rewards.append(reward)
-            actives.append(active)
-            terminated |= term
-            truncated |= trunc
-            alive &= ~(term | trunc).view(n)
-            if stacks is not None:
-                obs = torch.cat((self._st.pos, self._st.vel, self._st.goal), -1)
-                stacks.append(obs if n_active == n else obs.masked_fill(~active[:, None], zero))
-        k = len(rewards)
-        chunk_rewards = torch.zeros(n, big_l, 1, device=dev)
-        executed = torch.zeros(n, device=dev, dtype=torch.int64)
-        if k:
-            chunk_rewards[:, :k] = torch.stack(rewards, 1)
-            executed = torch.stack(actives, 1).sum(1)
-        out = self._output(None, terminated, truncated)
-        out.set("chunk_rewards", chunk_rewards)
-        out.set("chunk_length", executed)
-        if stacks is not None:
-            obs = torch.zeros(n, big_l, 6, device=dev)
-            if k:
-                obs[:, :k] = torch.stack(stacks, 1)
-            chunk = {
-                "observation": obs,
-                "achieved_goal": obs[..., :2].clone(),
-                "desired_goal": obs[..., 4:].clone(),
-            }
-            out.set("chunk", TensorDict(chunk, batch_size=[n, big_l], device=dev))
-        return out
+        return self._run_chunk(tensordict, actions, lengths, return_stacks)
 
     # ------------------------------------------------------------------ render
     def render(self, index: int | None = 0, size: int = 128, mode: str = "rgb_array") -> np.ndarray:
@@ -732,12 +633,7 @@ class ContinuousWorldEnv(EnvBase):
         self._cpu = dev.type == "cpu"
         self._c = {k: v.to(dev) for k, v in self._c.items()}
         self._rng = CounterRNG(6, dev)
-        for name in _State.__slots__:
-            setattr(self._st, name, getattr(self._st, name).to(dev))
-        self._worlds = self._worlds.to(dev)
-        self._world_keys = self._world_keys.to(dev)
-        self._false = self._false.to(dev)
-        self._zero_reward = self._zero_reward.to(dev)
+        self._move_world_buffers()
         return out
 
     def __repr__(self) -> str:

@@ -59,10 +59,15 @@ from typing import Any
 
 import torch
 from tensordict import TensorDict, TensorDictBase
-from torchrl.data import Bounded, Categorical, Composite, Unbounded
+from torchrl.data import Bounded, Composite, Unbounded
 from torchrl.envs import EnvBase
 
-from easrl.envs.batched_world import CounterRNG, check_world_settings
+from easrl.envs.batched_world import (
+    BatchedWorld,
+    CounterRNG,
+    WorldPhysics,
+    check_world_settings,
+)
 
 OBSERVATION_LAYOUT: dict[str, slice] = {
     "hand_pos": slice(0, 2),
@@ -86,7 +91,7 @@ _N_DRAWS = 10
 
 
 @dataclasses.dataclass(frozen=True)
-class RobotHandPhysics:
+class RobotHandPhysics(WorldPhysics):
     """Constants of RobotHand (all keyword arguments of the env).
 
     Attributes:
@@ -120,6 +125,7 @@ class RobotHandPhysics:
         0.03
     """
 
+    _world = "RobotHand"
     dt: float = 0.1
     max_speed: float = 0.3
     max_turn: float = 0.6
@@ -172,22 +178,6 @@ class RobotHandPhysics:
                 f"{self.min_angle}, {self.max_angle}"
             )
 
-    @property
-    def cruise_step(self) -> float:
-        """Largest per-axis displacement in one step (``max_speed * dt``)."""
-        return round(self.max_speed * self.dt, 12)
-
-    @classmethod
-    def from_kwargs(cls, **kwargs: Any) -> RobotHandPhysics:
-        """Build from keyword arguments, naming any unknown one and the valid ones."""
-        names = [f.name for f in dataclasses.fields(cls)]
-        unknown = [k for k in kwargs if k not in names]
-        if unknown:
-            raise TypeError(
-                f"unknown RobotHand physics argument(s) {unknown}; valid ones: {', '.join(names)}"
-            )
-        return cls(**kwargs)
-
 
 class _State:
     """The mutable per-world state (tensors are replaced, never written in place)."""
@@ -210,7 +200,7 @@ class _State:
     )
 
 
-class RobotHandEnv(EnvBase):
+class RobotHandEnv(BatchedWorld, EnvBase):
     """A batched kinematic hand that carries a rod to a basket (see the module docstring).
 
     Args:
@@ -235,6 +225,8 @@ class RobotHandEnv(EnvBase):
     """
 
     _supports_set_state = False
+    _action_size = 4
+    _observation_size = OBSERVATION_SIZE
 
     def __init__(
         self,
@@ -265,14 +257,7 @@ class RobotHandEnv(EnvBase):
             device=self.device,
         )
         self.action_spec = Bounded(-1.0, 1.0, (n, 4), dtype=torch.float32, device=self.device)
-        self.reward_spec = Unbounded((n, 1), dtype=torch.float32, device=self.device)
-        self.done_spec = Composite(
-            done=Categorical(2, (n, 1), dtype=torch.bool, device=self.device),
-            terminated=Categorical(2, (n, 1), dtype=torch.bool, device=self.device),
-            truncated=Categorical(2, (n, 1), dtype=torch.bool, device=self.device),
-            shape=batch_size,
-            device=self.device,
-        )
+        self._set_reward_and_done_specs()
         dev = self.device
         st = self._st = _State()
         for name in ("pos", "vel", "rod", "start", "basket"):
@@ -283,10 +268,7 @@ class RobotHandEnv(EnvBase):
         st.returned = torch.zeros(n, 1, device=dev, dtype=torch.bool)
         st.steps = torch.zeros(n, 1, device=dev, dtype=torch.int64)
         st.episodes = torch.zeros(n, device=dev, dtype=torch.int64)
-        self._worlds = torch.arange(n, device=dev, dtype=torch.int64) + self.world_offset
-        self._false = torch.zeros(n, 1, device=dev, dtype=torch.bool)
-        self._zero_reward = torch.zeros(n, 1, device=dev)
-        self._set_seed(None)
+        self._init_world_buffers()
 
     def _make_constants(self) -> None:
         """0-d / small tensor constants on the env's device (a Python scalar costs a
@@ -352,14 +334,7 @@ class RobotHandEnv(EnvBase):
         }
         self._rng = CounterRNG(_N_DRAWS, dev)
 
-    # ------------------------------------------------------------------ seeding / state
-    def _set_seed(self, seed: int | None) -> None:
-        if seed is None:
-            seed = int(torch.randint(0, 2**31 - 1, ()).item())
-        self._seed = int(seed)
-        self._world_keys = self._rng.world_keys(self._seed, self._worlds)
-        self._st.episodes = torch.zeros_like(self._st.episodes)
-
+    # ------------------------------------------------------------------ state
     def _sample_layout(self) -> dict[str, torch.Tensor]:
         """Start, rod and basket of every world's next episode."""
         c = self._c
@@ -523,29 +498,11 @@ class RobotHandEnv(EnvBase):
             -1,
         )
 
-    def _output(
-        self,
-        reward: torch.Tensor | None,
-        terminated: torch.Tensor | None,
-        truncated: torch.Tensor | None,
-    ) -> TensorDictBase:
-        if terminated is None:
-            terminated = self._false.clone()
-        if truncated is None:
-            truncated = self._false.clone()
-        source = {
-            "observation": self._observation(),
-            "terminated": terminated,
-            "truncated": truncated,
-            "done": terminated | truncated,
-        }
-        if reward is not None:
-            source["reward"] = reward
-        return TensorDict._new_unsafe(source, batch_size=self.batch_size, device=self.device)
+    def _observation_entries(self) -> dict[str, torch.Tensor]:
+        return {"observation": self._observation()}
 
-    def _skip_tensordict(self, tensordict: TensorDictBase) -> TensorDictBase:
-        # every world masked out by "_step": nobody moves, reward 0, not done
-        return self._output(self._zero_reward.clone(), None, None)
+    def _chunk_entries(self, stack: torch.Tensor) -> dict[str, torch.Tensor]:
+        return {"observation": stack}
 
     def _step(self, tensordict: TensorDictBase) -> TensorDictBase:
         action = tensordict.get("action", None)
@@ -597,76 +554,13 @@ class RobotHandEnv(EnvBase):
             >>> out["chunk_length"].tolist(), out["chunk_rewards"].shape
             ([4, 1], torch.Size([2, 4, 1]))
         """
-        n = self.num_worlds
-        if actions.ndim != 3 or actions.shape[0] != n or actions.shape[2] != 4:
-            raise ValueError(
-                f"step_chunk: actions must have shape [N={n}, L, 4], got {list(actions.shape)}"
-            )
-        if lengths.shape != (n,):
-            raise ValueError(
-                f"step_chunk: lengths must have shape [{n}], got {list(lengths.shape)}"
-            )
-        if lengths.dtype.is_floating_point or lengths.dtype == torch.bool:
-            raise TypeError(f"step_chunk: lengths must be an integer tensor, got {lengths.dtype}")
-        big_l = actions.shape[1]
-        dev = self.device
-        lengths = lengths.to(dev, torch.int64)
-        if bool((lengths < 0).any()) or bool((lengths > big_l).any()):
-            raise ValueError(
-                f"step_chunk: lengths must lie in [0, L={big_l}], got "
-                f"min {int(lengths.min())}, max {int(lengths.max())}"
-            )
-        actions = actions.to(dev, torch.float32)
-        allowed = torch.arange(big_l, device=dev) < lengths[:, None]
-        step_mask = None if tensordict is None else tensordict.get("_step", None)
-        if step_mask is not None:
-            allowed &= step_mask.reshape(n, 1).to(dev, torch.bool)
-        alive = torch.ones(n, device=dev, dtype=torch.bool)
-        terminated = torch.zeros(n, 1, device=dev, dtype=torch.bool)
-        truncated = torch.zeros(n, 1, device=dev, dtype=torch.bool)
-        rewards: list[torch.Tensor] = []
-        actives: list[torch.Tensor] = []
-        stacks: list[torch.Tensor] = []
-        for t in range(big_l):
-            active = allowed[:, t] & alive
-            n_active = int(active.sum())
-            if not n_active:
-                break
-            reward, term, trunc = self._physics(actions[:, t], None if n_active == n else active)
-            rewards.append(reward)
-            actives.append(active)
-            terminated |= term
-            truncated |= trunc
-            alive &= ~(term | trunc).view(n)
-            if return_stacks:
-                stacks.append(self._observation().masked_fill(~active[:, None], self._c["0"]))
-        k = len(rewards)
-        chunk_rewards = torch.zeros(n, big_l, 1, device=dev)
-        executed = torch.zeros(n, device=dev, dtype=torch.int64)
-        if k:
-            chunk_rewards[:, :k] = torch.stack(rewards, 1)
-            executed = torch.stack(actives, 1).sum(1)
-        out = self._output(None, terminated, truncated)
-        out.set("chunk_rewards", chunk_rewards)
-        out.set("chunk_length", executed)
-        if return_stacks:
-            obs = torch.zeros(n, big_l, OBSERVATION_SIZE, device=dev)
-            if k:
-                obs[:, :k] = torch.stack(stacks, 1)
-            out.set("chunk", TensorDict({"observation": obs}, batch_size=[n, big_l], device=dev))
-        return out
+        return self._run_chunk(tensordict, actions, lengths, return_stacks)
 
     def to(self, device: str | torch.device) -> RobotHandEnv:
         """Move the env (specs, state, constants) to ``device``."""
         out = super().to(device)
-        dev = self.device
         self._make_constants()
-        for name in _State.__slots__:
-            setattr(self._st, name, getattr(self._st, name).to(dev))
-        self._worlds = self._worlds.to(dev)
-        self._world_keys = self._world_keys.to(dev)
-        self._false = self._false.to(dev)
-        self._zero_reward = self._zero_reward.to(dev)
+        self._move_world_buffers()
         return out
 
     def __repr__(self) -> str:
