@@ -167,7 +167,10 @@ class SACConfig:
     task's return whatever alpha is. ``demo_fraction`` fills that share of every batch with
     ``demo_windows`` windows per demo step (:mod:`easrl.agents.demo_replay`; 0: off).
     ``demo_env`` names the task whose demos the agent uses, for demo replay and the learned
-    prior alike (``None``: ``env.demo_env``'s, the decoder's own).
+    prior alike (``None``: ``env.demo_env``'s, the decoder's own). ``bc_weight`` adds
+    behaviour cloning on the demo rows of each batch to the actor's loss, times that weight
+    (:mod:`easrl.agents.demo_bc`, Nair et al. 2018; 0: off; needs ``demo_fraction``), kept
+    only where the critics prefer the demo's action when ``bc_q_filter``.
 
     Examples:
         >>> from easrl.config import SACConfig
@@ -208,6 +211,8 @@ class SACConfig:
     demo_fraction: float = 0.0
     demo_windows: int = 2
     demo_env: str | None = None
+    bc_weight: float = 0.0
+    bc_q_filter: bool = True
 
 
 @dataclass

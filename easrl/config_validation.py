@@ -382,6 +382,14 @@ def validate(cfg: Any) -> None:
                 "gradient batch drawn from the demos; 0: off)"
             )
         _check_range(cfg.algo, "demo_windows", 1, None, "algo.", integer=True)
+        bc_weight = float(getattr(cfg.algo, "bc_weight", 0.0) or 0.0)
+        if bc_weight < 0.0:
+            _fail(f"algo.bc_weight={bc_weight} must be >= 0 (0: no behaviour cloning)")
+        if bc_weight and not fraction:
+            _fail(
+                f"algo.bc_weight={bc_weight} clones the demo rows of each batch and there are "
+                "none: set algo.demo_fraction > 0 (e.g. 0.5), or algo.bc_weight=0"
+            )
         if fraction and not is_fetch(cfg.env.name):
             _fail(f"algo.demo_fraction: {cfg.env.name} is not a Fetch task; set it to 0")
         demo_env = getattr(cfg.algo, "demo_env", None)

@@ -33,4 +33,6 @@ prior_init_steps: 0  # with a prior: fit the policy to it for this many steps be
 kl_in_target: true   # the TD target carries -alpha * KL (SAC, SPiRL); false: min Q' only, the KL regularises the policy alone
 demo_fraction: 0.0   # share of every gradient batch drawn from the base-task demos (easrl.agents.demo_replay; 0: off)
 demo_windows: 2      # with demo_fraction: demo windows per demo step (lengths from the decoder's segments)
+bc_weight: 0.0      # with demo_fraction: behaviour cloning on the demo rows in the actor's loss (easrl.agents.demo_bc; 0: off)
+bc_q_filter: true   # with bc_weight: clone only where the critics score the demo's action above the policy's
 demo_env: null       # the task whose demos demo replay and the learned prior use (null: env.demo_env, the decoder's)

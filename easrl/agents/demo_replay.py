@@ -49,6 +49,7 @@ from tensordict import TensorDict, TensorDictBase
 from torch import Tensor
 from torchrl.data import ReplayBuffer
 
+from easrl.agents.demo_bc import DEMO_KEY
 from easrl.agents.her import HindsightRelabeller
 from easrl.agents.sub_macro import MACRO_FEATURES_KEY, macro_features
 from easrl.errors import DatasetError
@@ -183,7 +184,7 @@ class DemoReplay:
         >>> demo = DemoReplay(TensorDict({"x": torch.ones(4)}, [4]), fraction=0.25)
         >>> batch = demo.sample(online, 8)
         >>> batch.shape, sorted(batch.keys()), batch["x"].sum().item()
-        (torch.Size([8]), ['x'], 2.0)
+        (torch.Size([8]), ['from_demo', 'x'], 2.0)
     """
 
     def __init__(self, transitions: TensorDictBase, fraction: float) -> None:
@@ -199,11 +200,19 @@ class DemoReplay:
         return int(self.transitions.shape[0])
 
     def sample(self, buffer: ReplayBuffer, batch_size: int) -> TensorDictBase:
-        """``batch_size`` transitions: ``round(fraction * batch_size)`` demo ones last."""
+        """``batch_size`` transitions: ``round(fraction * batch_size)`` demo ones last.
+
+        Each row's ``DEMO_KEY`` entry (``[N, 1]`` bool) says whether it is a demo one, for
+        behaviour cloning (:mod:`easrl.agents.demo_bc`).
+        """
         n_demo = int(round(self.fraction * batch_size))
         online = buffer.sample(batch_size - n_demo).select(*self._keys)
         if n_demo == 0:
             return online
         demo = self.transitions[torch.randint(len(self), (n_demo,))]
         demo = demo.apply(lambda d, o: d.to(o.dtype), online)
-        return torch.cat([online, demo], 0)
+        batch = torch.cat([online, demo], 0)
+        mark = torch.zeros(batch_size, 1, dtype=torch.bool)
+        mark[batch_size - n_demo :] = True
+        batch.set(DEMO_KEY, mark)
+        return batch

@@ -24,6 +24,7 @@ from torchrl.data import LazyMemmapStorage, LazyTensorStorage, ReplayBuffer, Ten
 from torchrl.data.replay_buffers.samplers import RandomSampler
 from torchrl.objectives import SACLoss, SoftUpdate, ValueEstimators
 
+from easrl.agents.demo_bc import QFilteredBC
 from easrl.agents.networks import MacroFeatures, make_actor, make_qvalue
 from easrl.agents.prior import configure_prior_kl, kl_parts
 from easrl.agents.smdp import use_smdp_discount
@@ -59,6 +60,7 @@ class SACAgent:
     buffer: ReplayBuffer
     cfg: SACConfig
     prior: nn.Module | None = None
+    bc: QFilteredBC | None = None
 
     def update(
         self, batch: TensorDictBase, update_actor: bool = True, diagnostics: bool = True
@@ -75,7 +77,9 @@ class SACAgent:
         ``algo.kl_space``'s) in place of ``entropy``, and as ``prior_*`` the box-space
         ``KL_hat`` of one fresh draw split into its parts (:func:`~easrl.agents.prior.kl_parts`);
         ``diagnostics=False`` skips those parts (an extra actor pass; the loop logs only the
-        last update of each batch).
+        last update of each batch). With behaviour cloning (``algo.bc_weight``) the actor's
+        loss also carries :class:`~easrl.agents.demo_bc.QFilteredBC`'s term, reported as
+        ``bc_loss`` and ``bc_kept`` (the share of demo rows the Q-filter kept).
         """
         if not update_actor:
             loss_qvalue, _ = self.loss.qvalue_v2_loss(batch)
@@ -87,6 +91,10 @@ class SACAgent:
             return {"loss_qvalue": float(loss_qvalue.detach())}
         losses = self.loss(batch)
         total = losses["loss_qvalue"] + losses["loss_actor"] + losses["loss_alpha"]
+        bc_stats: dict[str, float] = {}
+        if self.bc is not None:  # Q-filtered behaviour cloning on the batch's demo rows
+            bc_loss, bc_stats = self.bc(batch)
+            total = total + bc_loss
         for opt in self.optimizers.values():
             opt.zero_grad(set_to_none=True)
         total.backward()
@@ -97,6 +105,7 @@ class SACAgent:
             "loss_qvalue": float(losses["loss_qvalue"].detach()),
             "loss_actor": float(losses["loss_actor"].detach()),
             "alpha": float(losses["alpha"].detach()),
+            **bc_stats,
         }
         if self.prior is None:
             stats["entropy"] = float(losses["entropy"].detach())
@@ -376,4 +385,7 @@ def make_sac(
     }
     updater = SoftUpdate(loss, tau=cfg.tau)
     buffer = make_replay_buffer(cfg, scratch_dir)
-    return SACAgent(actor, loss, optimizers, updater, buffer, cfg, prior)
+    bc = None
+    if float(getattr(cfg, "bc_weight", 0.0) or 0.0) > 0.0:
+        bc = QFilteredBC(loss, cfg.bc_weight, bool(getattr(cfg, "bc_q_filter", True)), features)
+    return SACAgent(actor, loss, optimizers, updater, buffer, cfg, prior, bc)

@@ -1,0 +1,134 @@
+"""Q-filtered behaviour cloning on the demo share of SAC's batches (``algo.bc_weight``).
+
+Demo replay (:mod:`easrl.agents.demo_replay`) gives the critics the demos' transitions, but
+the actor only learns from them through the critic's gradient. Nair et al. ("Overcoming
+Exploration in Reinforcement Learning with Demonstrations", ICRA 2018), who solved Fetch
+pick-and-place from demos, add a behaviour-cloning term on the demo transitions of each
+batch, kept only where the critic rates the demo's action above the policy's own (the
+*Q-filter*), so the policy may outgrow an imperfect demonstrator:
+
+``L_BC = mean_demo [ 1{Q(s, a_demo) > Q(s, pi(s))} * || f(pi(s)) - f(a_demo) ||^2 ]``
+
+with ``pi(s)`` the policy's deterministic action (the tanh of its mean). For primitive
+actions ``f`` is the identity. A latent policy has no demo latent to clone (demo windows
+are action sequences), so ``f`` is what the critics read of a macro action
+(:class:`~easrl.agents.networks.MacroFeatures` without the latent: its summed actions and
+relative length): the policy's latent is decoded, through the frozen decoder, and its macro
+is pulled toward the demo window's. ``Q`` is the minimum of the critics, without gradient.
+The term is added to SAC's actor loss times ``weight``; only the actor receives its
+gradient.
+
+Examples:
+    >>> import torch
+    >>> from tensordict import TensorDict
+    >>> from torchrl.data import Bounded
+    >>> from easrl.agents.sac import make_sac
+    >>> from easrl.agents.demo_bc import DEMO_KEY
+    >>> from easrl.config import SACConfig
+    >>> agent = make_sac({"observation": 3}, Bounded(-1.0, 1.0, shape=(2,)),
+    ...                  SACConfig(hidden=[8], bc_weight=1.0))
+    >>> batch = TensorDict({"observation": torch.zeros(4, 3), "action": torch.zeros(4, 2),
+    ...     DEMO_KEY: torch.tensor([[False], [False], [True], [True]]),
+    ...     ("next", "observation"): torch.zeros(4, 3),
+    ...     ("next", "reward"): -torch.ones(4, 1),
+    ...     ("next", "done"): torch.zeros(4, 1, dtype=torch.bool),
+    ...     ("next", "terminated"): torch.zeros(4, 1, dtype=torch.bool)}, [4])
+    >>> sorted(k for k in agent.update(batch) if k.startswith("bc"))
+    ['bc_kept', 'bc_loss']
+"""
+
+from __future__ import annotations
+
+import torch
+from tensordict import TensorDictBase
+from torch import Tensor
+from torchrl.objectives import SACLoss
+
+from easrl.agents.networks import MacroFeatures
+from easrl.agents.sub_macro import MACRO_FEATURES_KEY
+
+DEMO_KEY = "from_demo"
+"""The ``[N, 1]`` bool entry :class:`~easrl.agents.demo_replay.DemoReplay` marks demo rows with."""
+
+
+class QFilteredBC:
+    """Behaviour cloning toward the demo rows of a batch, Q-filtered (Nair et al. 2018).
+
+    Args:
+        loss: the agent's SAC loss (its actor and critics are used as they are now).
+        weight: the term's factor in the actor's loss (> 0).
+        q_filter: keep only the demo rows whose action the critics score above the policy's
+            (``False``: clone every demo row).
+        features: the critics' :class:`~easrl.agents.networks.MacroFeatures` for a latent
+            action space (macro features only: demo windows have no latent); ``None``: the
+            actions themselves are compared (primitive actions).
+
+    Examples:
+        >>> import torch
+        >>> from tensordict import TensorDict
+        >>> from torchrl.data import Bounded
+        >>> from easrl.agents.sac import make_sac
+        >>> from easrl.config import SACConfig
+        >>> agent = make_sac({"observation": 3}, Bounded(-1.0, 1.0, shape=(2,)),
+        ...                  SACConfig(hidden=[8]))
+        >>> bc = QFilteredBC(agent.loss, weight=1.0, q_filter=False)
+        >>> demo = TensorDict({"observation": torch.zeros(2, 3), "action": torch.ones(2, 2),
+        ...     DEMO_KEY: torch.ones(2, 1, dtype=torch.bool)}, [2])
+        >>> loss, stats = bc(demo)
+        >>> loss.requires_grad, stats["bc_kept"]
+        (True, 1.0)
+    """
+
+    def __init__(
+        self,
+        loss: SACLoss,
+        weight: float,
+        q_filter: bool = True,
+        features: MacroFeatures | None = None,
+    ) -> None:
+        if not float(weight) > 0.0:
+            raise ValueError(f"the behaviour-cloning weight must be > 0, got {weight}")
+        if features is not None and features.include_latent:
+            raise ValueError(
+                "behaviour cloning of demo windows needs critics that read macro features "
+                "only (demo windows have no latent); set algo.critic_input=macro"
+            )
+        self.loss = loss
+        self.weight = float(weight)
+        self.q_filter = bool(q_filter)
+        self.features = features
+
+    def _min_q(self, td: TensorDictBase) -> Tensor:
+        """``min_i Q_i`` over the loss's critics at their current parameters, ``[N]``: one
+        vmapped call, as SACLoss scores its own actions."""
+        out = self.loss._vmap_qnetworkN0(td, self.loss.qvalue_network_params)
+        return out.get("state_action_value").min(0).values.reshape(-1)
+
+    def __call__(self, batch: TensorDictBase) -> tuple[Tensor, dict[str, float]]:
+        """``(weight * L_BC, stats)`` over ``batch``'s demo rows (zero without any)."""
+        mask = batch.get(DEMO_KEY, None)
+        if mask is None or not bool(mask.any()):
+            return torch.zeros(()), {}
+        demo = batch[mask.reshape(-1)].exclude(DEMO_KEY)
+        fresh = demo.exclude(MACRO_FEATURES_KEY, "action")
+        action = self.loss.actor_network.get_dist(fresh).deterministic_sample
+        if self.features is None:
+            mine, target = action, demo.get("action").to(action.dtype)
+        else:
+            mine = self.features(action)
+            target = demo.get(MACRO_FEATURES_KEY).to(mine.dtype)
+        error = (mine - target).pow(2).sum(-1)
+        keep = torch.ones_like(error)
+        if self.q_filter:
+            with torch.no_grad():
+                fresh.set("action", action.detach())
+                if self.features is not None:  # scored from its features: no second decode
+                    fresh.set(MACRO_FEATURES_KEY, mine.detach())
+                keys = self.loss.qvalue_network.in_keys  # both halves in one critic call
+                both = [td.select(*keys, strict=False) for td in (demo, fresh)]
+                q = self._min_q(torch.cat(both))
+                demo_q, policy_q = q[: error.shape[0]], q[error.shape[0] :]
+                keep = (demo_q > policy_q).to(error.dtype)
+        bc = (keep * error).mean()
+        stats = {"bc_loss": float(bc.detach()), "bc_kept": float(keep.mean())}
+        return self.weight * bc, stats
