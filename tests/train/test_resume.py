@@ -305,11 +305,13 @@ def test_a_killed_and_resumed_run_ends_as_an_uninterrupted_one(
     _assert_same_run(_final_state(tmp_path / "whole"), _final_state(tmp_path / "killed"))
 
 
-# plain SAC+HER; with demo replay on primitive actions; with demo macro windows (raw chunks)
-@pytest.mark.parametrize("space, demo_fraction", [("primitive", 0.0), ("primitive", 0.5),
-                                                  ("raw_chunk", 0.5)])  # fmt: skip
+# plain SAC+HER; with demo replay on primitive actions; with demo macro windows (raw chunks),
+# and with Q-filtered behaviour cloning on them
+@pytest.mark.parametrize("space, demo_fraction, bc_weight", [
+    ("primitive", 0.0, 0.0), ("primitive", 0.5, 0.0), ("raw_chunk", 0.5, 0.0),
+    ("raw_chunk", 0.5, 1.0)])  # fmt: skip
 def test_a_killed_and_resumed_her_run_ends_as_an_uninterrupted_one(
-    tmp_path, monkeypatch, space, demo_fraction
+    tmp_path, monkeypatch, space, demo_fraction, bc_weight
 ):
     """Fetch with hindsight relabelling: unfinished episodes at a checkpoint are relabelled
     the same way whether the run goes on or dies there and is resumed; demo replay's
@@ -331,6 +333,7 @@ def test_a_killed_and_resumed_her_run_ends_as_an_uninterrupted_one(
                 batch_size=16,
                 buffer_size=2000,
                 demo_fraction=demo_fraction,
+                bc_weight=bc_weight,
             ),
             action_space=ActionSpaceConfig(
                 name=space, kind=space, chunk_length=3, latent_low=-1.0, latent_high=1.0
@@ -355,6 +358,7 @@ def test_a_killed_and_resumed_her_run_ends_as_an_uninterrupted_one(
 
     whole = make_run(cfg(), tmp_path / "whole", decoder())
     assert (whole.demo_replay is None) == (demo_fraction == 0)
+    assert (whole.agent.bc is None) == (bc_weight == 0)
     train(whole)
     real_save, calls = loop.save, []
 
