@@ -193,7 +193,8 @@ def _status(results: Mapping[str, ResultSet], done: Sequence[str]) -> list[str]:
         n_seeds = sorted({len(runs) for n in done for runs in results[n].groups().values()})
         seeds = _seed_range(*(results[n] for n in done))
         budgets = sorted({b for n in done for b in results[n].meta.get("total_env_steps", [])})
-        hardware = sorted({results[n].meta.get("hardware", "?") for n in done})
+        machines = (m for n in done for m in results[n].meta.get("hardware", "?").split("; "))
+        hardware = sorted(set(machines))  # a result set lists each of its machines once
         reduced = max(n_seeds) < len(PAPER_SEEDS)
         parts.append(
             ("**These are reduced runs**: " if reduced else "Runs: ")

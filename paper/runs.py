@@ -502,10 +502,27 @@ def _merged_meta(old: Mapping[str, Any], new: Mapping[str, Any]) -> dict[str, An
     notes = [n.strip() for n in (old.get("note"), new.get("note")) if n and n.strip()]
     merged["note"] = " ".join(n if n[-1] in ".!?" else n + "." for n in dict.fromkeys(notes))
     if old.get("hardware") and old.get("hardware") != new.get("hardware"):
-        merged["hardware"] = f"{old['hardware']}; appended runs: {new.get('hardware')}"
+        merged["hardware"] = merge_hardware(old["hardware"], new.get("hardware"))
     if old.get("where") != new.get("where") and (old.get("where") or new.get("where")):
         merged["where"] = {"earlier": old.get("where") or {}, "appended": new.get("where") or {}}
     return merged
+
+
+def merge_hardware(old: str, new: str | None) -> str:
+    """The distinct machines of a result set's runs, first seen first, ``"; "``-joined.
+
+    Older files joined every append as ``"...; appended runs: ..."``, repeating a machine
+    once per append; those are split and de-duplicated too.
+
+    Examples:
+        >>> merge_hardware("Intel, 2 cores; appended runs: AMD, 2 cores", "AMD, 2 cores")
+        'Intel, 2 cores; AMD, 2 cores'
+        >>> merge_hardware("Intel, 2 cores", "AMD, 2 cores")
+        'Intel, 2 cores; AMD, 2 cores'
+    """
+    parts = [old, *([new] if new else [])]
+    machines = [m.strip() for p in parts for m in p.replace("; appended runs: ", "; ").split("; ")]
+    return "; ".join(dict.fromkeys(m for m in machines if m))
 
 
 def _split_values(text: str) -> list[str]:

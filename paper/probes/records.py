@@ -16,6 +16,9 @@ Examples:
     >>> run = probe_run_identity(cfg, env_steps=6000)
     >>> run["setting"], run["env_steps"]
     ('algo.q_init=-20.0', 6000)
+    >>> probe_run_identity(TrainConfig(algo=SACConfig(target_kl=10.0)), 10)["setting"]
+    'preset'
+
     >>> path = Path(tempfile.mkdtemp()) / PROBES_FILE
     >>> _ = add_probe_entry(path, "critic", run, {"q_by_length": {"1": -4.5}}, "cmd a")
     >>> _ = add_probe_entry(path, "critic", run, {"q_by_length": {"1": -4.4}}, "cmd b")
@@ -60,8 +63,10 @@ SAC_SETTINGS = (
     "prior",
     "target_kl",
     "demo_fraction",
+    "bc_weight",
 )
-"""SAC options the diagnosis varied: a run's ``setting`` lists those it changed."""
+"""SAC options the diagnosis varied: a run's ``setting`` lists those it changed
+(``target_kl`` only with a prior: without one it is unused)."""
 
 _RUN_KEYS = ("env", "seed", "setting", "env_steps")
 _RUN_HEAD = ("task", "decoder", "seed", "setting", "env steps")
@@ -70,10 +75,13 @@ _RUN_HEAD = ("task", "decoder", "seed", "setting", "env steps")
 def probe_run_identity(cfg: TrainConfig, env_steps: int) -> dict[str, Any]:
     """What names a probed run: its task, seed, changed SAC settings and env steps."""
     defaults = SACConfig()
+    prior = getattr(cfg.algo, "prior", "none")
     changed = [
         f"algo.{key}={getattr(cfg.algo, key)}"
         for key in SAC_SETTINGS
-        if hasattr(cfg.algo, key) and getattr(cfg.algo, key) != getattr(defaults, key)
+        if hasattr(cfg.algo, key)
+        and getattr(cfg.algo, key) != getattr(defaults, key)
+        and not (key == "target_kl" and prior == "none")
     ]
     floor = int(getattr(cfg.action_space, "min_macro_length", 1) or 1)
     if floor != 1:
