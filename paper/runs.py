@@ -56,6 +56,7 @@ GROUP_DEFAULTS = {
     "algo.kl_in_target": True,
     "action_space.min_macro_length": 1,
     "algo.demo_fraction": 0.0,
+    "algo.bc_weight": 0.0,
     "decoder.model.epochs": 150,
     "decoder.model.units": [4, 2, 1],
     "algo.clip_targets": False,

@@ -10,7 +10,8 @@ How the KL is measured (``algo.kl_space``), a policy started at the prior
 (``algo.kl_in_target=false``: the KL regularises the policy alone, BRAC's form), a floor on
 the executed macro length (``action_space.min_macro_length``; SAC+HER has no macros), demo
 replay (``algo.demo_fraction``: that share of every SAC gradient batch drawn from transitions
-cut out of the base-task demos, for EASRL-SAC and SAC+HER alike) and each SAC update schedule
+cut out of the base-task demos, for EASRL-SAC and SAC+HER alike), Q-filtered behaviour cloning
+on those demo rows (``algo.bc_weight``) and each SAC update schedule
 (``algo.utd_basis``, ``algo.utd_ratio``, ``algo.actor_every``) make arms of their own; arms
 are compared at equal task and budget, and SAC+HER without demo replay is the baseline
 wherever it was run.
@@ -30,6 +31,8 @@ Examples:
     'EASRL-SAC + learned prior, macros >= 3 env steps, demo replay (0.5 of each batch)'
     >>> arm_label("primitive", "none", demo_fraction="0.5")
     'SAC+HER, demo replay (0.5 of each batch)'
+    >>> arm_label("latent", "learned", demo_fraction="0.5", bc_weight="1.0")
+    'EASRL-SAC + learned prior, demo replay (0.5 of each batch), Q-filtered BC (weight 1)'
     >>> schedule_label("env_steps", "1.0", "1")
     '1 update per env step'
 """
@@ -59,6 +62,7 @@ __all__ = [
     "kl_in_target_label",
     "min_macro_length_label",
     "demo_fraction_label",
+    "bc_weight_label",
     "schedule_label",
     "baseline",
     "tabulate",
@@ -100,6 +104,11 @@ buffer alone (runs made before the key existed read it so, through
 :data:`paper.runs.GROUP_DEFAULTS`); an arm that drew a share of each batch from the base-task
 demos is named, SAC+HER's as well as EASRL-SAC's."""
 
+DEFAULT_BC_WEIGHT = 0.0
+"""``algo.bc_weight`` of the presets: no behaviour cloning (runs made before the key existed
+read it so, through :data:`paper.runs.GROUP_DEFAULTS`); an arm whose actor also cloned the
+demo rows of each batch is named."""
+
 PRIOR_ORDER = ("none", "standard", "learned")
 """The priors in the order the table and verdicts list their arms."""
 
@@ -112,10 +121,10 @@ class Setting(NamedTuple):
     Examples:
         >>> key = Setting(
         ...     "FetchPush", "latent", "learned", "box", "env_steps", "1.0", "1", "0", "True", "1",
-        ...     "0.0", "2e5",
+        ...     "0.0", "0.0", "2e5",
         ... )
         >>> key.arm
-        ('latent', 'learned', 'box', 'env_steps', '1.0', '1', '0', 'True', '1', '0.0')
+        ('latent', 'learned', 'box', 'env_steps', '1.0', '1', '0', 'True', '1', '0.0', '0.0')
         >>> key.label
         'EASRL-SAC + learned prior'
         >>> key._replace(prior_init="1000").label
@@ -139,12 +148,13 @@ class Setting(NamedTuple):
     kl_in_target: str
     min_macro_length: str
     demo_fraction: str
+    bc_weight: str
     budget: str
 
     @property
     def arm(self) -> tuple[str, ...]:
         """What the arm is, whatever the task and budget."""
-        return tuple(self)[1:11]
+        return tuple(self)[1:12]
 
     @property
     def prior_init_steps(self) -> int:
@@ -165,6 +175,11 @@ class Setting(NamedTuple):
     def demo_replay(self) -> bool:
         """Whether a share of each SAC gradient batch came from the demos."""
         return self.demo_share != DEFAULT_DEMO_FRACTION
+
+    @property
+    def bc_share(self) -> float:
+        """The behaviour-cloning weight of the actor's loss (:func:`_bc_weight`)."""
+        return _bc_weight(self.bc_weight)
 
     @property
     def schedule(self) -> tuple[str, float, int]:
@@ -232,6 +247,33 @@ def _demo_share(demo_fraction: str) -> float:
     except ValueError:
         return -1.0
     return -1.0 if math.isnan(share) else share
+
+
+def _bc_weight(bc_weight: str) -> float:
+    """``algo.bc_weight`` as a number: 0 where not given (``"-"``, empty), ``-1`` where not a
+    number (named as it was written)."""
+    if bc_weight in ("-", ""):
+        return DEFAULT_BC_WEIGHT
+    try:
+        weight = float(bc_weight)
+    except ValueError:
+        return -1.0
+    return -1.0 if math.isnan(weight) else weight
+
+
+def bc_weight_label(bc_weight: str) -> str:
+    """Words for Q-filtered behaviour cloning on the demo rows of each batch (empty where
+    there was none).
+
+    Examples:
+        >>> bc_weight_label("1.0"), bc_weight_label("0.0"), bc_weight_label("-")
+        ('Q-filtered BC (weight 1)', '', '')
+    """
+    weight = _bc_weight(bc_weight)
+    if weight == DEFAULT_BC_WEIGHT:
+        return ""
+    amount = bc_weight if weight < 0 else f"{weight:g}"
+    return f"Q-filtered BC (weight {amount})"
 
 
 def demo_fraction_label(demo_fraction: str) -> str:
@@ -334,10 +376,11 @@ def arm_label(
     kl_in_target: str = DEFAULT_KL_IN_TARGET,
     min_macro_length: str = str(DEFAULT_MIN_MACRO_LENGTH),
     demo_fraction: str = str(DEFAULT_DEMO_FRACTION),
+    bc_weight: str = str(DEFAULT_BC_WEIGHT),
 ) -> str:
     """An arm's name: EASRL-SAC (latent) with its prior, or SAC+HER (primitive), with the
     policy's start at the prior, its TD target, its floor on the macro length, its demo
-    replay and its update schedule where they are not the preset's."""
+    replay, its behaviour cloning and its update schedule where they are not the preset's."""
     label = "SAC+HER" if space == "primitive" else "EASRL-SAC"
     if space not in ("primitive", "latent"):
         label += f" ({space})"
@@ -353,6 +396,8 @@ def arm_label(
         label += f", {floor}"
     if replay := demo_fraction_label(demo_fraction):
         label += f", {replay}"
+    if clone := bc_weight_label(bc_weight):
+        label += f", {clone}"
     if _schedule(basis, ratio, actor_every) != DEFAULT_SCHEDULE:
         label += f" ({schedule_label(basis, ratio, actor_every)})"
     return label
@@ -365,7 +410,7 @@ def _settings(rs: ResultSet) -> dict[Setting, list[dict[str, str]]]:
 def arm_order(key: Setting) -> tuple:
     """Where a group goes: the goal's task first, then by budget, the EASRL-SAC arms (no
     prior, standard, learned; the preset's KL, policy start, TD target, macro length, demo
-    replay and update schedule first), SAC+HER last."""
+    replay, behaviour cloning and update schedule first), SAC+HER last."""
     return (
         key.env != GOAL[0],
         key.env,
@@ -387,6 +432,9 @@ def arm_order(key: Setting) -> tuple:
         key.demo_replay,
         key.demo_share,
         key.demo_fraction,
+        key.bc_share != DEFAULT_BC_WEIGHT,
+        key.bc_share,
+        key.bc_weight,
         key.schedule != DEFAULT_SCHEDULE,
         key.schedule,
     )
@@ -441,6 +489,7 @@ def tabulate(spec: ExperimentSpec, rs: ResultSet) -> str:
                     "none",
                     min_macro_length=key.min_macro_length,
                     demo_fraction=key.demo_fraction,
+                    bc_weight=key.bc_weight,
                 ),
                 _prior_label(key.prior, key.kl_space, key.prior_init, key.kl_in_target),
                 schedule_label(key.basis, key.ratio, key.actor_every),
@@ -627,6 +676,7 @@ SPEC = ExperimentSpec(
         "algo.kl_in_target",
         "action_space.min_macro_length",
         "algo.demo_fraction",
+        "algo.bc_weight",
         "total_env_steps",
     ),
     finding="EASRL (RobotHand in the paper) learns the target tasks better than "

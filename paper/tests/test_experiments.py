@@ -418,7 +418,7 @@ def test_fetch_pick_and_place_rows_per_arm_verdicts_and_figure(tmp_path):
         *("env.name", "action_space.name", "algo.prior", "algo.kl_space", "algo.utd_basis"),
         *("algo.utd_ratio", "algo.actor_every", "algo.prior_init_steps", "algo.kl_in_target"),
         *("action_space.min_macro_length", "algo.demo_fraction", "total_env_steps", "seed"),
-        *("status", "success_rate", "macro_length_mean"),
+        *("algo.bc_weight", "status", "success_rate", "macro_length_mean"),
     ):
         assert column in header
     runs = read_csv(folder / "runs.csv")
@@ -426,9 +426,9 @@ def test_fetch_pick_and_place_rows_per_arm_verdicts_and_figure(tmp_path):
     floors = {(r["action_space.name"], r["action_space.min_macro_length"]) for r in runs}
     assert floors == {("latent", "1"), ("primitive", "-")}  # SAC+HER executes no macros
     keys = ("algo.kl_space", "algo.utd_basis", "algo.utd_ratio", "algo.actor_every")
-    keys += ("algo.prior_init_steps", "algo.demo_fraction")
+    keys += ("algo.prior_init_steps", "algo.demo_fraction", "algo.bc_weight")
     defaults = {tuple(r[k] for k in keys) for r in runs}
-    assert defaults == {("box", "env_steps", "1.0", "1", "0", "0.0")}  # the configs lack these
+    assert defaults == {("box", "env_steps", "1.0", "1", "0", "0.0", "0.0")}  # configs lack these
     arm = "1 update per env step | 200000 | 3"
     assert f"| FetchPickAndPlace | EASRL-SAC | learned | {arm} | 0.90 ± 0.00 | 0.90 ± 0.00 |" in md
     assert f"| FetchPickAndPlace | EASRL-SAC | none | {arm} | 0.50 ± 0.00 |" in md
@@ -687,6 +687,37 @@ def test_fetch_pick_and_place_demo_replay_is_an_arm_of_its_own(tmp_path):
     ) in md
     assert f"{goal}EASRL-SAC + learned prior: **not met**:" in md
     assert md.count("**met**") == 1
+
+
+def test_fetch_pick_and_place_behaviour_cloning_is_an_arm_of_its_own(tmp_path):
+    """Demo replay with Q-filtered behaviour cloning (``algo.bc_weight``) is an arm of its own
+    per weight, after demo replay alone, named in the arm column and the verdicts; runs made
+    before the key existed pool with those that set it to 0."""
+    replay = dict(demo_fraction=0.5)
+    jobs = [_pnp_job("latent", "learned", s, 0.7, **replay) for s in SEEDS]
+    jobs += [_pnp_job("latent", "learned", s + 100, 0.7, **replay, bc_weight=0.0) for s in SEEDS]
+    jobs += [_pnp_job("latent", "learned", s, 0.85, **replay, bc_weight=1.0) for s in SEEDS]
+    jobs += [_pnp_job("latent", "learned", s, 0.8, **replay, bc_weight=0.1) for s in SEEDS]
+    jobs += [_pnp_job("primitive", "none", s, 0.2) for s in SEEDS]
+    md = _section(rendered(tmp_path, "fetch_pick_and_place", jobs), "fetch_pick_and_place")
+    runs = read_csv(tmp_path / "results" / "fetch_pick_and_place" / "runs.csv")
+    assert sorted(r["algo.bc_weight"] for r in runs) == ["0.0"] * 9 + ["0.1"] * 3 + ["1.0"] * 3
+    words = "demo replay (0.5 of each batch)"
+    rows = [x for x in md.splitlines() if x.startswith("| FetchPickAndPlace |")]
+    assert [row.split(" | ")[1] for row in rows] == [
+        f"EASRL-SAC, {words}",
+        f"EASRL-SAC, {words}, Q-filtered BC (weight 0.1)",
+        f"EASRL-SAC, {words}, Q-filtered BC (weight 1)",
+        "SAC+HER",
+    ]
+    arm = "learned | 1 update per env step | 200000"
+    assert f"| EASRL-SAC, {words} | {arm} | 6 | 0.70 ± 0.00 |" in md  # unset and 0 pooled
+    assert f"| EASRL-SAC, {words}, Q-filtered BC (weight 1) | {arm} | 3 | 0.85 ± 0.00 |" in md
+    goal = "Goal on FetchPickAndPlace within 200,000 env steps, "
+    assert (
+        f"{goal}EASRL-SAC + learned prior, {words}, Q-filtered BC (weight 1): **met**: "
+        "mean final eval success 0.85 ± 0.00 (n=3), >= 0.8: yes; above SAC+HER"
+    ) in md
 
 
 def test_fetch_pick_and_place_sac_her_with_demo_replay_is_the_baseline_only_where_alone(
