@@ -92,7 +92,7 @@ def test_demo_replay_fills_its_share_of_every_batch_with_the_online_keys_and_dty
                         "n": torch.ones(5, 1, dtype=torch.int32)}, [5])  # fmt: skip
     replay = DemoReplay(demos, fraction=0.25)
     batch = replay.sample(online, 64)
-    assert batch.shape == (64,) and sorted(batch.keys()) == ["n", "x"]
+    assert batch.shape == (64,) and sorted(batch.keys()) == ["from_demo", "n", "x"]
     assert batch["x"].dtype == torch.float32 and batch["n"].dtype == torch.long
     assert int(batch["n"].sum()) == 16 and (batch["n"][-16:] == 1).all()
     assert int(DemoReplay(demos, 0.0).sample(online, 8)["n"].sum()) == 0
