@@ -170,7 +170,9 @@ class SACConfig:
     prior alike (``None``: ``env.demo_env``'s, the decoder's own). ``bc_weight`` adds
     behaviour cloning on the demo rows of each batch to the actor's loss, times that weight
     (:mod:`easrl.agents.demo_bc`, Nair et al. 2018; 0: off; needs ``demo_fraction``), kept
-    only where the critics prefer the demo's action when ``bc_q_filter``.
+    only where the critics prefer the demo's action when ``bc_q_filter``. ``bc_target`` is
+    what a latent policy's decoded macro is cloned toward: ``"window"`` (the demo window's
+    macro features) or ``"steps"`` (the demo's own actions over the steps the macro runs).
 
     Examples:
         >>> from easrl.config import SACConfig
@@ -213,6 +215,7 @@ class SACConfig:
     demo_env: str | None = None
     bc_weight: float = 0.0
     bc_q_filter: bool = True
+    bc_target: str = "window"
 
 
 @dataclass

@@ -385,6 +385,9 @@ def validate(cfg: Any) -> None:
         bc_weight = float(getattr(cfg.algo, "bc_weight", 0.0) or 0.0)
         if bc_weight < 0.0:
             _fail(f"algo.bc_weight={bc_weight} must be >= 0 (0: no behaviour cloning)")
+        bc_target = getattr(cfg.algo, "bc_target", "window")
+        if bc_target not in ("window", "steps"):
+            _fail(f"algo.bc_target={bc_target} is not one of window, steps")
         if bc_weight and not fraction:
             _fail(
                 f"algo.bc_weight={bc_weight} clones the demo rows of each batch and there are "

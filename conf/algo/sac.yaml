@@ -35,4 +35,5 @@ demo_fraction: 0.0   # share of every gradient batch drawn from the base-task de
 demo_windows: 2      # with demo_fraction: demo windows per demo step (lengths from the decoder's segments)
 bc_weight: 0.0      # with demo_fraction: behaviour cloning on the demo rows in the actor's loss (easrl.agents.demo_bc; 0: off)
 bc_q_filter: true   # with bc_weight: clone only where the critics score the demo's action above the policy's
+bc_target: window   # with bc_weight, latent actions: window (the demo window's macro features) | steps (the demo's actions over the steps the macro runs)
 demo_env: null       # the task whose demos demo replay and the learned prior use (null: env.demo_env, the decoder's)

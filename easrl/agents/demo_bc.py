@@ -11,12 +11,21 @@ batch, kept only where the critic rates the demo's action above the policy's own
 
 with ``pi(s)`` the policy's deterministic action (the tanh of its mean). For primitive
 actions ``f`` is the identity. A latent policy has no demo latent to clone (demo windows
-are action sequences), so ``f`` is what the critics read of a macro action
-(:class:`~easrl.agents.networks.MacroFeatures` without the latent: its summed actions and
-relative length): the policy's latent is decoded, through the frozen decoder, and its macro
-is pulled toward the demo window's. ``Q`` is the minimum of the critics, without gradient.
-The term is added to SAC's actor loss times ``weight``; only the actor receives its
-gradient.
+are action sequences); its latent is decoded, through the frozen decoder, and ``target``
+says what the decoded macro is pulled toward:
+
+- ``"window"``: the demo window's macro features, what the critics read of a macro action
+  (:class:`~easrl.agents.networks.MacroFeatures` without the latent: summed actions and
+  relative length). The window's length is drawn from the decoder's segments, whatever the
+  policy's macro length, so the target is a blur of windows of several lengths.
+- ``"steps"``: the demo's own actions over the steps the policy's macro runs,
+  ``sum_j m_j ||a_j - a_demo_{t+j}||^2 / sum_j m_j`` with ``m`` the executed-step mask
+  (straight-through from the decoder's length, steps past the demo's end left out): from
+  this state, do what the expert did for as long as the macro runs.
+
+``Q`` is the minimum of the critics, without gradient; the filter compares the demo window's
+features with the policy's macro's. The term is added to SAC's actor loss times ``weight``;
+only the actor receives its gradient.
 
 Examples:
     >>> import torch
@@ -44,11 +53,24 @@ from tensordict import TensorDictBase
 from torch import Tensor
 from torchrl.objectives import SACLoss
 
-from easrl.agents.networks import MacroFeatures
+from easrl.agents.networks import MacroFeatures, summarise_macro
 from easrl.agents.sub_macro import MACRO_FEATURES_KEY
 
 DEMO_KEY = "from_demo"
 """The ``[N, 1]`` bool entry :class:`~easrl.agents.demo_replay.DemoReplay` marks demo rows with."""
+
+DEMO_ACTIONS_KEY = "demo_actions"
+"""``[N, L_max, A]``: a demo row's own next ``L_max`` actions from its state
+(``bc_target="steps"``)."""
+
+DEMO_VALID_KEY = "demo_valid"
+"""``[N, L_max]`` bool: which of ``DEMO_ACTIONS_KEY``'s steps lie inside the demo episode."""
+
+DEMO_ONLY_KEYS = (DEMO_ACTIONS_KEY, DEMO_VALID_KEY)
+"""Entries only demo rows carry (online rows get zeros in a mixed batch)."""
+
+BC_TARGETS = ("window", "steps")
+"""What a latent policy's decoded macro is cloned toward (``algo.bc_target``)."""
 
 
 class QFilteredBC:
@@ -62,6 +84,9 @@ class QFilteredBC:
         features: the critics' :class:`~easrl.agents.networks.MacroFeatures` for a latent
             action space (macro features only: demo windows have no latent); ``None``: the
             actions themselves are compared (primitive actions).
+        target: one of :data:`BC_TARGETS` (a latent action space only; see above). With
+            ``"steps"`` the demo rows must carry ``DEMO_ACTIONS_KEY`` and ``DEMO_VALID_KEY``
+            (:func:`~easrl.agents.demo_replay.demo_transitions` with ``continuation``).
 
     Examples:
         >>> import torch
@@ -85,9 +110,12 @@ class QFilteredBC:
         weight: float,
         q_filter: bool = True,
         features: MacroFeatures | None = None,
+        target: str = "window",
     ) -> None:
         if not float(weight) > 0.0:
             raise ValueError(f"the behaviour-cloning weight must be > 0, got {weight}")
+        if target not in BC_TARGETS:
+            raise ValueError(f"algo.bc_target={target!r} is not one of {BC_TARGETS}")
         if features is not None and features.include_latent:
             raise ValueError(
                 "behaviour cloning of demo windows needs critics that read macro features "
@@ -97,6 +125,7 @@ class QFilteredBC:
         self.weight = float(weight)
         self.q_filter = bool(q_filter)
         self.features = features
+        self.target = target
 
     def _min_q(self, td: TensorDictBase) -> Tensor:
         """``min_i Q_i`` over the loss's critics at their current parameters, ``[N]``: one
@@ -114,10 +143,18 @@ class QFilteredBC:
         action = self.loss.actor_network.get_dist(fresh).deterministic_sample
         if self.features is None:
             mine, target = action, demo.get("action").to(action.dtype)
-        else:
+            error = (mine - target).pow(2).sum(-1)
+        elif self.target == "window":
             mine = self.features(action)
             target = demo.get(MACRO_FEATURES_KEY).to(mine.dtype)
-        error = (mine - target).pow(2).sum(-1)
+            error = (mine - target).pow(2).sum(-1)
+        else:  # the demo's own actions over the steps the policy's macro runs
+            steps, running = self.features.decoder.decode_with_mask(action)
+            mine = summarise_macro(steps, running).to(action.dtype)  # for the Q-filter
+            expert = demo.get(DEMO_ACTIONS_KEY).to(steps.dtype)
+            running = running * demo.get(DEMO_VALID_KEY).to(steps.dtype)
+            per_step = (steps - expert).pow(2).sum(-1)
+            error = (running * per_step).sum(-1) / running.sum(-1).clamp(min=1.0)
         keep = torch.ones_like(error)
         if self.q_filter:
             with torch.no_grad():

@@ -49,7 +49,7 @@ from tensordict import TensorDict, TensorDictBase
 from torch import Tensor
 from torchrl.data import ReplayBuffer
 
-from easrl.agents.demo_bc import DEMO_KEY
+from easrl.agents.demo_bc import DEMO_ACTIONS_KEY, DEMO_KEY, DEMO_ONLY_KEYS, DEMO_VALID_KEY
 from easrl.agents.her import HindsightRelabeller
 from easrl.agents.sub_macro import MACRO_FEATURES_KEY, macro_features
 from easrl.errors import DatasetError
@@ -81,6 +81,7 @@ def demo_transitions(
     gamma: float = 0.99,
     reward_mode: str = "discounted",
     generator: torch.Generator | None = None,
+    continuation: bool = False,
 ) -> TensorDict:
     """Macro (or primitive) transitions cut from demo episodes, with hindsight goals.
 
@@ -98,6 +99,11 @@ def demo_transitions(
         her_k: hindsight copies per window, besides the demo's own goal.
         gamma, reward_mode: how the window's rewards are summed (the transform's).
         generator: for the lengths and the hindsight goals (reproducible).
+        continuation: macro transitions also carry the demo's own next ``max_length``
+            actions from the window's start, ``DEMO_ACTIONS_KEY`` ``[N, max_length, A]``,
+            and which of them lie inside the demo episode, ``DEMO_VALID_KEY``
+            ``[N, max_length]`` (behaviour cloning of the steps a macro runs,
+            :mod:`easrl.agents.demo_bc`).
 
     Returns:
         ``[steps * windows_per_step * (1 + her_k)]`` transitions (``windows_per_step`` is 1
@@ -161,6 +167,12 @@ def demo_transitions(
         out.set(MACRO_FEATURES_KEY, rep(features))
         out.set("action", torch.zeros(goal.shape[0], int(latent_dim)))
         out.set(("next", "chunk_length"), rep(length[:, None]))
+        if continuation:
+            ahead = start[:, None] + steps  # the demo's own steps from the window's start
+            valid = ahead < end[start][:, None]
+            ahead = torch.minimum(ahead, (end[start] - 1)[:, None])
+            out.set(DEMO_ACTIONS_KEY, rep(actions[ahead]))
+            out.set(DEMO_VALID_KEY, rep(valid))
     else:
         out.set("action", rep(actions[start]))
     return out
@@ -194,7 +206,10 @@ class DemoReplay:
             raise DatasetError("no demo transitions to replay; collect demos first")
         self.transitions = transitions
         self.fraction = float(fraction)
-        self._keys = list(transitions.keys(True, True))
+        keys = list(transitions.keys(True, True))
+        # what only demo rows carry (behaviour cloning's targets): zeros on online rows
+        self._demo_only = [k for k in keys if k in DEMO_ONLY_KEYS]
+        self._keys = [k for k in keys if k not in DEMO_ONLY_KEYS]
 
     def __len__(self) -> int:
         return int(self.transitions.shape[0])
@@ -210,8 +225,13 @@ class DemoReplay:
         if n_demo == 0:
             return online
         demo = self.transitions[torch.randint(len(self), (n_demo,))]
-        demo = demo.apply(lambda d, o: d.to(o.dtype), online)
+        only = demo.select(*self._demo_only)
+        demo = demo.select(*self._keys).apply(lambda d, o: d.to(o.dtype), online)
         batch = torch.cat([online, demo], 0)
+        for key in self._demo_only:
+            value = only.get(key)
+            blank = torch.zeros(batch_size - n_demo, *value.shape[1:], dtype=value.dtype)
+            batch.set(key, torch.cat([blank, value], 0))
         mark = torch.zeros(batch_size, 1, dtype=torch.bool)
         mark[batch_size - n_demo :] = True
         batch.set(DEMO_KEY, mark)

@@ -387,5 +387,11 @@ def make_sac(
     buffer = make_replay_buffer(cfg, scratch_dir)
     bc = None
     if float(getattr(cfg, "bc_weight", 0.0) or 0.0) > 0.0:
-        bc = QFilteredBC(loss, cfg.bc_weight, bool(getattr(cfg, "bc_q_filter", True)), features)
+        bc = QFilteredBC(
+            loss,
+            cfg.bc_weight,
+            bool(getattr(cfg, "bc_q_filter", True)),
+            features,
+            getattr(cfg, "bc_target", "window"),
+        )
     return SACAgent(actor, loss, optimizers, updater, buffer, cfg, prior, bc)

@@ -412,6 +412,10 @@ def make_demo_replay(
         gamma=float(cfg.algo.gamma),
         reward_mode=cfg.action_space.reward_mode,
         generator=torch.Generator().manual_seed(int(cfg.seed) + 3),
+        # behaviour cloning of the steps a macro runs needs the demo's own next actions
+        continuation=decoder is not None
+        and float(getattr(cfg.algo, "bc_weight", 0.0) or 0.0) > 0.0
+        and getattr(cfg.algo, "bc_target", "window") == "steps",
     )
     return DemoReplay(transitions, fraction)
 

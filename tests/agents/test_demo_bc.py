@@ -5,7 +5,7 @@ import torch
 from tensordict import TensorDict
 from torchrl.data import Bounded, LazyTensorStorage, ReplayBuffer
 
-from easrl.agents.demo_bc import DEMO_KEY, QFilteredBC
+from easrl.agents.demo_bc import DEMO_ACTIONS_KEY, DEMO_KEY, DEMO_VALID_KEY, QFilteredBC
 from easrl.agents.demo_replay import DemoReplay
 from easrl.agents.networks import MacroFeatures, summarise_macro
 from easrl.agents.sac import make_sac
@@ -150,9 +150,68 @@ def test_bc_without_demos_in_the_batch_is_refused_with_the_fix(tmp_path):
         validate(cfg(bc_weight=1.0))
     with pytest.raises(ValueError, match="algo.bc_weight=-1.0 must be >= 0"):
         validate(cfg(bc_weight=-1.0, demo_fraction=0.5))
+    with pytest.raises(ValueError, match="algo.bc_target=stepz is not one of window, steps"):
+        validate(cfg(bc_weight=1.0, demo_fraction=0.5, bc_target="stepz"))
     validate(cfg(bc_weight=1.0, demo_fraction=0.5))
 
 
 def test_no_bc_by_default():
     assert _primitive_agent().bc is None
     assert isinstance(_primitive_agent(bc_weight=1.0).bc, QFilteredBC)
+
+
+def test_the_steps_target_is_the_demos_own_actions_over_the_steps_the_macro_runs():
+    decoder = RawChunkDecoder(action_dim=2, chunk_length=3)
+    spec = Bounded(-1.0, 1.0, shape=(decoder.latent_dim,))
+    cfg = SACConfig(hidden=[8], bc_weight=1.0, bc_target="steps")
+    agent = make_sac({"observation": 3}, spec, cfg, macro_decoder=decoder, macro_only=True,
+                     precomputed_features=True)  # fmt: skip
+    assert agent.bc.target == "steps"
+    batch = _batch(1, torch.zeros(2, decoder.latent_dim))
+    batch.set(MACRO_FEATURES_KEY, torch.zeros(3, 3))
+    expert = torch.randn(3, 3, 2, generator=torch.Generator().manual_seed(1))
+    valid = torch.tensor([[True] * 3, [True] * 3, [True, True, False]])  # the last: 1 step short
+    batch.set(DEMO_ACTIONS_KEY, expert)
+    batch.set(DEMO_VALID_KEY, valid)
+    loss, _ = QFilteredBC(agent.loss, 1.0, q_filter=False, features=agent.bc.features,
+                          target="steps")(batch)  # fmt: skip
+    mine, running = decoder.decode_with_mask(_policy_action(agent, batch[1:]))
+    assert running.sum() == 6  # a raw chunk runs all its 3 steps
+    per_step = (mine - expert[1:]).pow(2).sum(-1)
+    expected = torch.stack([per_step[0].mean(), per_step[1, :2].mean()]).mean()
+    assert loss.item() == pytest.approx(expected.item(), rel=1e-5)
+    with pytest.raises(ValueError, match="algo.bc_target='stepz' is not one of"):
+        QFilteredBC(agent.loss, 1.0, features=agent.bc.features, target="stepz")
+
+
+def test_demo_windows_carry_the_demos_next_actions_and_replay_zero_fills_them_online():
+    from easrl.agents.demo_replay import demo_transitions
+
+    T = 5
+    demos = TensorDict({
+        "observation": torch.randn(T, 4), "action": torch.arange(T * 2.0).reshape(T, 2),
+        "achieved_goal": torch.zeros(T, 3), "desired_goal": torch.ones(T, 3),
+        "episode": torch.tensor([0, 0, 0, 1, 1]),
+        ("next", "observation"): torch.randn(T, 4), ("next", "achieved_goal"): torch.zeros(T, 3),
+        ("next", "desired_goal"): torch.ones(T, 3),
+        ("next", "done"): torch.tensor([False, False, True, False, True])[:, None],
+        ("next", "terminated"): torch.zeros(T, 1, dtype=torch.bool),
+        ("next", "truncated"): torch.tensor([False, False, True, False, True])[:, None],
+    }, [T])  # fmt: skip
+    reward_fn = lambda ag, g: -torch.ones(ag.shape[:-1])  # noqa: E731
+    out = demo_transitions(demos, reward_fn, [2], max_length=3, latent_dim=4,
+                           windows_per_step=1, her_k=0, continuation=True)  # fmt: skip
+    actions = demos["action"]
+    # step 1 of episode 0 (steps 0-2): its next 3 actions are steps 1, 2, then past the end
+    assert torch.equal(out[DEMO_VALID_KEY][1], torch.tensor([True, True, False]))
+    assert torch.equal(out[DEMO_ACTIONS_KEY][1, :2], actions[1:3])
+    assert torch.equal(out[DEMO_VALID_KEY][3], torch.tensor([True, True, False]))  # episode 1
+    assert torch.equal(out[DEMO_ACTIONS_KEY][3, :2], actions[3:5])
+    plain = demo_transitions(demos, reward_fn, [2], max_length=3, latent_dim=4,
+                             windows_per_step=1, her_k=0)  # fmt: skip
+    assert DEMO_ACTIONS_KEY not in plain.keys()
+    online = ReplayBuffer(storage=LazyTensorStorage(20))
+    online.extend(plain.expand(4, T).reshape(-1).clone())
+    batch = DemoReplay(out, fraction=0.5).sample(online, 8)
+    assert batch[DEMO_ACTIONS_KEY].shape == (8, 3, 2)
+    assert not batch[DEMO_VALID_KEY][:4].any() and batch[DEMO_VALID_KEY][4:, 0].all()
