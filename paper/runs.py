@@ -57,6 +57,7 @@ GROUP_DEFAULTS = {
     "action_space.min_macro_length": 1,
     "algo.demo_fraction": 0.0,
     "algo.bc_weight": 0.0,
+    "algo.bc_target": "window",
     "decoder.model.epochs": 150,
     "decoder.model.units": [4, 2, 1],
     "algo.clip_targets": False,

@@ -11,7 +11,7 @@ How the KL is measured (``algo.kl_space``), a policy started at the prior
 the executed macro length (``action_space.min_macro_length``; SAC+HER has no macros), demo
 replay (``algo.demo_fraction``: that share of every SAC gradient batch drawn from transitions
 cut out of the base-task demos, for EASRL-SAC and SAC+HER alike), Q-filtered behaviour cloning
-on those demo rows (``algo.bc_weight``) and each SAC update schedule
+on those demo rows (``algo.bc_weight``, toward ``algo.bc_target``) and each SAC update schedule
 (``algo.utd_basis``, ``algo.utd_ratio``, ``algo.actor_every``) make arms of their own; arms
 are compared at equal task and budget, and SAC+HER without demo replay is the baseline
 wherever it was run.
@@ -31,8 +31,8 @@ Examples:
     'EASRL-SAC + learned prior, macros >= 3 env steps, demo replay (0.5 of each batch)'
     >>> arm_label("primitive", "none", demo_fraction="0.5")
     'SAC+HER, demo replay (0.5 of each batch)'
-    >>> arm_label("latent", "learned", demo_fraction="0.5", bc_weight="1.0")
-    'EASRL-SAC + learned prior, demo replay (0.5 of each batch), Q-filtered BC (weight 1)'
+    >>> arm_label("primitive", "none", demo_fraction="0.5", bc_weight="1.0", bc_target="steps")
+    "SAC+HER, demo replay (0.5 of each batch), Q-filtered BC on the demo's steps (weight 1)"
     >>> schedule_label("env_steps", "1.0", "1")
     '1 update per env step'
 """
@@ -121,10 +121,10 @@ class Setting(NamedTuple):
     Examples:
         >>> key = Setting(
         ...     "FetchPush", "latent", "learned", "box", "env_steps", "1.0", "1", "0", "True", "1",
-        ...     "0.0", "0.0", "2e5",
+        ...     "0.0", "0.0", "window", "2e5",
         ... )
-        >>> key.arm
-        ('latent', 'learned', 'box', 'env_steps', '1.0', '1', '0', 'True', '1', '0.0', '0.0')
+        >>> key.arm[-3:]
+        ('0.0', '0.0', 'window')
         >>> key.label
         'EASRL-SAC + learned prior'
         >>> key._replace(prior_init="1000").label
@@ -149,12 +149,13 @@ class Setting(NamedTuple):
     min_macro_length: str
     demo_fraction: str
     bc_weight: str
+    bc_target: str
     budget: str
 
     @property
     def arm(self) -> tuple[str, ...]:
         """What the arm is, whatever the task and budget."""
-        return tuple(self)[1:12]
+        return tuple(self)[1:13]
 
     @property
     def prior_init_steps(self) -> int:
@@ -261,19 +262,27 @@ def _bc_weight(bc_weight: str) -> float:
     return -1.0 if math.isnan(weight) else weight
 
 
-def bc_weight_label(bc_weight: str) -> str:
-    """Words for Q-filtered behaviour cloning on the demo rows of each batch (empty where
-    there was none).
+BC_TARGET_WORDS = {"window": "demo windows", "steps": "the demo's steps"}
+"""``algo.bc_target`` in words: the demo window's macro features, or the demo's own actions
+over the steps the policy's macro runs."""
+
+
+def bc_weight_label(bc_weight: str, bc_target: str = "window") -> str:
+    """Words for Q-filtered behaviour cloning on the demo rows of each batch, toward
+    ``bc_target`` (empty where there was none).
 
     Examples:
         >>> bc_weight_label("1.0"), bc_weight_label("0.0"), bc_weight_label("-")
-        ('Q-filtered BC (weight 1)', '', '')
+        ('Q-filtered BC on demo windows (weight 1)', '', '')
+        >>> bc_weight_label("1.0", "steps")
+        "Q-filtered BC on the demo's steps (weight 1)"
     """
     weight = _bc_weight(bc_weight)
     if weight == DEFAULT_BC_WEIGHT:
         return ""
     amount = bc_weight if weight < 0 else f"{weight:g}"
-    return f"Q-filtered BC (weight {amount})"
+    target = BC_TARGET_WORDS.get(bc_target, bc_target)
+    return f"Q-filtered BC on {target} (weight {amount})"
 
 
 def demo_fraction_label(demo_fraction: str) -> str:
@@ -377,6 +386,7 @@ def arm_label(
     min_macro_length: str = str(DEFAULT_MIN_MACRO_LENGTH),
     demo_fraction: str = str(DEFAULT_DEMO_FRACTION),
     bc_weight: str = str(DEFAULT_BC_WEIGHT),
+    bc_target: str = "window",
 ) -> str:
     """An arm's name: EASRL-SAC (latent) with its prior, or SAC+HER (primitive), with the
     policy's start at the prior, its TD target, its floor on the macro length, its demo
@@ -396,7 +406,7 @@ def arm_label(
         label += f", {floor}"
     if replay := demo_fraction_label(demo_fraction):
         label += f", {replay}"
-    if clone := bc_weight_label(bc_weight):
+    if clone := bc_weight_label(bc_weight, bc_target):
         label += f", {clone}"
     if _schedule(basis, ratio, actor_every) != DEFAULT_SCHEDULE:
         label += f" ({schedule_label(basis, ratio, actor_every)})"
@@ -435,6 +445,7 @@ def arm_order(key: Setting) -> tuple:
         key.bc_share != DEFAULT_BC_WEIGHT,
         key.bc_share,
         key.bc_weight,
+        key.bc_target,
         key.schedule != DEFAULT_SCHEDULE,
         key.schedule,
     )
@@ -490,6 +501,7 @@ def tabulate(spec: ExperimentSpec, rs: ResultSet) -> str:
                     min_macro_length=key.min_macro_length,
                     demo_fraction=key.demo_fraction,
                     bc_weight=key.bc_weight,
+                    bc_target=key.bc_target,
                 ),
                 _prior_label(key.prior, key.kl_space, key.prior_init, key.kl_in_target),
                 schedule_label(key.basis, key.ratio, key.actor_every),
@@ -677,6 +689,7 @@ SPEC = ExperimentSpec(
         "action_space.min_macro_length",
         "algo.demo_fraction",
         "algo.bc_weight",
+        "algo.bc_target",
         "total_env_steps",
     ),
     finding="EASRL (RobotHand in the paper) learns the target tasks better than "

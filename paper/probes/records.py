@@ -64,6 +64,7 @@ SAC_SETTINGS = (
     "target_kl",
     "demo_fraction",
     "bc_weight",
+    "bc_target",
 )
 """SAC options the diagnosis varied: a run's ``setting`` lists those it changed
 (``target_kl`` only with a prior: without one it is unused)."""

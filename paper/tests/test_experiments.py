@@ -698,24 +698,31 @@ def test_fetch_pick_and_place_behaviour_cloning_is_an_arm_of_its_own(tmp_path):
     jobs += [_pnp_job("latent", "learned", s + 100, 0.7, **replay, bc_weight=0.0) for s in SEEDS]
     jobs += [_pnp_job("latent", "learned", s, 0.85, **replay, bc_weight=1.0) for s in SEEDS]
     jobs += [_pnp_job("latent", "learned", s, 0.8, **replay, bc_weight=0.1) for s in SEEDS]
+    steps = dict(bc_weight=1.0, bc_target="steps")
+    jobs += [_pnp_job("latent", "learned", s, 0.9, **replay, **steps) for s in SEEDS]
     jobs += [_pnp_job("primitive", "none", s, 0.2) for s in SEEDS]
     md = _section(rendered(tmp_path, "fetch_pick_and_place", jobs), "fetch_pick_and_place")
     runs = read_csv(tmp_path / "results" / "fetch_pick_and_place" / "runs.csv")
-    assert sorted(r["algo.bc_weight"] for r in runs) == ["0.0"] * 9 + ["0.1"] * 3 + ["1.0"] * 3
+    weights = sorted((r["algo.bc_weight"], r["algo.bc_target"]) for r in runs)
+    assert weights == [("0.0", "window")] * 9 + [("0.1", "window")] * 3 + [
+        ("1.0", "steps")] * 3 + [("1.0", "window")] * 3  # fmt: skip
     words = "demo replay (0.5 of each batch)"
     rows = [x for x in md.splitlines() if x.startswith("| FetchPickAndPlace |")]
+    windows, steps = "Q-filtered BC on demo windows", "Q-filtered BC on the demo's steps"
     assert [row.split(" | ")[1] for row in rows] == [
         f"EASRL-SAC, {words}",
-        f"EASRL-SAC, {words}, Q-filtered BC (weight 0.1)",
-        f"EASRL-SAC, {words}, Q-filtered BC (weight 1)",
+        f"EASRL-SAC, {words}, {windows} (weight 0.1)",
+        f"EASRL-SAC, {words}, {steps} (weight 1)",
+        f"EASRL-SAC, {words}, {windows} (weight 1)",
         "SAC+HER",
     ]
     arm = "learned | 1 update per env step | 200000"
     assert f"| EASRL-SAC, {words} | {arm} | 6 | 0.70 ± 0.00 |" in md  # unset and 0 pooled
-    assert f"| EASRL-SAC, {words}, Q-filtered BC (weight 1) | {arm} | 3 | 0.85 ± 0.00 |" in md
+    assert f"| EASRL-SAC, {words}, {windows} (weight 1) | {arm} | 3 | 0.85 ± 0.00 |" in md
+    assert f"| EASRL-SAC, {words}, {steps} (weight 1) | {arm} | 3 | 0.90 ± 0.00 |" in md
     goal = "Goal on FetchPickAndPlace within 200,000 env steps, "
     assert (
-        f"{goal}EASRL-SAC + learned prior, {words}, Q-filtered BC (weight 1): **met**: "
+        f"{goal}EASRL-SAC + learned prior, {words}, {windows} (weight 1): **met**: "
         "mean final eval success 0.85 ± 0.00 (n=3), >= 0.8: yes; above SAC+HER"
     ) in md
 
