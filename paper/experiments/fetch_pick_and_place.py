@@ -238,28 +238,26 @@ def _min_macro_steps(min_macro_length: str) -> int:
     return _whole_number(min_macro_length, DEFAULT_MIN_MACRO_LENGTH)
 
 
-def _demo_share(demo_fraction: str) -> float:
-    """``algo.demo_fraction`` as a number: 0 where not given (``"-"``, empty), ``-1`` where not
-    a number (named as it was written)."""
-    if demo_fraction in ("-", ""):
-        return DEFAULT_DEMO_FRACTION
+def _number(value: str, default: float) -> float:
+    """A group key's value as a number: ``default`` where not given (``"-"``, empty), ``-1``
+    where not a number (named as it was written)."""
+    if value in ("-", ""):
+        return default
     try:
-        share = float(demo_fraction)
+        number = float(value)
     except ValueError:
         return -1.0
-    return -1.0 if math.isnan(share) else share
+    return -1.0 if math.isnan(number) else number
+
+
+def _demo_share(demo_fraction: str) -> float:
+    """``algo.demo_fraction`` as a number (:func:`_number`; 0 where not given)."""
+    return _number(demo_fraction, DEFAULT_DEMO_FRACTION)
 
 
 def _bc_weight(bc_weight: str) -> float:
-    """``algo.bc_weight`` as a number: 0 where not given (``"-"``, empty), ``-1`` where not a
-    number (named as it was written)."""
-    if bc_weight in ("-", ""):
-        return DEFAULT_BC_WEIGHT
-    try:
-        weight = float(bc_weight)
-    except ValueError:
-        return -1.0
-    return -1.0 if math.isnan(weight) else weight
+    """``algo.bc_weight`` as a number (:func:`_number`; 0 where not given)."""
+    return _number(bc_weight, DEFAULT_BC_WEIGHT)
 
 
 BC_TARGET_WORDS = {"window": "demo windows", "steps": "the demo's steps"}
