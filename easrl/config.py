@@ -34,6 +34,10 @@ ACTION_SPACE_KINDS = (
 )
 LEARNED_KINDS = ("latent", "segment_library", "vae", "fixed_vae")
 
+BC_TARGETS = ("window", "steps")
+"""What a latent policy's decoded macro is cloned toward (``algo.bc_target``,
+:mod:`easrl.agents.demo_bc`)."""
+
 
 @dataclass
 class EnvConfig:

@@ -19,7 +19,7 @@ from __future__ import annotations
 import math
 from typing import Any
 
-from easrl.config import ACTION_SPACE_KINDS, LEARNED_KINDS, to_plain
+from easrl.config import ACTION_SPACE_KINDS, BC_TARGETS, LEARNED_KINDS, to_plain
 
 CRITIC_INPUTS = ("auto", "latent", "latent+macro", "macro")
 
@@ -386,8 +386,8 @@ def validate(cfg: Any) -> None:
         if bc_weight < 0.0:
             _fail(f"algo.bc_weight={bc_weight} must be >= 0 (0: no behaviour cloning)")
         bc_target = getattr(cfg.algo, "bc_target", "window")
-        if bc_target not in ("window", "steps"):
-            _fail(f"algo.bc_target={bc_target} is not one of window, steps")
+        if bc_target not in BC_TARGETS:
+            _fail(f"algo.bc_target={bc_target} is not one of {', '.join(BC_TARGETS)}")
         if bc_weight and not fraction:
             _fail(
                 f"algo.bc_weight={bc_weight} clones the demo rows of each batch and there are "

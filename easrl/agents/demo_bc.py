@@ -55,6 +55,7 @@ from torchrl.objectives import SACLoss
 
 from easrl.agents.networks import MacroFeatures, summarise_macro
 from easrl.agents.sub_macro import MACRO_FEATURES_KEY
+from easrl.config import BC_TARGETS
 
 DEMO_KEY = "from_demo"
 """The ``[N, 1]`` bool entry :class:`~easrl.agents.demo_replay.DemoReplay` marks demo rows with."""
@@ -68,9 +69,6 @@ DEMO_VALID_KEY = "demo_valid"
 
 DEMO_ONLY_KEYS = (DEMO_ACTIONS_KEY, DEMO_VALID_KEY)
 """Entries only demo rows carry (online rows get zeros in a mixed batch)."""
-
-BC_TARGETS = ("window", "steps")
-"""What a latent policy's decoded macro is cloned toward (``algo.bc_target``)."""
 
 
 class QFilteredBC:
