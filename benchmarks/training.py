@@ -5,8 +5,9 @@ FetchPickAndPlace with the Fetch preset of EASRL-SAC (``fetch_pick_and_place_pri
 learned skill prior, 2 updates per decision): EASRL-SAC in the preset decoder's latent space
 (``action_space=latent``) and our SAC+HER on primitive actions (``action_space=primitive``
 with :data:`PRIMITIVE_OVERRIDES`: no prior, 1 update per env step, no alpha cap, SAC's
-entropy in the TD target, no macro floor, i.e. the SAC+HER of the ``paper_fetch`` and
-``fetch_pick_and_place`` sweeps and of ``experiment=fetch_pick_and_place_her``).
+entropy in the TD target, no macro floor, no demo replay, i.e. the SAC+HER of the
+``paper_fetch`` and ``fetch_pick_and_place`` sweeps and of
+``experiment=fetch_pick_and_place_her``).
 Each runs ``training.env_steps`` env steps after its random warm-up (the loop's timers start
 at the first gradient update) and reports env steps/s, ms per update, updates per env step,
 and the ms per env step spent collecting vs updating. The last line reads
@@ -40,6 +41,7 @@ PRIMITIVE_OVERRIDES = (
     "algo.max_alpha=null",
     "algo.kl_in_target=true",
     "action_space.min_macro_length=1",
+    "algo.demo_fraction=0",
 )
 """The primitive arm is plain SAC+HER whatever the preset: a skill prior lives in a latent
 space, and SAC+HER takes one update per env step (for primitive actions a decision *is* an

@@ -223,12 +223,15 @@ def test_the_action_space_picks_the_sac_update_schedule(overrides, schedule):
 def test_the_fetch_presets_sac_her_baseline_is_plain_sac_her_on_the_same_run_settings():
     """``experiment=fetch_pick_and_place_her`` is the Fetch preset on primitive actions with
     plain SAC (entropy bonus in the TD target, no prior, no alpha cap, no macro floor): the
-    SAC+HER of experiment 9, whatever latent-only settings the preset itself carries."""
+    SAC+HER of experiment 9 (no demo replay), whatever latent-only settings the preset itself
+    carries."""
     her = _compose("experiment=fetch_pick_and_place_her")
     latent = _compose("experiment=fetch_pick_and_place_prior")
     validate(her)
     assert her.action_space.kind == "primitive" and her.action_space.min_macro_length == 1
     assert her.algo.prior == "none" and her.algo.max_alpha is None and her.algo.kl_in_target
+    # the latent preset replays the demos in half of each batch; its baseline is plain SAC+HER
+    assert float(latent.algo.demo_fraction) == 0.5 and float(her.algo.demo_fraction) == 0.0
     assert (her.algo.utd_basis, float(her.algo.utd_ratio)) == ("env_steps", 1.0)
     for key in ("total_env_steps", "eval_every", "eval_episodes", "her", "her_k", "env"):
         assert her[key] == latent[key], key
