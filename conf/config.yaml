@@ -20,7 +20,7 @@ her: null                  # hindsight relabelling: null = on for goal-condition
 her_k: 4
 artifacts_dir: ${oc.env:EASRL_ARTIFACTS,artifacts}
 device: cpu
-progress: true
+progress: true   # tqdm bars; false (the sweep presets): one status line per evaluation instead
 threads: 1
 plot: true
 

@@ -318,7 +318,8 @@ class TrainConfig:
         her_k: relabelled copies per transition (the "future" strategy).
         artifacts_dir: cache for demos, segmentations and decoders.
         device: torch device.
-        progress: tqdm progress bars.
+        progress: tqdm progress bars; without them, one status line per evaluation
+            (:class:`easrl.train.status_line.StatusLine`).
         threads: torch threads (``torch.set_num_threads``).
 
     Examples:

@@ -37,6 +37,7 @@ from easrl.train.checkpointing import checkpoint_path, resume, save
 from easrl.train.evaluation import SuccessFn, evaluate, plot_learning_curve
 from easrl.train.loggers import finish_loggers, make_loggers, wandb_run_id
 from easrl.train.scalar_logs import trim_scalar_logs
+from easrl.train.status_line import StatusLine
 
 
 def train(run: RunParts) -> dict[str, Any]:
@@ -66,6 +67,9 @@ def train(run: RunParts) -> dict[str, Any]:
         disable=not cfg.progress,
         dynamic_ncols=True,
     )
+    status = None  # without a bar, one plain line per evaluation says where the run is
+    if not cfg.progress:
+        status = StatusLine(cfg.env.name, int(cfg.seed), total, progress["env_steps"], start)
     collector = None
     if progress["env_steps"] < total:
         collector = make_collector(cfg, run.env, run.agent.actor, progress)
@@ -102,6 +106,8 @@ def train(run: RunParts) -> dict[str, Any]:
             if next_eval is not None and progress["env_steps"] >= next_eval and not done:
                 result = _evaluate(run, loggers)
                 bar.set_postfix(eval_success=f"{result['success_rate']:.2f}")
+                if status is not None:
+                    status.say(progress["env_steps"], result)
                 next_eval = _next_multiple(progress["env_steps"], every_eval)
             # checkpoint, and restart from it as a resumed run would
             if next_ckpt is not None and progress["env_steps"] >= next_ckpt and not done:

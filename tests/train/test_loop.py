@@ -63,6 +63,31 @@ def test_ppo_runs_through_the_same_loop(tmp_path):
     assert ckpt["format"] == "easrl.train/1"
 
 
+def test_a_run_without_a_progress_bar_prints_one_status_line_per_evaluation(tmp_path, capsys):
+    """Sweep presets turn the bar off; each evaluation then prints where the run is, its
+    eval success, its rate and the time left, so a background run's log is not silent."""
+    summary = train(make_run(_tiny_ppo_config(), tmp_path / "run"))
+    lines = [ln for ln in capsys.readouterr().out.splitlines() if ln.startswith("[easrl.train]")]
+    # evaluations at 16 and 32 (the final one at 48 is the run's summary)
+    assert len(lines) == 2, lines
+    for line, row in zip(lines, summary["history"], strict=False):
+        assert line.startswith("[easrl.train] ContinuousWorld-DownOnly seed 0: ")
+        assert f"{row['env_steps']}/48 env steps" in line
+        assert f"eval success {row['eval/success_rate']:.2f}" in line
+        assert "env steps/h" in line and "left" in line
+
+
+def test_the_status_line_times_only_this_processes_steps():
+    """A resumed run's rate counts the steps it ran, not the ones it restored."""
+    from easrl.train.status_line import StatusLine
+
+    line = StatusLine("FetchPush", 1, total=200_000, start_steps=100_000, start_time=0.0)
+    text = line.format(110_000, {"success_rate": 0.25}, now=600.0)  # 10k in 10 minutes
+    assert "110,000/200,000 env steps (55%)" in text and "eval success 0.25" in text
+    assert "60,000 env steps/h" in text and "about 1 h 30 min left" in text
+    assert "env steps/h" not in line.format(100_000, {}, now=0.0)  # nothing run yet
+
+
 def test_collector_rounds_batches_and_random_steps_to_whole_batches(tmp_path):
     cfg = tiny_sac_config()
     cfg.algo.frames_per_batch, cfg.algo.init_random_frames = 7, 8  # two envs: 6 per batch
