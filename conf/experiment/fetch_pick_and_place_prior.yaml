@@ -11,7 +11,8 @@
 # against 0.08, at 2.5x the updates. Half of every SAC batch is windows cut from the base
 # task's demos (demo replay): on the same 3 seeds at 200k, final eval 0.72 against 0.53 (200
 # episodes: 0.73 against 0.56), mean eval over the run 0.61 against 0.43 (docs/prior.md;
-# experiment 9 of docs/results.md). Runs of the preset before demo replay resume with algo.demo_fraction=0.
+# experiment 9 of docs/results.md). Runs of the preset from before demo replay resume, and
+# reproduce, with algo.demo_fraction=0 added.
 #   python scripts/train.py experiment=fetch_pick_and_place_prior       # one run (learned prior)
 #   python scripts/train.py -m experiment=fetch_pick_and_place_prior    # standard, learned x 3 seeds
 # Its SAC+HER baseline (primitive actions: 1 update per env step; no prior, no alpha cap):
