@@ -58,4 +58,5 @@ def collect(
         hardware=hardware,
         where=where,
         append=append,
+        pin=spec.pinned,
     )

@@ -180,6 +180,14 @@ def find_runs(roots: Iterable[str | os.PathLike]) -> list[Run]:
     return sorted(runs, key=lambda r: r.path)
 
 
+def _runs_under(runs: Sequence[Run], root: str | os.PathLike) -> list[Run]:
+    """The runs whose folder is ``root`` or lies under it."""
+    root = Path(root).resolve()
+    return [
+        r for r in runs if root == Path(r.path).resolve() or root in Path(r.path).resolve().parents
+    ]
+
+
 def hardware_info() -> str:
     """The machine in one line: CPU model, logical cores, torch version, OS."""
     cpu = platform.processor() or platform.machine()
@@ -200,14 +208,69 @@ def hardware_info() -> str:
     return f"{cpu}, {cores} logical cores, CPU only, {tv}, {platform.system()}"
 
 
-def sweep_command(sweep_dir: str | os.PathLike) -> str | None:
-    """The command line of a Hydra multirun, from its ``multirun.yaml`` (``None`` if absent)."""
+def _sets(overrides: Sequence[str], key: str) -> bool:
+    """Whether one of ``overrides`` sets ``key`` (``key=``, ``+key=`` or ``++key=``)."""
+    return any(o.lstrip("+").split("=", 1)[0] == key for o in overrides)
+
+
+def _override_text(value: Any) -> str:
+    """A config value as Hydra's command line writes it (``true``, ``null``, ``0.5``)."""
+    if isinstance(value, bool):
+        return "true" if value else "false"
+    return "null" if value is None else str(value)
+
+
+def pinned_overrides(
+    runs: Sequence[Run], overrides: Sequence[str], pin: Sequence[str]
+) -> list[str]:
+    """``key=value`` for each key of ``pin`` that ``overrides`` leave to the preset, with
+    the value ``runs`` ran with (:data:`GROUP_DEFAULTS` for runs made before the key
+    existed); a key the runs disagree on (swept by the preset itself) is left out.
+
+    Examples:
+        >>> runs = [Run(path="r", status="ok", config={"algo": {"demo_fraction": 0.5}})]
+        >>> pinned_overrides(runs, ["seed=1"], ("algo.demo_fraction", "algo.bc_weight"))
+        ['algo.demo_fraction=0.5', 'algo.bc_weight=0.0']
+    """
+    out = []
+    for key in pin:
+        if _sets(overrides, key):
+            continue
+        values = {_override_text(r.value(key, GROUP_DEFAULTS.get(key))) for r in runs}
+        if len(values) == 1:
+            out.append(f"{key}={values.pop()}")
+    return out
+
+
+def run_command(run: Run, pin: Sequence[str] = ()) -> str:
+    """The command line of a single run: its overrides, plus its own value of each key of
+    ``pin`` they leave to the preset, so the command reproduces the run after the
+    preset's default changes.
+
+    Examples:
+        >>> run = Run(path="r", status="ok", config={"algo": {"bc_weight": 1.0}},
+        ...           overrides=["experiment=fetch_pick_and_place_prior", "seed=1"])
+        >>> run_command(run, pin=("algo.demo_fraction", "algo.bc_weight")).split()[3:]
+        ['seed=1', 'algo.demo_fraction=0.0', 'algo.bc_weight=1.0']
+    """
+    return " ".join(
+        ["python scripts/train.py", *run.overrides, *pinned_overrides([run], run.overrides, pin)]
+    )
+
+
+def sweep_command(
+    sweep_dir: str | os.PathLike, runs: Sequence[Run] = (), pin: Sequence[str] = ()
+) -> str | None:
+    """The command line of a Hydra multirun, from its ``multirun.yaml`` (``None`` if absent),
+    plus the value its ``runs`` share of each key of ``pin`` it leaves to the preset (see
+    :func:`pinned_overrides`)."""
     path = Path(sweep_dir) / "multirun.yaml"
     if not path.is_file():
         return None
     cfg = _read_yaml(path) or {}
-    task = ((cfg.get("hydra") or {}).get("overrides") or {}).get("task") or []
-    return " ".join(["python scripts/train.py -m", *[str(t) for t in task]])
+    task = [str(t) for t in ((cfg.get("hydra") or {}).get("overrides") or {}).get("task") or []]
+    pins = pinned_overrides(runs, task, pin) if runs else []
+    return " ".join(["python scripts/train.py -m", *task, *pins])
 
 
 # -- result files ---------------------------------------------------------------------
@@ -325,6 +388,7 @@ def collect_runs(
     hardware: str | None = None,
     where: Mapping[str, str] | None = None,
     append: bool = False,
+    pin: Sequence[str] = (),
 ) -> Path:
     """Save the small result files of experiment ``name`` from its run folders.
 
@@ -349,6 +413,9 @@ def collect_runs(
             reuse runs of another sweep or drop some.
         append: keep the experiment's collected runs and add these (a run already
             collected is refused, so that none counts twice).
+        pin: config keys whose recorded value each command carries where its overrides
+            leave it to the preset (:func:`run_command`): keys whose preset default
+            changed, so that the command still reproduces the run.
 
     Returns:
         the experiment's results folder.
@@ -411,9 +478,11 @@ def collect_runs(
             row[k] = group_value(row, k)
     write_csv(out / "runs.csv", header, rows)
     write_csv(out / "curves.csv", ["run", "source", "metric", "env_steps", "value"], curve_rows)
-    commands = sorted({c for c in (sweep_command(r) for r in run_roots) if c})
+    commands = sorted(
+        {c for c in (sweep_command(r, _runs_under(runs, r), pin) for r in run_roots) if c}
+    )
     if not commands:  # single runs: their own command lines
-        commands = sorted({" ".join(["python scripts/train.py", *r.overrides]) for r in runs})
+        commands = sorted({run_command(r, pin) for r in runs})
     budgets = sorted(
         {int(r.value("total_env_steps")) for r in runs if r.value("total_env_steps") is not None}
     )

@@ -61,6 +61,9 @@ class ExperimentSpec:
         threshold: the success rate an experiment that counts env steps to success uses.
         plot: ``(spec, results, png path) -> path or None``: the experiment's own figure;
             ``None``: the learning curves of :func:`paper.plots.plot_experiment`.
+        pinned: config keys whose preset default changed during the experiment's life:
+            each run's recorded command carries its own value of each (see
+            :func:`paper.runs.run_command`), so the command still reproduces the run.
 
     Examples:
         >>> from paper.experiments import EXPERIMENTS
@@ -78,6 +81,7 @@ class ExperimentSpec:
     panels: tuple[Panel, ...] = CURVE_PANELS
     threshold: float = 0.8
     plot: Callable[[ExperimentSpec, ResultSet, Path], Path | None] | None = None
+    pinned: tuple[str, ...] = ()
 
     @property
     def command(self) -> str:

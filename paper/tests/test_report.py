@@ -12,7 +12,7 @@ import shutil
 from pathlib import Path
 
 import pytest
-from fake_runs import SEEDS, rendered, rendered_after_appending, write_sweep
+from fake_runs import SEEDS, rendered, rendered_after_appending, write_run, write_sweep
 
 from paper.plots import longest_budget_groups
 from paper.report import EXPERIMENTS, collect, load_results, render
@@ -397,3 +397,40 @@ def test_reading_logs_does_not_import_torch():
     code = "import sys, paper.report; print('torch' in sys.modules)"
     out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=True)
     assert out.stdout.strip() == "False"
+
+
+def test_recorded_commands_pin_the_keys_whose_preset_default_changed(tmp_path):
+    """Experiment 9 pins demo replay and BC: a run that left them to the preset records its
+    own values, so its command reproduces it after the preset's default changed (session
+    21: the Fetch preset replays the demos). A key the command sets is not repeated."""
+    fetch = dict(env="FetchPickAndPlace", algo="sac", total=200_000, success=(0.2, 0.4))
+    old = write_run(
+        tmp_path / "runs" / "old",
+        **fetch,
+        seed=SEEDS[0],
+        overrides=["experiment=fetch_pick_and_place_prior", f"seed={SEEDS[0]}"],
+    )
+    bc = write_run(
+        tmp_path / "runs" / "bc",
+        **fetch,
+        seed=SEEDS[1],
+        overrides=["experiment=fetch_pick_and_place_prior", "algo.bc_weight=1.0"],
+        algo_extra={"demo_fraction": 0.5, "bc_weight": 1.0, "bc_target": "steps"},
+    )
+    out = collect("fetch_pick_and_place", [old, bc], tmp_path / "results")
+    commands = json.loads((out / "meta.json").read_text())["commands"]
+    assert sorted(commands) == [
+        "python scripts/train.py experiment=fetch_pick_and_place_prior algo.bc_weight=1.0 "
+        "algo.demo_fraction=0.5 algo.bc_target=steps",
+        "python scripts/train.py experiment=fetch_pick_and_place_prior "
+        f"seed={SEEDS[0]} algo.demo_fraction=0.0 algo.bc_weight=0.0 algo.bc_target=window",
+    ]
+    task = ["experiment=fetch_pick_and_place_prior", "seed=1,2", "algo.bc_weight=0"]
+    jobs = [dict(**fetch, seed=s, algo_extra={"demo_fraction": 0.5}) for s in (1, 2)]
+    sweep = write_sweep(tmp_path / "sweep", task, jobs)
+    out = collect("fetch_pick_and_place", [sweep], tmp_path / "results2")
+    assert json.loads((out / "meta.json").read_text())["commands"] == [
+        "python scripts/train.py -m "
+        + " ".join(task)
+        + " algo.demo_fraction=0.5 algo.bc_target=window"
+    ]
