@@ -699,6 +699,6 @@ SPEC = ExperimentSpec(
     judge=judge,
     plot=plot_arms,
     threshold=0.8,
-    # the Fetch preset replays the demos since session 21: older runs' commands carry these
+    # preset defaults that changed over the runs (the Fetch preset now replays the demos)
     pinned=("algo.demo_fraction", "algo.bc_weight", "algo.bc_target"),
 )

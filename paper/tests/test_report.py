@@ -401,8 +401,8 @@ def test_reading_logs_does_not_import_torch():
 
 def test_recorded_commands_pin_the_keys_whose_preset_default_changed(tmp_path):
     """Experiment 9 pins demo replay and BC: a run that left them to the preset records its
-    own values, so its command reproduces it after the preset's default changed (session
-    21: the Fetch preset replays the demos). A key the command sets is not repeated."""
+    own values, so its command reproduces it after the preset's default changed (the Fetch
+    preset now replays the demos). A key the command sets is not repeated."""
     fetch = dict(env="FetchPickAndPlace", algo="sac", total=200_000, success=(0.2, 0.4))
     old = write_run(
         tmp_path / "runs" / "old",
