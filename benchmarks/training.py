@@ -42,6 +42,7 @@ PRIMITIVE_OVERRIDES = (
     "algo.kl_in_target=true",
     "action_space.min_macro_length=1",
     "algo.demo_fraction=0",
+    "algo.bc_weight=0",
 )
 """The primitive arm is plain SAC+HER whatever the preset: a skill prior lives in a latent
 space, and SAC+HER takes one update per env step (for primitive actions a decision *is* an

@@ -232,6 +232,9 @@ def test_the_fetch_presets_sac_her_baseline_is_plain_sac_her_on_the_same_run_set
     assert her.algo.prior == "none" and her.algo.max_alpha is None and her.algo.kl_in_target
     # the latent preset replays the demos in half of each batch; its baseline is plain SAC+HER
     assert float(latent.algo.demo_fraction) == 0.5 and float(her.algo.demo_fraction) == 0.0
+    # ... and clones the demo's steps (Q-filtered BC); the baseline clones nothing
+    assert (float(latent.algo.bc_weight), latent.algo.bc_target) == (1.0, "steps")
+    assert (float(her.algo.bc_weight), her.algo.bc_target) == (0.0, "window")
     assert (her.algo.utd_basis, float(her.algo.utd_ratio)) == ("env_steps", 1.0)
     for key in ("total_env_steps", "eval_every", "eval_episodes", "her", "her_k", "env"):
         assert her[key] == latent[key], key

@@ -1,8 +1,9 @@
 # @package _global_
 # The SAC+HER baseline of the Fetch preset (fetch_pick_and_place_prior): the same env, budget,
 # evaluation and SAC settings on primitive actions, with plain SAC's entropy bonus (no prior,
-# no alpha cap, the entropy in the TD target), 1 update per env step, no macro floor and no
-# demo replay (add algo.demo_fraction=0.5 for the control given the same demos).
+# no alpha cap, the entropy in the TD target), 1 update per env step, no macro floor, no
+# demo replay and no behaviour cloning (add algo.demo_fraction=0.5 for the control given the
+# same demos).
 #   python scripts/train.py experiment=fetch_pick_and_place_her                  # one run
 #   python scripts/train.py -m experiment=fetch_pick_and_place_her               # 3 seeds
 #   python scripts/train.py experiment=fetch_pick_and_place_her env=FetchPush    # transfer task
@@ -16,6 +17,8 @@ algo:
   max_alpha: null
   kl_in_target: true
   demo_fraction: 0.0
+  bc_weight: 0.0
+  bc_target: window
 
 action_space:
   min_macro_length: 1

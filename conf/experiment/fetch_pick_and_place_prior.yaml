@@ -11,8 +11,12 @@
 # against 0.08, at 2.5x the updates. Half of every SAC batch is windows cut from the base
 # task's demos (demo replay): on the same 3 seeds at 200k, final eval 0.72 against 0.53 (200
 # episodes: 0.73 against 0.56), mean eval over the run 0.61 against 0.43 (docs/prior.md;
-# experiment 9 of docs/results.md). Runs of the preset from before demo replay resume, and
-# reproduce, with algo.demo_fraction=0 added.
+# experiment 9 of docs/results.md). The actor also clones the demo's own actions over the
+# steps its macro runs where the critic rates them above its own (Q-filtered BC on the
+# demo's steps, weight 1): on the same 3 seeds at 200k, final eval 0.83 against 0.72
+# (200 episodes: 0.75 against 0.73), mean eval over the run 0.67 against 0.61. Runs of
+# the preset from before demo replay resume, and reproduce, with algo.demo_fraction=0
+# algo.bc_weight=0 added; runs from before BC, with algo.bc_weight=0 algo.bc_target=window.
 #   python scripts/train.py experiment=fetch_pick_and_place_prior       # one run (learned prior)
 #   python scripts/train.py -m experiment=fetch_pick_and_place_prior    # standard, learned x 3 seeds
 # Its SAC+HER baseline (primitive actions: 1 update per env step; no prior, no alpha cap):
@@ -29,6 +33,8 @@ algo:
   max_alpha: 1.0
   kl_in_target: false
   demo_fraction: 0.5
+  bc_weight: 1.0
+  bc_target: steps
 
 action_space:
   min_macro_length: 3

@@ -11,6 +11,7 @@ def test_the_latent_arm_is_the_fetch_preset_with_a_learned_prior_and_updates_per
     )
     assert cfg.algo.prior == "learned" and not cfg.algo.kl_in_target
     assert cfg.action_space.min_macro_length == 3 and float(cfg.algo.demo_fraction) == 0.5
+    assert float(cfg.algo.bc_weight) == 1.0 and cfg.algo.bc_target == "steps"
     assert (cfg.algo.utd_basis, float(cfg.algo.utd_ratio)) == ("decisions", 2.0)
     assert cfg.total_env_steps == 200_000
 
@@ -29,6 +30,7 @@ def test_the_primitive_arm_is_plain_sac_her_whatever_the_preset():
     )
     assert cfg.algo.prior == "none" and cfg.algo.max_alpha is None and cfg.algo.kl_in_target
     assert cfg.action_space.min_macro_length == 1 and float(cfg.algo.demo_fraction) == 0.0
+    assert float(cfg.algo.bc_weight) == 0.0
     for key in ("utd_basis", "utd_ratio", "lr", "gamma", "tau", "batch_size", "hidden"):
         assert cfg.algo[key] == plain.algo[key], key
     assert cfg.her == plain.her and cfg.her_k == plain.her_k
