@@ -699,6 +699,6 @@ SPEC = ExperimentSpec(
     judge=judge,
     plot=plot_arms,
     threshold=0.8,
-    # preset defaults that changed over the runs (the Fetch preset now replays the demos)
+    # preset defaults that changed over the runs (the Fetch preset now replays and clones demos)
     pinned=("algo.demo_fraction", "algo.bc_weight", "algo.bc_target"),
 )
