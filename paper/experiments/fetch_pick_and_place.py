@@ -43,6 +43,7 @@ import itertools
 import math
 import os
 import statistics
+import textwrap
 from collections.abc import Mapping, Sequence
 from pathlib import Path
 from typing import Any, NamedTuple
@@ -611,6 +612,12 @@ PLOT_PANELS = (
 BAND_LIMITS = {"success_rate": (0.0, 1.0), "macro_length": (1.0, None)}
 """The range a plotted CI band is clipped to: a rate lies in [0, 1], a macro runs >= 1 step."""
 
+LEGEND_CHARS = 110
+"""Characters per legend line (fontsize 7 on the 8.4-inch-wide figure): longer arm names wrap."""
+
+LINE_STYLES = ("-", "-.", ":")
+"""One style per round of the colour cycle, so arms past the palette's 10 colours stay apart."""
+
 
 def plot_arms(spec: ExperimentSpec, rs: ResultSet, path: str | os.PathLike) -> Path | None:
     """Two panels per task, one line per arm (each at its longest budget; mean and 95% CI
@@ -632,23 +639,24 @@ def plot_arms(spec: ExperimentSpec, rs: ResultSet, path: str | os.PathLike) -> P
     arms = [k.arm for k in sorted(groups, key=arm_order)]
     arms = list(dict.fromkeys(arms))  # one colour per arm, the same on every task
     palette = plt.get_cmap("tab10").colors
-    legend_in = 0.22 * (len(groups) + 1)  # one line per task and arm below the panels
-    fig, axes = plt.subplots(
-        len(envs), 2, figsize=(8.4, 3.2 * len(envs) + legend_in), squeeze=False
-    )
+    panels_in = 3.2 * len(envs)
+    fig, axes = plt.subplots(len(envs), 2, figsize=(8.4, panels_in), squeeze=False)
     labels: dict[str, Any] = {}
     for row, env in enumerate(envs):
         for key in sorted((k for k in groups if k.env == env), key=arm_order):
             runs = groups[key]
-            color = palette[arms.index(key.arm) % len(palette)]
+            rank, round_ = arms.index(key.arm) % len(palette), arms.index(key.arm) // len(palette)
+            color, style = palette[rank], LINE_STYLES[round_ % len(LINE_STYLES)]
             for ax, (source, metric, _, _) in zip(axes[row], PLOT_PANELS):
                 res = mean_curve([rs.curve(r["run"], source, metric) for r in runs])
                 if res is None:
                     continue
                 grid, mean, half = res
                 lw = 1.2 if key.primitive else 2.0
-                label = f"{env}: {key.label} (n={len(runs)})"
-                (line,) = ax.plot(grid, mean, color=color, lw=lw)
+                label = textwrap.fill(
+                    f"{env}: {key.label} (n={len(runs)})", LEGEND_CHARS, subsequent_indent="    "
+                )
+                (line,) = ax.plot(grid, mean, color=color, lw=lw, ls=style)
                 labels.setdefault(label, line)
                 low, high = BAND_LIMITS.get(metric, (None, None))  # a t band of few seeds
                 band_low = (mean - half).clip(min=low) if low is not None else mean - half
@@ -664,10 +672,12 @@ def plot_arms(spec: ExperimentSpec, rs: ResultSet, path: str | os.PathLike) -> P
             if metric == "success_rate":
                 ax.set_ylim(-0.05, 1.05)
     fig.suptitle(spec.title, fontsize=9)
-    height = fig.get_figheight()
+    legend_lines = sum(label.count("\n") + 1 for label in labels)
+    legend_in = 0.14 * (legend_lines + 2) if labels else 0.0  # below the panels
+    fig.set_figheight(panels_in + legend_in)
     if labels:  # one legend for all panels, below them, so long arm names stay readable
         fig.legend(labels.values(), labels.keys(), loc="lower center", fontsize=7, frameon=False)
-    fig.tight_layout(rect=(0, legend_in / height if labels else 0, 1, 1))
+    fig.tight_layout(rect=(0, legend_in / fig.get_figheight(), 1, 1))
     return save_figure(fig, path)
 
 
