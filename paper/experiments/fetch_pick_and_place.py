@@ -645,7 +645,7 @@ def plot_arms(spec: ExperimentSpec, rs: ResultSet, path: str | os.PathLike) -> P
     for row, env in enumerate(envs):
         for key in sorted((k for k in groups if k.env == env), key=arm_order):
             runs = groups[key]
-            rank, round_ = arms.index(key.arm) % len(palette), arms.index(key.arm) // len(palette)
+            round_, rank = divmod(arms.index(key.arm), len(palette))
             color, style = palette[rank], LINE_STYLES[round_ % len(LINE_STYLES)]
             for ax, (source, metric, _, _) in zip(axes[row], PLOT_PANELS):
                 res = mean_curve([rs.curve(r["run"], source, metric) for r in runs])
