@@ -184,6 +184,52 @@ def load_probe_entries(path: str | os.PathLike) -> list[dict[str, Any]]:
     return entries
 
 
+_SPELLED_OUT = {"algo.prior": str(SACConfig().prior), "action_space.min_macro_length": "1"}
+"""Latent-action keys a setting leaves out at their library default, and that default."""
+
+
+def _spelled_out(entries: Sequence[Mapping[str, Any]]) -> list[Mapping[str, Any]]:
+    """``entries`` with each latent run's setting naming the keys of :data:`_SPELLED_OUT`
+    that another latent row of the same table names: where one row reads
+    ``algo.prior=learned``, a row without a prior says ``algo.prior=none`` rather than
+    leaving the reader to infer it from an absence.
+
+    Examples:
+        >>> rows = [{"run": {"setting": s, "action_space": "latent"}}
+        ...         for s in ("algo.prior=learned action_space.min_macro_length=3", "preset")]
+        >>> for e in _spelled_out(rows):
+        ...     print(e["run"]["setting"])
+        algo.prior=learned action_space.min_macro_length=3
+        algo.prior=none action_space.min_macro_length=1
+    """
+
+    def latent(e: Mapping[str, Any]) -> bool:
+        return e["run"].get("action_space") != "primitive"
+
+    named = {
+        key
+        for e in entries
+        if latent(e)
+        for word in e["run"]["setting"].split("; ")[0].split()
+        for key in _SPELLED_OUT
+        if word.startswith(key + "=")
+    }
+    out = []
+    for e in entries:
+        head, sep, tail = e["run"]["setting"].partition("; ")
+        words = [] if head == "preset" else head.split()
+        missing = [
+            k for k in _SPELLED_OUT if k in named and not any(w.startswith(k + "=") for w in words)
+        ]
+        if latent(e) and missing:
+            prior = [f"{k}={_SPELLED_OUT[k]}" for k in missing if k.startswith("algo.")]
+            rest = [f"{k}={_SPELLED_OUT[k]}" for k in missing if not k.startswith("algo.")]
+            setting = " ".join(prior + words + rest) + sep + tail
+            e = {**e, "run": {**e["run"], "setting": setting}}
+        out.append(e)
+    return out
+
+
 def _run_cells(run: Mapping[str, Any]) -> list[str]:
     units, epochs = run.get("decoder_units"), run.get("decoder_epochs")
     decoder = f"{units} x {epochs}" if units else "?"
@@ -272,9 +318,9 @@ def _failures_table(entries: Sequence[Mapping[str, Any]]) -> list[str]:
 def format_probes(entries: Sequence[Mapping[str, Any]]) -> str:
     """The recorded probes as Markdown: one table per probe kind, with the commands."""
     parts = []
-    failures = [e for e in entries if e["probe"] == "failure"]
-    critic = [e for e in entries if e["probe"] == "critic"]
-    latent = [e for e in entries if e["probe"] == "latent"]
+    failures = _spelled_out([e for e in entries if e["probe"] == "failure"])
+    critic = _spelled_out([e for e in entries if e["probe"] == "critic"])
+    latent = _spelled_out([e for e in entries if e["probe"] == "latent"])
     if critic:
         parts += [
             "**Critic length profile** (`paper/scripts/critic_probe.py <run>`): the critics' min Q "

@@ -126,6 +126,25 @@ def test_tables_show_every_probe_and_the_commands():
     assert format_probes([]) == ""
 
 
+def test_a_table_names_the_prior_and_floor_on_every_latent_row_once_one_row_does():
+    def critic(run):
+        return {"probe": "critic", "run": run, "result": {"q_by_length": {"1": -1.0}}}
+
+    learned = TrainConfig(algo=SACConfig(prior="learned", target_kl=10.0), seed=1)
+    learned.action_space.min_macro_length = 3
+    without = TrainConfig(algo=SACConfig(demo_fraction=0.5), seed=1)
+    primitive = TrainConfig(algo=SACConfig(demo_fraction=0.5), seed=1)
+    primitive.action_space.name = "primitive"
+    runs = [probe_run_identity(c, 100) for c in (learned, without, primitive)]
+    assert runs[1]["setting"] == "algo.demo_fraction=0.5"  # the record itself is unchanged
+    md = format_probes([critic(r) for r in runs])
+    assert "`algo.prior=learned algo.target_kl=10.0 action_space.min_macro_length=3`" in md
+    assert "`algo.prior=none algo.demo_fraction=0.5 action_space.min_macro_length=1`" in md
+    assert "| none (primitive actions) | 1 | `algo.demo_fraction=0.5` |" in md
+    # a table where no row names them reads as before
+    assert "| `preset` |" in format_probes([critic(probe_run_identity(TrainConfig(), 100))])
+
+
 def test_report_renders_the_probes_under_their_experiment(tmp_path):
     job = dict(
         env="FetchPickAndPlace",
