@@ -36,7 +36,7 @@ from collections.abc import Mapping, Sequence
 from pathlib import Path
 from typing import Any
 
-from easrl.config import SACConfig, TrainConfig
+from easrl.config import ActionSpaceConfig, SACConfig, TrainConfig
 
 __all__ = [
     "PROBES_FILE",
@@ -73,6 +73,16 @@ _RUN_KEYS = ("env", "seed", "setting", "env_steps")
 _RUN_HEAD = ("task", "decoder", "seed", "setting", "env steps")
 
 
+_NO_FLOOR = ActionSpaceConfig().min_macro_length
+"""The library's default macro floor (none): a setting names the floor only when it differs."""
+
+_SPELLED_OUT = {
+    "algo.prior": str(SACConfig().prior),
+    "action_space.min_macro_length": str(_NO_FLOOR),
+}
+"""Latent-action keys a setting leaves out at their library default, and that default."""
+
+
 def probe_run_identity(cfg: TrainConfig, env_steps: int) -> dict[str, Any]:
     """What names a probed run: its task, seed, changed SAC settings and env steps."""
     defaults = SACConfig()
@@ -84,8 +94,8 @@ def probe_run_identity(cfg: TrainConfig, env_steps: int) -> dict[str, Any]:
         and getattr(cfg.algo, key) != getattr(defaults, key)
         and not (key == "target_kl" and prior == "none")
     ]
-    floor = int(getattr(cfg.action_space, "min_macro_length", 1) or 1)
-    if floor != 1:
+    floor = int(getattr(cfg.action_space, "min_macro_length", _NO_FLOOR) or _NO_FLOOR)
+    if floor != _NO_FLOOR:
         changed.append(f"action_space.min_macro_length={floor}")
     if cfg.her is False:
         changed.append("her=false")
@@ -182,10 +192,6 @@ def load_probe_entries(path: str | os.PathLike) -> list[dict[str, Any]]:
             "rerun paper/scripts/critic_probe.py / paper/scripts/latent_probe.py with out=PATH"
         )
     return entries
-
-
-_SPELLED_OUT = {"algo.prior": str(SACConfig().prior), "action_space.min_macro_length": "1"}
-"""Latent-action keys a setting leaves out at their library default, and that default."""
 
 
 def _spelled_out(entries: Sequence[Mapping[str, Any]]) -> list[Mapping[str, Any]]:
