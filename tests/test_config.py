@@ -220,6 +220,21 @@ def test_the_action_space_picks_the_sac_update_schedule(overrides, schedule):
     validate(cfg)
 
 
+def test_the_fetch_presets_multirun_sweeps_the_three_prior_arms_on_the_three_seeds():
+    """``-m experiment=fetch_pick_and_place_prior`` reruns experiment 9's prior comparison:
+    every arm of ``algo.prior`` on the paper's three Fetch seeds, everything else the preset's."""
+    with initialize_config_dir(config_dir=CONF, version_base="1.3"):
+        cfg = compose(
+            config_name="config",
+            overrides=["experiment=fetch_pick_and_place_prior"],
+            return_hydra_config=True,
+        )
+    params = cfg.hydra.sweeper.params
+    assert str(params["algo.prior"]).split(",") == ["none", "standard", "learned"]
+    assert str(params["seed"]).split(",") == ["894492", "101745", "828267"]
+    assert cfg.algo.prior == "learned"  # a single run is the preset's own arm
+
+
 def test_the_fetch_presets_sac_her_baseline_is_plain_sac_her_on_the_same_run_settings():
     """``experiment=fetch_pick_and_place_her`` is the Fetch preset on primitive actions with
     plain SAC (entropy bonus in the TD target, no prior, no alpha cap, no macro floor): the
