@@ -17,9 +17,11 @@ CONF = str(Path(__file__).resolve().parents[1] / "conf")
 register_configs()
 
 
-def _compose(*overrides):
+def _compose(*overrides, with_hydra=False):
     with initialize_config_dir(config_dir=CONF, version_base="1.3"):
-        return compose(config_name="config", overrides=list(overrides))
+        return compose(
+            config_name="config", overrides=list(overrides), return_hydra_config=with_hydra
+        )
 
 
 def test_default_config_composes_and_validates():
@@ -223,12 +225,7 @@ def test_the_action_space_picks_the_sac_update_schedule(overrides, schedule):
 def test_the_fetch_presets_multirun_sweeps_the_three_prior_arms_on_the_three_seeds():
     """``-m experiment=fetch_pick_and_place_prior`` reruns experiment 9's prior comparison:
     every arm of ``algo.prior`` on the paper's three Fetch seeds, everything else the preset's."""
-    with initialize_config_dir(config_dir=CONF, version_base="1.3"):
-        cfg = compose(
-            config_name="config",
-            overrides=["experiment=fetch_pick_and_place_prior"],
-            return_hydra_config=True,
-        )
+    cfg = _compose("experiment=fetch_pick_and_place_prior", with_hydra=True)
     params = cfg.hydra.sweeper.params
     assert str(params["algo.prior"]).split(",") == ["none", "standard", "learned"]
     assert str(params["seed"]).split(",") == ["894492", "101745", "828267"]
