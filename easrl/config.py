@@ -88,6 +88,11 @@ class PPOConfig:
     (``N(0, I)``) or ``"learned"`` (``p(z | s)`` fitted on the base-task demos); with one,
     the entropy bonus is replaced by the penalty ``prior_coef * KL(pi || p)``.
 
+    ``reward_scale`` multiplies the rewards the critic and GAE see (not the logged
+    returns): ContinuousWorld's ``-|p - g|`` per step with a ``+200`` bonus gives values of
+    hundreds at ``gamma = 0.999``, which an unscaled critic under one global gradient-norm
+    clip fits too slowly for the advantages to carry the bonus (docs/wallgap.md).
+
     Examples:
         >>> from easrl.config import PPOConfig
         >>> PPOConfig(epochs=4).name
@@ -107,6 +112,7 @@ class PPOConfig:
     max_grad_norm: float = 0.5
     hidden: list[int] = field(default_factory=lambda: [64, 64])
     normalize_advantage: bool = True
+    reward_scale: float = 1.0
     prior: str = "none"
     prior_coef: float = 0.01
 

@@ -86,6 +86,7 @@ def _check_algo(algo: Any) -> None:
         _check_range(algo, "epochs", 1, None, w, integer=True)
         _check_range(algo, "minibatch_size", 1, None, w, integer=True)
         _check_range(algo, "max_grad_norm", 0.0, None, w, low_open=True)
+        _check_range(algo, "reward_scale", 0.0, None, w, low_open=True, hint=" (e.g. 0.01)")
     else:
         _check_range(algo, "tau", 0.0, 1.0, w, low_open=True)
         _check_range(algo, "batch_size", 1, None, w, integer=True)

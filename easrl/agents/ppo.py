@@ -51,12 +51,12 @@ class PPOAgent:
     def update(self, batch: TensorDictBase) -> dict[str, float]:
         """GAE on the on-policy ``batch [N, T]``, then ``epochs`` passes of minibatch steps.
 
+        The critic and GAE see the rewards times ``cfg.reward_scale``.
         With a prior the stats report ``kl_prior`` (the sampled ``KL(pi || p)`` the loss
         penalises) in place of ``entropy``.
         """
         cfg = self.cfg
-        with torch.no_grad():
-            self.advantage(batch)
+        batch = self.advantages(batch)
         flat = batch.reshape(-1)
         n = flat.shape[0]
         mb = min(cfg.minibatch_size, n)
@@ -82,6 +82,19 @@ class PPOAgent:
                 else:  # ClipPPOLoss's sampled "entropy" is -(log pi - log p)
                     stats["kl_prior"] = -float(losses["entropy"].detach())
         return stats
+
+    def advantages(self, batch: TensorDictBase) -> TensorDictBase:
+        """Write GAE's ``advantage`` and ``value_target`` for ``batch [N, T]``; return it.
+
+        With ``cfg.reward_scale != 1`` they are computed from the scaled rewards on a
+        shallow copy (returned), so the caller's batch keeps the rewards as collected.
+        """
+        if self.cfg.reward_scale != 1.0:
+            batch = batch.copy()
+            batch.set(("next", "reward"), batch.get(("next", "reward")) * self.cfg.reward_scale)
+        with torch.no_grad():
+            self.advantage(batch)
+        return batch
 
     def modules(self) -> dict[str, nn.Module]:
         return {"loss": self.loss}

@@ -255,7 +255,12 @@ def _evaluate(run: RunParts, loggers: list) -> dict[str, float]:
 
 
 def _train_stats(batch: TensorDictBase, success_fn: SuccessFn) -> dict[str, float]:
-    """The batch's finished episodes (mean return, success rate) and mean macro length."""
+    """The batch's finished episodes (mean return, success rate, count) and mean macro length.
+
+    A batch's rate covers only the episodes that ended in it: with synchronised worlds the
+    first batches hold just the episodes that reached the goal early, so a curve over many
+    batches must weight each rate by its ``train/episodes``.
+    """
     done = batch.get(("next", "done")).reshape(-1)
     out: dict[str, float] = {}
     flat = batch.reshape(-1)
@@ -264,6 +269,7 @@ def _train_stats(batch: TensorDictBase, success_fn: SuccessFn) -> dict[str, floa
         out["train/episode_reward"] = float(fin.get(("next", "episode_reward")).mean())
         ok = [success_fn(fin[i]) for i in range(fin.shape[0])]
         out["train/success_rate"] = sum(ok) / len(ok)
+        out["train/episodes"] = float(len(ok))  # the weight of this batch's rate
     lengths = flat.get(("next", "chunk_length"), None)
     if lengths is not None:
         out["train/macro_length"] = float(lengths.float().mean())
