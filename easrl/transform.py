@@ -98,6 +98,24 @@ class LatentActionTransform(Transform):
     MultiAction's. As with MultiAction, transforms placed *before* it run once per
     primitive step, those after it once per macro step.
 
+    Where it can sit (the TorchRL transform checklist, tests/test_transform_contract.py):
+
+    * on one env, inside each worker (``SerialEnv(n, make_transformed)``,
+      ``ParallelEnv(n, make_transformed)``) or on a batched env
+      (``TransformedEnv(SerialEnv(n, make_env), transform)``, the same with
+      ``ParallelEnv``): all pass :func:`~torchrl.envs.utils.check_env_specs` and give the
+      same transitions world for world. ``ParallelEnv`` pickles its create functions
+      under ``spawn``: pass a module-level function or a ``functools.partial``.
+    * in a :class:`~torchrl.envs.transforms.Compose`, attached to an env before or after
+      the Compose is built.
+    * *not* offline: the inverse executes the chunk on the parent env, so ``inv`` without
+      one (a replay buffer's ``extend``, a bare Compose, a model) raises a ``RuntimeError``
+      that says so. ``forward`` leaves a tensordict unchanged, so collected macro
+      transitions go into a replay buffer as they are (without this transform); decode
+      latents offline with :meth:`decode`.
+    * :meth:`clone` gives an unattached copy sharing the decoder; appended to another env
+      it picks its execution path for that env.
+
     Args:
         decoder: the :class:`~easrl.decoders.base.ActionSequenceDecoder` (any device; latents
             are moved to it and the actions back to the env's device). Its ``min_length``
@@ -358,12 +376,8 @@ class LatentActionTransform(Transform):
         batch = observation_spec.shape
         device = observation_spec.device
         L = self.decoder.max_length
-        parent_keys = [
-            k
-            for k in observation_spec.keys(True, True)
-            if k not in ("chunk_length", "chunk_discount")
-            and not (isinstance(k, tuple) and k[0] == "chunk")
-        ]
+        if self.stack_steps:
+            self.stack_keys = self._resolve_stack_keys(observation_spec)
         observation_spec["chunk_length"] = Bounded(
             low=0, high=L, shape=(*batch, 1), dtype=torch.int64, device=device
         )
@@ -371,15 +385,6 @@ class LatentActionTransform(Transform):
             low=0.0, high=1.0, shape=(*batch, 1), dtype=torch.float32, device=device
         )
         if self.stack_steps:
-            self.stack_keys = (
-                list(self._stack_keys_arg) if self._stack_keys_arg is not None else parent_keys
-            )
-            for key in self.stack_keys:
-                if key not in parent_keys:
-                    raise KeyError(
-                        f"stack_keys entry {key!r} is not an observation of the parent env; "
-                        f"its observations are {parent_keys}"
-                    )
             chunk = Composite(shape=(*batch, L), device=device)
             for key in self.stack_keys:
                 leaf = observation_spec[key]
@@ -391,6 +396,23 @@ class LatentActionTransform(Transform):
             )
             observation_spec["chunk"] = chunk
         return observation_spec
+
+    def _resolve_stack_keys(self, observation_spec: Composite) -> list[NestedKey]:
+        """The observation keys to stack: ``stack_keys`` or all of the parent's."""
+        parent_keys = [
+            k
+            for k in observation_spec.keys(True, True)
+            if k not in ("chunk_length", "chunk_discount")
+            and not (isinstance(k, tuple) and k[0] == "chunk")
+        ]
+        keys = list(self._stack_keys_arg) if self._stack_keys_arg is not None else parent_keys
+        for key in keys:
+            if key not in parent_keys:
+                raise KeyError(
+                    f"stack_keys entry {key!r} is not an observation of the parent env; "
+                    f"its observations are {parent_keys}"
+                )
+        return keys
 
     def transform_output_spec(self, output_spec: Composite) -> Composite:
         output_spec = super().transform_output_spec(output_spec)
@@ -539,7 +561,17 @@ class LatentActionTransform(Transform):
         meta = self.__dict__.get("_meta_cache")
         if meta is not None and meta.parent_id == id(parent):
             return meta
+        if parent is None:
+            raise RuntimeError(
+                f"{type(self).__name__} has no parent env: it executes each decoded chunk on "
+                "the env it is appended to, so it has no offline inverse (a replay buffer's "
+                "extend, a bare Compose, a model). Append it to an env "
+                "(TransformedEnv(env, transform)); to decode latents offline call "
+                "transform.decode(z)"
+            )
         meta = ParentMeta(self, parent)
+        if self.stack_steps:  # a reset may come before the env's specs are computed
+            self.stack_keys = self._resolve_stack_keys(parent.output_spec["full_observation_spec"])
         self.__dict__["_meta_cache"] = meta
         return meta
 
