@@ -15,3 +15,19 @@ hydra:
   run:
     dir: artifacts/hydra/collect_demos/${now:%Y-%m-%d_%H-%M-%S}
   output_subdir: null
+  help:
+    app_name: easrl collect_demos
+    template: |
+      == ${hydra.help.app_name} ==
+      Record scripted-expert demonstrations of the base task (stage 0 of the pipeline) into
+      a dataset folder at `out`.
+
+      == Config groups (pick one with group=option) ==
+      env: ${easrl_options:env}
+
+      == Options (override any key with key=value) ==
+      $CONFIG
+      Examples:
+        python scripts/collect_demos.py                                # 100 FetchPickAndPlace demos
+        python scripts/collect_demos.py env=ContinuousWorld-DownOnly   # 100 DownOnly demos, batched
+        python scripts/collect_demos.py n_episodes=20 noise=0.1 out=artifacts/demos/pnp_noisy

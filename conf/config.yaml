@@ -70,6 +70,8 @@ hydra:
       ${hydra.help.header}
       == Config groups (pick one with group=option) ==
       $APP_CONFIG_GROUPS
+      hydra/launcher (with -m): ${easrl_options:hydra/launcher}
+
       == Composed config (override any key with key=value) ==
       $CONFIG
       ${hydra.help.footer}

@@ -16,3 +16,18 @@ hydra:
   run:
     dir: artifacts/hydra/fit_decoder/${now:%Y-%m-%d_%H-%M-%S}
   output_subdir: null
+  help:
+    app_name: easrl fit_decoder
+    template: |
+      == ${hydra.help.app_name} ==
+      Fit a macro-action decoder on demonstrations (segmentation -> macro-action dataset ->
+      training) and save it as one checkpoint.
+
+      == Config groups (pick one with group=option) ==
+      decoder: ${easrl_options:decoder}
+
+      == Options (override any key with key=value; demos is required) ==
+      $CONFIG
+      Examples:
+        python scripts/fit_decoder.py demos=artifacts/demos/FetchPickAndPlace
+        python scripts/fit_decoder.py demos=demos.npz decoder=vae decoder.model.epochs=100 out=vae.pt

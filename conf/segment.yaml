@@ -15,3 +15,19 @@ hydra:
   run:
     dir: artifacts/hydra/segment/${now:%Y-%m-%d_%H-%M-%S}
   output_subdir: null
+  help:
+    app_name: easrl segment
+    template: |
+      == ${hydra.help.app_name} ==
+      Segment demonstrations into macro actions (the paper's Algorithm 1): cut points, the
+      macro-action dataset and plots under `out_dir`. Segmentation settings come from the
+      decoder group (decoder.segmentation.*, decoder.max_length).
+
+      == Config groups (pick one with group=option) ==
+      decoder: ${easrl_options:decoder}
+
+      == Options (override any key with key=value; demos is required) ==
+      $CONFIG
+      Examples:
+        python scripts/segment.py demos=artifacts/demos/FetchPickAndPlace
+        python scripts/segment.py demos=my_demos.npz decoder.segmentation.window=6

@@ -5,10 +5,10 @@ build them directly, and :func:`register_configs` (called by ``scripts/train.py`
 them as Hydra *schemas*, so a misspelt key or a wrongly typed value fails at start with
 Hydra's own message (``Key 'lrr' not in 'SACConfig'``).
 
-Schemas registered:
-    ``base_config`` (the whole run, :class:`TrainConfig`), ``env/base_env``,
-    ``algo/base_ppo``, ``algo/base_sac``, ``action_space/base_action_space``,
-    ``logger/base_logger``.
+Schemas registered (at the top level, not in the groups, so ``--help`` lists only real
+options; a group's YAML names its schema with ``- /schema_sac@_here_``):
+    ``base_config`` (the whole run, :class:`TrainConfig`), ``schema_env``, ``schema_ppo``,
+    ``schema_sac``, ``schema_action_space``, ``schema_logger``.
 
 Examples:
     >>> from easrl.config import SACConfig, TrainConfig
@@ -356,11 +356,13 @@ def register_configs() -> None:
 
     cs = ConfigStore.instance()
     cs.store(name="base_config", node=TrainConfig)
-    cs.store(group="env", name="base_env", node=EnvConfig)
-    cs.store(group="algo", name="base_ppo", node=PPOConfig)
-    cs.store(group="algo", name="base_sac", node=SACConfig)
-    cs.store(group="action_space", name="base_action_space", node=ActionSpaceConfig)
-    cs.store(group="logger", name="base_logger", node=LoggerConfig)
+    # outside the groups, so that --help does not list them as options of a group; a
+    # group's YAML takes its schema with ``- /schema_<name>@_here_``
+    cs.store(name="schema_env", node=EnvConfig)
+    cs.store(name="schema_ppo", node=PPOConfig)
+    cs.store(name="schema_sac", node=SACConfig)
+    cs.store(name="schema_action_space", node=ActionSpaceConfig)
+    cs.store(name="schema_logger", node=LoggerConfig)
 
 
 def config_from_dict(d: dict[str, Any]) -> TrainConfig:

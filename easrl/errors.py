@@ -240,13 +240,50 @@ def hydra_error_line(text: str) -> str | None:
     return "; ".join(parts) or None
 
 
+def group_options(group: str) -> str:
+    """The options of a Hydra config group, comma-separated (the ``easrl_options``
+    resolver the scripts' ``--help`` templates use, e.g. ``${easrl_options:hydra/launcher}``).
+
+    Only inside a Hydra app (it reads the running app's config search path).
+    """
+    from hydra.core.global_hydra import GlobalHydra
+
+    loader = GlobalHydra.instance().config_loader()
+    return ", ".join(sorted(loader.get_group_options(group)))
+
+
+def prepare_help(argv: list[str]) -> None:
+    """Make a script's ``--help`` print resolved values (``artifacts``, not
+    ``${oc.env:EASRL_ARTIFACTS,artifacts}``) and give its template the ``easrl_options``
+    resolver (:func:`group_options`). ``argv`` is changed in place.
+
+    Examples:
+        >>> argv = ["train.py", "--help"]
+        >>> prepare_help(argv)
+        >>> argv
+        ['train.py', '--help', '--resolve']
+        >>> argv = ["train.py", "env=FetchReach"]
+        >>> prepare_help(argv)
+        >>> argv
+        ['train.py', 'env=FetchReach']
+    """
+    from omegaconf import OmegaConf
+
+    if not OmegaConf.has_resolver("easrl_options"):
+        OmegaConf.register_new_resolver("easrl_options", group_options)
+    if any(a in ("--help", "-h") for a in argv[1:]) and "--resolve" not in argv:
+        argv.append("--resolve")
+
+
 def run_script(main: Callable[[], Any], script: str) -> Any:
     """Run a Hydra script's ``main`` so that its last stderr line is a one-line error.
 
     Errors inside the task are handled by :func:`one_line_errors`; for Hydra's own errors
     (an unknown key, a value of the wrong type) Hydra's message is repeated as the last
-    line, after its ``HYDRA_FULL_ERROR`` hint, with where to find the options.
+    line, after its ``HYDRA_FULL_ERROR`` hint, with where to find the options. ``--help``
+    prints resolved values (:func:`prepare_help`).
     """
+    prepare_help(sys.argv)
     tail = _StderrTail(sys.stderr)
     sys.stderr = tail
     try:

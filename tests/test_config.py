@@ -98,14 +98,15 @@ def test_schema_rejects_unknown_keys_in_structured_dataclass():
         cfg.sed = 1
 
 
-def test_help_lists_groups(capsys):
+def _script_help(script: str) -> str:
+    """``python scripts/<script> --help`` run as a user would, from the repository root."""
     import subprocess
     import sys
 
     root = Path(CONF).parent
     env = {**os.environ, "PYTHONPATH": f"{root}{os.pathsep}{os.environ.get('PYTHONPATH', '')}"}
     out = subprocess.run(
-        [sys.executable, "scripts/train.py", "--help"],
+        [sys.executable, f"scripts/{script}", "--help"],
         capture_output=True,
         text=True,
         cwd=root,
@@ -113,8 +114,61 @@ def test_help_lists_groups(capsys):
         env=env,
     )
     assert out.returncode == 0, out.stderr
+    return out.stdout
+
+
+def _help_groups(text: str) -> list[tuple[str, str]]:
+    """``(group, options)`` of each line of a help text's "Config groups" section."""
+    if "== Config groups" not in text:
+        return []
+    section = text.split("== Config groups")[1].split("\n", 1)[1].split("==")[0]
+    return [tuple(line.split(": ", 1)) for line in section.splitlines() if ": " in line]
+
+
+@pytest.fixture(scope="module")
+def train_help() -> str:
+    return _script_help("train.py")
+
+
+def test_help_lists_groups(train_help):
     for word in ("action_space:", "algo:", "decoder:", "env:", "logger:", "total_env_steps"):
-        assert word in out.stdout
+        assert word in train_help
+
+
+def test_train_help_shows_only_choices_resolved_and_the_launchers(train_help):
+    groups = {name: options.strip().split(", ") for name, options in _help_groups(train_help)}
+    # every listed option is a real choice: a YAML file of the group (no schema nodes)
+    conf = Path(CONF)
+    for group in ("action_space", "algo", "decoder", "env", "logger", "experiment"):
+        assert groups[group] == sorted(p.stem for p in (conf / group).glob("*.yaml")), group
+    assert "base_" not in train_help and "schema_" not in train_help
+    # values are resolved: no interpolation is printed
+    assert "${" not in train_help
+    artifacts = os.environ.get("EASRL_ARTIFACTS", "artifacts")
+    assert f"\nartifacts_dir: {artifacts}\n" in train_help
+    assert "utd_ratio: 2.0" in train_help  # algo.utd_ratio follows action_space.utd_ratio
+    # the launchers: ours and Hydra's built-in one
+    launchers = groups["hydra/launcher (with -m)"]
+    for name in ["basic", *(p.stem for p in (conf / "hydra" / "launcher").glob("*.yaml"))]:
+        assert name in launchers, name
+
+
+@pytest.mark.parametrize(
+    "script, groups",
+    [
+        ("collect_demos.py", ["env"]),
+        ("segment.py", ["decoder"]),
+        ("fit_decoder.py", ["decoder"]),
+        ("evaluate.py", []),
+    ],
+)
+def test_script_help_lists_its_own_groups_resolved(script, groups):
+    text = _script_help(script)
+    assert "${" not in text and "base_" not in text
+    assert [name for name, _ in _help_groups(text)] == groups
+    for group in groups:
+        options = sorted(p.stem for p in (Path(CONF) / group).glob("*.yaml"))
+        assert f"{group}: {', '.join(options)}" in text
 
 
 @pytest.mark.parametrize(

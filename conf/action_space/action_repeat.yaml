@@ -1,6 +1,6 @@
 # Baseline (FiGAR-like): z = (action, repeat score); one action repeated 1..max_repeat times.
 defaults:
-  - base_action_space
+  - /schema_action_space@_here_
   - _self_
 name: action_repeat
 kind: action_repeat

@@ -1,6 +1,6 @@
 # EASRL: the policy outputs a latent z; the FAVAE decoder (decoder group) turns it into a macro action.
 defaults:
-  - base_action_space
+  - /schema_action_space@_here_
   - _self_
 name: latent
 kind: latent

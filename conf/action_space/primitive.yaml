@@ -1,6 +1,6 @@
 # Baseline: plain RL on primitive actions (no transform).
 defaults:
-  - base_action_space
+  - /schema_action_space@_here_
   - _self_
 name: primitive
 kind: primitive

@@ -1,6 +1,6 @@
 # Baseline: z is a fixed-length chunk of raw primitive actions (chunk_length x action_dim).
 defaults:
-  - base_action_space
+  - /schema_action_space@_here_
   - _self_
 name: raw_chunk
 kind: raw_chunk

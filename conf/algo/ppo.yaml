@@ -1,6 +1,6 @@
 # PPO (torchrl.objectives.ClipPPOLoss + GAE with gamma**k SMDP discounting), the paper's choice.
 defaults:
-  - base_ppo
+  - /schema_ppo@_here_
   - _self_
 name: ppo
 lr: 3.0e-4

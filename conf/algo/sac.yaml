@@ -1,7 +1,7 @@
 # SAC (torchrl.objectives.SACLoss, TD(0) with gamma**k SMDP targets).
 # frames_per_batch / init_random_frames / batch sizes count policy steps.
 defaults:
-  - base_sac
+  - /schema_sac@_here_
   - _self_
 name: sac
 lr: 1.0e-3

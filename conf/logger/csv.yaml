@@ -1,6 +1,6 @@
 # CSV only (torchrl.record.loggers.CSVLogger), under <run_dir>/logs.
 defaults:
-  - base_logger
+  - /schema_logger@_here_
   - _self_
 wandb: false
 tensorboard: false

@@ -1,6 +1,6 @@
 # CSV + TensorBoard (needs `pip install -e ".[tensorboard]"`), under <run_dir>/tensorboard.
 defaults:
-  - base_logger
+  - /schema_logger@_here_
   - _self_
 wandb: false
 tensorboard: true

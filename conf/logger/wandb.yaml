@@ -1,6 +1,6 @@
 # CSV (always) + wandb, offline by default (logger.mode=online to sync; disabled to skip).
 defaults:
-  - base_logger
+  - /schema_logger@_here_
   - _self_
 wandb: true
 mode: offline
