@@ -28,9 +28,9 @@ ACTION_SPACE_KINDS = (
     "primitive",  # plain RL on primitive actions, no transform
     "action_repeat",  # FiGAR-like: easrl.decoders.base.ActionRepeatDecoder
     "raw_chunk",  # fixed-length chunks of raw actions: easrl.decoders.base.RawChunkDecoder
-    "segment_library",  # memorised demo segments (C's baseline decoders)
-    "vae",  # plain VAE over macro actions (C)
-    "fixed_vae",  # fixed-length, SPiRL-style VAE (C)
+    "segment_library",  # memorised demo segments (a baseline decoder)
+    "vae",  # plain VAE over macro actions (a baseline decoder)
+    "fixed_vae",  # fixed-length, SPiRL-style VAE (a baseline decoder)
 )
 LEARNED_KINDS = ("latent", "segment_library", "vae", "fixed_vae")
 
@@ -123,9 +123,9 @@ class SACConfig:
 
     ``actor_every`` delays the policy: the actor and alpha take a gradient step on every
     ``actor_every``-th update only, the critics (and their soft targets) on all of them
-    (TD3's delayed policy updates; 1: plain SAC). A critic-only update costs about 45% of a
-    full one when the critic reads macro features (no decode of fresh latents with a
-    backward pass).
+    (TD3's delayed policy updates; 1: plain SAC). A critic-only update is cheaper when the
+    critic reads macro features: no decode of fresh latents with a backward pass
+    (docs/throughput.md measures it).
 
     ``optimizer`` picks PyTorch's Adam implementation: ``"default"`` (PyTorch's choice),
     ``"foreach"`` or ``"fused"`` (one kernel over all parameters; fastest on CPU).

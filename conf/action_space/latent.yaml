@@ -8,8 +8,7 @@ latent_low: -3.0
 latent_high: 3.0
 reward_mode: discounted    # sum_j gamma**j r_j inside a macro action (semi-MDP)
 smdp: true                 # bootstrap with gamma**k; false: constant gamma per policy step
-# SAC: 2 gradient updates per decision (per macro action), not 1 per env step: on FetchReach
-# 3/3 seeds reach 0.95 within 4,000 env steps with 6% fewer updates; with the learned prior on
-# FetchPickAndPlace 3-7x fewer updates per env step (docs/throughput.md)
+# SAC's update schedule for this action space: utd_ratio gradient updates per utd_basis unit,
+# here 2 per decision (per macro action) rather than 1 per env step (why: docs/throughput.md)
 utd_basis: decisions
 utd_ratio: 2

@@ -32,7 +32,7 @@ model:                 # easrl.decoders.favae.FAVAEConfig
   hidden: 128
   lr: 1.0e-3
   batch_size: 128
-  epochs: 1000         # paper: 10000 (too slow on CPU); ~1 CPU-minute, flat by then on our demos
+  epochs: 1000         # passes over the segments (paper: 10000; CPU cost: docs/pipeline.md)
   lr_schedule: cosine  # cosine decay to 0 (or constant, as the paper)
   grad_clip: 10.0
   beta: 0.1

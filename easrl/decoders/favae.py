@@ -18,11 +18,10 @@ averaged over the batch (so ``KL_l`` is in nats per sequence, comparable to the 
 ``capacity="auto"`` is the supplement's recipe: train with ``probe_beta`` (0.1) and ``C = 0``,
 read each ladder's final KL, use them as ``C``, retrain with the target ``beta``.
 
-Epochs: the paper trains 10000 epochs. On a CPU we default to ``epochs=1000`` with a cosine
-learning-rate decay (a few hundred segments at batch 128 are ~3 Adam steps per epoch, ~20 ms
-each on one core: about a minute of CPU, plus 300 probe epochs for ``capacity="auto"``). On our
-demos the loss is flat by then (ContinuousWorld by ~300 epochs; Fetch keeps improving slowly
-until ~1000); raise it for the paper's schedule.
+Epochs: the paper trains 10000 epochs; the default here is ``epochs=1000`` with a cosine
+learning-rate decay, plus ``probe_epochs=300`` for ``capacity="auto"``; raise ``epochs`` for the
+paper's schedule. What that costs on a CPU and where the loss flattens on our demos:
+docs/pipeline.md ("Fitting the FAVAE on a CPU").
 
 Examples:
     >>> import torch
@@ -92,8 +91,7 @@ class FAVAEConfig:
         beta: weight of the capacity term ``|KL_l - C_l|``.
         capacity: ``C`` per ladder: a list, ``None`` (all 0: a beta-VAE), or ``"auto"``.
         probe_beta, probe_epochs: the ``"auto"`` probe run (``probe_epochs=None``: ``epochs``;
-            300 by default: the per-ladder KLs settle within ~100 epochs on our demos; never
-            more than ``epochs``).
+            300 by default, see docs/pipeline.md; never more than ``epochs``).
         seed: torch seed of init and batch order.
         log_every: epochs between ``log_fn`` calls.
 
@@ -239,9 +237,9 @@ class FAVAE(nn.Module):
 
         The same weights and arithmetic as ``self.out(seq).transpose(1, 2)``, laid out
         channels-last: the ``kernel_size`` convolution runs as a 2-D one over ``[B, C, 1, L]``
-        and the 1x1 one as a matrix product over ``[B, L, C]``. On CPU that is about 1.5x
-        faster forward and backward (oneDNN's channels-last kernels), which matters because
-        a critic reading macro features decodes a whole batch per SAC update.
+        and the 1x1 one as a matrix product over ``[B, L, C]``. On CPU that is faster forward
+        and backward (oneDNN's channels-last kernels; measured in docs/throughput.md), which
+        matters because a critic reading macro features decodes a whole batch per SAC update.
         """
         _, conv, _, head = self.out
         h = F.elu(seq).unsqueeze(2).contiguous(memory_format=torch.channels_last)

@@ -1,9 +1,9 @@
-"""The former ``Trainer`` class, kept as a thin facade over the builders, loop and checkpoints.
+"""``Trainer``: one object holding a run's parts, over the builders, loop and checkpoints.
 
-New code builds a run with :func:`easrl.train.builders.make_run`, trains it with
-:func:`easrl.train.loop.train` and rebuilds one from its checkpoint with
-:func:`easrl.train.checkpointing.restore_run`; ``Trainer`` only bundles those for the callers
-that still use it (``trainer.cfg``, ``.agent``, ``.env``, ``.decoder``, ``.state``).
+A run is built with :func:`easrl.train.builders.make_run`, trained with
+:func:`easrl.train.loop.train` and rebuilt from its checkpoint with
+:func:`easrl.train.checkpointing.restore_run`; ``Trainer`` bundles those behind one object
+(``trainer.cfg``, ``.agent``, ``.env``, ``.decoder``, ``.state``) for code that wants one.
 
 Examples:
     >>> import tempfile
@@ -24,7 +24,7 @@ from typing import Any
 
 from easrl.decoders.base import ActionSequenceDecoder
 from easrl.train import checkpointing, loop
-from easrl.train.builders import (  # noqa: F401  (the names this module used to define)
+from easrl.train.builders import (  # noqa: F401  (re-exported for importers of this module)
     MIN_UPDATE_BATCH,
     RunParts,
     critic_input,
@@ -40,7 +40,7 @@ from easrl.train.checkpointing import CHECKPOINT_FORMAT, CHECKPOINT_NAME  # noqa
 
 
 class Trainer:
-    """One run's :class:`~easrl.train.builders.RunParts` with the old method names.
+    """One run's :class:`~easrl.train.builders.RunParts` behind attribute names and methods.
 
     Args:
         cfg: a :class:`~easrl.config.TrainConfig`-shaped config.
