@@ -104,8 +104,9 @@ class LatentActionTransform(Transform):
       ``ParallelEnv(n, make_transformed)``) or on a batched env
       (``TransformedEnv(SerialEnv(n, make_env), transform)``, the same with
       ``ParallelEnv``): all pass :func:`~torchrl.envs.utils.check_env_specs` and give the
-      same transitions world for world. ``ParallelEnv`` pickles its create functions
-      under ``spawn``: pass a module-level function or a ``functools.partial``.
+      same transitions world for world. Give ``ParallelEnv`` a module-level function or a
+      ``functools.partial`` (it wraps a lambda in an ``EnvCreator``, which builds the env
+      once more in the main process).
     * in a :class:`~torchrl.envs.transforms.Compose`, attached to an env before or after
       the Compose is built.
     * *not* offline: the inverse executes the chunk on the parent env, so ``inv`` without
@@ -175,7 +176,7 @@ class LatentActionTransform(Transform):
         check_bounds: bool = True,
         in_key: NestedKey | None = None,
     ) -> None:
-        if in_key is not None:  # the team contract's name for latent_key
+        if in_key is not None:  # an alias of latent_key
             latent_key = in_key
         if not isinstance(decoder, ActionSequenceDecoder):
             raise TypeError(

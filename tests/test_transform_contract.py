@@ -335,7 +335,7 @@ class TestLatentActionTransformContract:
         assert torch.equal(out["action"], data["action"])
         # a model cannot run the inverse: it has no env to execute the chunk on
         with pytest.raises(RuntimeError, match=NO_PARENT):
-            nn.Sequential(LatentActionTransform(_decoder())).__getitem__(0).inv(data[:, 0])
+            model[0].inv(data[:, 0])
 
     @pytest.mark.parametrize("rbclass", [ReplayBuffer, TensorDictReplayBuffer])
     def test_transform_rb(self, rbclass):
