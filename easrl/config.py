@@ -5,10 +5,10 @@ build them directly, and :func:`register_configs` (called by ``scripts/train.py`
 them as Hydra *schemas*, so a misspelt key or a wrongly typed value fails at start with
 Hydra's own message (``Key 'lrr' not in 'SACConfig'``).
 
-Schemas registered:
-    ``base_config`` (the whole run, :class:`TrainConfig`), ``env/base_env``,
-    ``algo/base_ppo``, ``algo/base_sac``, ``action_space/base_action_space``,
-    ``logger/base_logger``.
+Schemas registered (at the top level, not in the groups, so ``--help`` lists only real
+options; a group's YAML names its schema with ``- /schema_sac@_here_``):
+    ``base_config`` (the whole run, :class:`TrainConfig`), ``schema_env``, ``schema_ppo``,
+    ``schema_sac``, ``schema_action_space``, ``schema_logger``.
 
 Examples:
     >>> from easrl.config import SACConfig, TrainConfig
@@ -28,9 +28,9 @@ ACTION_SPACE_KINDS = (
     "primitive",  # plain RL on primitive actions, no transform
     "action_repeat",  # FiGAR-like: easrl.decoders.base.ActionRepeatDecoder
     "raw_chunk",  # fixed-length chunks of raw actions: easrl.decoders.base.RawChunkDecoder
-    "segment_library",  # memorised demo segments (C's baseline decoders)
-    "vae",  # plain VAE over macro actions (C)
-    "fixed_vae",  # fixed-length, SPiRL-style VAE (C)
+    "segment_library",  # memorised demo segments (a baseline decoder)
+    "vae",  # plain VAE over macro actions (a baseline decoder)
+    "fixed_vae",  # fixed-length, SPiRL-style VAE (a baseline decoder)
 )
 LEARNED_KINDS = ("latent", "segment_library", "vae", "fixed_vae")
 
@@ -129,9 +129,9 @@ class SACConfig:
 
     ``actor_every`` delays the policy: the actor and alpha take a gradient step on every
     ``actor_every``-th update only, the critics (and their soft targets) on all of them
-    (TD3's delayed policy updates; 1: plain SAC). A critic-only update costs about 45% of a
-    full one when the critic reads macro features (no decode of fresh latents with a
-    backward pass).
+    (TD3's delayed policy updates; 1: plain SAC). A critic-only update is cheaper when the
+    critic reads macro features: no decode of fresh latents with a backward pass
+    (docs/throughput.md measures it).
 
     ``optimizer`` picks PyTorch's Adam implementation: ``"default"`` (PyTorch's choice),
     ``"foreach"`` or ``"fused"`` (one kernel over all parameters; fastest on CPU).
@@ -362,11 +362,13 @@ def register_configs() -> None:
 
     cs = ConfigStore.instance()
     cs.store(name="base_config", node=TrainConfig)
-    cs.store(group="env", name="base_env", node=EnvConfig)
-    cs.store(group="algo", name="base_ppo", node=PPOConfig)
-    cs.store(group="algo", name="base_sac", node=SACConfig)
-    cs.store(group="action_space", name="base_action_space", node=ActionSpaceConfig)
-    cs.store(group="logger", name="base_logger", node=LoggerConfig)
+    # outside the groups, so that --help does not list them as options of a group; a
+    # group's YAML takes its schema with ``- /schema_<name>@_here_``
+    cs.store(name="schema_env", node=EnvConfig)
+    cs.store(name="schema_ppo", node=PPOConfig)
+    cs.store(name="schema_sac", node=SACConfig)
+    cs.store(name="schema_action_space", node=ActionSpaceConfig)
+    cs.store(name="schema_logger", node=LoggerConfig)
 
 
 def config_from_dict(d: dict[str, Any]) -> TrainConfig:
