@@ -39,6 +39,9 @@ EVAL_METRICS = ("success_rate", "return_mean", "macro_length_mean")
 """Evaluation curves kept in ``curves.csv`` (``eval/<name>`` in ``metrics.json``'s history)."""
 
 TRAIN_METRICS = ("success_rate", "macro_length", "episode_reward")
+WEIGHTED = ("success_rate", "episode_reward")
+"""Training metrics of a batch's finished episodes: binned weighted by ``train/episodes``
+(logged since the WallGap probes, docs/wallgap.md; older runs are binned unweighted)."""
 """Training curves kept in ``curves.csv`` (``train/<name>`` in the run's CSV logs)."""
 
 TRAIN_CURVE_POINTS = 40  # training curves are binned to at most this many points per run
@@ -62,6 +65,7 @@ GROUP_DEFAULTS = {
     "decoder.model.units": [4, 2, 1],
     "algo.clip_targets": False,
     "algo.q_init": "default",
+    "algo.reward_scale": 1.0,
 }
 """Values of group keys for runs made before the key existed (their behaviour then), and
 for keys set to ``None`` (``algo.q_init``: PyTorch's initialisation)."""
@@ -70,6 +74,7 @@ NOT_APPLICABLE = {
     "decoder.model.epochs": ("action_space.name", "primitive"),
     "decoder.model.units": ("action_space.name", "primitive"),
     "action_space.min_macro_length": ("action_space.name", "primitive"),
+    "algo.reward_scale": ("algo.name", "sac"),
 }
 """Group keys that mean nothing for some runs: ``key: (other key, value)`` gives ``"-"``
 for runs whose ``other key`` has that value (primitive-action runs use no decoder and
@@ -285,8 +290,31 @@ def _fmt_value(value: Any) -> str:
     return "" if value is None else str(value)
 
 
-def _bin_curve(points: Sequence[tuple[float, float]], n_bins: int) -> list[tuple[float, float]]:
-    """At most ``n_bins`` points: the mean step and value of consecutive groups of points."""
+def _bin_curve(
+    points: Sequence[tuple[float, float]],
+    n_bins: int,
+    weights: Mapping[float, float] | None = None,
+) -> list[tuple[float, float]]:
+    """At most ``n_bins`` points: the mean step and value of consecutive groups of points.
+
+    With ``weights`` (``{step: weight}``, e.g. the episodes each batch's success rate
+    covers) a group's value is the weighted mean, and a run's points are binned by weight
+    even when there are few of them: a batch that saw 2 episodes does not count as much as
+    one that saw 32.
+
+    Examples:
+        >>> _bin_curve([(1, 1.0), (2, 0.0)], 1, {1: 1.0, 2: 3.0})
+        [(1.5, 0.25)]
+    """
+    if weights is not None and all(step in weights for step, _ in points):
+        arr = np.asarray(points, dtype=float)
+        w = np.array([weights[step] for step, _ in points], dtype=float)
+        groups = np.array_split(np.arange(len(arr)), min(n_bins, len(arr)))
+        return [
+            (float(arr[g, 0].mean()), float((arr[g, 1] * w[g]).sum() / w[g].sum()))
+            for g in groups
+            if len(g) and w[g].sum() > 0
+        ]
     if len(points) <= n_bins:
         return list(points)
     groups = np.array_split(np.asarray(points, dtype=float), n_bins)
@@ -631,10 +659,12 @@ def _curve_rows(run_id: int, run: Run) -> list[dict[str, str]]:
                         "value": f"{float(value):.6g}",
                     }
                 )
+    weights = dict(run.train_curves.get("train/episodes", []))
     for metric, points in sorted(run.train_curves.items()):
         if metric[6:] not in TRAIN_METRICS:
             continue
-        for step, value in _bin_curve(points, TRAIN_CURVE_POINTS):
+        binned = _bin_curve(points, TRAIN_CURVE_POINTS, weights if metric[6:] in WEIGHTED else None)
+        for step, value in binned:
             rows.append(
                 {
                     "run": str(run_id),

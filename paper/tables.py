@@ -64,6 +64,8 @@ LABELS = {
     "decoder.model.units": "decoder units",
     "algo.clip_targets": "TD targets clipped",
     "algo.q_init": "critic init",
+    "algo.gamma": "gamma",
+    "algo.reward_scale": "reward scale",
 }
 """Column headers of group keys (a key without one is its own header)."""
 

@@ -3,34 +3,39 @@ baselines (``conf/experiment/paper_search.yaml``).
 
 Examples:
     >>> SPEC.group_by
-    ('algo.name', 'action_space.name', 'total_env_steps')
+    ('algo.name', 'action_space.name', 'algo.gamma', 'algo.reward_scale', 'total_env_steps')
 """
 
 from __future__ import annotations
 
 from paper.experiments.spec import ExperimentSpec
 from paper.experiments.wording import WORDS, stat, tag
-from paper.runs import ResultSet, floats, sort_key
+from paper.runs import ResultSet, floats
 from paper.stats import compare
-from paper.tables import final_table, format_budget
+from paper.tables import LABELS, final_table, format_budget
 
 
 def judge(spec: ExperimentSpec, rs: ResultSet) -> list[str]:
-    """EASRL (``latent``) against each baseline of its algo at its own budget: final eval
-    success and training-episode success (last 25%); the paper expects EASRL higher."""
+    """EASRL (``latent``) against each baseline of its algo, discount and reward scale at its
+    own budget: final eval success and training-episode success (last 25%); the paper
+    expects EASRL higher."""
     groups = rs.groups()
+    space = spec.group_by.index("action_space.name")
+
+    def setting(key: tuple[str, ...]) -> tuple[str, ...]:
+        return key[:space] + key[space + 1 :]
+
     out: list[str] = []
-    for algo, budget in sorted(
-        {(k[0], k[2]) for k in groups}, key=lambda ab: (ab[0], sort_key(ab[1]))
-    ):
-        mine = groups.get((algo, "latent", budget))
-        if not mine:
+    for key, mine in groups.items():
+        if key[space] != "latent":
             continue
-        at = f"At {format_budget(budget)}, EASRL-{algo.upper()}"
-        for key, runs in groups.items():
-            if (key[0], key[2]) != (algo, budget) or key[1] == "latent":
+        algo, budget = key[0], key[-1]
+        extra = ", ".join(f"{LABELS.get(k, k)} {v}" for k, v in zip(spec.group_by[2:-1], key[2:-1]))
+        at = f"At {format_budget(budget)} ({extra}), EASRL-{algo.upper()}"
+        for other_key, runs in groups.items():
+            if setting(other_key) != setting(key) or other_key[space] == "latent":
                 continue
-            other = f"{algo}/{key[1]}"
+            other = f"{algo}/{other_key[space]}"
             d = compare(floats(mine, "success_rate"), floats(runs, "success_rate"))
             out.append(
                 f"{at} final eval success {stat(mine)} is {WORDS[d]} {other} "
@@ -48,7 +53,13 @@ def judge(spec: ExperimentSpec, rs: ResultSet) -> list[str]:
 SPEC = ExperimentSpec(
     name="paper_search",
     title="1. Search-heavy task (ContinuousWorld-WallGap): EASRL vs baselines",
-    group_by=("algo.name", "action_space.name", "total_env_steps"),
+    group_by=(
+        "algo.name",
+        "action_space.name",
+        "algo.gamma",
+        "algo.reward_scale",
+        "total_env_steps",
+    ),
     finding="EASRL outperforms primitive-action RL and the other baselines on tasks that "
     "need much search.",
     tabulate=final_table,
