@@ -283,8 +283,23 @@ def explain_write_failure(path: str | os.PathLike, err: BaseException) -> str | 
     return None
 
 
+def current_umask() -> int:
+    """The process's file-creation mask (read without changing it for long).
+
+    Examples:
+        >>> 0 <= current_umask() <= 0o777
+        True
+    """
+    mask = os.umask(0o022)
+    os.umask(mask)
+    return mask
+
+
 def _atomic_write(path: str | os.PathLike, write: Callable[[BinaryIO], None]) -> Path:
-    """Call ``write`` on a temp file beside ``path``, fsync it, rename it over ``path``."""
+    """Call ``write`` on a temp file beside ``path``, fsync it, rename it over ``path``.
+
+    The file gets the mode a plain ``open(path, "w")`` would give (``0666`` less the
+    umask, usually ``0644``), so a shared results folder can read it."""
     path = Path(path)
     try:
         path.parent.mkdir(parents=True, exist_ok=True)
@@ -295,6 +310,7 @@ def _atomic_write(path: str | os.PathLike, write: Callable[[BinaryIO], None]) ->
         raise (CheckpointError(msg) if msg else err) from err
     try:
         with os.fdopen(fd, "wb") as fh:
+            os.fchmod(fh.fileno(), 0o666 & ~current_umask())  # mkstemp's 0600 is private
             write(fh)
             fh.flush()
             os.fsync(fh.fileno())
