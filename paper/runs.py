@@ -32,6 +32,7 @@ from typing import Any
 
 import numpy as np
 
+from easrl.train.metrics import read_metrics
 from easrl.train.scalar_logs import read_scalar_log
 from paper.stats import early_late
 
@@ -143,7 +144,7 @@ def load_run(run_dir: str | os.PathLike) -> Run:
             f"{path} does not exist: {run_dir} is not a finished training run folder "
             "(scripts/train.py writes metrics.json at the end of each run)"
         )
-    metrics = json.loads(path.read_text())
+    metrics = read_metrics(path)
     config = metrics.get("config") or {}
     hydra_dir = run_dir / ".hydra"
     if not config and (hydra_dir / "config.yaml").is_file():

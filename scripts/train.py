@@ -10,7 +10,6 @@ sweep (``-m``) runs every job even when some fail, then lists the failed ones an
 
 from __future__ import annotations
 
-import json
 import os
 import sys
 import time
@@ -27,7 +26,8 @@ from omegaconf import DictConfig  # noqa: E402
 
 from easrl.checkpoint import check_writable_dir  # noqa: E402
 from easrl.config import register_configs  # noqa: E402
-from easrl.errors import one_line_errors, run_script  # noqa: E402
+from easrl.errors import CheckpointError, one_line_errors, run_script  # noqa: E402
+from easrl.train.metrics import read_metrics  # noqa: E402
 from easrl.train.run import format_summary, run_from_config  # noqa: E402
 
 register_configs()
@@ -43,11 +43,13 @@ def sweep_failures(sweep_dir: Path, since: float) -> list[tuple[str, str]]:
     for job in jobs:
         if job.stat().st_mtime < since:
             continue  # a job of an earlier sweep into the same folder
-        metrics = job / "metrics.json"
         try:
-            summary = json.loads(metrics.read_text())
-        except (OSError, ValueError):
-            failed.append((str(job), "no readable metrics.json: the run died"))
+            summary = read_metrics(job / "metrics.json")
+        except FileNotFoundError:
+            failed.append((str(job), "no metrics.json: the run died"))
+            continue
+        except CheckpointError as err:
+            failed.append((str(job), str(err)))
             continue
         if summary.get("status") != "ok":
             failed.append((str(job), str(summary.get("error", summary.get("status")))))

@@ -25,17 +25,18 @@ Examples:
 
 from __future__ import annotations
 
-import json
 import time
 from typing import Any
 
 from tensordict import TensorDictBase
 from tqdm.auto import tqdm
 
+from easrl.config import to_plain
 from easrl.train.builders import RunParts, make_collector
 from easrl.train.checkpointing import checkpoint_path, resume, save
 from easrl.train.evaluation import SuccessFn, evaluate, plot_learning_curve
 from easrl.train.loggers import finish_loggers, make_loggers, wandb_run_id
+from easrl.train.metrics import read_metrics, write_metrics
 from easrl.train.scalar_logs import trim_scalar_logs
 from easrl.train.status_line import StatusLine
 
@@ -176,12 +177,14 @@ def _already_finished(run: RunParts) -> dict[str, Any]:
         "total_env_steps to train on, or pass resume=false to start over",
         flush=True,
     )
-    if path.exists():
-        summary = json.loads(path.read_text())
-    else:
+    if path.exists() or path.is_symlink():
+        summary = read_metrics(path)
+    else:  # deleted (or never written): rebuilt from the checkpoint and written again
         last = run.history[-1] if run.history else {}
         final = {k[len("eval/") :]: v for k, v in last.items() if k.startswith("eval/")}
         summary = _summary(run, final, None)
+        summary["config"] = to_plain(run.cfg)
+        write_metrics(run.run_dir, summary)
     summary["already_finished"] = True
     return summary
 

@@ -20,10 +20,8 @@ Examples:
 
 from __future__ import annotations
 
-import json
 import os
 import time
-from pathlib import Path
 from typing import Any
 
 import torch
@@ -31,16 +29,9 @@ import torch
 from easrl.config import to_plain
 from easrl.train.builders import action_space_of, make_decoder, make_run
 from easrl.train.loop import train
+from easrl.train.metrics import read_metrics, write_metrics
 
-
-def write_metrics(run_dir: str | os.PathLike, metrics: dict[str, Any]) -> Path:
-    """Write ``metrics.json`` in ``run_dir`` (atomically enough: temp file + rename)."""
-    path = Path(run_dir) / "metrics.json"
-    path.parent.mkdir(parents=True, exist_ok=True)
-    tmp = path.with_suffix(".json.tmp")
-    tmp.write_text(json.dumps(metrics, indent=2, default=str))
-    os.replace(tmp, path)
-    return path
+__all__ = ["format_summary", "read_metrics", "run_from_config", "write_metrics"]
 
 
 def format_summary(summary: dict[str, Any]) -> str:

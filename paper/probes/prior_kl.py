@@ -34,6 +34,8 @@ import os
 from pathlib import Path
 from typing import Any
 
+from easrl.train.metrics import read_metrics
+
 __all__ = ["arm_summary", "kl_floor", "log_summary", "prior_geometry", "read_scalar"]
 
 TRAIN_KEYS = (
@@ -156,7 +158,7 @@ def arm_summary(run: str | os.PathLike, tail: int = 2000) -> dict[str, Any]:
         0
     """
     metrics_path = Path(run) / "metrics.json"
-    metrics = json.loads(metrics_path.read_text()) if metrics_path.exists() else {}
+    metrics = read_metrics(metrics_path) if metrics_path.exists() else {}
     steps = int(metrics.get("env_steps", 0))
 
     def tail_mean(name: str) -> float:
