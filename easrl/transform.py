@@ -461,13 +461,14 @@ class LatentActionTransform(Transform):
                 f"latent actions must end with the decoder's latent size {n}, got shape "
                 f"{tuple(z.shape)}; the policy's output layer must have {n} units"
             )
-        if not math.isfinite(float(z.sum())) and not bool(torch.isfinite(z).all()):
-            bad = (~torch.isfinite(z)).any(-1)
+        seen = z.detach()  # a policy's output may track gradients: read it without them
+        if not math.isfinite(float(seen.sum())) and not bool(torch.isfinite(seen).all()):
+            bad = (~torch.isfinite(seen)).any(-1)
             where = (
                 "the env" if bad.ndim == 0 else f"env index {bad.nonzero().squeeze(-1).tolist()}"
             )
             raise LatentActionError(
-                f"the latent action of {where} is NaN or inf ({z[bad].tolist()[:3]}...); the "
+                f"the latent action of {where} is NaN or inf ({seen[bad].tolist()[:3]}...); the "
                 "policy diverged or its inputs are not finite: check the learning rate, the "
                 "observations and the loss"
             )
@@ -484,7 +485,7 @@ class LatentActionTransform(Transform):
                 )
                 raise LatentActionError(
                     f"the latent action of {where} leaves the box [{low.tolist()}, "
-                    f"{high.tolist()}]: {z[bad].tolist()[:3]}; squash the policy's output "
+                    f"{high.tolist()}]: {seen[bad].tolist()[:3]}; squash the policy's output "
                     "(e.g. TanhNormal with these bounds) or use out_of_bounds='clip'"
                 )
             return z
@@ -512,6 +513,14 @@ class LatentActionTransform(Transform):
             raise KeyError(
                 f"{type(self).__name__} expected a latent action at {self.latent_key!r}; "
                 f"the tensordict holds {list(tensordict.keys(True, True))}"
+            )
+        if z.shape[:-1] != tensordict.batch_size:
+            raise LatentActionError(
+                f"latent actions of shape {tuple(z.shape)} for a tensordict of batch size "
+                f"{tuple(tensordict.batch_size)}: give one latent of size "
+                f"{self.decoder.latent_dim} per env, shape "
+                f"{(*tensordict.batch_size, self.decoder.latent_dim)} (e.g. z.squeeze(0) "
+                "for an unbatched env)"
             )
         actions, lengths = self.decode(z)
         action_key = meta.action_key

@@ -1,0 +1,40 @@
+"""What a TorchRL user's policy hands the transform: batch shapes and gradient-tracking latents."""
+
+import warnings
+
+import gymnasium_robotics  # noqa: F401  (registers FetchReach-v4)
+import pytest
+import torch
+from torchrl.envs import GymEnv, TransformedEnv
+
+from easrl.decoders import RawChunkDecoder
+from easrl.errors import LatentActionError
+from easrl.transform import LatentActionTransform
+
+
+@pytest.fixture(scope="module")
+def env():
+    env = TransformedEnv(GymEnv("FetchReach-v4"), LatentActionTransform(RawChunkDecoder(4, 2)))
+    yield env
+    env.close()
+
+
+def test_a_batched_latent_on_an_unbatched_env_is_easrls_one_line_error(env):
+    n = env.action_spec.shape[-1]
+    with pytest.raises(LatentActionError) as err:
+        env.step(env.reset().set("action", torch.zeros(1, n)))
+    msg = str(err.value)
+    assert "shape (1, 8)" in msg and f"shape ({n},)" in msg and "squeeze(0)" in msg
+    assert "\n" not in msg
+    out = env.step(env.reset().set("action", torch.zeros(n)))  # the right shape still steps
+    assert int(out["next", "chunk_length"]) == 2
+
+
+def test_a_policy_that_tracks_gradients_steps_without_warnings(env):
+    policy = torch.nn.Linear(3, env.action_spec.shape[-1])
+    z = policy(torch.ones(3)).tanh()
+    assert z.requires_grad
+    with warnings.catch_warnings():
+        warnings.simplefilter("error")  # any warning fails the test
+        out = env.step(env.reset().set("action", z))
+    assert out["next", "reward"].shape == (1,)
