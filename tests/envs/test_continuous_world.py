@@ -385,19 +385,35 @@ def test_benchmark_script_smoke(capsys) -> None:
     assert "step_chunk (L=5)" in out and "| N |" in out
 
 
-def test_benchmark_cli_takes_the_suite_as_a_bare_word() -> None:
+def _tree_outputs(root: Path) -> set[Path]:
+    return set((root / "outputs" / "benchmark").glob("*")) | set(Path.cwd().glob("outputs/*/*"))
+
+
+def test_benchmark_cli_takes_the_suite_as_a_bare_word(tmp_path) -> None:
     import subprocess
     import sys
 
-    script = Path(__file__).resolve().parents[2] / "scripts" / "benchmark.py"
+    root = Path(__file__).resolve().parents[2]
+    script = root / "scripts" / "benchmark.py"
+    before = _tree_outputs(root)
     out = subprocess.run(
-        [sys.executable, str(script), "nope"], capture_output=True, text=True, timeout=120
+        [sys.executable, str(script), "nope"],
+        capture_output=True,
+        text=True,
+        timeout=120,
+        cwd=tmp_path,  # Hydra's run folder (outputs/benchmark/<date>) goes under tmp_path
     )
     assert out.returncode != 0 and "unknown benchmark 'nope'" in out.stderr
     help_text = subprocess.run(
-        [sys.executable, str(script), "--help"], capture_output=True, text=True, timeout=120
+        [sys.executable, str(script), "--help"],
+        capture_output=True,
+        text=True,
+        timeout=120,
+        cwd=tmp_path,
     ).stdout
     assert "python scripts/benchmark.py training" in help_text
+    assert _tree_outputs(root) == before  # nothing written into the working tree
+    assert list((tmp_path / "outputs" / "benchmark").glob("*"))
 
 
 @pytest.mark.parametrize("variant", VARIANTS)
