@@ -352,6 +352,81 @@ def atomic_write_text(path: str | os.PathLike, text: str) -> Path:
     return _atomic_write(path, lambda fh: fh.write(text.encode("utf-8")))
 
 
+MAX_EXPANDED_BYTES = 64 * 2**20
+"""Most bytes a loaded file's tensors may hold beyond their stored data: a stride-0 or
+overlapping view (a broadcast) costs nothing on disk but its full size once copied,
+hashed or loaded into a module, so a few KB could otherwise ask for gigabytes."""
+
+
+def _tensors_in(obj: Any, depth: int = 0) -> Any:
+    """Every tensor in ``obj`` (dicts, lists and tuples, depth-first)."""
+    if isinstance(obj, torch.Tensor):
+        yield obj
+    elif depth < 64 and isinstance(obj, Mapping):
+        for value in obj.values():
+            yield from _tensors_in(value, depth + 1)
+    elif depth < 64 and isinstance(obj, list | tuple):
+        for value in obj:
+            yield from _tensors_in(value, depth + 1)
+
+
+def check_tensor_sizes(obj: Any, where: str, max_expanded_bytes: int = MAX_EXPANDED_BYTES) -> int:
+    """Refuse tensors whose logical size is far beyond the bytes stored for them.
+
+    Sums, over the tensors in ``obj``, how much bigger each one is than its storage (a
+    stride-0 broadcast of one value, a sparse tensor's dense size); returns the sum.
+
+    Raises:
+        CheckpointError: the sum exceeds ``max_expanded_bytes`` (one line naming
+            ``where``, the largest such tensor and the fix).
+
+    Examples:
+        >>> import torch
+        >>> check_tensor_sizes({"w": torch.ones(3), "b": torch.zeros(1).expand(4)}, "f.pt")
+        12
+        >>> try:
+        ...     check_tensor_sizes([torch.zeros(1).expand(2**30)], "f.pt")
+        ... except CheckpointError as err:
+        ...     print(str(err)[:52])
+        f.pt: its tensors would take 4294967292 bytes beyond
+    """
+    excess, worst = 0, None
+    for t in _tensors_in(obj):
+        logical = t.numel() * t.element_size()
+        if t.layout == torch.strided:
+            stored = t.untyped_storage().nbytes()
+        else:  # sparse and other layouts: their dense form is what hashing reads
+            stored = 0
+        if logical > stored:
+            excess += logical - stored
+            if worst is None or logical > worst[0]:
+                worst = (logical, tuple(t.shape), t.dtype)
+    if excess > max_expanded_bytes and worst is not None:
+        raise CheckpointError(
+            f"{where}: its tensors would take {excess} bytes beyond the data the file holds "
+            f"(e.g. a {worst[1]} {worst[2]} view of {worst[0]} bytes over a tiny storage; "
+            f"limit {max_expanded_bytes}); the file is corrupt or crafted, rebuild it"
+        )
+    return excess
+
+
+def load_tensors(path: str | os.PathLike, map_location: Any = "cpu") -> Any:
+    """``torch.load(path, weights_only=True, mmap=True)``, its tensor sizes checked.
+
+    Memory-mapped, so no storage is read into memory before :func:`check_tensor_sizes`
+    has checked what the file's tensors would take (files in the legacy, non-zip format
+    are read whole). Errors propagate as ``torch.load`` raises them.
+    """
+    try:
+        obj = torch.load(path, map_location=map_location, weights_only=True, mmap=True)
+    except RuntimeError as err:
+        if "mmap" not in str(err):
+            raise
+        obj = torch.load(path, map_location=map_location, weights_only=True)
+    check_tensor_sizes(obj, str(path))
+    return obj
+
+
 def safe_load(
     path: str | os.PathLike,
     map_location: str | torch.device | None = "cpu",
@@ -371,7 +446,9 @@ def safe_load(
 
     Raises:
         CheckpointError: the file is missing (or a folder), truncated/corrupt, changed after
-            it was written (content hash mismatch), holds objects that are not allowed
+            it was written (content hash mismatch), asks for far more memory than it
+            stores (:func:`check_tensor_sizes`, checked before hashing), holds objects that
+            are not allowed
             under ``weights_only``, is not a dict, or has the wrong format.
     """
     path = Path(path)
@@ -390,7 +467,9 @@ def safe_load(
             f"checkpoint {str(path)!r} is empty (0 bytes); it is corrupt, rebuild it"
         )
     try:
-        obj = torch.load(path, map_location=map_location, weights_only=True)
+        obj = load_tensors(path, map_location=map_location)
+    except CheckpointError as err:
+        raise CheckpointError(f"checkpoint {err}") from err
     except Exception as err:  # noqa: BLE001 - re-raised with context
         raise CheckpointError(
             f"checkpoint {str(path)!r} could not be read safely ({type(err).__name__}: "

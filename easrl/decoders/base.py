@@ -30,6 +30,7 @@ from __future__ import annotations
 
 import importlib
 import inspect
+import math
 import os
 import warnings
 from collections.abc import Mapping
@@ -65,6 +66,11 @@ DECODER_SIZE_LIMITS: dict[str, int] = {
 
 MAX_LADDERS = 64
 """Most entries :func:`load_decoder` accepts in a config's ``units`` list."""
+
+MAX_DECODER_PARAMETERS = 50_000_000
+"""Most weights (parameters and buffers, 200 MB in float32) a decoder file's config may
+build; checked on PyTorch's meta device before anything is allocated. easrl's decoders
+have well under a million."""
 
 
 def register_decoder(cls: type[ActionSequenceDecoder]) -> type[ActionSequenceDecoder]:
@@ -302,20 +308,21 @@ def _check_weights_fit(
 ) -> None:
     """Build the decoder on PyTorch's meta device (no memory, no RNG) and compare its
     weight shapes with the file's, so a config that does not match its weights is refused
-    before the real decoder is allocated. Decoders whose construction needs real values
-    skip this check (their size is bounded by the file's own contents)."""
+    before the real decoder is allocated; then count the weights that config builds
+    (at most :data:`MAX_DECODER_PARAMETERS`). Decoders whose construction needs real values
+    skip the shape check, and their count is the file's own."""
     if not isinstance(state, Mapping) or not all(isinstance(v, Tensor) for v in state.values()):
         raise CheckpointError(
             f"{where}: 'state_dict' must map names to tensors; the file is corrupt, rebuild it"
         )
+    stored = {k: tuple(v.shape) for k, v in state.items()}
     try:
         with torch.device("meta"), warnings.catch_warnings():
             warnings.simplefilter("ignore")
             probe = cls(**config)
         expected = {k: tuple(v.shape) for k, v in probe.state_dict().items()}
     except Exception:  # noqa: BLE001 - construction needs real data: no dry check
-        return
-    stored = {k: tuple(v.shape) for k, v in state.items()}
+        expected = stored
     if expected != stored:
         diff = sorted(
             f"{k}: file {stored.get(k)} vs config {expected.get(k)}"
@@ -325,6 +332,13 @@ def _check_weights_fit(
         raise CheckpointError(
             f"{where}: its weights do not fit its config ({'; '.join(diff[:3])}"
             f"{'; ...' if len(diff) > 3 else ''}); the file is corrupt or was edited, rebuild it"
+        )
+    count = sum(math.prod(shape) for shape in expected.values())
+    if count > MAX_DECODER_PARAMETERS:
+        raise CheckpointError(
+            f"{where}: its config builds a {cls.__name__} of {count:,} weights, more than "
+            f"the {MAX_DECODER_PARAMETERS:,} a decoder may have (easrl.decoders.base."
+            "MAX_DECODER_PARAMETERS); the file is corrupt or crafted, rebuild it"
         )
 
 
