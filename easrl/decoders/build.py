@@ -44,6 +44,7 @@ from easrl.decoders.favae import FAVAEConfig, evaluate_decoder, train_favae
 from easrl.demos.macro import build_macro_dataset
 from easrl.demos.segmentation import SegmentationConfig, check_episodes, segment_episodes
 from easrl.errors import DatasetError
+from easrl.locks import cache_entry_lock
 
 DECODER_KINDS = ("favae", "vae", "fixed_vae", "segment_library")
 """The learned decoder kinds :func:`build_decoder_from_demos` builds."""
@@ -86,22 +87,23 @@ def ensure_demos(
         "expert": dict(expert_kwargs or {}),
     }
     path = Path(artifacts_dir) / "demos" / f"{env_name}-{config_hash(key)}"
-    _remove_stale_partial(path)
-    if (path / "meta.json").exists():
-        _log(f"reusing demos {path}", progress)
-        return DemoDataset.load(path), path
-    _log(f"collecting {n_episodes} demos of {env_name} -> {path}", progress)
-    env = make_env(env_name, seed=int(seed))
-    expert = make_expert(env_name, env=env, **dict(expert_kwargs or {}))
-    demos = collect_demos(env, expert, int(n_episodes), int(seed), progress=progress)
-    env.close()
-    try:  # atomic (temp folder + rename); its leftovers from a killed run are removed
-        demos.save(path)
-    except DatasetError:
-        if not (path / "meta.json").exists():
-            raise
-        return DemoDataset.load(path), path  # a concurrent run finished first: keep its copy
-    return demos, path
+    with cache_entry_lock(path):  # a second builder waits, then reuses it
+        _remove_stale_partial(path)
+        if (path / "meta.json").exists():
+            _log(f"reusing demos {path}", progress)
+            return DemoDataset.load(path), path
+        _log(f"collecting {n_episodes} demos of {env_name} -> {path}", progress)
+        env = make_env(env_name, seed=int(seed))
+        expert = make_expert(env_name, env=env, **dict(expert_kwargs or {}))
+        demos = collect_demos(env, expert, int(n_episodes), int(seed), progress=progress)
+        env.close()
+        try:  # atomic (temp folder + rename); its leftovers from a killed run are removed
+            demos.save(path)
+        except DatasetError:
+            if not (path / "meta.json").exists():
+                raise
+            return DemoDataset.load(path), path  # a concurrent run finished first: keep its copy
+        return demos, path
 
 
 def _remove_stale_partial(path: Path) -> None:
@@ -168,49 +170,52 @@ def ensure_decoder(
     }
     key = config_hash({"demos": demo_key, "decoder": decoder_cfg})
     out = Path(artifacts_dir) / "decoders" / f"{kind}-{demo_env}-{key}.pt"
-    if out.exists():
-        _log(f"reusing decoder {out}", progress)
-        return load_decoder(out), {"path": str(out), "cached": True, "kind": kind}
-    start = time.perf_counter()
-    demos, demo_path = ensure_demos(demo_env, n_demos, demo_seed, artifacts_dir, progress=progress)
-    from easrl.decoders.build import build_decoder_from_demos
+    with cache_entry_lock(out):  # a second builder waits, then reuses it
+        if out.exists():
+            _log(f"reusing decoder {out}", progress)
+            return load_decoder(out), {"path": str(out), "cached": True, "kind": kind}
+        start = time.perf_counter()
+        demos, demo_path = ensure_demos(
+            demo_env, n_demos, demo_seed, artifacts_dir, progress=progress
+        )
+        from easrl.decoders.build import build_decoder_from_demos
 
-    spec = demos.meta.get("action_spec", {})
-    low = demos.meta.get("action_low", spec.get("low", -1.0))
-    high = demos.meta.get("action_high", spec.get("high", 1.0))
-    from easrl.demos.dataset import check_action_bounds
+        spec = demos.meta.get("action_spec", {})
+        low = demos.meta.get("action_low", spec.get("low", -1.0))
+        high = demos.meta.get("action_high", spec.get("high", 1.0))
+        from easrl.demos.dataset import check_action_bounds
 
-    check_action_bounds(demos.action_episodes(), low, high, str(demo_path))
-    kwargs = {k: v for k, v in decoder_cfg.items() if k != "kind"}
-    _log(f"fitting a {kind} decoder on {len(demos.action_episodes())} demos -> {out}", progress)
-    decoder, report = build_decoder_from_demos(
-        demos.action_episodes(),
-        kind=kind,
-        action_low=low,
-        action_high=high,
-        true_phases=demos.phase_episodes(),
-        progress=progress,
-        **kwargs,
-    )
-    from easrl.decoders.base import save_decoder
+        check_action_bounds(demos.action_episodes(), low, high, str(demo_path))
+        kwargs = {k: v for k, v in decoder_cfg.items() if k != "kind"}
+        _log(f"fitting a {kind} decoder on {len(demos.action_episodes())} demos -> {out}", progress)
+        decoder, report = build_decoder_from_demos(
+            demos.action_episodes(),
+            kind=kind,
+            action_low=low,
+            action_high=high,
+            true_phases=demos.phase_episodes(),
+            progress=progress,
+            **kwargs,
+        )
+        from easrl.decoders.base import save_decoder
 
-    seconds = time.perf_counter() - start
-    meta = {"demos": str(demo_path), "decoder_config": decoder_cfg, "build_seconds": seconds}
-    if report.get("cut_points") is not None:  # the segments a learned prior is fitted on
-        meta["cut_points"] = report["cut_points"]
-    save_decoder(decoder, out, meta=meta)
-    decoder.checkpoint_meta = dict(meta)
-    out.with_suffix(".json").write_text(
-        json.dumps({**meta, "report": report}, indent=2, default=str)
-    )
-    info = {
-        "path": str(out),
-        "cached": False,
-        "kind": kind,
-        "build_seconds": round(seconds, 2),
-        "demos": str(demo_path),
-    }
-    return decoder, info
+        seconds = time.perf_counter() - start
+        meta = {"demos": str(demo_path), "decoder_config": decoder_cfg, "build_seconds": seconds}
+        if report.get("cut_points") is not None:  # the segments a learned prior is fitted on
+            meta["cut_points"] = report["cut_points"]
+        save_decoder(decoder, out, meta=meta)
+        decoder.checkpoint_meta = dict(meta)
+        out.with_suffix(".json").write_text(
+            json.dumps({**meta, "report": report}, indent=2, default=str)
+        )
+        info = {
+            "path": str(out),
+            "cached": False,
+            "kind": kind,
+            "build_seconds": round(seconds, 2),
+            "demos": str(demo_path),
+        }
+        return decoder, info
 
 
 def build_decoder_from_demos(
@@ -442,64 +447,71 @@ def ensure_prior(
     from easrl.demos.segmentation import segment_episodes
 
     path = prior_cache_path(decoder, demo_env, n_demos, demo_seed, artifacts_dir, fit)
-    if path.exists():
-        prior = load_prior(path)
+    with cache_entry_lock(path):  # a second builder waits, then reuses it
+        if path.exists():
+            prior = load_prior(path)
+            if target_obs_size is not None:
+                check_prior_observations(prior.obs_dim, target_obs_size, demo_env, target_env)
+            _log(f"reusing prior {path}", progress)
+            held = (prior.checkpoint_meta.get("report") or {}).get("held_out")
+            return prior, {"path": str(path), "cached": True, "held_out": held}
+        start = time.perf_counter()
+        demos, demo_path = ensure_demos(
+            demo_env, n_demos, demo_seed, artifacts_dir, progress=progress
+        )
+        demo_size = demo_observation_size(demos)
         if target_obs_size is not None:
-            check_prior_observations(prior.obs_dim, target_obs_size, demo_env, target_env)
-        _log(f"reusing prior {path}", progress)
-        held = (prior.checkpoint_meta.get("report") or {}).get("held_out")
-        return prior, {"path": str(path), "cached": True, "held_out": held}
-    start = time.perf_counter()
-    demos, demo_path = ensure_demos(demo_env, n_demos, demo_seed, artifacts_dir, progress=progress)
-    demo_size = demo_observation_size(demos)
-    if target_obs_size is not None:
-        check_prior_observations(demo_size, target_obs_size, demo_env, target_env)
-    if not hasattr(getattr(decoder, "model", None), "encode"):
-        from easrl.errors import SpecMismatchError
+            check_prior_observations(demo_size, target_obs_size, demo_env, target_env)
+        if not hasattr(getattr(decoder, "model", None), "encode"):
+            from easrl.errors import SpecMismatchError
 
-        raise SpecMismatchError(
-            f"a learned prior needs a decoder with an encoder (favae, vae), not "
-            f"{decoder.kind!r}; use algo.prior=standard"
-        )
-    actions = demos.action_episodes()
-    meta = getattr(decoder, "checkpoint_meta", None) or {}
-    cut_points = recorded_cut_points(decoder, demo_path, len(actions))
-    if cut_points is None:
-        seg_settings = segmentation
-        if seg_settings is None:
-            seg_settings = (meta.get("decoder_config") or {}).get("segmentation")
-        seg_cfg = (
-            seg_settings
-            if isinstance(seg_settings, SegmentationConfig)
-            else SegmentationConfig.from_dict(dict(seg_settings or {}))
-        )
-        _log(f"segmenting the {demo_env} demos for the prior (no recorded cuts of them)", progress)
-        cut_points = segment_episodes(actions, seg_cfg, progress=progress).cut_points
-    observations = [
-        o.float() for o in torch.split(demos.td.get("observation"), [a.shape[0] for a in actions])
-    ]
-    pairs = prior_pairs(actions, observations, cut_points, decoder)
-    fit_cfg = PriorFitConfig(**dict(fit or {}))
-    _log(f"fitting a skill prior on {len(pairs)} demo segments -> {path}", progress)
-    prior, report = fit_prior(pairs, fit_cfg)
-    seconds = time.perf_counter() - start
-    record = {"demos": str(demo_path), "report": report, "fit_seconds": seconds}
-    path.parent.mkdir(parents=True, exist_ok=True)
-    save_prior(prior, path, meta=record)
-    prior.checkpoint_meta = record
-    path.with_suffix(".json").write_text(json.dumps(record, indent=2, default=str))
-    held = report.get("held_out")
-    if progress and held:
-        print(
-            f"[easrl.decoders.build] prior held-out log-likelihood {held['log_lik']:.2f} nats "
-            f"per segment (N(0, I): {held['log_lik_standard']:.2f}; state-free Gaussian: "
-            f"{held['log_lik_marginal']:.2f})",
-            flush=True,
-        )
-    info = {
-        "path": str(path),
-        "cached": False,
-        "held_out": held,
-        "fit_seconds": round(seconds, 2),
-    }
-    return prior, info
+            raise SpecMismatchError(
+                f"a learned prior needs a decoder with an encoder (favae, vae), not "
+                f"{decoder.kind!r}; use algo.prior=standard"
+            )
+        actions = demos.action_episodes()
+        meta = getattr(decoder, "checkpoint_meta", None) or {}
+        cut_points = recorded_cut_points(decoder, demo_path, len(actions))
+        if cut_points is None:
+            seg_settings = segmentation
+            if seg_settings is None:
+                seg_settings = (meta.get("decoder_config") or {}).get("segmentation")
+            seg_cfg = (
+                seg_settings
+                if isinstance(seg_settings, SegmentationConfig)
+                else SegmentationConfig.from_dict(dict(seg_settings or {}))
+            )
+            _log(
+                f"segmenting the {demo_env} demos for the prior (no recorded cuts of them)",
+                progress,
+            )
+            cut_points = segment_episodes(actions, seg_cfg, progress=progress).cut_points
+        observations = [
+            o.float()
+            for o in torch.split(demos.td.get("observation"), [a.shape[0] for a in actions])
+        ]
+        pairs = prior_pairs(actions, observations, cut_points, decoder)
+        fit_cfg = PriorFitConfig(**dict(fit or {}))
+        _log(f"fitting a skill prior on {len(pairs)} demo segments -> {path}", progress)
+        prior, report = fit_prior(pairs, fit_cfg)
+        seconds = time.perf_counter() - start
+        record = {"demos": str(demo_path), "report": report, "fit_seconds": seconds}
+        path.parent.mkdir(parents=True, exist_ok=True)
+        save_prior(prior, path, meta=record)
+        prior.checkpoint_meta = record
+        path.with_suffix(".json").write_text(json.dumps(record, indent=2, default=str))
+        held = report.get("held_out")
+        if progress and held:
+            print(
+                f"[easrl.decoders.build] prior held-out log-likelihood {held['log_lik']:.2f} nats "
+                f"per segment (N(0, I): {held['log_lik_standard']:.2f}; state-free Gaussian: "
+                f"{held['log_lik_marginal']:.2f})",
+                flush=True,
+            )
+        info = {
+            "path": str(path),
+            "cached": False,
+            "held_out": held,
+            "fit_seconds": round(seconds, 2),
+        }
+        return prior, info

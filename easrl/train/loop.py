@@ -32,6 +32,7 @@ from tensordict import TensorDictBase
 from tqdm.auto import tqdm
 
 from easrl.config import to_plain
+from easrl.locks import run_folder_lock
 from easrl.train.builders import RunParts, make_collector
 from easrl.train.checkpointing import checkpoint_path, resume, save
 from easrl.train.evaluation import SuccessFn, evaluate, plot_learning_curve
@@ -51,6 +52,11 @@ def train(run: RunParts) -> dict[str, Any]:
     checkpoint does, so a killed and resumed run ends as an uninterrupted one. Returns the
     run's summary (what ``metrics.json`` holds).
     """
+    with run_folder_lock(run.run_dir):  # one run per folder (re-entrant in this process)
+        return _train(run)
+
+
+def _train(run: RunParts) -> dict[str, Any]:
     cfg, progress = run.cfg, run.progress
     resume(run)
     total = int(cfg.total_env_steps)

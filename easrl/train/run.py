@@ -27,6 +27,7 @@ from typing import Any
 import torch
 
 from easrl.config import to_plain
+from easrl.locks import RunFolderInUseError, run_folder_lock
 from easrl.train.builders import action_space_of, make_decoder, make_run
 from easrl.train.loop import train
 from easrl.train.metrics import read_metrics, write_metrics
@@ -67,10 +68,13 @@ def format_summary(summary: dict[str, Any]) -> str:
 def run_from_config(cfg: Any, run_dir: str | os.PathLike, catch_errors: bool = False) -> dict:
     """Validate, build the decoder (cached), train, evaluate, write ``metrics.json``.
 
+    The run folder is locked for the run's life (:func:`easrl.locks.run_folder_lock`): a
+    second run in the same folder fails at once, naming the first one's PID.
+
     Args:
         catch_errors: on an exception, write ``metrics.json`` with ``status: "error"`` and
             the traceback and return it instead of raising (one failed job of a sweep must
-            not stop the others).
+            not stop the others); a folder held by another run is left untouched.
     """
     import traceback
 
@@ -79,16 +83,17 @@ def run_from_config(cfg: Any, run_dir: str | os.PathLike, catch_errors: bool = F
     start = time.perf_counter()
     try:
         validate(cfg)
-        torch.set_num_threads(int(cfg.threads))
-        low, high, action_dim = action_space_of(cfg)
-        decoder, info = make_decoder(cfg, low, high, action_dim, progress=cfg.progress)
-        summary = train(make_run(cfg, run_dir, decoder, info))
-        if summary.get("already_finished"):
-            return summary  # its metrics.json stays as the run wrote it
-        summary["total_wall_time_s"] = round(time.perf_counter() - start, 2)
-        summary["config"] = to_plain(cfg)
-        write_metrics(run_dir, summary)
-        return summary
+        with run_folder_lock(run_dir):  # held for the run's life: one run per folder
+            torch.set_num_threads(int(cfg.threads))
+            low, high, action_dim = action_space_of(cfg)
+            decoder, info = make_decoder(cfg, low, high, action_dim, progress=cfg.progress)
+            summary = train(make_run(cfg, run_dir, decoder, info))
+            if summary.get("already_finished"):
+                return summary  # its metrics.json stays as the run wrote it
+            summary["total_wall_time_s"] = round(time.perf_counter() - start, 2)
+            summary["config"] = to_plain(cfg)
+            write_metrics(run_dir, summary)
+            return summary
     except Exception as err:
         if not catch_errors:
             raise
@@ -99,5 +104,6 @@ def run_from_config(cfg: Any, run_dir: str | os.PathLike, catch_errors: bool = F
             "total_wall_time_s": round(time.perf_counter() - start, 2),
             "run_dir": str(run_dir),
         }
-        write_metrics(run_dir, summary)
+        if not isinstance(err, RunFolderInUseError):  # that folder is another run's
+            write_metrics(run_dir, summary)
         return summary
