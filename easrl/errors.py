@@ -141,6 +141,29 @@ class ReportedExit(SystemExit):
     """
 
 
+class RunStopped(ReportedExit):
+    """A run stopped by SIGINT or SIGTERM after writing a checkpoint (and saying so).
+
+    Its exit status is the shell's for the signal: 130 for SIGINT, 143 for SIGTERM.
+
+    Examples:
+        >>> import signal
+        >>> stop = RunStopped(signal.SIGTERM, "stopped by SIGTERM at env step 64")
+        >>> stop.code, stop.signal_name
+        (143, 'SIGTERM')
+    """
+
+    def __init__(self, signum: int, message: str) -> None:
+        import signal
+
+        super().__init__(128 + int(signum))
+        self.signal_name = signal.Signals(signum).name
+        self.message = message
+
+    def __str__(self) -> str:
+        return self.message
+
+
 def _first_line(err: BaseException) -> str:
     text = str(err).strip()
     return text.splitlines()[0] if text else type(err).__name__

@@ -6,11 +6,14 @@ python scripts/train.py --help
 
 A bad setting ends the run before any work with one line on stderr (``error: ...``). A
 sweep (``-m``) runs every job even when some fail, then lists the failed ones and exits 1.
+SIGINT / SIGTERM stop training at its next checkpoint, print the command that resumes it
+and exit 130 / 143.
 """
 
 from __future__ import annotations
 
 import os
+import shlex
 import sys
 import time
 from pathlib import Path
@@ -69,8 +72,20 @@ class SweepReport(Callback):
         SweepReport.failures[:] = found
 
 
+def resume_command(task_overrides: list[str], run_dir: str) -> str:
+    """The command that continues the run in ``run_dir`` (printed when a signal stops it).
+
+    Examples:
+        >>> resume_command(["algo=ppo", "seed=3", "resume=false"], "runs/a b")
+        "python scripts/train.py algo=ppo seed=3 'hydra.run.dir=runs/a b'"
+    """
+    kept = [o for o in task_overrides if not o.startswith(("resume=", "+resume="))]
+    return shlex.join(["python", "scripts/train.py", *kept, f"hydra.run.dir={run_dir}"])
+
+
 def _train(cfg: DictConfig, run_dir: str, multirun: bool) -> float | None:
-    summary = run_from_config(cfg, run_dir, catch_errors=multirun)
+    command = resume_command(list(HydraConfig.get().overrides.task), run_dir)
+    summary = run_from_config(cfg, run_dir, catch_errors=multirun, resume_command=command)
     if summary["status"] != "ok":  # multirun: recorded in metrics.json, the sweep goes on
         print(
             f"[easrl] run failed: {summary['error']} (see {summary['run_dir']}/metrics.json)",

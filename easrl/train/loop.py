@@ -39,10 +39,11 @@ from easrl.train.evaluation import SuccessFn, evaluate, plot_learning_curve
 from easrl.train.loggers import finish_loggers, make_loggers, wandb_run_id
 from easrl.train.metrics import read_metrics, write_metrics
 from easrl.train.scalar_logs import trim_scalar_logs
+from easrl.train.signals import StopSignals
 from easrl.train.status_line import StatusLine
 
 
-def train(run: RunParts) -> dict[str, Any]:
+def train(run: RunParts, resume_command: str | None = None) -> dict[str, Any]:
     """Train ``run`` to ``total_env_steps``; evaluate, checkpoint and log along the way.
 
     Continues from a checkpoint first if ``cfg.resume`` asks for one (by default the run
@@ -51,12 +52,17 @@ def train(run: RunParts) -> dict[str, Any]:
     starts fresh episodes from a seed of its progress, exactly as a run resumed from that
     checkpoint does, so a killed and resumed run ends as an uninterrupted one. Returns the
     run's summary (what ``metrics.json`` holds).
+
+    The run folder is locked meanwhile (:func:`easrl.locks.run_folder_lock`). SIGINT and
+    SIGTERM stop the run at its next checkpoint (:mod:`easrl.train.signals`), which then
+    raises :class:`~easrl.errors.RunStopped` (exit status 130 / 143) after one line with
+    ``resume_command`` (default: rerun in the same folder).
     """
-    with run_folder_lock(run.run_dir):  # one run per folder (re-entrant in this process)
-        return _train(run)
+    with run_folder_lock(run.run_dir), StopSignals(resume_command) as stop:
+        return _train(run, stop)
 
 
-def _train(run: RunParts) -> dict[str, Any]:
+def _train(run: RunParts, stop: StopSignals) -> dict[str, Any]:
     cfg, progress = run.cfg, run.progress
     resume(run)
     total = int(cfg.total_env_steps)
@@ -66,6 +72,7 @@ def _train(run: RunParts) -> dict[str, Any]:
     every_eval, every_ckpt = int(cfg.eval_every), int(cfg.checkpoint_every)
     next_eval = _next_multiple(progress["env_steps"], every_eval)
     next_ckpt = _next_multiple(progress["env_steps"], every_ckpt)
+    stop.where = _next_stop(next_ckpt)
     start, wall0 = time.perf_counter(), float(progress["wall_time"])
     bar = tqdm(
         total=total,
@@ -116,11 +123,18 @@ def _train(run: RunParts) -> dict[str, Any]:
                 if status is not None:
                     status.say(progress["env_steps"], result)
                 next_eval = _next_multiple(progress["env_steps"], every_eval)
-            # checkpoint, and restart from it as a resumed run would
+            # checkpoint, and restart from it as a resumed run would (or stop, if asked)
             if next_ckpt is not None and progress["env_steps"] >= next_ckpt and not done:
-                collector = _restart_at_checkpoint(run, collector)
+                _checkpoint(run)
+                if stop.requested:
+                    _stop(run, stop, loggers)
+                collector = _restart_collector(run, collector)
                 batches = iter(collector)
                 next_ckpt = _next_multiple(progress["env_steps"], every_ckpt)
+                stop.where = _next_stop(next_ckpt)
+            elif stop.requested and next_ckpt is None and not done:  # no restart points
+                _checkpoint(run)
+                _stop(run, stop, loggers)
             if done:
                 break
             clock = time.perf_counter()
@@ -158,20 +172,37 @@ def _start_logs(run: RunParts) -> tuple[list, str]:
     return loggers, exp_name
 
 
-def _restart_at_checkpoint(run: RunParts, collector: Any) -> Any:
-    """Store the unfinished episodes' hindsight copies, save, and start fresh episodes.
-
-    A resumed run continues from the checkpoint with a new collector seeded from the
-    progress (:func:`~easrl.train.builders.make_collector`); doing the same here makes the
-    uninterrupted run take the very same path.
-    """
+def _checkpoint(run: RunParts) -> None:
+    """Store the unfinished episodes' hindsight copies, then save: a restart point."""
     flush = getattr(run.relabel, "flush", None)
     unfinished = flush() if flush is not None else []
     if unfinished:
         run.update(unfinished, 0, 0)  # store: no new env steps, no decisions
     save(run)
+
+
+def _restart_collector(run: RunParts, collector: Any) -> Any:
+    """Start fresh episodes after a checkpoint, as a run resumed from it does.
+
+    A resumed run continues from the checkpoint with a new collector seeded from the
+    progress (:func:`~easrl.train.builders.make_collector`); doing the same here makes the
+    uninterrupted run take the very same path.
+    """
     collector.shutdown()
     return make_collector(run.cfg, run.env, run.agent.actor, run.progress)
+
+
+def _next_stop(next_ckpt: int | None) -> str:
+    """When a signal stops the run (what :class:`StopSignals` says when one arrives)."""
+    if next_ckpt is None:
+        return "after the current batch's update (checkpoint_every=0)"
+    return f"at the next checkpoint (env step {next_ckpt})"
+
+
+def _stop(run: RunParts, stop: StopSignals, loggers: list) -> None:
+    """End the run at the checkpoint just written: flush the logs, say how to resume."""
+    finish_loggers(loggers)
+    raise stop.stop(int(run.progress["env_steps"]), str(checkpoint_path(run)))
 
 
 def _already_finished(run: RunParts) -> dict[str, Any]:

@@ -65,7 +65,12 @@ def format_summary(summary: dict[str, Any]) -> str:
     return "\n".join(lines)
 
 
-def run_from_config(cfg: Any, run_dir: str | os.PathLike, catch_errors: bool = False) -> dict:
+def run_from_config(
+    cfg: Any,
+    run_dir: str | os.PathLike,
+    catch_errors: bool = False,
+    resume_command: str | None = None,
+) -> dict:
     """Validate, build the decoder (cached), train, evaluate, write ``metrics.json``.
 
     The run folder is locked for the run's life (:func:`easrl.locks.run_folder_lock`): a
@@ -75,6 +80,8 @@ def run_from_config(cfg: Any, run_dir: str | os.PathLike, catch_errors: bool = F
         catch_errors: on an exception, write ``metrics.json`` with ``status: "error"`` and
             the traceback and return it instead of raising (one failed job of a sweep must
             not stop the others); a folder held by another run is left untouched.
+        resume_command: printed when SIGINT/SIGTERM stop the run (see
+            :func:`easrl.train.loop.train`).
     """
     import traceback
 
@@ -87,7 +94,7 @@ def run_from_config(cfg: Any, run_dir: str | os.PathLike, catch_errors: bool = F
             torch.set_num_threads(int(cfg.threads))
             low, high, action_dim = action_space_of(cfg)
             decoder, info = make_decoder(cfg, low, high, action_dim, progress=cfg.progress)
-            summary = train(make_run(cfg, run_dir, decoder, info))
+            summary = train(make_run(cfg, run_dir, decoder, info), resume_command)
             if summary.get("already_finished"):
                 return summary  # its metrics.json stays as the run wrote it
             summary["total_wall_time_s"] = round(time.perf_counter() - start, 2)
