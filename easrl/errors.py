@@ -268,12 +268,34 @@ def run_script(main: Callable[[], Any], script: str) -> Any:
 
     Errors inside the task are handled by :func:`one_line_errors`; for Hydra's own errors
     (an unknown key, a value of the wrong type) Hydra's message is repeated as the last
-    line, after its ``HYDRA_FULL_ERROR`` hint, with where to find the options.
+    line, after its ``HYDRA_FULL_ERROR`` hint, with where to find the options. SIGINT and
+    SIGTERM outside a training loop (which stops at its next checkpoint itself) end the
+    script with one line and exit status 130 / 143 (:class:`RunStopped`).
     """
+    import signal
+    import threading
+
+    def _stopped(signum: int, name: str) -> RunStopped:
+        print(
+            f"error: stopped by {name}; rerun the same command (a training run continues "
+            "from its last checkpoint)",
+            file=tail.stream,
+            flush=True,
+        )
+        return RunStopped(signum, f"stopped by {name}")
+
+    def _on_sigterm(signum: int, frame: Any) -> None:
+        raise _stopped(signum, "SIGTERM")
+
     tail = _StderrTail(sys.stderr)
     sys.stderr = tail
+    previous = None
+    if threading.current_thread() is threading.main_thread():
+        previous = signal.signal(signal.SIGTERM, _on_sigterm)  # training installs its own
     try:
         return main()
+    except KeyboardInterrupt:
+        raise _stopped(signal.SIGINT, "SIGINT") from None
     except ReportedExit:
         raise
     except SystemExit as exit_:
@@ -290,3 +312,5 @@ def run_script(main: Callable[[], Any], script: str) -> Any:
         raise
     finally:
         sys.stderr = tail.stream
+        if previous is not None:
+            signal.signal(signal.SIGTERM, previous)

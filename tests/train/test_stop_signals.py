@@ -133,3 +133,19 @@ def test_train_script_sigint_exits_130_with_the_resume_command(tmp_path):
     ckpt = safe_load(run_dir / "checkpoint.pt")  # the stop's checkpoint, a restart point
     assert ckpt["state"]["env_steps"] == steps and steps % 256 == 0
     assert not ckpt["state"].get("finished")
+
+
+@pytest.mark.parametrize("signum, code", [(signal.SIGTERM, 143), (signal.SIGINT, 130)])
+def test_a_signal_outside_training_ends_a_script_in_one_line(capsys, signum, code):
+    from easrl.errors import run_script
+
+    def main():  # e.g. while the decoder is being built, before the loop
+        signal.raise_signal(signum)
+
+    with pytest.raises(SystemExit) as exit_:
+        run_script(main, "scripts/train.py")
+    assert exit_.value.code == code
+    err = capsys.readouterr().err.strip().splitlines()
+    assert err == [f"error: stopped by {signal.Signals(signum).name}; rerun the same command "
+                   "(a training run continues from its last checkpoint)"]  # fmt: skip
+    assert signal.getsignal(signal.SIGTERM) is signal.SIG_DFL
