@@ -41,3 +41,22 @@ def test_every_public_class_has_an_example():
 def test_module_examples_run(module):
     result = doctest.testmod(importlib.import_module(module), optionflags=doctest.ELLIPSIS)
     assert result.failed == 0
+
+
+PUBLIC_FUNCTIONS = [
+    ("easrl.decoders", "save_decoder"),
+    ("easrl.decoders", "load_decoder"),
+    ("easrl.decoders.build", "build_decoder_from_demos"),
+    ("easrl.demos.segmentation", "segment_episodes"),
+    ("easrl.envs", "make_env"),
+    ("easrl.envs", "make_expert"),
+    ("easrl.train.run", "run_from_config"),
+]
+
+
+@pytest.mark.parametrize("module, name", PUBLIC_FUNCTIONS)
+def test_every_public_api_function_has_an_example(module, name):
+    """The README's "Public API" functions each document a runnable ``>>>`` example (run
+    with their module's examples above)."""
+    doc = getattr(importlib.import_module(module), name).__doc__ or ""
+    assert ">>>" in doc, f"{module}.{name} has no '>>>' example"

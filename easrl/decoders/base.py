@@ -235,6 +235,15 @@ def save_decoder(
     The file holds ``format``, ``kind``, ``config``, ``state_dict`` (CPU tensors),
     ``action_spec`` (shape, low, high) and ``meta`` (plain types: training config,
     dataset, losses...). It loads with ``torch.load(..., weights_only=True)``.
+
+    Examples:
+        >>> import tempfile
+        >>> from easrl.decoders import RawChunkDecoder, load_decoder
+        >>> path = tempfile.mkdtemp() + "/decoder.pt"
+        >>> save_decoder(RawChunkDecoder(action_dim=2, chunk_length=3), path, meta={"note": "toy"})
+        >>> again = load_decoder(path)
+        >>> again.kind, again.max_length, again.checkpoint_meta["note"]
+        ('raw_chunk', 3, 'toy')
     """
     if not decoder.kind or decoder.kind not in _DECODER_REGISTRY:
         raise TypeError(

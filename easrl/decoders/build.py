@@ -256,6 +256,18 @@ def build_decoder_from_demos(
         ``segmentation`` (cut counts, timing, scores), ``cut_points`` (per episode; not for
         ``fixed_vae``), ``dataset`` (summary text),
         ``train`` / ``val`` scores and ``train_seconds``; ``history`` for VAE kinds.
+
+    Examples:
+        >>> import torch
+        >>> episodes = [torch.rand(30, 2) * 2 - 1 for _ in range(4)]  # 4 demos, 2-D actions
+        >>> decoder, report = build_decoder_from_demos(
+        ...     episodes, segmentation={"epochs": 3, "extra_windows": []},
+        ...     model={"units": [2, 1], "epochs": 1}, progress=False)  # tiny, for speed
+        >>> decoder.kind, decoder.latent_dim, len(report["cut_points"])
+        ('favae', 3, 4)
+        >>> actions, lengths = decoder.decode(torch.zeros(5, decoder.latent_dim))
+        >>> actions.shape[-1], bool((lengths >= 1).all())
+        (2, True)
     """
     from easrl.demos.segmentation import cut_point_scores, switch_points
 

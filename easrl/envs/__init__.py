@@ -88,6 +88,13 @@ def make_env(
             per-step ``-(remaining path)`` term; Fetch: sparse (``True``, the default) or
             dense reward.
         **kwargs: passed to the underlying builder.
+
+    Examples:
+        >>> env = make_env("ContinuousWorld-DownOnly", num_envs=2, seed=0)
+        >>> env.batch_size, env.action_spec.shape
+        (torch.Size([2]), torch.Size([2, 2]))
+        >>> env.rollout(3)["next", "reward"].shape
+        torch.Size([2, 3, 1])
     """
     check_env_name(name)
     if name in FETCH_IDS:
@@ -144,6 +151,13 @@ def make_expert(name: str, env: EnvBase | None = None, **kwargs: Any):
     The expert is a TensorDict-in/TensorDict-out module: it reads the observation keys
     and writes ``"action"`` and ``"expert_phase"`` (int64, the ground truth that
     segmentation is scored against). It runs through ``env.rollout`` and collectors.
+
+    Examples:
+        >>> env = make_env("ContinuousWorld-DownOnly", num_envs=2, seed=0)
+        >>> expert = make_expert("ContinuousWorld-DownOnly", env=env)
+        >>> demo = env.rollout(5, expert)
+        >>> demo["action"].shape, demo["expert_phase"].dtype
+        (torch.Size([2, 5, 2]), torch.int64)
     """
     check_env_name(name)
     if name in FETCH_IDS:

@@ -1,21 +1,7 @@
 """One run from a config: validate, build the decoder (cached), train, write ``metrics.json``.
 
 :func:`run_from_config` is what ``scripts/train.py`` calls; :func:`format_summary` is what it
-prints at the end.
-
-Examples:
-    >>> import tempfile
-    >>> from easrl.config import SACConfig, TrainConfig, EnvConfig, ActionSpaceConfig, LoggerConfig
-    >>> cfg = TrainConfig(env=EnvConfig(name="ContinuousWorld-DownOnly", goal_conditioned=False,
-    ...     max_episode_steps=20, num_envs=2), algo=SACConfig(hidden=[8], batch_size=8,
-    ...     init_random_frames=8), action_space=ActionSpaceConfig(name="primitive",
-    ...     kind="primitive"), logger=LoggerConfig(wandb=False), total_env_steps=32,
-    ...     eval_every=0, eval_episodes=1, checkpoint_every=0, progress=False, plot=False)
-    >>> summary = run_from_config(cfg, tempfile.mkdtemp())
-    >>> summary["status"], summary["env_steps"]
-    ('ok', 32)
-    >>> format_summary(summary).splitlines()[1]
-    '== easrl: ContinuousWorld-DownOnly / sac / primitive (seed 0) =='
+prints at the end (both have runnable examples).
 """
 
 from __future__ import annotations
@@ -82,6 +68,22 @@ def run_from_config(
             not stop the others); a folder held by another run is left untouched.
         resume_command: printed when SIGINT/SIGTERM stop the run (see
             :func:`easrl.train.loop.train`).
+
+    Examples:
+        >>> import tempfile
+        >>> from easrl.config import (ActionSpaceConfig, EnvConfig, LoggerConfig, SACConfig,
+        ...     TrainConfig)
+        >>> cfg = TrainConfig(env=EnvConfig(name="ContinuousWorld-DownOnly",
+        ...     goal_conditioned=False, max_episode_steps=20, num_envs=2),
+        ...     algo=SACConfig(hidden=[8], batch_size=8, init_random_frames=8),
+        ...     action_space=ActionSpaceConfig(name="primitive", kind="primitive"),
+        ...     logger=LoggerConfig(wandb=False), total_env_steps=32, eval_every=0,
+        ...     eval_episodes=1, checkpoint_every=0, progress=False, plot=False)
+        >>> summary = run_from_config(cfg, tempfile.mkdtemp())
+        >>> summary["status"], summary["env_steps"]
+        ('ok', 32)
+        >>> format_summary(summary).splitlines()[1]
+        '== easrl: ContinuousWorld-DownOnly / sac / primitive (seed 0) =='
     """
     import traceback
 
