@@ -12,6 +12,7 @@ and exit 130 / 143.
 
 from __future__ import annotations
 
+import contextlib
 import os
 import shlex
 import sys
@@ -30,6 +31,7 @@ from omegaconf import DictConfig  # noqa: E402
 from easrl.checkpoint import check_writable_dir  # noqa: E402
 from easrl.config import register_configs  # noqa: E402
 from easrl.errors import CheckpointError, one_line_errors, run_script  # noqa: E402
+from easrl.locks import run_folder_lock  # noqa: E402
 from easrl.train.metrics import read_metrics  # noqa: E402
 from easrl.train.run import format_summary, run_from_config  # noqa: E402
 
@@ -111,11 +113,29 @@ def _is_multirun(argv: list[str]) -> bool:
     return any(a in ("-m", "--multirun") or a.lower() == "hydra.mode=multirun" for a in argv)
 
 
+def _given_run_dir(argv: list[str]) -> str | None:
+    """The ``hydra.run.dir=`` given on the command line (``None``: not given, or computed).
+
+    Examples:
+        >>> _given_run_dir(["seed=1", "hydra.run.dir=runs/a"]), _given_run_dir(["seed=1"])
+        ('runs/a', None)
+    """
+    if any(a in ("--help", "-h", "--hydra-help", "--cfg", "-c", "--info", "-i") for a in argv):
+        return None  # nothing runs: nothing to lock (and no folder to create)
+    dirs = [a.split("=", 1)[1] for a in argv if a.startswith("hydra.run.dir=")]
+    return dirs[-1] if dirs and "${" not in dirs[-1] else None
+
+
 if __name__ == "__main__":
     sweep = _is_multirun(sys.argv[1:])
     if sweep:
         sys.argv.append(f"+hydra.callbacks.easrl_sweep_report._target_={__name__}.SweepReport")
-    run_script(main, "scripts/train.py")
+    with contextlib.ExitStack() as held:
+        given = None if sweep else _given_run_dir(sys.argv[1:])
+        if given is not None:  # lock it before Hydra writes its .hydra/ files there
+            with one_line_errors():
+                held.enter_context(run_folder_lock(given))
+        run_script(main, "scripts/train.py")
     if sweep and SweepReport.failures:
         for job, error in SweepReport.failures:
             print(f"[easrl] failed: {job}: {error}", file=sys.stderr)

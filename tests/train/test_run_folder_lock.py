@@ -92,7 +92,7 @@ def test_train_script_names_the_holder_in_one_line(holder, tmp_path):
     )  # fmt: skip
     last = out.stderr.strip().splitlines()[-1]
     assert out.returncode == 1 and last.startswith("error: run folder") and str(pid) in last
-    assert not (run_dir / "checkpoint.pt").exists() and not (run_dir / "metrics.json").exists()
+    assert sorted(p.name for p in run_dir.iterdir()) == [RUN_LOCK_NAME]  # not even .hydra/
 
 
 def _waiting_on(lock_file: Path) -> bool:
