@@ -67,7 +67,13 @@ def run_folder_lock(run_dir: str | os.PathLike) -> Iterator[Path]:
             fix).
     """
     run_dir = Path(run_dir)
-    run_dir.mkdir(parents=True, exist_ok=True)
+    try:
+        run_dir.mkdir(parents=True, exist_ok=True)
+    except OSError as err:
+        raise NotWritableError(
+            f"run folder {str(run_dir)!r} cannot be created ({err.strerror or err}); point "
+            "hydra.run.dir to a writable place"
+        ) from err
     key = os.path.realpath(run_dir)
     with _held_guard:
         if key in _held:
@@ -114,22 +120,36 @@ def _acquire_run_lock(run_dir: Path) -> int:
 def cache_entry_lock(entry: str | os.PathLike) -> Iterator[None]:
     """Hold the lock of cache entry ``entry`` (a file or folder path), waiting for it.
 
-    The lock file is ``.<name>.lock`` beside the entry. Check for the entry and build it
-    inside the lock: a second builder waits, then finds it built.
+    The lock file is :func:`cache_lock_file` (in the cache's ``.locks/`` folder, so the
+    entries' own folders hold only entries). Check for the entry and build it inside the
+    lock: a second builder waits, then finds it built.
 
     Examples:
         >>> import tempfile
         >>> entry = Path(tempfile.mkdtemp()) / "decoders" / "abc.pt"
         >>> with cache_entry_lock(entry):
         ...     _ = entry.write_bytes(b"built")
-        >>> sorted(p.name for p in entry.parent.iterdir())
-        ['.abc.pt.lock', 'abc.pt']
+        >>> [p.name for p in entry.parent.iterdir()], cache_lock_file(entry).name
+        (['abc.pt'], 'decoders-abc.pt.lock')
     """
-    entry = Path(entry)
-    entry.parent.mkdir(parents=True, exist_ok=True)
-    fd = os.open(entry.parent / f".{entry.name}.lock", os.O_RDWR | os.O_CREAT, 0o644)
+    lock = cache_lock_file(entry)
+    lock.parent.mkdir(parents=True, exist_ok=True)
+    Path(entry).parent.mkdir(parents=True, exist_ok=True)
+    fd = os.open(lock, os.O_RDWR | os.O_CREAT, 0o644)
     try:
         fcntl.flock(fd, fcntl.LOCK_EX)
         yield
     finally:
         os.close(fd)
+
+
+def cache_lock_file(entry: str | os.PathLike) -> Path:
+    """The lock file of cache entry ``artifacts/<kind>/<name>``:
+    ``artifacts/.locks/<kind>-<name>.lock``.
+
+    Examples:
+        >>> cache_lock_file("artifacts/demos/FetchReach-abc").as_posix()
+        'artifacts/.locks/demos-FetchReach-abc.lock'
+    """
+    entry = Path(entry)
+    return entry.parent.parent / ".locks" / f"{entry.parent.name}-{entry.name}.lock"

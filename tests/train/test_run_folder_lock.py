@@ -14,7 +14,13 @@ from tiny_runs import tiny_decoder, tiny_sac_config
 
 from easrl.config import ActionSpaceConfig, EnvConfig, LoggerConfig, PPOConfig, TrainConfig
 from easrl.decoders.build import ensure_demos
-from easrl.locks import RUN_LOCK_NAME, RunFolderInUseError, cache_entry_lock, run_folder_lock
+from easrl.locks import (
+    RUN_LOCK_NAME,
+    RunFolderInUseError,
+    cache_entry_lock,
+    cache_lock_file,
+    run_folder_lock,
+)
 from easrl.train.builders import make_run
 from easrl.train.loop import train
 from easrl.train.run import run_from_config
@@ -115,7 +121,7 @@ def test_a_second_builder_of_a_cache_entry_waits_then_reuses_it(tmp_path):
     with cache_entry_lock(entry):  # the first builder is at work
         thread = threading.Thread(target=second_builder)
         thread.start()
-        lock_file = entry.parent / f".{entry.name}.lock"
+        lock_file = cache_lock_file(entry)
         waited = threading.Event()
         for _ in range(600):  # until the second builder blocks on the lock (or 60 s)
             if _waiting_on(lock_file):
