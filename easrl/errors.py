@@ -141,6 +141,29 @@ class ReportedExit(SystemExit):
     """
 
 
+class RunStopped(ReportedExit):
+    """A run stopped by SIGINT or SIGTERM after writing a checkpoint (and saying so).
+
+    Its exit status is the shell's for the signal: 130 for SIGINT, 143 for SIGTERM.
+
+    Examples:
+        >>> import signal
+        >>> stop = RunStopped(signal.SIGTERM, "stopped by SIGTERM at env step 64")
+        >>> stop.code, stop.signal_name
+        (143, 'SIGTERM')
+    """
+
+    def __init__(self, signum: int, message: str) -> None:
+        import signal
+
+        super().__init__(128 + int(signum))
+        self.signal_name = signal.Signals(signum).name
+        self.message = message
+
+    def __str__(self) -> str:
+        return self.message
+
+
 def _first_line(err: BaseException) -> str:
     text = str(err).strip()
     return text.splitlines()[0] if text else type(err).__name__
@@ -281,13 +304,36 @@ def run_script(main: Callable[[], Any], script: str) -> Any:
     Errors inside the task are handled by :func:`one_line_errors`; for Hydra's own errors
     (an unknown key, a value of the wrong type) Hydra's message is repeated as the last
     line, after its ``HYDRA_FULL_ERROR`` hint, with where to find the options. ``--help``
-    prints resolved values (:func:`prepare_help`).
+    prints resolved values (:func:`prepare_help`). SIGINT and SIGTERM outside a training
+    loop (which stops at its next checkpoint itself) end the script with one line and exit
+    status 130 / 143 (:class:`RunStopped`).
     """
+    import signal
+    import threading
+
     prepare_help(sys.argv)
+
+    def _stopped(signum: int, name: str) -> RunStopped:
+        print(
+            f"error: stopped by {name}; rerun the same command (a training run continues "
+            "from its last checkpoint)",
+            file=tail.stream,
+            flush=True,
+        )
+        return RunStopped(signum, f"stopped by {name}")
+
+    def _on_sigterm(signum: int, frame: Any) -> None:
+        raise _stopped(signum, "SIGTERM")
+
     tail = _StderrTail(sys.stderr)
     sys.stderr = tail
+    previous = None
+    if threading.current_thread() is threading.main_thread():
+        previous = signal.signal(signal.SIGTERM, _on_sigterm)  # training installs its own
     try:
         return main()
+    except KeyboardInterrupt:
+        raise _stopped(signal.SIGINT, "SIGINT") from None
     except ReportedExit:
         raise
     except SystemExit as exit_:
@@ -304,3 +350,5 @@ def run_script(main: Callable[[], Any], script: str) -> Any:
         raise
     finally:
         sys.stderr = tail.stream
+        if previous is not None:
+            signal.signal(signal.SIGTERM, previous)

@@ -1,46 +1,24 @@
 """One run from a config: validate, build the decoder (cached), train, write ``metrics.json``.
 
 :func:`run_from_config` is what ``scripts/train.py`` calls; :func:`format_summary` is what it
-prints at the end.
-
-Examples:
-    >>> import tempfile
-    >>> from easrl.config import SACConfig, TrainConfig, EnvConfig, ActionSpaceConfig, LoggerConfig
-    >>> cfg = TrainConfig(env=EnvConfig(name="ContinuousWorld-DownOnly", goal_conditioned=False,
-    ...     max_episode_steps=20, num_envs=2), algo=SACConfig(hidden=[8], batch_size=8,
-    ...     init_random_frames=8), action_space=ActionSpaceConfig(name="primitive",
-    ...     kind="primitive"), logger=LoggerConfig(wandb=False), total_env_steps=32,
-    ...     eval_every=0, eval_episodes=1, checkpoint_every=0, progress=False, plot=False)
-    >>> summary = run_from_config(cfg, tempfile.mkdtemp())
-    >>> summary["status"], summary["env_steps"]
-    ('ok', 32)
-    >>> format_summary(summary).splitlines()[1]
-    '== easrl: ContinuousWorld-DownOnly / sac / primitive (seed 0) =='
+prints at the end (both have runnable examples).
 """
 
 from __future__ import annotations
 
-import json
 import os
 import time
-from pathlib import Path
 from typing import Any
 
 import torch
 
 from easrl.config import to_plain
+from easrl.locks import RunFolderInUseError, run_folder_lock
 from easrl.train.builders import action_space_of, make_decoder, make_run
 from easrl.train.loop import train
+from easrl.train.metrics import read_metrics, write_metrics
 
-
-def write_metrics(run_dir: str | os.PathLike, metrics: dict[str, Any]) -> Path:
-    """Write ``metrics.json`` in ``run_dir`` (atomically enough: temp file + rename)."""
-    path = Path(run_dir) / "metrics.json"
-    path.parent.mkdir(parents=True, exist_ok=True)
-    tmp = path.with_suffix(".json.tmp")
-    tmp.write_text(json.dumps(metrics, indent=2, default=str))
-    os.replace(tmp, path)
-    return path
+__all__ = ["format_summary", "read_metrics", "run_from_config", "write_metrics"]
 
 
 def format_summary(summary: dict[str, Any]) -> str:
@@ -73,13 +51,39 @@ def format_summary(summary: dict[str, Any]) -> str:
     return "\n".join(lines)
 
 
-def run_from_config(cfg: Any, run_dir: str | os.PathLike, catch_errors: bool = False) -> dict:
+def run_from_config(
+    cfg: Any,
+    run_dir: str | os.PathLike,
+    catch_errors: bool = False,
+    resume_command: str | None = None,
+) -> dict:
     """Validate, build the decoder (cached), train, evaluate, write ``metrics.json``.
+
+    The run folder is locked for the run's life (:func:`easrl.locks.run_folder_lock`): a
+    second run in the same folder fails at once, naming the first one's PID.
 
     Args:
         catch_errors: on an exception, write ``metrics.json`` with ``status: "error"`` and
             the traceback and return it instead of raising (one failed job of a sweep must
-            not stop the others).
+            not stop the others); a folder held by another run is left untouched.
+        resume_command: printed when SIGINT/SIGTERM stop the run (see
+            :func:`easrl.train.loop.train`).
+
+    Examples:
+        >>> import tempfile
+        >>> from easrl.config import (ActionSpaceConfig, EnvConfig, LoggerConfig, SACConfig,
+        ...     TrainConfig)
+        >>> cfg = TrainConfig(env=EnvConfig(name="ContinuousWorld-DownOnly",
+        ...     goal_conditioned=False, max_episode_steps=20, num_envs=2),
+        ...     algo=SACConfig(hidden=[8], batch_size=8, init_random_frames=8),
+        ...     action_space=ActionSpaceConfig(name="primitive", kind="primitive"),
+        ...     logger=LoggerConfig(wandb=False), total_env_steps=32, eval_every=0,
+        ...     eval_episodes=1, checkpoint_every=0, progress=False, plot=False)
+        >>> summary = run_from_config(cfg, tempfile.mkdtemp())
+        >>> summary["status"], summary["env_steps"]
+        ('ok', 32)
+        >>> format_summary(summary).splitlines()[1]
+        '== easrl: ContinuousWorld-DownOnly / sac / primitive (seed 0) =='
     """
     import traceback
 
@@ -88,16 +92,17 @@ def run_from_config(cfg: Any, run_dir: str | os.PathLike, catch_errors: bool = F
     start = time.perf_counter()
     try:
         validate(cfg)
-        torch.set_num_threads(int(cfg.threads))
-        low, high, action_dim = action_space_of(cfg)
-        decoder, info = make_decoder(cfg, low, high, action_dim, progress=cfg.progress)
-        summary = train(make_run(cfg, run_dir, decoder, info))
-        if summary.get("already_finished"):
-            return summary  # its metrics.json stays as the run wrote it
-        summary["total_wall_time_s"] = round(time.perf_counter() - start, 2)
-        summary["config"] = to_plain(cfg)
-        write_metrics(run_dir, summary)
-        return summary
+        with run_folder_lock(run_dir):  # held for the run's life: one run per folder
+            torch.set_num_threads(int(cfg.threads))
+            low, high, action_dim = action_space_of(cfg)
+            decoder, info = make_decoder(cfg, low, high, action_dim, progress=cfg.progress)
+            summary = train(make_run(cfg, run_dir, decoder, info), resume_command)
+            if summary.get("already_finished"):
+                return summary  # its metrics.json stays as the run wrote it
+            summary["total_wall_time_s"] = round(time.perf_counter() - start, 2)
+            summary["config"] = to_plain(cfg)
+            write_metrics(run_dir, summary)
+            return summary
     except Exception as err:
         if not catch_errors:
             raise
@@ -108,5 +113,6 @@ def run_from_config(cfg: Any, run_dir: str | os.PathLike, catch_errors: bool = F
             "total_wall_time_s": round(time.perf_counter() - start, 2),
             "run_dir": str(run_dir),
         }
-        write_metrics(run_dir, summary)
+        if not isinstance(err, RunFolderInUseError):  # that folder is another run's
+            write_metrics(run_dir, summary)
         return summary
