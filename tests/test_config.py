@@ -257,7 +257,7 @@ def test_device_cuda_without_a_gpu_is_one_line_naming_the_fix():
         (("action_space=vae",), ("env_steps", 1.0)),
         (("algo.utd_ratio=4",), ("decisions", 4.0)),  # the algo keys still override
         (("experiment=paper_fetch",), ("env_steps", 1.0)),  # pinned: its results' schedule
-        (("experiment=paper_search", "algo=sac"), ("env_steps", 1.0)),
+        (("experiment=paper_search_sac",), ("env_steps", 1.0)),
         (("experiment=fetch_pick_and_place_prior",), ("decisions", 2.0)),
         (
             (
@@ -306,3 +306,17 @@ def test_the_fetch_presets_sac_her_baseline_is_plain_sac_her_on_the_same_run_set
         assert her[key] == latent[key], key
     for key in ("lr", "gamma", "tau", "batch_size", "hidden", "alpha_init"):
         assert her.algo[key] == latent.algo[key], key
+
+
+def test_the_wallgap_preset_is_ppo_at_the_tasks_horizon_and_its_sac_arms_have_their_own():
+    """experiment=paper_search is PPO with the discount and reward scale the WallGap probes
+    chose (docs/wallgap.md); its SAC arms are experiment=paper_search_sac, same discount."""
+    ppo = _compose("experiment=paper_search", with_hydra=True)
+    assert (ppo.algo.name, ppo.algo.gamma, ppo.algo.reward_scale) == ("ppo", 0.999, 0.01)
+    assert "algo" not in ppo.hydra.sweeper.params
+    validate(ppo)
+    sac = _compose("experiment=paper_search_sac")
+    assert (sac.algo.name, sac.algo.gamma, sac.env.name) == ("sac", 0.999, ppo.env.name)
+    validate(sac)
+    with pytest.raises(ConfigCompositionException, match="reward_scale"):
+        _compose("experiment=paper_search", "algo=sac")

@@ -1,27 +1,25 @@
 # @package _global_
-# Experiment 1 (docs/results.md): the search-heavy ContinuousWorld-WallGap task.
-# EASRL (FAVAE decoder fitted on the matching Down&Up demos, env.demo_env) with PPO (the
-# paper's choice) and SAC, against primitive-action PPO/SAC, action repetition (FiGAR-like),
-# fixed-length raw chunks, the memorised-segment library, the plain VAE and the fixed-length
-# VAE. Success rate and return against primitive env steps.
+# Experiment 1 (docs/results.md): the search-heavy ContinuousWorld-WallGap task, with PPO (the
+# paper's algorithm). EASRL (FAVAE decoder fitted on the matching Down&Up demos, env.demo_env)
+# against primitive actions, action repetition (FiGAR-like), fixed-length raw chunks, the
+# memorised-segment library, the plain VAE and the fixed-length VAE. Success rate and return
+# against primitive env steps. The SAC arms: experiment=paper_search_sac.
 #
-# Full run (the paper's 10 seeds, 2 algos x 7 action spaces = 140 runs):
+# Full run (the paper's 10 seeds, 7 action spaces = 70 runs):
 #   python scripts/train.py -m experiment=paper_search
-# Reduced run used for docs/results.md (command-line values replace the sweep's):
-#   python scripts/train.py -m experiment=paper_search algo=ppo \
-#     action_space=latent,primitive,raw_chunk,action_repeat seed=894492,101745,828267 \
-#     total_env_steps=300000
 # Then: python paper/scripts/report.py collect paper_search multirun/paper_search/<date>
 #       python paper/scripts/report.py render
 defaults:
   - override /env: ContinuousWorld-WallGap
+  - override /algo: ppo
   - override /logger: csv
   - _self_
 
-# SAC's arms all on one update schedule (1 per env step), whatever their action space
-action_space:
-  utd_basis: env_steps
-  utd_ratio: 1
+algo:
+  # the task's horizon: the wall beside the goal pays -0.85 a step forever, which at 0.99 is
+  # worth more than any goal path slower than the scripted expert's (docs/wallgap.md)
+  gamma: 0.999
+  reward_scale: 0.01     # values of hundreds at 0.999: the critic learns them in units of 100
 
 env:
   num_envs: 32           # worlds batched per collector (ContinuousWorld runs them natively;
@@ -37,6 +35,5 @@ hydra:
     dir: multirun/paper_search/${now:%Y-%m-%d_%H-%M-%S}
   sweeper:
     params:
-      algo: ppo,sac
       action_space: latent,primitive,action_repeat,raw_chunk,segment_library,vae,fixed_vae
       seed: 894492,101745,828267,782861,412907,219180,489237,584400,716014,734948

@@ -64,4 +64,5 @@ SPEC = ExperimentSpec(
     "need much search.",
     tabulate=final_table,
     judge=judge,
+    pinned=("algo.gamma", "algo.reward_scale"),
 )
