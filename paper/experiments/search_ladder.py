@@ -6,10 +6,12 @@ It tests the paper's search claim where search is needed: the question is whethe
 exists where EASRL succeeds while primitive-action PPO does not.
 
 Examples:
-    >>> SPEC.group_by
-    ('level', 'action_space.name', 'algo.frames_per_batch', 'algo.prior', 'total_env_steps')
+    >>> SPEC.group_by[1:5]
+    ('action_space.name', 'algo.frames_per_batch', 'algo.prior', 'algo.reward_scale')
     >>> arm_label("latent", "64"), arm_label("primitive"), arm_label("latent", prior="learned")
     ('latent (64 decisions/batch)', 'primitive', 'latent + learned prior')
+    >>> arm_label("primitive", scale="0.01")
+    'primitive, reward scale 0.01'
     >>> level_settings()[0]
     'goal 15% of the way, 200 steps'
 """
@@ -66,14 +68,18 @@ def level_settings(conf_env: str | os.PathLike = CONF_ENV) -> dict[int, str]:
     return out
 
 
-def arm_label(space: str, frames_per_batch: str = DEFAULT_BATCH, prior: str = "none") -> str:
-    """An arm's name: its action space, with PPO's batch where it is not the default and
-    its KL-to-prior penalty where it has one."""
+def arm_label(
+    space: str, frames_per_batch: str = DEFAULT_BATCH, prior: str = "none", scale: str = "1.0"
+) -> str:
+    """An arm's name: its action space, with PPO's batch where it is not the default, its
+    KL-to-prior penalty where it has one and its reward scale where it is not 1."""
     label = space
     if prior not in ("none", "-", ""):
         label += f" + {prior} prior"
     if frames_per_batch not in (DEFAULT_BATCH, "-", ""):
         label += f" ({frames_per_batch} decisions/batch)"
+    if scale not in ("1.0", "1", "-", ""):
+        label += f", reward scale {scale}"
     return label
 
 
@@ -108,14 +114,14 @@ def ladder_table(spec: ExperimentSpec, rs: ResultSet) -> str:
         "train wall s per run",
     ]
     rows = []
-    for (level, space, batch, prior, budget), runs in rs.groups().items():
+    for (level, space, batch, prior, scale, budget), runs in rs.groups().items():
         reached, median = _reach_cell(reach_steps(rs, runs))
         level_int = int(level) if level.lstrip("-").isdigit() else None
         rows.append(
             [
                 level,
                 settings.get(level_int, "?") if level_int is not None else "-",
-                arm_label(space, batch, prior),
+                arm_label(space, batch, prior, scale),
                 format_budget(budget),
                 str(len(runs)),
                 format_ci(mean_ci(floats(runs, "success_rate"))),
@@ -136,16 +142,17 @@ def judge(spec: ExperimentSpec, rs: ResultSet) -> list[str]:
     out: list[str] = []
     found = []
     latent = sorted((k for k in groups if k[1] == "latent"), key=lambda k: [sort_key(v) for v in k])
-    for level, _, batch, prior, budget in latent:
-        mine = groups[(level, "latent", batch, prior, budget)]
-        other = groups.get((level, "primitive", DEFAULT_BATCH, "none", budget))
+    for level, _, batch, prior, scale, budget in latent:
+        mine = groups[(level, "latent", batch, prior, scale, budget)]
+        other = groups.get((level, "primitive", DEFAULT_BATCH, "none", scale, budget))
         if not other:
             continue
         d = compare(floats(mine, "success_rate"), floats(other, "success_rate"))
-        name = "EASRL-PPO" + arm_label("latent", batch, prior).removeprefix("latent")
+        name = "EASRL-PPO" + arm_label("latent", batch, prior, scale).removeprefix("latent")
+        baseline = "primitive PPO" + arm_label("primitive", scale=scale).removeprefix("primitive")
         out.append(
             f"Level {level} at {format_budget(budget)}: {name} final eval success "
-            f"{stat(mine)} is {WORDS[d]} primitive PPO {stat(other)}."
+            f"{stat(mine)} is {WORDS[d]} {baseline} {stat(other)}."
         )
         high, low = GOAL_LEVEL
         if (
@@ -153,7 +160,7 @@ def judge(spec: ExperimentSpec, rs: ResultSet) -> list[str]:
             and mean_ci(floats(mine, "success_rate")).mean >= high
             and mean_ci(floats(other, "success_rate")).mean <= low
         ):
-            arm = arm_label("latent", batch, prior).removeprefix("latent")
+            arm = arm_label("latent", batch, prior, scale).removeprefix("latent")
             found.append(f"{level}{f' ({arm.strip()})' if arm else ''}")
     if out:
         high, low = GOAL_LEVEL
@@ -184,12 +191,12 @@ def plot_ladder(spec: ExperimentSpec, rs: ResultSet, path: str | os.PathLike) ->
 
     from paper.plots import save_figure, steps_label
 
-    arms = sorted({k[1:4] for k in groups})
+    arms = sorted({k[1:5] for k in groups})
     fig, (ax_s, ax_r) = plt.subplots(1, 2, figsize=(8.4, 3.6))
     palette = plt.get_cmap("tab10").colors
     budget_max = 0.0
     for si, arm in enumerate(arms):
-        keys = sorted((k for k in groups if k[1:4] == arm), key=lambda k: sort_key(k[0]))
+        keys = sorted((k for k in groups if k[1:5] == arm), key=lambda k: sort_key(k[0]))
         keys = [k for k in keys if k[0].lstrip("-").isdigit()]
         if not keys:
             continue
@@ -202,7 +209,7 @@ def plot_ladder(spec: ExperimentSpec, rs: ResultSet, path: str | os.PathLike) ->
         ax_s.errorbar(levels, [c.mean for c in cis], yerr=half, capsize=2, label=label, **style)
         medians = []
         for k in keys:
-            budget = float(k[4])
+            budget = float(k[5])
             budget_max = max(budget_max, budget)
             steps = [budget if s is None else s for s in reach_steps(rs, groups[k])]
             medians.append(statistics.median(steps))
@@ -232,6 +239,7 @@ SPEC = ExperimentSpec(
         "action_space.name",
         "algo.frames_per_batch",
         "algo.prior",
+        "algo.reward_scale",
         "total_env_steps",
     ),
     finding="EASRL outperforms primitive-action RL on tasks that need much search (long "
