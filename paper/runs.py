@@ -67,6 +67,7 @@ GROUP_DEFAULTS = {
     "algo.clip_targets": False,
     "algo.q_init": "default",
     "algo.reward_scale": 1.0,
+    "algo.gamma": 0.99,
 }
 """Values of group keys for runs made before the key existed (their behaviour then), and
 for keys set to ``None`` (``algo.q_init``: PyTorch's initialisation)."""

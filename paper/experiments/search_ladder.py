@@ -136,36 +136,42 @@ def ladder_table(spec: ExperimentSpec, rs: ResultSet) -> str:
 
 
 def judge(spec: ExperimentSpec, rs: ResultSet) -> list[str]:
-    """Per level, EASRL (``latent``) against primitive-action PPO (final eval success), and
-    whether any level is the one sought (:data:`GOAL_LEVEL`)."""
+    """Per level, EASRL (``latent``) against every primitive-action PPO arm of its budget
+    (each reward scale tried: the baseline gets the same tuning), on final eval success; and
+    whether any level is the one sought (:data:`GOAL_LEVEL`, against the best of them)."""
     groups = rs.groups()
     out: list[str] = []
     found = []
+    high, low = GOAL_LEVEL
     latent = sorted((k for k in groups if k[1] == "latent"), key=lambda k: [sort_key(v) for v in k])
     for level, _, batch, prior, scale, budget in latent:
         mine = groups[(level, "latent", batch, prior, scale, budget)]
-        other = groups.get((level, "primitive", DEFAULT_BATCH, "none", scale, budget))
-        if not other:
+        others = {
+            k[4]: runs
+            for k, runs in groups.items()
+            if k[0] == level and k[1:4] == ("primitive", DEFAULT_BATCH, "none") and k[5] == budget
+        }
+        if not others:
             continue
-        d = compare(floats(mine, "success_rate"), floats(other, "success_rate"))
         name = "EASRL-PPO" + arm_label("latent", batch, prior, scale).removeprefix("latent")
-        baseline = "primitive PPO" + arm_label("primitive", scale=scale).removeprefix("primitive")
-        out.append(
-            f"Level {level} at {format_budget(budget)}: {name} final eval success "
-            f"{stat(mine)} is {WORDS[d]} {baseline} {stat(other)}."
-        )
-        high, low = GOAL_LEVEL
-        if (
-            d == "higher"
-            and mean_ci(floats(mine, "success_rate")).mean >= high
-            and mean_ci(floats(other, "success_rate")).mean <= low
-        ):
+        beats_all = True
+        for other_scale, other in sorted(others.items()):
+            d = compare(floats(mine, "success_rate"), floats(other, "success_rate"))
+            baseline = "primitive PPO" + arm_label("primitive", scale=other_scale).removeprefix(
+                "primitive"
+            )
+            out.append(
+                f"Level {level} at {format_budget(budget)}: {name} final eval success "
+                f"{stat(mine)} is {WORDS[d]} {baseline} {stat(other)}."
+            )
+            beats_all &= d == "higher" and mean_ci(floats(other, "success_rate")).mean <= low
+        if beats_all and mean_ci(floats(mine, "success_rate")).mean >= high:
             arm = arm_label("latent", batch, prior, scale).removeprefix("latent")
             found.append(f"{level}{f' ({arm.strip()})' if arm else ''}")
     if out:
-        high, low = GOAL_LEVEL
         out.append(
-            f"Levels where EASRL reaches >= {high} while primitive PPO stays <= {low} (CIs apart): "
+            f"Levels where EASRL reaches >= {high} while every primitive PPO arm stays <= {low} "
+            "(CIs apart): "
             + (
                 ", ".join(found) + " (**agrees** with the paper)"
                 if found

@@ -26,14 +26,16 @@ def test_search_compares_arms_at_equal_budget(tmp_path):
         for s in SEEDS
     ]
     md = rendered(tmp_path, "paper_search", jobs)
-    assert "| ppo | latent | 1000000 | 3 | 0.90 ± 0.00 |" in md
-    assert "| ppo | latent | 300000 | 3 | 0.00 ± 0.00 |" in md
+    assert "| ppo | latent | 0.99 | 1.0 | 1000000 | 3 | 0.90 ± 0.00 |" in md
+    assert "| ppo | latent | 0.99 | 1.0 | 300000 | 3 | 0.00 ± 0.00 |" in md
     assert (
-        "At 1,000,000 env steps, EASRL-PPO final eval success 0.90 ± 0.00 (n=3) is higher "
+        "At 1,000,000 env steps (gamma 0.99, reward scale 1.0), EASRL-PPO final eval success "
+        "0.90 ± 0.00 (n=3) is higher "
         "than ppo/primitive 0.10 ± 0.00 (n=3): **agrees** with the paper."
     ) in md
     assert (
-        "At 300,000 env steps, EASRL-PPO final eval success 0.00 ± 0.00 (n=3) is not "
+        "At 300,000 env steps (gamma 0.99, reward scale 1.0), EASRL-PPO final eval success "
+        "0.00 ± 0.00 (n=3) is not "
         "distinguishable from ppo/primitive 0.00 ± 0.00 (n=3)"
     ) in md
     assert md.count("EASRL-PPO final eval success") == 2
