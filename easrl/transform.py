@@ -117,6 +117,14 @@ class LatentActionTransform(Transform):
     * :meth:`clone` gives an unattached copy sharing the decoder; appended to another env
       it picks its execution path for that env.
 
+    ``torch.compile``: pass ``compile=True`` (or a dict of :func:`torch.compile` options,
+    e.g. ``compile={"mode": "reduce-overhead"}``) and the transform compiles the decode
+    path (``decoder.decode``) on first use. A compiled module, ``torch.compile(decoder)``,
+    is accepted too: the transform reads the decoder's sizes from its ``_orig_mod`` and
+    decodes through the compiled module; a decoder compiled in place
+    (``decoder.compile()``) is decoded through its compiled ``__call__``. Compiling changes
+    the speed, not the actions (tests/test_transform_compile.py checks them equal to eager).
+
     Args:
         decoder: the :class:`~easrl.decoders.base.ActionSequenceDecoder` (any device; latents
             are moved to it and the actions back to the env's device). Its ``min_length``
@@ -142,6 +150,8 @@ class LatentActionTransform(Transform):
             action bounds differ from the parent's action spec (default ``True``: a decoder
             fit for other bounds emits actions on the wrong scale); ``False`` only warns.
         in_key: alias of ``latent_key``.
+        compile: compile the decode path with :func:`torch.compile` (``True`` for its
+            defaults, or a dict of its keyword arguments); default ``False`` (eager).
 
     Examples:
         >>> import torch
@@ -175,9 +185,23 @@ class LatentActionTransform(Transform):
         execution: Literal["auto", "generic", "step_chunk", "gym"] = "auto",
         check_bounds: bool = True,
         in_key: NestedKey | None = None,
+        compile: bool | dict[str, Any] = False,
     ) -> None:
         if in_key is not None:  # an alias of latent_key
             latent_key = in_key
+        compiled_module = None
+        if isinstance(getattr(decoder, "_orig_mod", None), ActionSequenceDecoder):
+            compiled_module, decoder = decoder, decoder._orig_mod  # torch.compile(decoder)
+            if type(decoder).forward is not ActionSequenceDecoder.forward:
+                raise TypeError(
+                    f"torch.compile({type(decoder).__name__}) compiles its own forward(), not "
+                    "decode(); pass the decoder itself with compile=True"
+                )
+        if not isinstance(compile, (bool, dict)):
+            raise TypeError(
+                f"compile must be True, False or a dict of torch.compile options, got "
+                f"{type(compile).__name__}"
+            )
         if not isinstance(decoder, ActionSequenceDecoder):
             raise TypeError(
                 f"decoder must be an easrl.decoders.base.ActionSequenceDecoder, got "
@@ -221,6 +245,12 @@ class LatentActionTransform(Transform):
         self.execution = execution
         self.check_bounds = bool(check_bounds)
         self.__dict__["_meta_cache"] = None
+        # None: eager; a dict: torch.compile(decoder.decode, **options) on first use
+        self.compile_options: dict[str, Any] | None = (
+            dict(compile) if isinstance(compile, dict) else ({} if compile else None)
+        )
+        # the compiled callable (never pickled, never a submodule: rebuilt on demand)
+        self.__dict__["_compiled_decode"] = compiled_module
 
     # -- construction from a checkpoint ------------------------------------------------
     @classmethod
@@ -524,10 +554,35 @@ class LatentActionTransform(Transform):
         dec = self.decoder
         dec_device = dec.action_low.device
         with torch.no_grad():
-            actions, lengths = dec.decode(z.to(dec_device, torch.float32))
+            actions, lengths = self._decode_fn()(z.to(dec_device, torch.float32))
         actions = actions.to(z.device, getattr(self, "_action_dtype", actions.dtype))
         lengths = dec.floor_lengths(lengths).to(z.device, torch.int64)
         return actions, lengths
+
+    def _decode_fn(self) -> Any:
+        """What decodes: the compiled module or function if any, else ``decoder.decode``."""
+        fn = self.__dict__.get("_compiled_decode")
+        if fn is not None:
+            return fn
+        dec = self.decoder
+        if self.compile_options is not None:
+            fn = torch.compile(dec.decode, **self.compile_options)
+            self.__dict__["_compiled_decode"] = fn
+            return fn
+        if getattr(dec, "_compiled_call_impl", None) is not None:  # decoder.compile()
+            return dec  # its __call__ runs the compiled forward(), i.e. decode()
+        return dec.decode
+
+    def __getstate__(self) -> dict[str, Any]:
+        state = super().__getstate__()
+        compiled = state.pop("_compiled_decode", None)
+        if compiled is not None and self.compile_options is None:
+            state["compile_options"] = {}  # a torch.compile(decoder) given: compile again
+        return state
+
+    def __setstate__(self, state: dict[str, Any]) -> None:
+        super().__setstate__(state)
+        self.__dict__.setdefault("_compiled_decode", None)
 
     def _inv_call(self, tensordict: TensorDictBase) -> TensorDictBase:
         meta = self._meta()

@@ -85,7 +85,8 @@ class LatentActionTransformConfig(TransformConfig):
 
     Fields mirror the transform's keyword arguments; ``checkpoint`` is the decoder file
     (``easrl.decoders.base.save_decoder``), ``decoder_device`` where the decoder lives and
-    ``min_length`` the shortest executed macro action (the decoder's ``min_length``).
+    ``min_length`` the shortest executed macro action (the decoder's ``min_length``);
+    ``compile=true`` runs the decode path through ``torch.compile``.
 
     Examples:
         >>> import tempfile
@@ -114,6 +115,7 @@ class LatentActionTransformConfig(TransformConfig):
     execution: str = "auto"
     check_bounds: bool = True
     min_length: int = 1
+    compile: bool = False
     _target_: str = "easrl.transform_config.make_latent_action_transform"
 
     def __post_init__(self) -> None:
