@@ -311,7 +311,10 @@ class TrainConfig:
 
     Attributes:
         seed: seeds torch, numpy, random and the envs.
-        total_env_steps: primitive env steps to train for.
+        total_env_steps: primitive env steps to train for. The collector batch that
+            crosses it is cut after the decision (one per env) that reaches it: exact for
+            primitive actions on one env, else past it by less than ``num_envs`` macro
+            actions (the rest of that batch is collected but dropped, not learnt from).
         eval_every: primitive env steps between evaluations (0: only at the end).
         eval_episodes: deterministic, seeded evaluation episodes.
         checkpoint_every: primitive env steps between checkpoints (0: only at the end).

@@ -28,6 +28,7 @@ from __future__ import annotations
 import time
 from typing import Any
 
+import torch
 from tensordict import TensorDictBase
 from tqdm.auto import tqdm
 
@@ -92,7 +93,8 @@ def _train(run: RunParts, stop: StopSignals) -> dict[str, Any]:
         batches = iter(collector) if collector is not None else iter(())
         while (batch := next(batches, None)) is not None:
             collected, updates_before = time.perf_counter(), progress["updates"]
-            # collect: count what the batch ran
+            # collect: the last batch is cut where the budget is reached; count what it ran
+            batch = _cut_to_budget(batch, total - progress["env_steps"])
             lengths = batch.get(("next", "chunk_length"), None)
             steps = int(lengths.sum()) if lengths is not None else batch.numel()
             progress["env_steps"] += steps
@@ -226,14 +228,44 @@ def _already_finished(run: RunParts) -> dict[str, Any]:
     return summary
 
 
+def _cut_to_budget(batch: TensorDictBase, remaining: int) -> TensorDictBase:
+    """The first time steps of ``batch`` whose env steps reach ``remaining`` (all if fewer).
+
+    A collector batch holds ``frames_per_batch`` decisions, each one or more env steps
+    (``("next", "chunk_length")``). The batch that crosses ``total_env_steps`` is cut after
+    the first time step (one decision per env) at which the run's env steps reach the
+    budget, so a run ends within one decision per env of it: exactly at it with primitive
+    actions and one env, at most ``num_envs * L_max - 1`` past it otherwise. The decisions
+    after the cut were collected (the collector's whole batch) but are dropped: not
+    counted, not learnt from. A batch that ends within the budget is left whole, so runs
+    whose budget whole batches reach are unchanged.
+    """
+    if batch.ndim == 0:
+        return batch
+    time_dim = batch.names.index("time") if "time" in (batch.names or ()) else batch.ndim - 1
+    n_time = batch.shape[time_dim]
+    lengths = batch.get(("next", "chunk_length"), None)
+    if lengths is None:  # primitive actions: one env step per decision
+        per_step = torch.full((n_time,), batch.numel() // max(n_time, 1), dtype=torch.int64)
+    else:
+        per_step = lengths.reshape(batch.shape).movedim(time_dim, -1).reshape(-1, n_time)
+        per_step = per_step.sum(0)
+    reached = torch.nonzero(per_step.cumsum(0) >= remaining)
+    if remaining <= 0 or reached.numel() == 0 or int(reached[0]) == n_time - 1:
+        return batch
+    index = (slice(None),) * time_dim + (slice(0, int(reached[0]) + 1),)
+    return batch[index]
+
+
 def _say_overshoot(run: RunParts) -> None:
-    """One line when whole collector batches ran well past ``total_env_steps``."""
+    """One line when the run ended well past ``total_env_steps`` (macro actions with many envs)."""
     total, ran = int(run.cfg.total_env_steps), int(run.progress["env_steps"])
     if ran > 1.1 * total:
         print(
-            f"[easrl] ran {ran} env steps for total_env_steps={total}: the collector takes "
-            f"whole batches of algo.frames_per_batch={run.cfg.algo.frames_per_batch} decisions "
-            "per env; lower algo.frames_per_batch for a tighter budget",
+            f"[easrl] ran {ran} env steps for total_env_steps={total}: the last batch stops "
+            f"after the decision (one per env, env.num_envs={run.cfg.env.num_envs}) that "
+            "reaches the budget, and each macro action runs to its end; lower env.num_envs "
+            "for a tighter budget",
             flush=True,
         )
 
