@@ -355,7 +355,17 @@ class LatentActionTransform(Transform):
 
     def set_container(self, container: Any) -> None:
         """Attach to an env or Compose; checks the decoder against the parent's action spec."""
-        super().set_container(container)
+        try:
+            super().set_container(container)
+        except AttributeError as err:
+            if "already set" not in str(err):
+                raise
+            raise AttributeError(
+                f"this {type(self).__name__} is already attached to an env; give each env its "
+                "own: transform.clone(), or build env and transform inside the factory of "
+                "SerialEnv(n, make_env) / ParallelEnv(n, make_env) (in TorchRL's Hydra "
+                "batched_env: batched_env_type=parallel; see easrl.transform_config)"
+            ) from None
         self.__dict__["_meta_cache"] = None
         try:
             parent = self.parent

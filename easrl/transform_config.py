@@ -88,6 +88,28 @@ class LatentActionTransformConfig(TransformConfig):
     ``min_length`` the shortest executed macro action (the decoder's ``min_length``);
     ``compile=true`` runs the decode path through ``torch.compile``.
 
+    Batched envs need one transform (and one base env) per worker. TorchRL's
+    ``env/batched_env`` instantiates its ``create_env_fn`` once and hands that one object to
+    every worker:
+
+    * ``batched_env_type: parallel`` works: each worker process unpickles its own copy of
+      the env and its transform;
+    * ``batched_env_type: serial`` shares the one instance (every worker steps the same env;
+      no error, wrong data): do not use it with a transformed ``create_env_fn``;
+    * ``create_env_fn: {_partial_: true, ...}`` reuses the one transform on each call and
+      fails with "already attached to an env" (TorchRL's ``StepCounter`` fails the same
+      way, with "parent of transform ... already set").
+
+    In Python, give the batched env a factory that builds env and transform per call
+    (tests/test_transform_batched.py)::
+
+        def make_env():
+            return TransformedEnv(GymEnv("FetchReach-v4"),
+                                  LatentActionTransform.from_checkpoint("decoder.pt"))
+        env = ParallelEnv(4, make_env)  # or SerialEnv(4, make_env)
+
+    (a module-level function or ``functools.partial`` for ``ParallelEnv``).
+
     Examples:
         >>> import tempfile
         >>> from hydra.utils import instantiate
