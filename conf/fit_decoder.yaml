@@ -22,6 +22,9 @@ hydra:
       == ${hydra.help.app_name} ==
       Fit a macro-action decoder on demonstrations (segmentation -> macro-action dataset ->
       training) and save it as one checkpoint.
+      Default: the paper's [12, 8, 4] x 1000 epochs for 4-D actions (Fetch: a decoder to keep);
+      train.py's quick one is decoder.model.units=[4,2,1] decoder.model.epochs=150 (which to
+      use for what: docs/pipeline.md, "Which decoder to fit").
 
       == Config groups (pick one with group=option) ==
       decoder: ${easrl_options:decoder}
