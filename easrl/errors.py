@@ -17,6 +17,7 @@ Examples:
 from __future__ import annotations
 
 import contextlib
+import errno
 import sys
 import traceback
 from collections.abc import Callable, Iterator
@@ -169,13 +170,127 @@ def _first_line(err: BaseException) -> str:
     return text.splitlines()[0] if text else type(err).__name__
 
 
+def _config_leaves(cfg: Any) -> dict[str, str]:
+    """``{"a.b": value}`` for each string leaf of a (DictConfig or plain) config, unresolved."""
+    try:
+        from omegaconf import OmegaConf
+
+        tree = OmegaConf.to_container(cfg, resolve=False) if OmegaConf.is_config(cfg) else cfg
+    except Exception:  # noqa: BLE001 - no omegaconf, or a config it cannot read
+        tree = cfg
+    out: dict[str, str] = {}
+
+    def walk(node: Any, prefix: str) -> None:
+        if isinstance(node, dict):
+            for k, v in node.items():
+                walk(v, f"{prefix}.{k}" if prefix else str(k))
+        elif isinstance(node, str) and node:
+            out[prefix] = node
+
+    walk(tree, "")
+    return out
+
+
+def _short(text: str, keep: int = 48) -> str:
+    return text if len(text) <= keep else f"{text[:keep]}... ({len(text)} characters)"
+
+
+def _interpolating_key(err: BaseException, cfg: Any) -> str | None:
+    """The key whose ``${...}`` value names what ``err`` says is missing (OmegaConf errors
+    raised from the root carry no ``full_key``)."""
+    import re
+
+    if cfg is None:
+        return None
+    names = re.findall(r"'([^']+)'", _first_line(err))
+    for key, value in _config_leaves(cfg).items():
+        if "${" in value and any(n in value for n in names):
+            return key
+    return None
+
+
+def _path_key(path: str, cfg: Any) -> tuple[str | None, str | None]:
+    """The config key whose value made ``path``'s over-long name: the value holds that
+    name, or the name holds the value's own last part (a file named after the demos)."""
+    long = [c for c in path.split("/") if len(c.encode()) > 255] or [path]
+    best: tuple[int, str, str] | None = None
+    for key, value in _config_leaves(cfg).items():
+        tail = value.rstrip("/").rsplit("/", 1)[-1]
+        if any(c in value for c in long):
+            score = 2 * len(value)
+        elif tail and any(tail in c for c in long):
+            score = len(tail)
+        else:
+            continue
+        if best is None or score > best[0]:
+            best = (score, key, value)
+    return (best[1], best[2]) if best else (None, None)
+
+
+def input_error_line(err: BaseException, cfg: Any = None) -> str | None:
+    """One line for the input errors that are not easrl's own (``None``: a bug, not one).
+
+    * an OmegaConf error (a missing ``???`` value, a broken ``${...}`` interpolation) names
+      its key and the fix;
+    * a path too long for the file system (``ENAMETOOLONG``) names the config key whose
+      value it came from when ``cfg`` is given.
+
+    Examples:
+        >>> from omegaconf import OmegaConf
+        >>> cfg = OmegaConf.create({"demos": "???", "seed": "${nope}", "out": "/tmp/" + "a" * 300})
+        >>> try:
+        ...     cfg.demos
+        ... except Exception as err:
+        ...     print(input_error_line(err))
+        demos is required (its value is ???): pass demos=VALUE on the command line
+        >>> try:
+        ...     cfg.seed
+        ... except Exception as err:
+        ...     print(input_error_line(err, cfg))  # doctest: +ELLIPSIS
+        seed='${nope}': Interpolation key 'nope' not found; ...
+        >>> import errno
+        >>> long = OSError(errno.ENAMETOOLONG, "File name too long", cfg.out + "/x.pt")
+        >>> input_error_line(long, cfg)  # doctest: +ELLIPSIS
+        "out='/tmp/aaa...': a path name is longer than the file system allows ... shorter out"
+    """
+    module = type(err).__module__ or ""
+    if module.startswith("omegaconf"):
+        key = getattr(err, "full_key", None) or _interpolating_key(err, cfg) or "a config value"
+        name = type(err).__name__
+        if name == "MissingMandatoryValue":
+            return f"{key} is required (its value is ???): pass {key}=VALUE on the command line"
+        value = _config_leaves(cfg).get(key) if cfg is not None else None
+        where = f"{key}={value!r}" if value is not None else str(key)
+        if "Interpolation" in name or "Grammar" in name:
+            return (
+                f"{where}: {_first_line(err)}; a ${{...}} must name an existing key (e.g. "
+                "${seed}) or a registered resolver, or pass a plain value"
+            )
+        return f"{where}: {_first_line(err)}"
+    if isinstance(err, OSError) and err.errno == errno.ENAMETOOLONG:
+        path = str(err.filename or "")
+        key, value = _path_key(path, cfg) if cfg is not None else (None, None)
+        if key is not None:
+            return (
+                f"{key}={_short(value)!r}: a path name is longer than the file system allows "
+                f"({err.strerror}; at most 255 bytes a name); choose a shorter {key}"
+            )
+        return (
+            f"{_short(path)!r}: a path name is longer than the file system allows "
+            f"({err.strerror}; at most 255 bytes a name); choose a shorter path"
+        )
+    return None
+
+
 @contextlib.contextmanager
-def one_line_errors() -> Iterator[None]:
+def one_line_errors(cfg: Any = None) -> Iterator[None]:
     """Inside a script's Hydra task: any error ends the script with one line on stderr.
 
-    An :class:`EasrlError` (a bad input, a refused file) prints only ``error: <message>``;
-    any other exception (a bug) prints its traceback first. Either way the last line is
-    the error and the exit status is 1, before Hydra would add its own lines.
+    An :class:`EasrlError` (a bad input, a refused file) prints only ``error: <message>``,
+    and so do the input errors :func:`input_error_line` knows (a missing or broken config
+    value, a path too long: pass the task's ``cfg`` to name the key it came from); any
+    other exception (a bug) prints its traceback first. Either way the last line is the
+    error and the exit status is 1, before Hydra would add its own lines.
 
     Examples:
         >>> import contextlib, io
@@ -195,8 +310,12 @@ def one_line_errors() -> Iterator[None]:
     except EasrlError as err:
         line = f"error: {_first_line(err)}"
     except Exception as err:  # noqa: BLE001 - a bug: keep its traceback, then one line
-        traceback.print_exc()
-        line = f"error: {type(err).__name__}: {_first_line(err)} (the traceback is above)"
+        known = input_error_line(err, cfg)
+        if known is not None:
+            line = f"error: {known}"
+        else:
+            traceback.print_exc()
+            line = f"error: {type(err).__name__}: {_first_line(err)} (the traceback is above)"
     else:
         return
     sys.stderr.flush()

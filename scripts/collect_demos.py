@@ -54,7 +54,7 @@ def check_settings(cfg: DictConfig) -> None:
 
 @hydra.main(config_path="../conf", config_name="collect_demos", version_base="1.3")
 def main(cfg: DictConfig) -> None:
-    with one_line_errors():  # a bad input ends the script with one line
+    with one_line_errors(cfg):  # a bad input ends the script with one line
         collect(cfg)
 
 

@@ -25,7 +25,7 @@ from easrl.train.evaluation import evaluate  # noqa: E402
 
 @hydra.main(version_base="1.3", config_path="../conf", config_name="evaluate")
 def main(cfg: DictConfig) -> None:
-    with one_line_errors():
+    with one_line_errors(cfg):
         evaluate_run(cfg)
 
 

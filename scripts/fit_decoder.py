@@ -50,7 +50,7 @@ def decoder_path(cfg: DictConfig, dcfg: dict[str, Any]) -> Path:
 
 @hydra.main(config_path="../conf", config_name="fit_decoder", version_base="1.3")
 def main(cfg: DictConfig) -> None:
-    with one_line_errors():  # a bad input ends the script with one line
+    with one_line_errors(cfg):  # a bad input ends the script with one line
         fit(cfg)
 
 

@@ -21,6 +21,7 @@ import torch
 from omegaconf import DictConfig, OmegaConf
 
 from easrl.checkpoint import check_writable_dir
+from easrl.config_validation import validate_decoder_config
 from easrl.demos.dataset import check_action_bounds
 from easrl.demos.macro import build_macro_dataset
 from easrl.demos.segmentation import (
@@ -36,12 +37,13 @@ from easrl.plots import plot_segmentation
 
 @hydra.main(config_path="../conf", config_name="segment", version_base="1.3")
 def main(cfg: DictConfig) -> None:
-    with one_line_errors():  # a bad input ends the script with one line
+    with one_line_errors(cfg):  # a bad input ends the script with one line
         segment(cfg)
 
 
 def segment(cfg: DictConfig) -> None:
     torch.set_num_threads(1)
+    validate_decoder_config(OmegaConf.to_container(cfg.decoder, resolve=True))
     seg_cfg = SegmentationConfig.from_dict(OmegaConf.to_container(cfg.decoder.segmentation))
     episodes, phases, low, high = load_demos(cfg.demos, min_length=seg_cfg.window)
     check_action_bounds(episodes, low, high, str(cfg.demos))

@@ -104,7 +104,7 @@ def main(cfg: DictConfig) -> float | None:
     run_dir = hc.runtime.output_dir
     if hc.mode == RunMode.MULTIRUN:
         return _train(cfg, run_dir, multirun=True)
-    with one_line_errors():
+    with one_line_errors(cfg):
         check_writable_dir(run_dir, "run folder (hydra.run.dir)")
         return _train(cfg, run_dir, multirun=False)
 
