@@ -210,6 +210,56 @@ def resume(run: RunParts) -> None:
         load(run, checkpoint_path(run))
 
 
+def resume_source(cfg: Any, run_dir: str | os.PathLike) -> Path | None:
+    """The checkpoint a run of ``cfg`` in ``run_dir`` continues from (``None``: a fresh run).
+
+    The same rule as :func:`resume`, before the run is built.
+
+    Examples:
+        >>> import tempfile
+        >>> from easrl.config import TrainConfig
+        >>> resume_source(TrainConfig(), tempfile.mkdtemp()) is None
+        True
+        >>> str(resume_source(TrainConfig(resume="runs/a"), ".")).endswith("checkpoint.pt")
+        True
+    """
+    asked = cfg.resume
+    if asked not in _NOT_RESUMING:
+        return checkpoint_path(str(asked))
+    own = Path(run_dir) / CHECKPOINT_NAME
+    return own if asked is None and own.exists() else None
+
+
+def saved_decoder_path(cfg: Any, run_dir: str | os.PathLike) -> str | None:
+    """The decoder file recorded by the checkpoint a resumed run continues from.
+
+    ``None`` for a fresh run, a run without a learned decoder, or a recorded path that is
+    not absolute or no longer a file. A resumed run loads this file instead of looking up
+    the artifact cache under ``cfg.artifacts_dir`` (which, relative, depends on the working
+    directory: from another one the cache misses and the decoder was fitted again);
+    :func:`load` still checks its fingerprint against the checkpoint's.
+
+    Examples:
+        >>> import tempfile
+        >>> from easrl.config import TrainConfig
+        >>> saved_decoder_path(TrainConfig(), tempfile.mkdtemp()) is None
+        True
+    """
+    if cfg.action_space.kind in ("primitive", *SIMPLE_DECODERS) or cfg.action_space.decoder_path:
+        return None
+    source = resume_source(cfg, run_dir)
+    if source is None or not source.is_file():
+        return None
+    try:  # verified (and any error reported) when the run loads it
+        ckpt = safe_load(source, expected_format="easrl.train", verify=False)
+    except CheckpointError:
+        return None
+    path = (ckpt.get("decoder") or {}).get("path")
+    if not path or not Path(path).is_absolute() or not Path(path).is_file():
+        return None
+    return str(path)
+
+
 def restore_run(path: str | os.PathLike, run_dir: str | os.PathLike | None = None) -> RunParts:
     """Rebuild a run (its config, decoder and weights) from a checkpoint or run folder.
 

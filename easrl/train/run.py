@@ -15,6 +15,7 @@ import torch
 from easrl.config import to_plain
 from easrl.locks import RunFolderInUseError, run_folder_lock
 from easrl.train.builders import action_space_of, make_decoder, make_run
+from easrl.train.checkpointing import saved_decoder_path
 from easrl.train.loop import train
 from easrl.train.metrics import read_metrics, write_metrics
 
@@ -95,7 +96,14 @@ def run_from_config(
         with run_folder_lock(run_dir):  # held for the run's life: one run per folder
             torch.set_num_threads(int(cfg.threads))
             low, high, action_dim = action_space_of(cfg)
-            decoder, info = make_decoder(cfg, low, high, action_dim, progress=cfg.progress)
+            decoder, info = make_decoder(
+                cfg,
+                low,
+                high,
+                action_dim,
+                progress=cfg.progress,
+                decoder_path=saved_decoder_path(cfg, run_dir),  # a resume: the stored file
+            )
             summary = train(make_run(cfg, run_dir, decoder, info), resume_command)
             if summary.get("already_finished"):
                 return summary  # its metrics.json stays as the run wrote it
