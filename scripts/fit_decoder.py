@@ -102,6 +102,8 @@ def fit(cfg: DictConfig) -> None:
         "capacity": report.get("capacity"),
         "train_seconds": report.get("train_seconds"),
     }
+    if report.get("cut_points") is not None:  # what a skill prior is fitted on
+        meta["cut_points"] = report["cut_points"]
     save_decoder(decoder, out, meta=meta)
     with open(out.with_suffix(".json"), "w") as fh:
         json.dump({k: v for k, v in report.items() if k != "history"}, fh, indent=1)

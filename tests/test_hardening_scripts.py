@@ -126,6 +126,9 @@ def test_fit_decoder_names_its_file_and_refuses_to_overwrite(tmp_path):
     (ckpt,) = (tmp_path / "dec").glob("*.pt")
     assert ckpt.name.startswith("favae-pushes-")
     assert ckpt.with_name(ckpt.stem + "_traversal.png").exists()
+    from easrl.decoders.base import load_decoder  # the cut points a skill prior needs
+
+    assert len(load_decoder(ckpt).checkpoint_meta["cut_points"]) == 6
     again = _run("fit_decoder.py", "demos=pushes.npz", *fast, cwd=tmp_path)
     assert again.returncode == 1
     last = again.stderr.strip().splitlines()[-1]

@@ -466,6 +466,66 @@ def fit_prior(
     return prior, report
 
 
+def fit_prior_for_decoder(
+    decoder: nn.Module,
+    action_episodes: Sequence[Tensor],
+    observation_episodes: Sequence[Tensor],
+    cut_points: Sequence[Sequence[int]] | None = None,
+    cfg: PriorFitConfig | None = None,
+) -> tuple[LearnedPrior, dict[str, Any]]:
+    """Fit a skill prior ``p(z | s)`` for ``decoder`` on demos: the entry for transform users.
+
+    Each demo segment's start observation is paired with the decoder's posterior of that
+    segment (:func:`prior_pairs`), and a :class:`LearnedPrior` is fitted on the pairs
+    (:func:`fit_prior`). The prior then gives ``loc, scale = prior(observation)`` (a
+    diagonal Gaussian over the decoder's latents, the distribution a latent policy is
+    kept near by ``KL(pi(z|s) || p(z|s))``, :mod:`easrl.agents.prior`) and
+    ``prior.log_prob(z, observation)``; :func:`save_prior` / :func:`load_prior` store it.
+
+    Args:
+        decoder: a VAE decoder (favae, vae) the demos were segmented for.
+        action_episodes, observation_episodes: the demos, ``[T_e, A]`` and ``[T_e, O]``
+            per episode (the observations the policy will see).
+        cut_points: each episode's cut points; default: the ones stored with the decoder
+            (``decoder.checkpoint_meta["cut_points"]``, written by ``scripts/fit_decoder.py``
+            and ``scripts/train.py``'s cache), or ``cut_points.json`` of ``scripts/segment.py``.
+        cfg: the fit's settings (:class:`PriorFitConfig`).
+
+    Raises:
+        DatasetError: no cut points given or stored; demos that do not line up.
+
+    Examples:
+        >>> import torch
+        >>> from easrl.decoders.favae import FAVAEDecoder
+        >>> dec = FAVAEDecoder(action_dim=2, max_length=4, units=[2, 1])
+        >>> g = torch.Generator().manual_seed(0)
+        >>> actions = [torch.rand(12, 2, generator=g) * 2 - 1 for _ in range(8)]
+        >>> observations = [torch.randn(12, 5, generator=g) for _ in range(8)]
+        >>> prior, report = fit_prior_for_decoder(dec, actions, observations,
+        ...     cut_points=[[4, 8]] * 8, cfg=PriorFitConfig(max_steps=20, hidden=[16]))
+        >>> loc, scale = prior(torch.zeros(3, 5))  # p(z | s) for 3 observations
+        >>> loc.shape, bool((scale > 0).all()), report["n_demos"]
+        (torch.Size([3, 3]), True, 8)
+        >>> prior.log_prob(torch.zeros(3, 3), torch.zeros(3, 5)).shape
+        torch.Size([3])
+    """
+    if cut_points is None:
+        cut_points = (getattr(decoder, "checkpoint_meta", None) or {}).get("cut_points")
+    if cut_points is None:
+        raise DatasetError(
+            "no cut points for the prior: the decoder file stores none (fitted before they "
+            "were stored); pass cut_points= (scripts/segment.py writes cut_points.json) or "
+            "refit it with scripts/fit_decoder.py"
+        )
+    if len(cut_points) != len(action_episodes):
+        raise DatasetError(
+            f"{len(cut_points)} episodes of cut points for {len(action_episodes)} demos; "
+            "pass the demos the decoder was fitted on, in the same order"
+        )
+    pairs = prior_pairs(action_episodes, observation_episodes, cut_points, decoder)
+    return fit_prior(pairs, cfg)
+
+
 def prior_fingerprint(prior: nn.Module) -> str:
     """A content hash of a prior's kind, config and weights (what a checkpoint records).
 

@@ -220,8 +220,8 @@ def resume_source(cfg: Any, run_dir: str | os.PathLike) -> Path | None:
         >>> from easrl.config import TrainConfig
         >>> resume_source(TrainConfig(), tempfile.mkdtemp()) is None
         True
-        >>> str(resume_source(TrainConfig(resume="runs/a"), ".")).endswith("checkpoint.pt")
-        True
+        >>> str(resume_source(TrainConfig(resume="runs/a/checkpoint.pt"), "."))
+        'runs/a/checkpoint.pt'
     """
     asked = cfg.resume
     if asked not in _NOT_RESUMING:
