@@ -260,6 +260,43 @@ def saved_decoder_path(cfg: Any, run_dir: str | os.PathLike) -> str | None:
     return str(path)
 
 
+RUN_DECODER_NAME = "decoder.pt"
+"""The run folder's own link (or copy) of its decoder file (:func:`keep_decoder_in_run`)."""
+
+
+def keep_decoder_in_run(run_dir: str | os.PathLike, info: dict[str, Any]) -> Path | None:
+    """Hard-link the decoder file ``info["path"]`` into the run folder (a copy across file
+    systems), so the folder stays whole when ``artifacts/`` moves: :func:`restore_run`
+    (``scripts/evaluate.py run=...``) falls back to it. An existing link is kept.
+
+    Examples:
+        >>> import tempfile
+        >>> from pathlib import Path
+        >>> from easrl.decoders import RawChunkDecoder, save_decoder
+        >>> src, run = Path(tempfile.mkdtemp()) / "d.pt", Path(tempfile.mkdtemp())
+        >>> save_decoder(RawChunkDecoder(2, 3), src)
+        >>> keep_decoder_in_run(run, {"path": str(src)}).name
+        'decoder.pt'
+        >>> keep_decoder_in_run(run, {"kind": "primitive"}) is None
+        True
+    """
+    import shutil
+
+    src = info.get("path")
+    if not src or not Path(src).is_file():
+        return None
+    dst = Path(run_dir) / RUN_DECODER_NAME
+    if dst.is_file() and os.path.samefile(src, dst):
+        return dst
+    tmp = dst.with_name(f".{RUN_DECODER_NAME}.{os.getpid()}.tmp")
+    try:
+        os.link(src, tmp)
+    except OSError:
+        shutil.copy2(src, tmp)
+    os.replace(tmp, dst)
+    return dst
+
+
 def restore_run(path: str | os.PathLike, run_dir: str | os.PathLike | None = None) -> RunParts:
     """Rebuild a run (its config, decoder and weights) from a checkpoint or run folder.
 
@@ -280,6 +317,15 @@ def restore_run(path: str | os.PathLike, run_dir: str | os.PathLike | None = Non
     decoder = None
     if cfg.action_space.kind != "primitive":
         saved_path = info.get("path") if learned else None
+        if saved_path and not Path(saved_path).is_file():
+            local = path.parent / RUN_DECODER_NAME  # artifacts/ moved: the run's own link
+            if not local.is_file():
+                raise CheckpointError(
+                    f"the decoder {saved_path!r} that checkpoint {str(path)!r} was trained "
+                    f"with is gone and the run folder holds no {RUN_DECODER_NAME}; put the "
+                    "file back at that path (or a link to it)"
+                )
+            saved_path = str(local)
         low, high, action_dim = action_space_of(cfg)
         decoder, _ = make_decoder(cfg, low, high, action_dim, False, decoder_path=saved_path)
     run = make_run(cfg, run_dir or path.parent, decoder, info)

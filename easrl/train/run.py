@@ -15,7 +15,7 @@ import torch
 from easrl.config import to_plain
 from easrl.locks import RunFolderInUseError, run_folder_lock
 from easrl.train.builders import action_space_of, make_decoder, make_run
-from easrl.train.checkpointing import saved_decoder_path
+from easrl.train.checkpointing import keep_decoder_in_run, saved_decoder_path
 from easrl.train.loop import train
 from easrl.train.metrics import read_metrics, write_metrics
 
@@ -104,6 +104,7 @@ def run_from_config(
                 progress=cfg.progress,
                 decoder_path=saved_decoder_path(cfg, run_dir),  # a resume: the stored file
             )
+            keep_decoder_in_run(run_dir, info)  # the run folder stays whole if artifacts/ moves
             summary = train(make_run(cfg, run_dir, decoder, info), resume_command)
             if summary.get("already_finished"):
                 return summary  # its metrics.json stays as the run wrote it

@@ -78,3 +78,27 @@ def test_resume_from_another_directory_loads_the_stored_decoder(tmp_path, monkey
     assert more["decoder"]["path"] == stored and more["decoder"]["cached"]
     assert more["decoder"]["fingerprint"] == done["decoder"]["fingerprint"]
     assert not (second / "art").exists()  # nothing fitted or cached again
+
+
+def test_run_folder_keeps_its_decoder_when_artifacts_move(tmp_path, monkeypatch):
+    """issue 46, item 11: restore_run (evaluate.py run=...) failed once artifacts/ moved."""
+    import os
+
+    import pytest
+
+    from easrl.errors import CheckpointError
+    from easrl.train.checkpointing import RUN_DECODER_NAME, restore_run
+
+    monkeypatch.chdir(tmp_path)
+    run_dir = tmp_path / "run"
+    done = run_from_config(_cfg(16, run_dir), run_dir)
+    stored = Path(done["decoder"]["path"])
+    local = run_dir / RUN_DECODER_NAME
+    assert os.path.samefile(stored, local)  # a hard link: no second copy on disk
+    (tmp_path / "art").rename(tmp_path / "moved")
+    run = restore_run(run_dir)
+    assert run.decoder_info["fingerprint"] == done["decoder"]["fingerprint"]
+    assert run.decoder is not None and run.progress["env_steps"] == done["env_steps"]
+    local.unlink()  # neither left: one line naming the stored path
+    with pytest.raises(CheckpointError, match=f"the decoder '{stored}'.*is gone"):
+        restore_run(run_dir)
