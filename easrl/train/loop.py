@@ -224,8 +224,20 @@ def _already_finished(run: RunParts) -> dict[str, Any]:
         summary = _summary(run, final, None)
         summary["config"] = to_plain(run.cfg)
         write_metrics(run.run_dir, summary)
+    summary.update(_paths_here(run, summary))  # a copied or moved folder: its own paths
     summary["already_finished"] = True
     return summary
+
+
+def _paths_here(run: RunParts, summary: dict[str, Any]) -> dict[str, Any]:
+    """The summary's file paths moved from the folder that wrote it to ``run.run_dir``."""
+    old, new = str(summary.get("run_dir") or ""), str(run.run_dir)
+    out: dict[str, Any] = {"run_dir": new}
+    for key in ("checkpoint", "logs", "learning_curve"):
+        value = summary.get(key)
+        if isinstance(value, str) and old and value.startswith(old):
+            out[key] = new + value[len(old) :]
+    return out
 
 
 def _cut_to_budget(batch: TensorDictBase, remaining: int) -> TensorDictBase:

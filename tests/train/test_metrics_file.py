@@ -86,3 +86,19 @@ def test_sweep_report_names_an_unreadable_metrics_file(tmp_path):
     (job / "metrics.json").symlink_to("/dev/zero")
     [(folder, why)] = sweep_failures(tmp_path, since=0.0)
     assert folder == str(job) and "not a regular file" in why
+
+
+def test_rerunning_a_copied_finished_folder_prints_its_own_paths(tmp_path):
+    """issue 46, item 6: the copy printed the original folder's run folder and checkpoint."""
+    import shutil
+
+    from easrl.train.run import format_summary, run_from_config
+
+    cfg = tiny_sac_config(steps=48)
+    run_from_config(cfg, tmp_path / "a", catch_errors=False)
+    shutil.copytree(tmp_path / "a", tmp_path / "b")
+    again = run_from_config(tiny_sac_config(steps=48), tmp_path / "b")
+    assert again["already_finished"] and again["run_dir"] == str(tmp_path / "b")
+    assert again["checkpoint"] == str(tmp_path / "b" / "checkpoint.pt")
+    text = format_summary(again)
+    assert str(tmp_path / "b") in text and str(tmp_path / "a") not in text
