@@ -11,7 +11,7 @@ defaults:
   - optional experiment: null
 
 seed: 0
-total_env_steps: 4000      # primitive env steps
+total_env_steps: 4000      # primitive env steps (the last collector batch is cut where it is reached)
 eval_every: 1000           # primitive env steps between evaluations (0: only at the end)
 eval_episodes: 20
 checkpoint_every: 1000     # primitive env steps between checkpoints (0: only at the end)
