@@ -364,7 +364,7 @@ class LatentActionTransform(Transform):
                 f"this {type(self).__name__} is already attached to an env; give each env its "
                 "own: transform.clone(), or build env and transform inside the factory of "
                 "SerialEnv(n, make_env) / ParallelEnv(n, make_env) (in TorchRL's Hydra "
-                "batched_env: batched_env_type=parallel; see easrl.transform_config)"
+                "batched_env: no _partial_ on create_env_fn; see easrl.transform_config)"
             ) from None
         self.__dict__["_meta_cache"] = None
         try:

@@ -89,19 +89,16 @@ class LatentActionTransformConfig(TransformConfig):
     ``compile=true`` runs the decode path through ``torch.compile``.
 
     Batched envs need one transform (and one base env) per worker. TorchRL's
-    ``env/batched_env`` instantiates its ``create_env_fn`` once and hands that one object to
-    every worker:
+    ``env/batched_env`` instantiates its ``create_env_fn`` (a ``transformed_env``) once:
 
-    * ``batched_env_type: parallel`` works: each worker process unpickles its own copy of
-      the env and its transform;
-    * ``batched_env_type: serial`` shares the one instance (every worker steps the same env;
-      no error, wrong data): do not use it with a transformed ``create_env_fn``;
-    * ``create_env_fn: {_partial_: true, ...}`` reuses the one transform on each call and
-      fails with "already attached to an env" (TorchRL's ``StepCounter`` fails the same
-      way, with "parent of transform ... already set").
+    * ``batched_env_type: parallel`` or ``serial`` works: each worker gets its own copy of
+      that env and its transform (tests/test_transform_batched.py);
+    * ``create_env_fn: {_partial_: true, ...}`` does not: Hydra builds the nested
+      ``transform`` once and every call reuses it, which fails with "already attached to an
+      env" (TorchRL's ``StepCounter`` fails the same way, with "parent of transform ...
+      already set"). Leave ``_partial_`` out.
 
-    In Python, give the batched env a factory that builds env and transform per call
-    (tests/test_transform_batched.py)::
+    In Python, give the batched env a factory that builds env and transform per call::
 
         def make_env():
             return TransformedEnv(GymEnv("FetchReach-v4"),

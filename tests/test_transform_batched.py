@@ -1,8 +1,8 @@
 """Batched envs with LatentActionTransform: one transform per worker (issue 46, item 8).
 
 TorchRL's Hydra ``env/batched_env`` instantiates its ``create_env_fn`` once. With
-``batched_env_type: parallel`` every worker unpickles its own copy of that env and
-transform (works); with ``create_env_fn._partial_: true`` every call reuses the one
+``batched_env_type: parallel`` or ``serial`` every worker gets its own copy of that env
+and transform (works); with ``create_env_fn._partial_: true`` every call reuses the one
 transform, which failed with TorchRL's "parent of transform ... already set" and now says
 what to do in one line. The Python pattern: a factory that builds env and transform per
 worker, ``SerialEnv(n, make_env)`` / ``ParallelEnv(n, make_env)``.
@@ -107,11 +107,16 @@ def _hydra_env(tmp_path, kind: str, partial: str):
     return instantiate(cfg.env)
 
 
-def test_hydra_batched_env_parallel_gives_each_worker_its_transform(tmp_path):
+@pytest.mark.parametrize("kind", ["serial", "parallel"])
+def test_hydra_batched_env_gives_each_worker_its_transform(tmp_path, kind):
     with torchrl_configs():
-        env = _hydra_env(tmp_path, "parallel", "")
+        env = _hydra_env(tmp_path, kind, "")
         try:
             data = env.rollout(3)
+            if kind == "serial":  # two envs, two transforms
+                first, second = env._envs
+                assert first.transform is not second.transform
+                assert first.base_env is not second.base_env
         finally:
             env.close()
     assert data["action"].shape == (2, 3, 2)  # 2 workers, 3 macro steps, latent of size 2
