@@ -85,7 +85,27 @@ class LatentActionTransformConfig(TransformConfig):
 
     Fields mirror the transform's keyword arguments; ``checkpoint`` is the decoder file
     (``easrl.decoders.base.save_decoder``), ``decoder_device`` where the decoder lives and
-    ``min_length`` the shortest executed macro action (the decoder's ``min_length``).
+    ``min_length`` the shortest executed macro action (the decoder's ``min_length``);
+    ``compile=true`` runs the decode path through ``torch.compile``.
+
+    Batched envs need one transform (and one base env) per worker. TorchRL's
+    ``env/batched_env`` instantiates its ``create_env_fn`` (a ``transformed_env``) once:
+
+    * ``batched_env_type: parallel`` or ``serial`` works: each worker gets its own copy of
+      that env and its transform (tests/test_transform_batched.py);
+    * ``create_env_fn: {_partial_: true, ...}`` does not: Hydra builds the nested
+      ``transform`` once and every call reuses it, which fails with "already attached to an
+      env" (TorchRL's ``StepCounter`` fails the same way, with "parent of transform ...
+      already set"). Leave ``_partial_`` out.
+
+    In Python, give the batched env a factory that builds env and transform per call::
+
+        def make_env():
+            return TransformedEnv(GymEnv("FetchReach-v4"),
+                                  LatentActionTransform.from_checkpoint("decoder.pt"))
+        env = ParallelEnv(4, make_env)  # or SerialEnv(4, make_env)
+
+    (a module-level function or ``functools.partial`` for ``ParallelEnv``).
 
     Examples:
         >>> import tempfile
@@ -114,6 +134,7 @@ class LatentActionTransformConfig(TransformConfig):
     execution: str = "auto"
     check_bounds: bool = True
     min_length: int = 1
+    compile: bool = False
     _target_: str = "easrl.transform_config.make_latent_action_transform"
 
     def __post_init__(self) -> None:

@@ -50,7 +50,7 @@ def decoder_path(cfg: DictConfig, dcfg: dict[str, Any]) -> Path:
 
 @hydra.main(config_path="../conf", config_name="fit_decoder", version_base="1.3")
 def main(cfg: DictConfig) -> None:
-    with one_line_errors():  # a bad input ends the script with one line
+    with one_line_errors(cfg):  # a bad input ends the script with one line
         fit(cfg)
 
 
@@ -102,6 +102,8 @@ def fit(cfg: DictConfig) -> None:
         "capacity": report.get("capacity"),
         "train_seconds": report.get("train_seconds"),
     }
+    if report.get("cut_points") is not None:  # what a skill prior is fitted on
+        meta["cut_points"] = report["cut_points"]
     save_decoder(decoder, out, meta=meta)
     with open(out.with_suffix(".json"), "w") as fh:
         json.dump({k: v for k, v in report.items() if k != "history"}, fh, indent=1)
