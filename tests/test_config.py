@@ -320,3 +320,10 @@ def test_the_wallgap_preset_is_ppo_at_the_tasks_horizon_and_its_sac_arms_have_th
     validate(sac)
     with pytest.raises(ConfigCompositionException, match="reward_scale"):
         _compose("experiment=paper_search", "algo=sac")
+
+
+def test_the_search_ladder_scales_ppos_rewards_for_the_critic():
+    """The ladder's latent arms learn the +200 goal in units of 100 (docs/wallgap.md)."""
+    cfg = _compose("experiment=search_ladder")
+    assert (cfg.algo.name, cfg.algo.reward_scale, cfg.algo.gamma) == ("ppo", 0.01, 0.99)
+    validate(cfg)

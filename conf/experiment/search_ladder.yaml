@@ -12,6 +12,9 @@ defaults:
   - override /logger: csv
   - _self_
 
+algo:
+  reward_scale: 0.01     # the +200 goal in units of 100 for the critic (docs/wallgap.md)
+
 env:
   num_envs: 16
 total_env_steps: 200000

@@ -252,6 +252,7 @@ SPEC = ExperimentSpec(
     "action sequences before any reward).",
     tabulate=ladder_table,
     judge=judge,
+    pinned=("algo.reward_scale",),
     plot=plot_ladder,
     threshold=REACH,
 )
