@@ -76,9 +76,9 @@ def _plot(cfg: DictConfig) -> None:
     if len(labels) != len(runs):
         raise UsageError(f"{len(labels)} labels for {len(runs)} runs; give one label per run")
     fig, ax = plt.subplots(figsize=(8, 4.5))
-    for i, (run, label) in enumerate(zip(runs, labels)):
+    for run, label in zip(runs, labels):
         pts = episode_rounds(run)
-        style = "-" if i % 2 else "--"
+        style = "--" if "before" in label else "-"
         ax.plot([s for s, _ in pts], [r for _, r in pts], style, label=label, lw=1.4)
     ax.set_xlabel("env steps")
     ax.set_ylabel("training-episode success (rounds of 32 episodes)")
@@ -86,6 +86,7 @@ def _plot(cfg: DictConfig) -> None:
     ax.grid(alpha=0.3)
     ax.legend(fontsize=8, loc="upper left")
     ax.set_title("WallGap, PPO: before (dashed) and after (solid) the discount fix")
+    ax.text(0.99, 0.02, "curves at 0 overlap", transform=ax.transAxes, ha="right", fontsize=7)
     fig.tight_layout()
     Path(cfg.out).parent.mkdir(parents=True, exist_ok=True)
     fig.savefig(cfg.out, dpi=110)
