@@ -68,6 +68,7 @@ GROUP_DEFAULTS = {
     "algo.q_init": "default",
     "algo.reward_scale": 1.0,
     "algo.gamma": 0.99,
+    "algo.prior_coef": 0.01,
 }
 """Values of group keys for runs made before the key existed (their behaviour then), and
 for keys set to ``None`` (``algo.q_init``: PyTorch's initialisation)."""
@@ -77,6 +78,7 @@ NOT_APPLICABLE = {
     "decoder.model.units": ("action_space.name", "primitive"),
     "action_space.min_macro_length": ("action_space.name", "primitive"),
     "algo.reward_scale": ("algo.name", "sac"),
+    "algo.prior_coef": ("algo.prior", "none"),
 }
 """Group keys that mean nothing for some runs: ``key: (other key, value)`` gives ``"-"``
 for runs whose ``other key`` has that value (primitive-action runs use no decoder and

@@ -66,6 +66,8 @@ LABELS = {
     "algo.q_init": "critic init",
     "algo.gamma": "gamma",
     "algo.reward_scale": "reward scale",
+    "algo.prior": "prior",
+    "algo.prior_coef": "prior weight",
 }
 """Column headers of group keys (a key without one is its own header)."""
 

@@ -313,6 +313,7 @@ def test_the_wallgap_preset_is_ppo_at_the_tasks_horizon_and_its_sac_arms_have_th
     chose (docs/wallgap.md); its SAC arms are experiment=paper_search_sac, same discount."""
     ppo = _compose("experiment=paper_search", with_hydra=True)
     assert (ppo.algo.name, ppo.algo.gamma, ppo.algo.reward_scale) == ("ppo", 0.999, 0.01)
+    assert ppo.algo.prior == "none" and ppo.algo.prior_coef == 0.001  # the prior arm's weight
     assert "algo" not in ppo.hydra.sweeper.params
     validate(ppo)
     sac = _compose("experiment=paper_search_sac")

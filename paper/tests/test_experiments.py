@@ -26,8 +26,8 @@ def test_search_compares_arms_at_equal_budget(tmp_path):
         for s in SEEDS
     ]
     md = rendered(tmp_path, "paper_search", jobs)
-    assert "| ppo | latent | 0.99 | 1.0 | 1000000 | 3 | 0.90 ± 0.00 |" in md
-    assert "| ppo | latent | 0.99 | 1.0 | 300000 | 3 | 0.00 ± 0.00 |" in md
+    assert "| ppo | latent | 0.99 | 1.0 | none | - | 1000000 | 3 | 0.90 ± 0.00 |" in md
+    assert "| ppo | latent | 0.99 | 1.0 | none | - | 300000 | 3 | 0.00 ± 0.00 |" in md
     assert (
         "At 1,000,000 env steps (gamma 0.99, reward scale 1.0), EASRL-PPO final eval success "
         "0.90 ± 0.00 (n=3) is higher "

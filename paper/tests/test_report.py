@@ -71,7 +71,7 @@ def test_collect_and_render_search(tmp_path, monkeypatch):
     )
     meta = json.loads((out / "meta.json").read_text())
     # the keys whose preset default changed are pinned to what the runs ran with
-    pins = "algo.gamma=0.99 algo.reward_scale=1.0"
+    pins = "algo.gamma=0.99 algo.reward_scale=1.0 algo.prior_coef=0.01"
     assert meta["commands"] == ["python scripts/train.py -m " + " ".join(task) + " " + pins]
     assert meta["seeds"] == sorted(SEEDS) and meta["total_env_steps"] == [300000]
     assert meta["n_runs"] == 7 and meta["n_failed"] == 1
@@ -83,8 +83,9 @@ def test_collect_and_render_search(tmp_path, monkeypatch):
     assert "seeds: 3 (the paper's" in md and "the paper used 10" in md
     assert "hardware: TestCPU, 2 cores" in md and "reduced budget" in md
     want = format_ci(mean_ci(latent))
-    assert f"| ppo | latent | 0.99 | 1.0 | 300000 | 3 | {want} |" in md
-    assert f"| ppo | primitive | 0.99 | 1.0 | 300000 | 3 | {format_ci(mean_ci(primitive))} |" in md
+    assert f"| ppo | latent | 0.99 | 1.0 | none | - | 300000 | 3 | {want} |" in md
+    cell = format_ci(mean_ci(primitive))
+    assert f"| ppo | primitive | 0.99 | 1.0 | none | - | 300000 | 3 | {cell} |" in md
     assert "**agrees** with the paper" in md  # 0.8 ± 0.5 vs 0.05 ± 0.12: CIs apart
     # training-episode success, last 25% of env steps: 0.3, 0.4, 0.5 for latent
     late = format_ci(mean_ci([0.3, 0.4, 0.5]))
