@@ -30,9 +30,11 @@ ROUND_EPISODES = 32
 """Finished training episodes per round (one per world of experiment 1's 32 worlds)."""
 
 
-def _episode_rewards(
-    policy: Callable, worlds: int, steps: int
+def wallgap_rewards(
+    policy: Callable, worlds: int = 64, steps: int = 400
 ) -> tuple[torch.Tensor, torch.Tensor]:
+    """``[worlds, steps]`` rewards of one WallGap episode per world under ``policy(td, t)``
+    (0 after the episode's end), and which worlds reached the goal."""
     from easrl.envs.continuous_world import ContinuousWorldEnv
 
     env = ContinuousWorldEnv("WallGap", batch_size=[worlds], max_episode_steps=steps)
@@ -96,7 +98,7 @@ def discounted_values(
     behaviours.append(("press against the wall", wall_hug))
     rows = []
     for name, policy in behaviours:
-        rewards, success = _episode_rewards(policy, worlds, steps)
+        rewards, success = wallgap_rewards(policy, worlds, steps)
         row: dict[str, float | str] = {
             "behaviour": name,
             "success": float(success.float().mean()),

@@ -44,3 +44,42 @@ def test_a_cut_episode_is_bootstrapped_from_its_last_reward():
     rewards = torch.full((1, 3), -1.0)
     value = discounted_value(rewards, torch.tensor([False]), 0.5)
     assert abs(value - (-2.0)) < 1e-6  # -1 - 0.5 - 0.25, then -0.125 / (1 - 0.5)
+
+
+# -- the preset's discount against the task (the collapse's cause, docs/wallgap.md) --------
+import pytest  # noqa: E402
+from hydra import compose, initialize_config_dir  # noqa: E402
+
+from easrl.config import register_configs  # noqa: E402
+from paper.probes.wallgap import late_expert, wall_hug, wallgap_rewards  # noqa: E402
+
+CONF = str(Path(__file__).resolve().parents[2] / "conf")
+
+
+def _preset_gamma(experiment: str) -> float:
+    register_configs()
+    with initialize_config_dir(config_dir=CONF, version_base="1.3"):
+        cfg = compose(config_name="config", overrides=[f"experiment={experiment}"])
+    return float(cfg.algo.gamma)
+
+
+@pytest.fixture(scope="module")
+def behaviours():
+    """A slow goal path (stand still 100 steps, then the expert) and the wall, 8 worlds."""
+    slow, wall = wallgap_rewards(late_expert(100), 8), wallgap_rewards(wall_hug, 8)
+    assert bool(slow[1].all()) and not bool(wall[1].any())
+    assert float(slow[0].sum(1).mean()) > float(wall[0].sum(1).mean()) + 150
+    return slow, wall
+
+
+def test_at_gamma_099_the_wall_is_worth_more_than_a_slow_goal_path(behaviours):
+    slow, wall = behaviours
+    assert discounted_value(*wall, 0.99) > discounted_value(*slow, 0.99)
+
+
+@pytest.mark.parametrize("experiment", ["paper_search", "paper_search_sac"])
+def test_under_the_presets_discount_a_slow_goal_path_beats_the_wall(behaviours, experiment):
+    """Fails at the paper's 0.99 (the old preset), passes at the task's horizon."""
+    slow, wall = behaviours
+    gamma = _preset_gamma(experiment)
+    assert discounted_value(*slow, gamma) > discounted_value(*wall, gamma) + 100, gamma
