@@ -315,8 +315,8 @@ def test_search_ladder_rows_per_level_level_column_and_figure(tmp_path):
     ) in md
     assert "| latent + learned prior | 200,000 env steps | 3 | 0.85 ± 0.00 |" in md
     assert (
-        "primitive PPO stays <= 0.2 (CIs apart): 3 (+ learned prior), 3 (**agrees** with the "
-        "paper)."
+        "every primitive PPO arm stays <= 0.2 (CIs apart): 3 (+ learned prior), 3 (**agrees** "
+        "with the paper)."
     ) in md
     assert (tmp_path / "docs" / "results_search_ladder.png").stat().st_size > 1000
 
