@@ -13,8 +13,49 @@ from typing import Any
 import torch
 from tensordict import TensorDict
 
-from easrl.config import ActionSpaceConfig, EnvConfig, LoggerConfig, SACConfig, TrainConfig
+from easrl.config import (
+    ActionSpaceConfig,
+    EnvConfig,
+    LoggerConfig,
+    PPOConfig,
+    SACConfig,
+    TrainConfig,
+)
 from easrl.decoders.simple import RawChunkDecoder
+
+
+def tiny_ppo_config(
+    total_env_steps: int = 48,
+    hidden: int = 8,
+    frames_per_batch: int = 16,
+    minibatch_size: int = 8,
+    epochs: int = 1,
+    **kw: Any,
+) -> TrainConfig:
+    """A :class:`TrainConfig` for a tiny primitive-action PPO run on 2 ContinuousWorld-DownOnly
+    worlds; ``kw`` sets top-level keys (by default no checkpoints, an eval every 16 env steps)."""
+    top: dict[str, Any] = dict(eval_every=16, eval_episodes=2, checkpoint_every=0)
+    top.update(kw)
+    return TrainConfig(
+        env=EnvConfig(
+            name="ContinuousWorld-DownOnly",
+            max_episode_steps=30,
+            goal_conditioned=False,
+            num_envs=2,
+        ),
+        algo=PPOConfig(
+            hidden=[hidden],
+            frames_per_batch=frames_per_batch,
+            minibatch_size=minibatch_size,
+            epochs=epochs,
+        ),
+        action_space=ActionSpaceConfig(name="primitive", kind="primitive"),
+        logger=LoggerConfig(wandb=False),
+        total_env_steps=total_env_steps,
+        progress=False,
+        plot=False,
+        **top,
+    )
 
 
 def tiny_sac_config(

@@ -9,31 +9,15 @@ from __future__ import annotations
 
 import torch
 from tensordict import TensorDict
-from tiny_runs import tiny_decoder, tiny_sac_config
+from tiny_runs import tiny_decoder, tiny_ppo_config, tiny_sac_config
 
-from easrl.config import ActionSpaceConfig, EnvConfig, LoggerConfig, PPOConfig, TrainConfig
+from easrl.config import TrainConfig
 from easrl.train.builders import make_run
 from easrl.train.loop import _cut_to_budget, train
 
 
 def _ppo(total: int) -> TrainConfig:
-    return TrainConfig(
-        env=EnvConfig(
-            name="ContinuousWorld-DownOnly",
-            max_episode_steps=30,
-            goal_conditioned=False,
-            num_envs=2,
-        ),
-        algo=PPOConfig(hidden=[8], frames_per_batch=16, minibatch_size=8, epochs=1),
-        action_space=ActionSpaceConfig(name="primitive", kind="primitive"),
-        logger=LoggerConfig(wandb=False),
-        total_env_steps=total,
-        eval_every=0,
-        eval_episodes=1,
-        checkpoint_every=0,
-        progress=False,
-        plot=False,
-    )
+    return tiny_ppo_config(total, eval_every=0, eval_episodes=1)
 
 
 def test_primitive_run_stops_at_the_budget(tmp_path, capsys):

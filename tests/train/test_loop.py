@@ -9,36 +9,14 @@ from pathlib import Path
 
 import pytest
 import torch
-from tiny_runs import tiny_decoder, tiny_sac_config
+from tiny_runs import tiny_decoder, tiny_ppo_config, tiny_sac_config
 
-from easrl.config import ActionSpaceConfig, EnvConfig, LoggerConfig, PPOConfig, TrainConfig
 from easrl.errors import CheckpointError
 from easrl.train.builders import make_collector, make_run, new_progress
 from easrl.train.checkpointing import restore_run, save, state_dict
 from easrl.train.loop import train
 
 ROOT = Path(__file__).resolve().parents[2]
-
-
-def _tiny_ppo_config(**kw):
-    return TrainConfig(
-        env=EnvConfig(
-            name="ContinuousWorld-DownOnly",
-            max_episode_steps=30,
-            goal_conditioned=False,
-            num_envs=2,
-        ),
-        algo=PPOConfig(hidden=[8], frames_per_batch=16, minibatch_size=8, epochs=1),
-        action_space=ActionSpaceConfig(name="primitive", kind="primitive"),
-        logger=LoggerConfig(wandb=False),
-        total_env_steps=48,
-        eval_every=16,
-        eval_episodes=2,
-        checkpoint_every=0,
-        progress=False,
-        plot=False,
-        **kw,
-    )
 
 
 def test_the_same_seed_gives_the_same_run(tmp_path):
@@ -53,7 +31,7 @@ def test_the_same_seed_gives_the_same_run(tmp_path):
 
 def test_ppo_runs_through_the_same_loop(tmp_path):
     """On-policy: one update per batch, no replay buffer, no relabelling state saved."""
-    run = make_run(_tiny_ppo_config(), tmp_path / "run")
+    run = make_run(tiny_ppo_config(), tmp_path / "run")
     summary = train(run)
     assert run.replay is None
     assert summary["updates"] == summary["policy_steps"] // 16 == 3
@@ -66,7 +44,7 @@ def test_ppo_runs_through_the_same_loop(tmp_path):
 def test_a_run_without_a_progress_bar_prints_one_status_line_per_evaluation(tmp_path, capsys):
     """Sweep presets turn the bar off; each evaluation then prints where the run is, its
     eval success, its rate and the time left, so a background run's log is not silent."""
-    summary = train(make_run(_tiny_ppo_config(), tmp_path / "run"))
+    summary = train(make_run(tiny_ppo_config(), tmp_path / "run"))
     lines = [ln for ln in capsys.readouterr().out.splitlines() if ln.startswith("[easrl.train]")]
     # evaluations at 16 and 32 (the final one at 48 is the run's summary)
     assert len(lines) == 2, lines
@@ -240,7 +218,7 @@ def _evaluate_cli(*args, cwd):
 
 def test_evaluate_script(tmp_path):
     """Evaluates a run folder as Hydra overrides, writes nothing, refuses 0 episodes."""
-    train(make_run(_tiny_ppo_config(), tmp_path / "run"))
+    train(make_run(tiny_ppo_config(), tmp_path / "run"))
     cwd = tmp_path / "cwd"
     cwd.mkdir()
     out = _evaluate_cli("run=../run", "episodes=3", "seed=4", "progress=false", cwd=cwd)

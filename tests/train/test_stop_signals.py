@@ -9,9 +9,10 @@ from pathlib import Path
 
 import pytest
 import torch
+from tiny_runs import tiny_ppo_config
 
 from easrl.checkpoint import safe_load
-from easrl.config import ActionSpaceConfig, EnvConfig, LoggerConfig, PPOConfig, TrainConfig
+from easrl.config import TrainConfig
 from easrl.errors import RunStopped
 from easrl.train.builders import make_run
 from easrl.train.loop import train
@@ -21,22 +22,14 @@ ROOT = Path(__file__).resolve().parents[2]
 
 def _cfg(checkpoint_every: int = 96) -> TrainConfig:
     """A tiny ContinuousWorld PPO run: 32 env steps per batch, 288 in all."""
-    return TrainConfig(
-        env=EnvConfig(
-            name="ContinuousWorld-DownOnly",
-            max_episode_steps=30,
-            goal_conditioned=False,
-            num_envs=2,
-        ),
-        algo=PPOConfig(hidden=[16], frames_per_batch=32, epochs=2, minibatch_size=16),
-        action_space=ActionSpaceConfig(name="primitive", kind="primitive"),
-        logger=LoggerConfig(wandb=False),
-        total_env_steps=288,
+    return tiny_ppo_config(
+        288,
+        hidden=16,
+        frames_per_batch=32,
+        minibatch_size=16,
+        epochs=2,
         eval_every=96,
-        eval_episodes=2,
         checkpoint_every=checkpoint_every,
-        progress=False,
-        plot=False,
     )
 
 
