@@ -9,7 +9,8 @@ import pytest
 import torch
 from tensordict import TensorDict
 
-from easrl.demos.dataset import DemoDataset, check_memmap_files, load_action_episodes
+from easrl.demos.dataset import DemoDataset, load_action_episodes
+from easrl.demos.memmap import check_memmap_files
 from easrl.demos.segmentation import load_demos
 from easrl.errors import DatasetError
 
