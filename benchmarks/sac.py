@@ -1,10 +1,10 @@
 """Benchmark one SAC gradient update per critic input, against the plain latent critic.
 
-A critic that scores a latent by its decoded macro action (``algo.critic_input=macro``, the
+A critic that scores a latent by its decoded macro action (``algo.critic.input=macro``, the
 Fetch default) runs the FAVAE decoder inside every update: once for the actor's fresh
 latents (with a backward pass through it) and once for the target's next latents. This
 prints the cost of each critic input relative to the plain ``z`` critic, in the same run,
-and the cost of a critic-only update (the skipped actor steps of ``algo.actor_every``).
+and the cost of a critic-only update (the skipped actor steps of ``algo.schedule.actor_every``).
 
 Usage (options: the ``sac:`` block of ``conf/benchmark.yaml``):
     python scripts/benchmark.py sac [sac.decoder=PATH] [sac.batch=256] [sac.updates=40]
@@ -77,7 +77,7 @@ def main(options: Mapping[str, Any], quick: bool = False) -> list[tuple[str, flo
         ("latent (z only)", {}, True),
         ("latent+macro", {"macro_decoder": dec}, True),
         ("macro + sub-macro data", macro, True),
-        ("  the same, critic only", macro, False),  # the skipped steps of algo.actor_every
+        ("  the same, critic only", macro, False),  # the skipped steps of algo.schedule.actor_every
     ]:
         agent = make_sac(OBS, spec, SACConfig(batch_size=batch), **kwargs)
         td = _batch(spec, batch, dec.latent_dim)

@@ -17,7 +17,7 @@ Usage (options: the ``training:`` block of ``conf/benchmark.yaml``):
     python scripts/benchmark.py training                          # 3,000 env steps per arm
     python scripts/benchmark.py training training.env_steps=500   # a quicker look
     python scripts/benchmark.py training \
-        "training.latent_overrides=['algo.utd_basis=env_steps','algo.utd_ratio=1']"
+        "training.latent_overrides=['algo.schedule.utd_basis=env_steps','algo.schedule.utd_ratio=1']"
     python scripts/benchmark.py training training.experiment=paper_fetch   # no prior (experiment 6)
 
 The first run on a fresh machine also builds the preset's decoder (demos, segmentation and
@@ -35,14 +35,14 @@ import torch
 
 CONF_DIR = Path(__file__).resolve().parents[1] / "conf"
 PRIMITIVE_OVERRIDES = (
-    "algo.prior=none",
-    "algo.utd_basis=env_steps",
-    "algo.utd_ratio=1",
-    "algo.max_alpha=null",
-    "algo.kl_in_target=true",
+    "algo.prior.kind=none",
+    "algo.schedule.utd_basis=env_steps",
+    "algo.schedule.utd_ratio=1",
+    "algo.prior.max_alpha=null",
+    "algo.critic.kl_in_target=true",
     "action_space.min_macro_length=1",
-    "algo.demo_fraction=0",
-    "algo.bc_weight=0",
+    "algo.demos.fraction=0",
+    "algo.demos.bc_weight=0",
 )
 """The primitive arm is plain SAC+HER whatever the preset: a skill prior lives in a latent
 space, and SAC+HER takes one update per env step (for primitive actions a decision *is* an
@@ -67,7 +67,7 @@ def warmup_env_steps(cfg: Any) -> int:
     latents, each as long as the decoder's mean macro under such latents."""
     from easrl.train.builders import make_decoder
 
-    decisions = int(cfg.algo.init_random_frames)
+    decisions = int(cfg.algo.schedule.init_random_frames)
     if cfg.action_space.kind == "primitive":
         return decisions
     from easrl.envs import make_env

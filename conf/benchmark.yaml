@@ -42,8 +42,8 @@ training:           # EASRL-SAC vs SAC+HER training throughput, same env steps
   env_steps: 3000        # env steps timed per arm, after its random warm-up
   seed: 0
   eval_episodes: 1       # the final evaluation is not timed; keep it short
-  overrides: []          # more training overrides for both arms, e.g. "['algo.utd_ratio=2']" (quoted)
-  latent_overrides: []   # overrides for the EASRL-SAC arm only, e.g. "['algo.utd_basis=decisions']"
+  overrides: []          # more training overrides for both arms, e.g. "['algo.schedule.utd_ratio=2']" (quoted)
+  latent_overrides: []   # overrides for the EASRL-SAC arm only, e.g. "['algo.schedule.utd_basis=decisions']"
 
 hydra:
   job:

@@ -62,8 +62,8 @@ hydra:
         python scripts/train.py resume=runs/FetchReach/sac-latent/<date>  # continue a run
         python scripts/train.py logger=wandb logger.mode=online        # sync to wandb
       Main options: seed, total_env_steps, eval_every, eval_episodes, checkpoint_every,
-      resume, her, her_k, algo.lr, algo.gamma, algo.critic_input (auto|latent|latent+macro|
-      macro), algo.sub_macro_samples, action_space.smdp, decoder.model.epochs,
+      resume, her, her_k, algo.lr, algo.gamma, algo.critic.input (auto|latent|latent+macro|
+      macro), algo.prior.kind (none|standard|learned), algo.demos.fraction, action_space.smdp, decoder.model.epochs,
       demos.n_episodes. Every key is typed; see easrl/config.py.
       Use --cfg job to print the composed config.
     template: |

@@ -19,9 +19,15 @@ from __future__ import annotations
 import math
 from typing import Any
 
-from easrl.config import ACTION_SPACE_KINDS, BC_TARGETS, LEARNED_KINDS, to_plain
-
-CRITIC_INPUTS = ("auto", "latent", "latent+macro", "macro")
+from easrl.config import (
+    LEARNED_KINDS,
+    ActionSpaceConfig,
+    EnvConfig,
+    LoggerConfig,
+    PPOConfig,
+    SACConfig,
+    to_plain,
+)
 
 SEED_LIMIT = 2**32
 """Seeds must lie in ``[0, SEED_LIMIT)`` (numpy's range)."""
@@ -75,7 +81,7 @@ def _check_algo(algo: Any) -> None:
     _check_range(algo, "gamma", 0.0, 1.0, w, low_open=True, hint=" (a discount, e.g. 0.99)")
     _check_range(algo, "lr", 0.0, None, w, low_open=True, hint=" (e.g. algo.lr=3e-4)")
     _check_range(algo, "frames_per_batch", 1, None, w, integer=True)
-    hidden = list(getattr(algo, "hidden", []) or [])
+    hidden = list(algo.hidden)
     if not hidden or any(isinstance(h, bool) or not isinstance(h, int) or h < 1 for h in hidden):
         _fail(f"algo.hidden={hidden!r} must be a non-empty list of layer sizes >= 1")
     if algo.name == "ppo":
@@ -87,26 +93,14 @@ def _check_algo(algo: Any) -> None:
         _check_range(algo, "minibatch_size", 1, None, w, integer=True)
         _check_range(algo, "max_grad_norm", 0.0, None, w, low_open=True)
         _check_range(algo, "reward_scale", 0.0, None, w, low_open=True, hint=" (e.g. 0.01)")
+        if algo.prior.kind != "none":
+            _check_range(algo.prior, "coef", 0.0, None, "algo.prior.")
     else:
         _check_range(algo, "tau", 0.0, 1.0, w, low_open=True)
         _check_range(algo, "batch_size", 1, None, w, integer=True)
         _check_range(algo, "buffer_size", 1, None, w, integer=True)
-        _check_range(algo, "init_random_frames", 0, None, w, integer=True)
-        _check_range(algo, "utd_ratio", 0.0, None, w, low_open=True)
-        _check_range(algo, "actor_every", 1, None, w, integer=True)
-        _check_range(algo, "prior_init_steps", 0, None, w, integer=True)
-        if int(getattr(algo, "prior_init_steps", 0) or 0) and getattr(algo, "prior", "none") in (
-            None,
-            "none",
-        ):
-            _fail(
-                f"algo.prior_init_steps={algo.prior_init_steps} fits the policy to a skill prior "
-                "but algo.prior=none; set algo.prior=standard or learned, or prior_init_steps=0"
-            )
         _check_range(algo, "alpha_init", 0.0, None, w, low_open=True)
-        _check_range(algo, "sub_macro_samples", 0, None, w, integer=True)
-        if getattr(algo, "q_init", None) is not None:
-            _check_range(algo, "q_init", None, None, w)
+        _check_sac_groups(algo)
         target = algo.target_entropy
         if target != "auto":
             try:
@@ -115,6 +109,75 @@ def _check_algo(algo: Any) -> None:
                 ok = False
             if not ok:
                 _fail(f"algo.target_entropy={target!r} must be 'auto' or a number (e.g. -4)")
+
+
+def _check_sac_groups(algo: SACConfig) -> None:
+    """Ranges and combinations inside SAC's ``schedule``, ``critic``, ``prior``, ``demos``."""
+    schedule, critic, prior, demos = algo.schedule, algo.critic, algo.prior, algo.demos
+    _check_range(schedule, "init_random_frames", 0, None, "algo.schedule.", integer=True)
+    _check_range(schedule, "utd_ratio", 0.0, None, "algo.schedule.", low_open=True)
+    _check_range(schedule, "actor_every", 1, None, "algo.schedule.", integer=True)
+    _check_range(critic, "sub_macro_samples", 0, None, "algo.critic.", integer=True)
+    if critic.q_init is not None:
+        _check_range(critic, "q_init", None, None, "algo.critic.")
+    _check_range(prior, "init_steps", 0, None, "algo.prior.", integer=True)
+    if int(prior.init_steps) and prior.kind == "none":
+        _fail(
+            f"algo.prior.init_steps={prior.init_steps} fits the policy to a skill prior but "
+            "algo.prior.kind=none; set algo.prior.kind=standard or learned, or "
+            "algo.prior.init_steps=0"
+        )
+    if prior.kind != "none":
+        _check_range(prior, "target_kl", 0.0, None, "algo.prior.", low_open=True, hint=" (nats)")
+        _check_range(prior, "min_std", 0.0, None, "algo.prior.")
+        if prior.obs_clip is not None:
+            _check_range(prior, "obs_clip", 0.0, None, "algo.prior.", low_open=True,
+                         hint=" (demo stds) or null")  # fmt: skip
+    for key in ("max_alpha", "alpha_lr"):
+        if getattr(prior, key) is not None:
+            _check_range(prior, key, 0.0, None, "algo.prior.", low_open=True, hint=" (or null)")
+    fraction = _number(demos, "fraction", "algo.demos.")
+    if not 0.0 <= fraction < 1.0:
+        _fail(
+            f"algo.demos.fraction={fraction} must be >= 0 and < 1 (the share of each "
+            "gradient batch drawn from the demos; 0: off)"
+        )
+    _check_range(demos, "windows", 1, None, "algo.demos.", integer=True)
+    bc_weight = _number(demos, "bc_weight", "algo.demos.")
+    if bc_weight < 0.0:
+        _fail(f"algo.demos.bc_weight={bc_weight} must be >= 0 (0: no behaviour cloning)")
+    if bc_weight and not fraction:
+        _fail(
+            f"algo.demos.bc_weight={bc_weight} clones the demo rows of each batch and there are "
+            "none: set algo.demos.fraction > 0 (e.g. 0.5), or algo.demos.bc_weight=0"
+        )
+
+
+def check_choices(node: Any, schema: type, where: str) -> None:
+    """Every string option of ``node`` (a config or its OmegaConf form, of the dataclass
+    ``schema``) holds one of its allowed values (:func:`easrl.config.choice`), nested groups
+    included: the one place the allowed values are checked.
+
+    Examples:
+        >>> from easrl.config import SACConfig, SACPriorConfig
+        >>> check_choices(SACConfig(), SACConfig, "algo")
+        >>> try:
+        ...     check_choices(SACConfig(prior=SACPriorConfig(kind="lerned")), SACConfig, "algo")
+        ... except ValueError as err:
+        ...     print(err)
+        algo.prior.kind='lerned' is unknown; pick one of none, standard, learned
+    """
+    import dataclasses
+    import typing
+
+    hints = typing.get_type_hints(schema)
+    for f in dataclasses.fields(schema):
+        value = getattr(node, f.name)
+        allowed = f.metadata.get("choices")
+        if allowed is not None and value not in allowed:
+            _fail(f"{where}.{f.name}={value!r} is unknown; pick one of {', '.join(allowed)}")
+        if dataclasses.is_dataclass(hints[f.name]):
+            check_choices(value, hints[f.name], f"{where}.{f.name}")
 
 
 def _type_name(hint: Any) -> str:
@@ -158,7 +221,7 @@ def _matches(value: Any, hint: Any) -> bool:
 
 def _check_physics(env: Any) -> None:
     """``env.physics``: ContinuousWorld fields only, each known and in range."""
-    physics = dict(getattr(env, "physics", None) or {})
+    physics = dict(env.physics)
     if not physics:
         return
     if not str(env.name).startswith("ContinuousWorld-"):
@@ -279,20 +342,13 @@ def validate(cfg: Any) -> None:
         ...     print(err)
         algo.gamma=1.5 must be > 0 and <= 1 (a discount, e.g. 0.99)
     """
+    if cfg.algo is None or cfg.algo.name not in ("ppo", "sac"):
+        _fail(f"algo.name={cfg.algo and cfg.algo.name!r}; use algo=ppo or algo=sac")
+    check_choices(cfg.env, EnvConfig, "env")
+    check_choices(cfg.algo, SACConfig if cfg.algo.name == "sac" else PPOConfig, "algo")
+    check_choices(cfg.action_space, ActionSpaceConfig, "action_space")
+    check_choices(cfg.logger, LoggerConfig, "logger")
     kind = cfg.action_space.kind
-    if kind not in ACTION_SPACE_KINDS:
-        _fail(f"action_space.kind={kind!r} is unknown; pick one of {', '.join(ACTION_SPACE_KINDS)}")
-    if cfg.action_space.reward_mode not in ("sum", "discounted"):
-        _fail(
-            f"action_space.reward_mode={cfg.action_space.reward_mode!r}; use 'sum' or 'discounted'"
-        )
-    if cfg.algo is None or getattr(cfg.algo, "name", None) not in ("ppo", "sac"):
-        _fail(f"algo.name={getattr(cfg.algo, 'name', None)!r}; use algo=ppo or algo=sac")
-    critic_input = getattr(cfg.algo, "critic_input", "auto")
-    if cfg.algo.name == "sac" and critic_input not in CRITIC_INPUTS:
-        _fail(
-            f"algo.critic_input={critic_input!r} is unknown; pick one of {', '.join(CRITIC_INPUTS)}"
-        )
     _check_algo(cfg.algo)
     _check_range(cfg, "total_env_steps", 1, None, integer=True)
     _check_range(cfg, "eval_every", 0, None, integer=True, hint=" (0: only at the end)")
@@ -302,13 +358,11 @@ def validate(cfg: Any) -> None:
     _check_range(cfg.demos, "seed", 0, SEED_LIMIT - 1, "demos.", integer=True)
     _check_range(cfg.demos, "n_episodes", 1, None, "demos.", integer=True)
     _check_range(cfg, "threads", 1, None, integer=True, hint=" (torch threads)")
-    _check_device(str(getattr(cfg, "device", "cpu")))
+    _check_device(str(cfg.device))
     _check_range(cfg, "her_k", 0, None, integer=True)
     _check_range(cfg.env, "max_episode_steps", 1, None, "env.", integer=True)
     _check_range(cfg.env, "num_envs", 1, None, "env.", integer=True)
     _check_range(cfg.logger, "log_every", 1, None, "logger.", integer=True)
-    if cfg.logger.mode not in ("offline", "online", "disabled"):
-        _fail(f"logger.mode={cfg.logger.mode!r}; use offline, online or disabled")
     from easrl.envs import check_env_name, is_fetch
 
     check_env_name(cfg.env.name)
@@ -320,7 +374,7 @@ def validate(cfg: Any) -> None:
         )
     if cfg.her and not is_fetch(cfg.env.name):
         _fail(f"her=true needs a goal-conditioned Fetch env, not {cfg.env.name}; drop her=true")
-    penalty = float(getattr(cfg.env, "time_penalty", 0.0) or 0.0)
+    penalty = float(cfg.env.time_penalty)
     if penalty and is_fetch(cfg.env.name):
         _fail(
             f"env.time_penalty={penalty} is a ContinuousWorld setting; {cfg.env.name} has its "
@@ -359,55 +413,22 @@ def validate(cfg: Any) -> None:
 
         check_writable_dir(cfg.artifacts_dir, "artifacts folder (artifacts_dir)", create=False)
     # algo.prior: a prior over a decoder's latents (a learned one needs an encoder)
-    prior = getattr(cfg.algo, "prior", "none")
-    if prior not in ("none", "standard", "learned"):
-        _fail(f"algo.prior={prior!r} is unknown; pick one of none, standard, learned")
-    if prior != "none" and cfg.algo.name == "sac":
-        _check_range(cfg.algo, "target_kl", 0.0, None, "algo.", low_open=True, hint=" (nats)")
-        kl_space = getattr(cfg.algo, "kl_space", "box")
-        if kl_space not in ("box", "pre_tanh"):
-            _fail(f"algo.kl_space={kl_space!r} is unknown; pick one of box, pre_tanh")
-        _check_range(cfg.algo, "prior_min_std", 0.0, None, "algo.")
-        if getattr(cfg.algo, "prior_obs_clip", None) is not None:
-            _check_range(cfg.algo, "prior_obs_clip", 0.0, None, "algo.", low_open=True,
-                         hint=" (demo stds) or null")  # fmt: skip
+    prior = cfg.algo.prior.kind
     if cfg.algo.name == "sac":
-        for key in ("max_alpha", "alpha_lr"):
-            if getattr(cfg.algo, key, None) is not None:
-                _check_range(cfg.algo, key, 0.0, None, "algo.", low_open=True, hint=" (or null)")
-    if cfg.algo.name == "sac":
-        fraction = float(getattr(cfg.algo, "demo_fraction", 0.0) or 0.0)
-        if not 0.0 <= fraction < 1.0:
-            _fail(
-                f"algo.demo_fraction={fraction} must be >= 0 and < 1 (the share of each "
-                "gradient batch drawn from the demos; 0: off)"
-            )
-        _check_range(cfg.algo, "demo_windows", 1, None, "algo.", integer=True)
-        bc_weight = float(getattr(cfg.algo, "bc_weight", 0.0) or 0.0)
-        if bc_weight < 0.0:
-            _fail(f"algo.bc_weight={bc_weight} must be >= 0 (0: no behaviour cloning)")
-        bc_target = getattr(cfg.algo, "bc_target", "window")
-        if bc_target not in BC_TARGETS:
-            _fail(f"algo.bc_target={bc_target} is not one of {', '.join(BC_TARGETS)}")
-        if bc_weight and not fraction:
-            _fail(
-                f"algo.bc_weight={bc_weight} clones the demo rows of each batch and there are "
-                "none: set algo.demo_fraction > 0 (e.g. 0.5), or algo.bc_weight=0"
-            )
+        fraction = float(cfg.algo.demos.fraction)
         if fraction and not is_fetch(cfg.env.name):
-            _fail(f"algo.demo_fraction: {cfg.env.name} is not a Fetch task; set it to 0")
-        demo_env = getattr(cfg.algo, "demo_env", None)
+            _fail(f"algo.demos.fraction: {cfg.env.name} is not a Fetch task; set it to 0")
+        demo_env = cfg.algo.demos.env
         if demo_env is not None and not is_fetch(demo_env) and fraction:
-            _fail(f"algo.demo_env={demo_env} is not a Fetch task; demo replay needs one, or null")
-    if prior != "none" and cfg.algo.name == "ppo":
-        _check_range(cfg.algo, "prior_coef", 0.0, None, "algo.")
+            _fail(f"algo.demos.env={demo_env} is not a Fetch task; demo replay needs one, or null")
     if prior != "none" and kind == "primitive":
         _fail(
-            f"algo.prior={prior} is a prior over a decoder's latents and action_space=primitive "
-            "has none; use algo.prior=none"
+            f"algo.prior.kind={prior} is a prior over a decoder's latents and "
+            "action_space=primitive has none; use algo.prior.kind=none"
         )
     if prior == "learned" and kind not in ("latent", "vae") and not space.decoder_path:
         _fail(
-            f"algo.prior=learned needs a decoder that encodes demo segments (action_space=latent "
-            f"or vae), not action_space.kind={kind}; use algo.prior=standard"
+            f"algo.prior.kind=learned needs a decoder that encodes demo segments "
+            f"(action_space=latent or vae), not action_space.kind={kind}; use "
+            "algo.prior.kind=standard"
         )

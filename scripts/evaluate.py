@@ -50,7 +50,7 @@ def evaluate_run(cfg: DictConfig) -> None:
         env=run.cfg.env.name,
         algo=run.cfg.algo.name,
         action_space=run.cfg.action_space.name,
-        env_steps_trained=run.progress["env_steps"],
+        env_steps_trained=run.progress.env_steps,
         seed=int(cfg.seed),
     )
     print(json.dumps(result, indent=2))

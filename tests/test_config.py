@@ -9,7 +9,7 @@ from hydra import compose, initialize_config_dir
 from hydra.errors import ConfigCompositionException, MissingConfigException
 from omegaconf.errors import ConfigAttributeError, ValidationError
 
-from easrl.config import ACTION_SPACE_KINDS, TrainConfig, register_configs
+from easrl.config import ACTION_SPACE_KINDS, hydra_schema, register_configs
 from easrl.config_validation import validate
 from easrl.errors import UnknownEnvError
 
@@ -74,7 +74,7 @@ def test_validate_catches_bad_values_with_a_fix():
 
 
 def test_time_penalty_reaches_continuous_world_and_is_refused_on_fetch():
-    from easrl.train.trainer import build_env
+    from easrl.train.builders import make_env as build_env
 
     cfg = _compose(
         "env=ContinuousWorld-DownOnly",
@@ -93,7 +93,7 @@ def test_time_penalty_reaches_continuous_world_and_is_refused_on_fetch():
 def test_schema_rejects_unknown_keys_in_structured_dataclass():
     from omegaconf import OmegaConf
 
-    cfg = OmegaConf.structured(TrainConfig)
+    cfg = OmegaConf.structured(hydra_schema())
     with pytest.raises(ConfigAttributeError):
         cfg.sed = 1
 
@@ -146,7 +146,7 @@ def test_train_help_shows_only_choices_resolved_and_the_launchers(train_help):
     assert "${" not in train_help
     artifacts = os.environ.get("EASRL_ARTIFACTS", "artifacts")
     assert f"\nartifacts_dir: {artifacts}\n" in train_help
-    assert "utd_ratio: 2.0" in train_help  # algo.utd_ratio follows action_space.utd_ratio
+    assert "utd_ratio: 2.0" in train_help  # algo.schedule.utd_ratio follows action_space.utd_ratio
     # the launchers: ours and Hydra's built-in one
     launchers = groups["hydra/launcher (with -m)"]
     for name in ["basic", *(p.stem for p in (conf / "hydra" / "launcher").glob("*.yaml"))]:
@@ -193,7 +193,7 @@ def test_script_help_lists_its_own_groups_resolved(script, groups):
         (["algo.target_entropy=lots"], r"algo\.target_entropy='lots' must be 'auto' or a number"),
         (["threads=0"], r"threads=0 must be >= 1 \(torch threads\)"),
         (["device=tpu"], r"device='tpu' is not a torch device; use device=cpu"),
-        (["algo.actor_every=0"], r"algo\.actor_every=0 must be >= 1"),
+        (["algo.schedule.actor_every=0"], r"algo\.schedule\.actor_every=0 must be >= 1"),
         (["env.num_envs=0"], r"env\.num_envs=0 must be >= 1"),
         (["action_space.latent_low=3"], r"latent_low=3\.0 must be < latent_high=3\.0"),
         (["decoder.model.lr=abc"], r"decoder\.model\.lr='abc' must be float"),
@@ -255,7 +255,7 @@ def test_device_cuda_without_a_gpu_is_one_line_naming_the_fix():
         ((), ("decisions", 2.0)),  # latent SAC: 2 updates per macro action
         (("action_space=primitive",), ("env_steps", 1.0)),  # SAC+HER: 1 per env step
         (("action_space=vae",), ("env_steps", 1.0)),
-        (("algo.utd_ratio=4",), ("decisions", 4.0)),  # the algo keys still override
+        (("algo.schedule.utd_ratio=4",), ("decisions", 4.0)),  # the algo keys still override
         (("experiment=paper_fetch",), ("env_steps", 1.0)),  # pinned: its results' schedule
         (("experiment=paper_search_sac",), ("env_steps", 1.0)),
         (("experiment=fetch_pick_and_place_prior",), ("decisions", 2.0)),
@@ -263,7 +263,7 @@ def test_device_cuda_without_a_gpu_is_one_line_naming_the_fix():
             (
                 "experiment=fetch_pick_and_place_prior",
                 "action_space=primitive",
-                "algo.prior=none",
+                "algo.prior.kind=none",
                 "action_space.min_macro_length=1",
             ),
             ("env_steps", 1.0),
@@ -272,7 +272,7 @@ def test_device_cuda_without_a_gpu_is_one_line_naming_the_fix():
 )
 def test_the_action_space_picks_the_sac_update_schedule(overrides, schedule):
     cfg = _compose(*overrides)
-    assert (cfg.algo.utd_basis, float(cfg.algo.utd_ratio)) == schedule
+    assert (cfg.algo.schedule.utd_basis, float(cfg.algo.schedule.utd_ratio)) == schedule
     validate(cfg)
 
 
@@ -281,9 +281,9 @@ def test_the_fetch_presets_multirun_sweeps_the_three_prior_arms_on_the_three_see
     every arm of ``algo.prior`` on the paper's three Fetch seeds, everything else the preset's."""
     cfg = _compose("experiment=fetch_pick_and_place_prior", with_hydra=True)
     params = cfg.hydra.sweeper.params
-    assert str(params["algo.prior"]).split(",") == ["none", "standard", "learned"]
+    assert str(params["algo.prior.kind"]).split(",") == ["none", "standard", "learned"]
     assert str(params["seed"]).split(",") == ["894492", "101745", "828267"]
-    assert cfg.algo.prior == "learned"  # a single run is the preset's own arm
+    assert cfg.algo.prior.kind == "learned"  # a single run is the preset's own arm
 
 
 def test_the_fetch_presets_sac_her_baseline_is_plain_sac_her_on_the_same_run_settings():
@@ -295,13 +295,17 @@ def test_the_fetch_presets_sac_her_baseline_is_plain_sac_her_on_the_same_run_set
     latent = _compose("experiment=fetch_pick_and_place_prior")
     validate(her)
     assert her.action_space.kind == "primitive" and her.action_space.min_macro_length == 1
-    assert her.algo.prior == "none" and her.algo.max_alpha is None and her.algo.kl_in_target
+    assert (
+        her.algo.prior.kind == "none"
+        and her.algo.prior.max_alpha is None
+        and her.algo.critic.kl_in_target
+    )
     # the latent preset replays the demos in half of each batch; its baseline is plain SAC+HER
-    assert float(latent.algo.demo_fraction) == 0.5 and float(her.algo.demo_fraction) == 0.0
+    assert float(latent.algo.demos.fraction) == 0.5 and float(her.algo.demos.fraction) == 0.0
     # ... and clones the demo's steps (Q-filtered BC); the baseline clones nothing
-    assert (float(latent.algo.bc_weight), latent.algo.bc_target) == (1.0, "steps")
-    assert (float(her.algo.bc_weight), her.algo.bc_target) == (0.0, "window")
-    assert (her.algo.utd_basis, float(her.algo.utd_ratio)) == ("env_steps", 1.0)
+    assert (float(latent.algo.demos.bc_weight), latent.algo.demos.bc_target) == (1.0, "steps")
+    assert (float(her.algo.demos.bc_weight), her.algo.demos.bc_target) == (0.0, "window")
+    assert (her.algo.schedule.utd_basis, float(her.algo.schedule.utd_ratio)) == ("env_steps", 1.0)
     for key in ("total_env_steps", "eval_every", "eval_episodes", "her", "her_k", "env"):
         assert her[key] == latent[key], key
     for key in ("lr", "gamma", "tau", "batch_size", "hidden", "alpha_init"):
@@ -313,7 +317,7 @@ def test_the_wallgap_preset_is_ppo_at_the_tasks_horizon_and_its_sac_arms_have_th
     chose (docs/wallgap.md); its SAC arms are experiment=paper_search_sac, same discount."""
     ppo = _compose("experiment=paper_search", with_hydra=True)
     assert (ppo.algo.name, ppo.algo.gamma, ppo.algo.reward_scale) == ("ppo", 0.999, 0.01)
-    assert ppo.algo.prior == "none" and ppo.algo.prior_coef == 0.001  # the prior arm's weight
+    assert ppo.algo.prior.kind == "none" and ppo.algo.prior.coef == 0.001  # the prior arm's weight
     assert "algo" not in ppo.hydra.sweeper.params
     validate(ppo)
     sac = _compose("experiment=paper_search_sac")

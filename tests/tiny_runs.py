@@ -11,14 +11,13 @@ from __future__ import annotations
 from typing import Any
 
 import torch
+from config_helpers import ppo_config, sac_config
 from tensordict import TensorDict
 
 from easrl.config import (
     ActionSpaceConfig,
     EnvConfig,
     LoggerConfig,
-    PPOConfig,
-    SACConfig,
     TrainConfig,
 )
 from easrl.decoders.simple import RawChunkDecoder
@@ -43,7 +42,7 @@ def tiny_ppo_config(
             goal_conditioned=False,
             num_envs=2,
         ),
-        algo=PPOConfig(
+        algo=ppo_config(
             hidden=[hidden],
             frames_per_batch=frames_per_batch,
             minibatch_size=minibatch_size,
@@ -75,7 +74,7 @@ def tiny_sac_config(
             demo_env="ContinuousWorld-DownOnly",
             num_envs=2,
         ),
-        algo=SACConfig(
+        algo=sac_config(
             hidden=[16],
             batch_size=16,
             init_random_frames=8,

@@ -1,4 +1,6 @@
-# PPO (torchrl.objectives.ClipPPOLoss + GAE with gamma**k SMDP discounting), the paper's choice.
+# PPO (torchrl.objectives.ClipPPOLoss + GAE with gamma**k SMDP discounting), the paper's choice;
+# schema easrl.config.PPOConfig. A skill prior: algo.prior.kind=none|standard|learned,
+# algo.prior.coef (the KL weight that replaces entropy_coef).
 defaults:
   - /schema_ppo@_here_
   - _self_
@@ -12,5 +14,3 @@ frames_per_batch: 512
 epochs: 4
 minibatch_size: 128
 hidden: [64, 64]
-prior: none            # skill prior: none | standard (N(0, I)) | learned (p(z|s) fitted on the demos)
-prior_coef: 0.01       # with a prior: weight of the KL(pi || prior) penalty (replaces entropy_coef)

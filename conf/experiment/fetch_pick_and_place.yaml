@@ -3,7 +3,7 @@
 # (ladders [12, 8, 4], 1000 epochs, fitted on the pick-and-place demos), 200k env steps.
 #   python scripts/train.py -m experiment=fetch_pick_and_place                 # latent arms
 #   python scripts/train.py -m experiment=fetch_pick_and_place action_space=primitive \
-#       algo.prior=none                                                        # SAC+HER
+#       algo.prior.kind=none                                                   # SAC+HER
 #   python scripts/train.py -m experiment=fetch_pick_and_place env=FetchPush   # transfer
 defaults:
   - override /env: FetchPickAndPlace
@@ -17,7 +17,8 @@ decoder:
     epochs: 1000
 
 algo:
-  target_kl: 5.0
+  prior:
+    target_kl: 5.0
 
 total_env_steps: 200000
 eval_every: 5000
@@ -30,5 +31,5 @@ hydra:
     dir: multirun/fetch_pick_and_place/${now:%Y-%m-%d_%H-%M-%S}
   sweeper:
     params:
-      algo.prior: none,standard,learned
+      algo.prior.kind: none,standard,learned
       seed: 894492,101745,828267

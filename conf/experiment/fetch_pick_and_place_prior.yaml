@@ -13,15 +13,18 @@ defaults:
   - _self_
 
 algo:
-  prior: learned        # KL to the learned skill prior p(z|s) in place of SAC's entropy
-  target_kl: 10.0       # alpha is tuned toward this many nats (reachable for 24 latents)
-  kl_space: pre_tanh    # the closed-form KL of the policy's pre-tanh Gaussian
-  prior_obs_clip: 5.0   # the prior reads the observation clipped to 5 demo stds
-  max_alpha: 1.0        # alpha capped at 1, a guard
-  kl_in_target: false   # the TD target bootstraps min Q' alone: the KL regularises the policy only
-  demo_fraction: 0.5    # half of every SAC batch: windows cut from the base task's demos
-  bc_weight: 1.0        # Q-filtered behaviour cloning on those demo rows, this weight
-  bc_target: steps      # cloned toward the demo's own actions over the steps the macro runs
+  prior:
+    kind: learned       # KL to the learned skill prior p(z|s) in place of SAC's entropy
+    target_kl: 10.0     # alpha is tuned toward this many nats (reachable for 24 latents)
+    kl_space: pre_tanh  # the closed-form KL of the policy's pre-tanh Gaussian
+    obs_clip: 5.0       # the prior reads the observation clipped to 5 demo stds
+    max_alpha: 1.0      # alpha capped at 1, a guard
+  critic:
+    kl_in_target: false # the TD target bootstraps min Q' alone: the KL regularises the policy only
+  demos:
+    fraction: 0.5       # half of every SAC batch: windows cut from the base task's demos
+    bc_weight: 1.0      # Q-filtered behaviour cloning on those demo rows, this weight
+    bc_target: steps    # cloned toward the demo's own actions over the steps the macro runs
 
 action_space:
   min_macro_length: 3   # every decision executes at least 3 decoded steps
@@ -31,5 +34,5 @@ hydra:
     dir: multirun/fetch_pick_and_place_prior/${now:%Y-%m-%d_%H-%M-%S}
   sweeper:
     params:
-      algo.prior: none,standard,learned
+      algo.prior.kind: none,standard,learned
       seed: 894492,101745,828267

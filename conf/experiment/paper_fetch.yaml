@@ -25,8 +25,9 @@ decoder:
 
 # the update schedule its results were measured with: 1 per env step for both arms
 algo:
-  utd_basis: env_steps
-  utd_ratio: 1
+  schedule:
+    utd_basis: env_steps
+    utd_ratio: 1
 
 total_env_steps: 200000
 eval_every: 5000

@@ -20,7 +20,8 @@ algo:
   # worth more than any goal path slower than the scripted expert's (docs/wallgap.md)
   gamma: 0.999
   reward_scale: 0.01     # values of hundreds at 0.999: the critic learns them in units of 100
-  prior_coef: 0.001      # with algo.prior=learned: the Down&Up prior heads for the wall, so
+  prior:
+    coef: 0.001          # with algo.prior.kind=learned: the Down&Up prior heads for the wall, so
                          # a light KL (docs/wallgap.md)
 
 env:

@@ -1,4 +1,4 @@
-"""Q-filtered behaviour cloning on the demo share of SAC's batches (``algo.bc_weight``).
+"""Q-filtered behaviour cloning on the demo share of SAC's batches (``algo.demos.bc_weight``).
 
 Demo replay (:mod:`easrl.agents.demo_replay`) gives the critics the demos' transitions, but
 the actor only learns from them through the critic's gradient. Nair et al. ("Overcoming
@@ -33,9 +33,9 @@ Examples:
     >>> from torchrl.data import Bounded
     >>> from easrl.agents.sac import make_sac
     >>> from easrl.agents.demo_bc import DEMO_KEY
-    >>> from easrl.config import SACConfig
+    >>> from easrl.config import SACConfig, SACDemosConfig
     >>> agent = make_sac({"observation": 3}, Bounded(-1.0, 1.0, shape=(2,)),
-    ...                  SACConfig(hidden=[8], bc_weight=1.0))
+    ...                  SACConfig(hidden=[8], demos=SACDemosConfig(bc_weight=1.0)))
     >>> batch = TensorDict({"observation": torch.zeros(4, 3), "action": torch.zeros(4, 2),
     ...     DEMO_KEY: torch.tensor([[False], [False], [True], [True]]),
     ...     ("next", "observation"): torch.zeros(4, 3),
@@ -113,11 +113,11 @@ class QFilteredBC:
         if not float(weight) > 0.0:
             raise ValueError(f"the behaviour-cloning weight must be > 0, got {weight}")
         if target not in BC_TARGETS:
-            raise ValueError(f"algo.bc_target={target!r} is not one of {BC_TARGETS}")
+            raise ValueError(f"algo.demos.bc_target={target!r} is not one of {BC_TARGETS}")
         if features is not None and features.include_latent:
             raise ValueError(
                 "behaviour cloning of demo windows needs critics that read macro features "
-                "only (demo windows have no latent); set algo.critic_input=macro"
+                "only (demo windows have no latent); set algo.critic.input=macro"
             )
         self.loss = loss
         self.weight = float(weight)

@@ -113,14 +113,16 @@ def make_ppo(
         smdp: GAE with ``gamma ** ("next", "chunk_length")`` per transition (constant gamma
             if False or for primitive actions).
         prior: a skill prior ``p(z | s)`` over the latent box (:mod:`easrl.decoders.prior`):
-            the entropy bonus becomes a penalty ``cfg.prior_coef * KL(pi || p)`` (sampled,
+            the entropy bonus becomes a penalty ``cfg.prior.coef * KL(pi || p)`` (sampled,
             :mod:`easrl.agents.prior`); ``None``: the ``cfg.entropy_coef`` bonus.
 
     Examples:
         >>> from torchrl.data import Bounded
+        >>> from easrl.config import PPOPriorConfig
         >>> from easrl.decoders.prior import StandardNormalPrior
         >>> agent = make_ppo({"observation": 3}, Bounded(-3.0, 3.0, shape=(2,)),
-        ...     PPOConfig(hidden=[8], prior_coef=0.05), prior=StandardNormalPrior(2))
+        ...     PPOConfig(hidden=[8], prior=PPOPriorConfig(coef=0.05)),
+        ...     prior=StandardNormalPrior(2))
         >>> round(float(agent.loss.entropy_coeff), 2)
         0.05
     """
@@ -132,7 +134,7 @@ def make_ppo(
         actor,
         critic,
         clip_epsilon=cfg.clip_epsilon,
-        entropy_coeff=cfg.entropy_coef if prior is None else cfg.prior_coef,
+        entropy_coeff=cfg.entropy_coef if prior is None else cfg.prior.coef,
         critic_coeff=cfg.critic_coef,
         loss_critic_type="l2",
         normalize_advantage=cfg.normalize_advantage,

@@ -41,25 +41,11 @@ import torch
 from torch import Tensor, nn
 from torchrl.modules import TanhNormal
 
+from easrl.config import KL_SPACES
 from easrl.decoders.prior import gaussian_kl, gaussian_log_prob
 
 PRIOR_KEYS = ("prior_loc", "prior_scale")
 """Where :class:`PriorParameters` writes the prior's parameters in the actor's TensorDict."""
-
-
-KL_SPACES = ("box", "pre_tanh")
-"""``algo.kl_space``: where the policy's divergence from the prior is measured.
-
-* ``"box"``: the single-draw ``log pi(z) - log p(z)`` of the squashed latent ``z`` (the
-  TanhNormal density, tanh Jacobian included, against the prior's density at ``z``);
-* ``"pre_tanh"``: the closed-form ``KL(N(loc, scale) || N((mu - c) / h, sigma / h))`` of the
-  policy's pre-tanh Gaussian against the prior carried into pre-tanh units by the box's
-  affine part ``z = c + h u`` (centre ``c``, half-width ``h``; :func:`pre_tanh_kl`). It
-  ignores the tanh and has no sampling noise: a policy pushed past the box's edges pays the
-  prior's quadratic price for its pre-tanh mean, where the box estimate's pull back fades
-  with the tanh's slope to the Jacobian's 2 nats per unit. A ``log_prob`` that does not
-  depend on the action: for SAC only (PPO's ratio needs the box density).
-"""
 
 
 def check_kl_space(kl_space: str) -> str:
@@ -71,7 +57,7 @@ def check_kl_space(kl_space: str) -> str:
     """
     if kl_space not in KL_SPACES:
         raise ValueError(
-            f"algo.kl_space={kl_space!r} is unknown; pick one of {', '.join(KL_SPACES)}"
+            f"algo.prior.kl_space={kl_space!r} is unknown; pick one of {', '.join(KL_SPACES)}"
         )
     return kl_space
 
@@ -86,7 +72,7 @@ def check_obs_clip(obs_clip: float | None) -> float | None:
     if obs_clip is None:
         return None
     if not float(obs_clip) > 0.0:
-        raise ValueError(f"algo.prior_obs_clip={obs_clip} must be > 0 (demo stds) or null (off)")
+        raise ValueError(f"algo.prior.obs_clip={obs_clip} must be > 0 (demo stds) or null (off)")
     return float(obs_clip)
 
 
@@ -298,7 +284,7 @@ def configure_prior_kl(
 
     check_kl_space(kl_space)
     if not float(prior_min_scale) >= 0.0:
-        raise ValueError(f"algo.prior_min_std={prior_min_scale} must be >= 0 (0 keeps the prior's)")
+        raise ValueError(f"algo.prior.min_std={prior_min_scale} must be >= 0 (0 keeps the prior's)")
     updated = 0
     for module in actor.modules():
         if isinstance(module, ProbabilisticTensorDictModule) and issubclass(

@@ -29,7 +29,7 @@ from easrl.agents.networks import MacroFeatures, make_actor, make_qvalue
 from easrl.agents.prior import configure_prior_kl, kl_parts
 from easrl.agents.smdp import use_smdp_discount
 from easrl.agents.sub_macro import MACRO_FEATURES_KEY
-from easrl.config import SACConfig
+from easrl.config import ADAM_IMPLEMENTATIONS, SACConfig
 
 
 @dataclass
@@ -68,16 +68,16 @@ class SACAgent:
         """One gradient step on each of critic, actor and alpha, then a soft target update.
 
         With ``update_actor=False`` only the critics step (and the targets follow): the
-        delayed policy updates of TD3 (``algo.actor_every``). That skips the actor's
+        delayed policy updates of TD3 (``algo.schedule.actor_every``). That skips the actor's
         forward and backward pass, which for a critic reading macro features includes a
         decode of fresh latents with its backward pass; the stats then hold
         ``loss_qvalue`` only.
 
         With a prior the stats report ``kl_prior`` (the divergence alpha is tuned on,
-        ``algo.kl_space``'s) in place of ``entropy``, and as ``prior_*`` the box-space
+        ``algo.prior.kl_space``'s) in place of ``entropy``, and as ``prior_*`` the box-space
         ``KL_hat`` of one fresh draw split into its parts (:func:`~easrl.agents.prior.kl_parts`);
         ``diagnostics=False`` skips those parts (an extra actor pass; the loop logs only the
-        last update of each batch). With behaviour cloning (``algo.bc_weight``) the actor's
+        last update of each batch). With behaviour cloning (``algo.demos.bc_weight``) the actor's
         loss also carries :class:`~easrl.agents.demo_bc.QFilteredBC`'s term, reported as
         ``bc_loss`` and ``bc_kept`` (the share of demo rows the Q-filter kept).
         """
@@ -146,7 +146,7 @@ class SACAgent:
         from easrl.agents.prior import pre_tanh_kl
 
         if self.prior is None:
-            raise ValueError("fit_actor_to_prior needs a prior; set algo.prior")
+            raise ValueError("fit_actor_to_prior needs a prior; set algo.prior.kind")
         params = [p for p in self.actor.parameters() if p.requires_grad]
         opt = torch.optim.Adam(params, lr=self.cfg.lr)
         kl = torch.zeros(())
@@ -246,11 +246,8 @@ def box_target_entropy(action_spec: TensorSpec) -> float:
     return float(-half.numel() + torch.log(half).sum())
 
 
-ADAM_IMPLEMENTATIONS = ("default", "foreach", "fused")
-
-
 def adam_options(implementation: str) -> dict[str, bool]:
-    """``torch.optim.Adam`` keyword arguments for ``algo.optimizer``.
+    """``torch.optim.Adam`` keyword arguments for ``algo.schedule.optimizer``.
 
     Examples:
         >>> adam_options("fused")
@@ -259,7 +256,9 @@ def adam_options(implementation: str) -> dict[str, bool]:
         {}
     """
     if implementation not in ADAM_IMPLEMENTATIONS:
-        raise ValueError(f"algo.optimizer={implementation!r} is not one of {ADAM_IMPLEMENTATIONS}")
+        raise ValueError(
+            f"algo.schedule.optimizer={implementation!r} is not one of {ADAM_IMPLEMENTATIONS}"
+        )
     return {} if implementation == "default" else {implementation: True}
 
 
@@ -321,13 +320,15 @@ def make_sac(
         value_bounds: clip TD targets to ``(low, high)`` (:class:`BoundedTargetSACLoss`).
         prior: a skill prior ``p(z | s)`` over the latent box (:mod:`easrl.decoders.prior`):
             SAC's entropy terms become ``-KL(pi || p)`` and alpha is tuned toward
-            ``cfg.target_kl`` nats (:mod:`easrl.agents.prior`); ``None``: plain SAC.
+            ``cfg.prior.target_kl`` nats (:mod:`easrl.agents.prior`); ``None``: plain SAC.
 
     Examples:
         >>> from torchrl.data import Bounded
+        >>> from easrl.config import SACPriorConfig
         >>> from easrl.decoders.prior import StandardNormalPrior
         >>> agent = make_sac({"observation": 3}, Bounded(-3.0, 3.0, shape=(2,)),
-        ...     SACConfig(hidden=[8], target_kl=2.0), prior=StandardNormalPrior(2))
+        ...     SACConfig(hidden=[8], prior=SACPriorConfig(target_kl=2.0)),
+        ...     prior=StandardNormalPrior(2))
         >>> float(agent.loss.target_entropy)
         -2.0
     """
@@ -335,9 +336,9 @@ def make_sac(
     if prior is not None:
         configure_prior_kl(
             actor,
-            getattr(cfg, "kl_space", "box"),
-            float(getattr(cfg, "prior_min_std", 0.0)),
-            getattr(cfg, "prior_obs_clip", None),
+            cfg.prior.kl_space,
+            float(cfg.prior.min_std),
+            cfg.prior.obs_clip,
         )
     features = None
     if macro_decoder is not None:
@@ -348,10 +349,10 @@ def make_sac(
         cfg.hidden,
         features,
         features_key=MACRO_FEATURES_KEY if precomputed_features else None,
-        init_value=cfg.q_init,
+        init_value=cfg.critic.q_init,
     )
     if prior is not None:  # alpha * log_prob is alpha * KL_hat: tune it toward target_kl
-        target_entropy = -float(cfg.target_kl)
+        target_entropy = -float(cfg.prior.target_kl)
     elif cfg.target_entropy == "auto":
         target_entropy = box_target_entropy(action_spec)
     else:
@@ -362,17 +363,17 @@ def make_sac(
         num_qvalue_nets=2,
         loss_function="l2",
         alpha_init=cfg.alpha_init,
-        max_alpha=getattr(cfg, "max_alpha", None),
+        max_alpha=cfg.prior.max_alpha,
         action_spec=action_spec,
         target_entropy=target_entropy,
         delay_qvalue=True,
         value_bounds=value_bounds,
-        soft_target=bool(getattr(cfg, "kl_in_target", True)),
+        soft_target=bool(cfg.critic.kl_in_target),
     )
     loss.make_value_estimator(ValueEstimators.TD0, gamma=cfg.gamma)
     use_smdp_discount(loss.value_estimator, smdp)
-    impl = adam_options(getattr(cfg, "optimizer", "default"))
-    alpha_lr = getattr(cfg, "alpha_lr", None)
+    impl = adam_options(cfg.schedule.optimizer)
+    alpha_lr = cfg.prior.alpha_lr
     alpha_lr = cfg.lr if alpha_lr is None else float(alpha_lr)
     optimizers = {
         "actor": torch.optim.Adam(
@@ -386,12 +387,8 @@ def make_sac(
     updater = SoftUpdate(loss, tau=cfg.tau)
     buffer = make_replay_buffer(cfg, scratch_dir)
     bc = None
-    if float(getattr(cfg, "bc_weight", 0.0) or 0.0) > 0.0:
+    if float(cfg.demos.bc_weight) > 0.0:
         bc = QFilteredBC(
-            loss,
-            cfg.bc_weight,
-            bool(getattr(cfg, "bc_q_filter", True)),
-            features,
-            getattr(cfg, "bc_target", "window"),
+            loss, cfg.demos.bc_weight, bool(cfg.demos.bc_q_filter), features, cfg.demos.bc_target
         )
     return SACAgent(actor, loss, optimizers, updater, buffer, cfg, prior, bc)

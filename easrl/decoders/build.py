@@ -340,7 +340,7 @@ def demo_observation_size(demos: Any, key: str = "observation") -> int:
     if key not in demos.td.keys():
         raise DatasetError(
             f"the demos record no {key!r} (only {sorted(map(str, demos.td.keys()))}); "
-            "re-record them with easrl's collect_demos or use algo.prior=standard"
+            "re-record them with easrl's collect_demos or use algo.prior.kind=standard"
         )
     return int(demos.td.get(key).shape[-1])
 
@@ -353,17 +353,17 @@ def check_prior_observations(demo_size: int, target_size: int, demo_env: str, en
         >>> try:
         ...     check_prior_observations(25, 10, "FetchPickAndPlace", "FetchReach")
         ... except ValueError as err:
-        ...     print(str(err)[:60])
-        algo.prior=learned: the demos of FetchPickAndPlace have 25-d
+        ...     print(str(err)[:65])
+        algo.prior.kind=learned: the demos of FetchPickAndPlace have 25-d
     """
     from easrl.errors import SpecMismatchError
 
     if int(demo_size) != int(target_size):
         raise SpecMismatchError(
-            f"algo.prior=learned: the demos of {demo_env} have {demo_size}-d observations but "
-            f"{env} gives {target_size}-d ones, so a prior fitted on them cannot read this "
-            f"env's states; use algo.prior=standard, or algo.demo_env={env} (a prior on its "
-            "own demos)"
+            f"algo.prior.kind=learned: the demos of {demo_env} have {demo_size}-d observations "
+            f"but {env} gives {target_size}-d ones, so a prior fitted on them cannot read this "
+            f"env's states; use algo.prior.kind=standard, or algo.demos.env={env} (a prior on "
+            "its own demos)"
         )
 
 
@@ -479,7 +479,7 @@ def ensure_prior(
 
             raise SpecMismatchError(
                 f"a learned prior needs a decoder with an encoder (favae, vae), not "
-                f"{decoder.kind!r}; use algo.prior=standard"
+                f"{decoder.kind!r}; use algo.prior.kind=standard"
             )
         actions = demos.action_episodes()
         meta = getattr(decoder, "checkpoint_meta", None) or {}

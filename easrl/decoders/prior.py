@@ -45,8 +45,6 @@ from easrl.checkpoint import atomic_save, content_hash, safe_load
 from easrl.errors import CheckpointError, DatasetError, SpecMismatchError
 
 PRIOR_FORMAT = "easrl.prior/1"
-PRIOR_KINDS = ("none", "standard", "learned")
-"""``algo.prior``: no prior (plain entropy), ``N(0, I)``, or a state-conditioned one."""
 
 LOG_2PI = math.log(2.0 * math.pi)
 
@@ -165,7 +163,7 @@ class LearnedPrior(nn.Module):
         if observation.shape[-1] != self.obs_dim:
             raise SpecMismatchError(
                 f"the learned prior reads {self.obs_dim}-d observations, got shape "
-                f"{tuple(observation.shape)}; use algo.prior=standard for this env"
+                f"{tuple(observation.shape)}; use algo.prior.kind=standard for this env"
             )
         x = (observation.to(self.obs_mean.dtype) - self.obs_mean) / self.obs_std
         loc, raw = self.net(x).chunk(2, dim=-1)
@@ -291,7 +289,7 @@ def posterior_of(decoder: nn.Module, sequences: Tensor) -> tuple[Tensor, Tensor]
     if model is None or not hasattr(model, "encode"):
         raise SpecMismatchError(
             f"a learned prior needs a decoder with an encoder (favae, vae), not "
-            f"{getattr(decoder, 'kind', type(decoder).__name__)!r}; use algo.prior=standard"
+            f"{getattr(decoder, 'kind', type(decoder).__name__)!r}; use algo.prior.kind=standard"
         )
     with torch.no_grad():
         mus, log_vars = model.encode(sequences.to(decoder.action_mean.dtype))

@@ -27,7 +27,7 @@ Examples:
     >>> run = make_run(cfg, tempfile.mkdtemp())
     >>> path = save(run)
     >>> again = restore_run(path.parent)
-    >>> again.progress["resumed"], sorted(state_dict(again))[:4]
+    >>> again.progress.resumed, sorted(state_dict(again))[:4]
     (1, ['config', 'decoder', 'format', 'history'])
 """
 
@@ -42,15 +42,10 @@ import numpy as np
 import torch
 
 from easrl.checkpoint import atomic_save, safe_load
-from easrl.config import config_differences, to_plain
+from easrl.config import config_differences, to_plain, upgrade_config
 from easrl.errors import CheckpointError
-from easrl.train.builders import (
-    SIMPLE_DECODERS,
-    RunParts,
-    action_space_of,
-    make_decoder,
-    make_run,
-)
+from easrl.train.builders import RunParts, make_run
+from easrl.train.decoder_builder import SIMPLE_DECODERS, action_space_of, make_decoder
 
 CHECKPOINT_FORMAT = "easrl.train/1"
 CHECKPOINT_NAME = "checkpoint.pt"
@@ -90,7 +85,7 @@ def state_dict(run: RunParts) -> dict[str, Any]:
     ckpt: dict[str, Any] = {
         "format": CHECKPOINT_FORMAT,
         "config": to_plain(run.cfg),
-        "state": dict(run.progress),
+        "state": run.progress.state(),
         "history": list(run.history),
         "modules": {k: m.state_dict() for k, m in agent.modules().items()},
         "optimizers": {k: o.state_dict() for k, o in agent.optimizers.items()},
@@ -142,7 +137,7 @@ def load(run: RunParts, path: str | os.PathLike) -> None:
             settings (named, with how to resume with them).
     """
     ckpt = safe_load(path, expected_format="easrl.train")
-    changed = config_differences(ckpt.get("config") or {}, to_plain(run.cfg))
+    changed = config_differences(upgrade_config(ckpt.get("config") or {}), to_plain(run.cfg))
     if changed:
         raise CheckpointError(
             f"checkpoint {str(path)!r} does not fit this run's config: it was written "
@@ -191,8 +186,8 @@ def load(run: RunParts, path: str | os.PathLike) -> None:
             "the config it was written with (its 'config' entry) or start a new run folder"
         )
     set_rng_state(ckpt["rng"])
-    run.progress.update(ckpt["state"])
-    run.progress["resumed"] = int(run.progress.get("resumed", 0)) + 1
+    run.progress.load(ckpt["state"])
+    run.progress.resumed = int(run.progress.resumed) + 1
     run.history = list(ckpt["history"])
     run.wandb_id = ckpt.get("wandb_id")
 

@@ -13,8 +13,10 @@ Examples:
     >>> import tempfile
     >>> from easrl.config import SACConfig, TrainConfig, EnvConfig, ActionSpaceConfig, LoggerConfig
     >>> from easrl.train.builders import make_run
+    >>> from easrl.config import SACScheduleConfig
     >>> cfg = TrainConfig(env=EnvConfig(name="FetchReach"), algo=SACConfig(hidden=[16],
-    ...     init_random_frames=10, batch_size=16), action_space=ActionSpaceConfig(
+    ...     schedule=SACScheduleConfig(init_random_frames=10), batch_size=16),
+    ...     action_space=ActionSpaceConfig(
     ...     name="primitive", kind="primitive"), logger=LoggerConfig(wandb=False),
     ...     total_env_steps=60, eval_every=0, eval_episodes=1, checkpoint_every=0,
     ...     progress=False, plot=False)
@@ -39,6 +41,7 @@ from easrl.train.checkpointing import checkpoint_path, resume, save
 from easrl.train.evaluation import SuccessFn, evaluate, plot_learning_curve
 from easrl.train.loggers import finish_loggers, make_loggers, wandb_run_id
 from easrl.train.metrics import read_metrics, write_metrics
+from easrl.train.progress import Progress
 from easrl.train.scalar_logs import trim_scalar_logs
 from easrl.train.signals import StopSignals
 from easrl.train.status_line import StatusLine
@@ -67,72 +70,75 @@ def _train(run: RunParts, stop: StopSignals) -> dict[str, Any]:
     cfg, progress = run.cfg, run.progress
     resume(run)
     total = int(cfg.total_env_steps)
-    if progress.get("finished") and progress["env_steps"] >= total:
+    if progress.finished and progress.env_steps >= total:
         return _already_finished(run)
     loggers, exp_name = _start_logs(run)
     every_eval, every_ckpt = int(cfg.eval_every), int(cfg.checkpoint_every)
-    next_eval = _next_multiple(progress["env_steps"], every_eval)
-    next_ckpt = _next_multiple(progress["env_steps"], every_ckpt)
+    next_eval = _next_multiple(progress.env_steps, every_eval)
+    next_ckpt = _next_multiple(progress.env_steps, every_ckpt)
     stop.where = _next_stop(next_ckpt)
-    start, wall0 = time.perf_counter(), float(progress["wall_time"])
+    start, wall0 = time.perf_counter(), float(progress.wall_time)
     bar = tqdm(
         total=total,
-        initial=min(total, progress["env_steps"]),
+        initial=min(total, progress.env_steps),
         desc="train (env steps)",
         disable=not cfg.progress,
         dynamic_ncols=True,
     )
     status = None  # without a bar, one plain line per evaluation says where the run is
     if not cfg.progress:
-        status = StatusLine(cfg.env.name, int(cfg.seed), total, progress["env_steps"], start)
+        status = StatusLine(cfg.env.name, int(cfg.seed), total, progress.env_steps, start)
     collector = None
-    if progress["env_steps"] < total:
-        collector = make_collector(cfg, run.env, run.agent.actor, progress)
+    if progress.env_steps < total:
+        collector = make_collector(cfg, run.choices, run.env, run.agent.actor, progress)
     clock = time.perf_counter()
     try:
         batches = iter(collector) if collector is not None else iter(())
         while (batch := next(batches, None)) is not None:
-            collected, updates_before = time.perf_counter(), progress["updates"]
+            collected, updates_before = time.perf_counter(), progress.updates
             # collect: the last batch is cut where the budget is reached; count what it ran
-            batch = _cut_to_budget(batch, total - progress["env_steps"])
+            batch = _cut_to_budget(batch, total - progress.env_steps)
             lengths = batch.get(("next", "chunk_length"), None)
             steps = int(lengths.sum()) if lengths is not None else batch.numel()
-            progress["env_steps"] += steps
-            progress["policy_steps"] += batch.numel()
-            progress["iteration"] += 1
-            progress["episodes"] += int(batch.get(("next", "done")).sum())
+            progress.env_steps += steps
+            progress.policy_steps += batch.numel()
+            progress.iteration += 1
+            progress.episodes += int(batch.get(("next", "done")).sum())
             # relabel (SAC: + HER copies, + sub-macro pieces; PPO: the batch as collected)
             transitions = run.relabel(batch)
-            # update (SAC: store in replay, then utd_ratio gradient steps per utd_basis unit)
+            # store (SAC's replay buffer), then update (SAC: its update schedule; PPO: epochs)
+            if run.replay is not None:
+                for part in transitions:
+                    run.replay.extend(part)
             stats = run.update(transitions, steps, batch.numel())
             collector.update_policy_weights_()
-            updates = progress["updates"] - updates_before
+            updates = progress.updates - updates_before
             _time(
                 progress, collected - clock, time.perf_counter() - collected, steps, batch, updates
             )
             stats.update(_train_stats(batch, run.success_fn))
-            progress["wall_time"] = wall0 + time.perf_counter() - start
-            if progress["iteration"] % int(cfg.logger.log_every) == 0:
-                _log(loggers, stats, progress["env_steps"])
+            progress.wall_time = wall0 + time.perf_counter() - start
+            if progress.iteration % int(cfg.logger.log_every) == 0:
+                _log(loggers, stats, progress.env_steps)
             bar.update(min(steps, total - bar.n))
             if "train/success_rate" in stats:
                 bar.set_postfix(success=f"{stats['train/success_rate']:.2f}")
-            done = progress["env_steps"] >= total
+            done = progress.env_steps >= total
             # evaluate
-            if next_eval is not None and progress["env_steps"] >= next_eval and not done:
+            if next_eval is not None and progress.env_steps >= next_eval and not done:
                 result = _evaluate(run, loggers)
                 bar.set_postfix(eval_success=f"{result['success_rate']:.2f}")
                 if status is not None:
-                    status.say(progress["env_steps"], result)
-                next_eval = _next_multiple(progress["env_steps"], every_eval)
+                    status.say(progress.env_steps, result)
+                next_eval = _next_multiple(progress.env_steps, every_eval)
             # checkpoint, and restart from it as a resumed run would (or stop, if asked)
-            if next_ckpt is not None and progress["env_steps"] >= next_ckpt and not done:
+            if next_ckpt is not None and progress.env_steps >= next_ckpt and not done:
                 _checkpoint(run)
                 if stop.requested:
                     _stop(run, stop, loggers)
                 collector = _restart_collector(run, collector)
                 batches = iter(collector)
-                next_ckpt = _next_multiple(progress["env_steps"], every_ckpt)
+                next_ckpt = _next_multiple(progress.env_steps, every_ckpt)
                 stop.where = _next_stop(next_ckpt)
             elif stop.requested and next_ckpt is None and not done:  # no restart points
                 _checkpoint(run)
@@ -145,8 +151,8 @@ def _train(run: RunParts, stop: StopSignals) -> dict[str, Any]:
         if collector is not None:
             collector.shutdown()
     final = _evaluate(run, loggers)
-    progress["wall_time"] = wall0 + time.perf_counter() - start
-    progress["finished"] = True
+    progress.wall_time = wall0 + time.perf_counter() - start
+    progress.finished = True
     save(run)
     _say_overshoot(run)
     plot = None
@@ -159,16 +165,16 @@ def _train(run: RunParts, stop: StopSignals) -> dict[str, Any]:
 def _start_logs(run: RunParts) -> tuple[list, str]:
     """Drop log rows past the restored step (the run redoes them); open the loggers."""
     cfg, progress = run.cfg, run.progress
-    dropped = trim_scalar_logs(run.run_dir / "logs", progress["env_steps"])
+    dropped = trim_scalar_logs(run.run_dir / "logs", progress.env_steps)
     if dropped:
         print(
             f"[easrl.train] {run.run_dir / 'logs'}: dropped {dropped} CSV log rows "
-            f"past env step {progress['env_steps']} (the run redoes those steps)",
+            f"past env step {progress.env_steps} (the run redoes those steps)",
             flush=True,
         )
     exp_name = f"{cfg.env.name}-{cfg.algo.name}-{cfg.action_space.name}-seed{cfg.seed}"
     loggers = make_loggers(
-        cfg, run.run_dir, exp_name, run.wandb_id, start_step=int(progress["env_steps"])
+        cfg, run.run_dir, exp_name, run.wandb_id, start_step=int(progress.env_steps)
     )
     run.wandb_id = wandb_run_id(loggers, default=run.wandb_id)
     return loggers, exp_name
@@ -191,7 +197,7 @@ def _restart_collector(run: RunParts, collector: Any) -> Any:
     uninterrupted run take the very same path.
     """
     collector.shutdown()
-    return make_collector(run.cfg, run.env, run.agent.actor, run.progress)
+    return make_collector(run.cfg, run.choices, run.env, run.agent.actor, run.progress)
 
 
 def _next_stop(next_ckpt: int | None) -> str:
@@ -204,14 +210,14 @@ def _next_stop(next_ckpt: int | None) -> str:
 def _stop(run: RunParts, stop: StopSignals, loggers: list) -> None:
     """End the run at the checkpoint just written: flush the logs, say how to resume."""
     finish_loggers(loggers)
-    raise stop.stop(int(run.progress["env_steps"]), str(checkpoint_path(run)))
+    raise stop.stop(int(run.progress.env_steps), str(checkpoint_path(run)))
 
 
 def _already_finished(run: RunParts) -> dict[str, Any]:
     """A finished run asked to run again: say so, change nothing, return its summary."""
     path = run.run_dir / "metrics.json"
     print(
-        f"[easrl] {run.run_dir} already finished at {run.progress['env_steps']} env steps "
+        f"[easrl] {run.run_dir} already finished at {run.progress.env_steps} env steps "
         f"(total_env_steps={run.cfg.total_env_steps}); nothing to do. Raise "
         "total_env_steps to train on, or pass resume=false to start over",
         flush=True,
@@ -271,7 +277,7 @@ def _cut_to_budget(batch: TensorDictBase, remaining: int) -> TensorDictBase:
 
 def _say_overshoot(run: RunParts) -> None:
     """One line when the run ended well past ``total_env_steps`` (macro actions with many envs)."""
-    total, ran = int(run.cfg.total_env_steps), int(run.progress["env_steps"])
+    total, ran = int(run.cfg.total_env_steps), int(run.progress.env_steps)
     if ran > 1.1 * total:
         print(
             f"[easrl] ran {ran} env steps for total_env_steps={total}: the last batch stops "
@@ -283,22 +289,22 @@ def _say_overshoot(run: RunParts) -> None:
 
 
 def _time(
-    progress: dict[str, Any],
+    progress: Progress,
     collect_s: float,
     update_s: float,
     steps: int,
     batch: TensorDictBase,
     updates: int,
 ) -> None:
-    """Add one batch's collection and relabel + update seconds to ``progress["timing"]``.
+    """Add one batch's collection and relabel + update seconds to ``progress.timing``.
 
-    The clock starts with the first batch that trains (``progress["updates"]`` past 0), so
+    The clock starts with the first batch that trains (``progress.updates`` past 0), so
     the random warm-up is not in it; evaluation and checkpoints never are.
     """
-    timing = progress.setdefault(
-        "timing", {"collect_s": 0.0, "update_s": 0.0, "env_steps": 0, "decisions": 0, "updates": 0}
-    )
-    if progress["updates"] == 0:
+    timing = progress.timing
+    if not timing:
+        timing.update(collect_s=0.0, update_s=0.0, env_steps=0, decisions=0, updates=0)
+    if progress.updates == 0:
         return
     timing["collect_s"] += collect_s
     timing["update_s"] += update_s
@@ -330,10 +336,8 @@ def _evaluate(run: RunParts, loggers: list) -> dict[str, float]:
         success_fn=run.success_fn,
     )
     scalars = {f"eval/{k}": v for k, v in result.items()}
-    steps = run.progress["env_steps"]
-    run.history.append(
-        {"env_steps": steps, "policy_steps": run.progress["policy_steps"], **scalars}
-    )
+    steps = run.progress.env_steps
+    run.history.append({"env_steps": steps, "policy_steps": run.progress.policy_steps, **scalars})
     _log(loggers, scalars, steps)
     return result
 
@@ -372,12 +376,12 @@ def _summary(run: RunParts, final: dict[str, float], plot: Any) -> dict[str, Any
         "success_rate": final["success_rate"],
         "return_mean": final["return_mean"],
         "macro_length_mean": final["macro_length_mean"],
-        "env_steps": int(progress["env_steps"]),
-        "policy_steps": int(progress["policy_steps"]),
-        "updates": int(progress["updates"]),
-        "resumed": int(progress["resumed"]),
-        "train_wall_time_s": round(float(progress["wall_time"]), 2),
-        "timing": dict(progress.get("timing") or {}),
+        "env_steps": int(progress.env_steps),
+        "policy_steps": int(progress.policy_steps),
+        "updates": int(progress.updates),
+        "resumed": int(progress.resumed),
+        "train_wall_time_s": round(float(progress.wall_time), 2),
+        "timing": dict(progress.timing),
         "run_dir": str(run.run_dir),
         "checkpoint": str(checkpoint_path(run)),
         "logs": str(run.run_dir / "logs"),

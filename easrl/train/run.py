@@ -14,8 +14,9 @@ import torch
 
 from easrl.config import to_plain
 from easrl.locks import RunFolderInUseError, run_folder_lock
-from easrl.train.builders import action_space_of, make_decoder, make_run
+from easrl.train.builders import make_run
 from easrl.train.checkpointing import keep_decoder_in_run, saved_decoder_path
+from easrl.train.decoder_builder import action_space_of, make_decoder
 from easrl.train.loop import train
 from easrl.train.metrics import read_metrics, write_metrics
 
@@ -73,10 +74,11 @@ def run_from_config(
     Examples:
         >>> import tempfile
         >>> from easrl.config import (ActionSpaceConfig, EnvConfig, LoggerConfig, SACConfig,
-        ...     TrainConfig)
+        ...     SACScheduleConfig, TrainConfig)
         >>> cfg = TrainConfig(env=EnvConfig(name="ContinuousWorld-DownOnly",
         ...     goal_conditioned=False, max_episode_steps=20, num_envs=2),
-        ...     algo=SACConfig(hidden=[8], batch_size=8, init_random_frames=8),
+        ...     algo=SACConfig(hidden=[8], batch_size=8,
+        ...     schedule=SACScheduleConfig(init_random_frames=8)),
         ...     action_space=ActionSpaceConfig(name="primitive", kind="primitive"),
         ...     logger=LoggerConfig(wandb=False), total_env_steps=32, eval_every=0,
         ...     eval_episodes=1, checkpoint_every=0, progress=False, plot=False)

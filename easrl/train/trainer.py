@@ -1,42 +1,50 @@
-"""``Trainer``: one object holding a run's parts, over the builders, loop and checkpoints.
+"""``Trainer`` (deprecated): one object over a run's parts; use the functions it wraps.
 
 A run is built with :func:`easrl.train.builders.make_run`, trained with
 :func:`easrl.train.loop.train` and rebuilt from its checkpoint with
-:func:`easrl.train.checkpointing.restore_run`; ``Trainer`` bundles those behind one object
-(``trainer.cfg``, ``.agent``, ``.env``, ``.decoder``, ``.state``) for code that wants one.
+:func:`easrl.train.checkpointing.restore_run`. ``Trainer`` bundles those behind one object
+(``trainer.cfg``, ``.agent``, ``.env``, ``.decoder``, ``.state``); it warns once and goes in
+the next release.
 
 Examples:
-    >>> import tempfile
+    >>> import tempfile, warnings
     >>> from easrl.config import PPOConfig, TrainConfig, EnvConfig, ActionSpaceConfig
     >>> cfg = TrainConfig(env=EnvConfig(name="ContinuousWorld-DownOnly", goal_conditioned=False),
     ...     algo=PPOConfig(hidden=[8]), action_space=ActionSpaceConfig(name="primitive",
     ...     kind="primitive"))
-    >>> trainer = Trainer(cfg, tempfile.mkdtemp())
-    >>> trainer.state["env_steps"], type(trainer.agent).__name__
+    >>> with warnings.catch_warnings():
+    ...     warnings.simplefilter("ignore", DeprecationWarning)
+    ...     trainer = Trainer(cfg, tempfile.mkdtemp())
+    >>> trainer.state.env_steps, type(trainer.agent).__name__
     (0, 'PPOAgent')
 """
 
 from __future__ import annotations
 
 import os
+import warnings
 from pathlib import Path
 from typing import Any
 
+from easrl.config import TrainConfig
 from easrl.decoders.base import ActionSequenceDecoder
 from easrl.train import checkpointing, loop
-from easrl.train.builders import (  # noqa: F401  (re-exported for importers of this module)
-    MIN_UPDATE_BATCH,
-    RunParts,
-    critic_input,
-    goal_reward_fn,
-    her_enabled,
-    make_run,
-    policy_keys,
-    seed_everything,
-    value_bounds,
-)
-from easrl.train.builders import make_env as build_env  # noqa: F401
-from easrl.train.checkpointing import CHECKPOINT_FORMAT, CHECKPOINT_NAME  # noqa: F401
+from easrl.train.builders import RunParts, make_run
+
+_warned = False
+
+
+def _warn_once() -> None:
+    global _warned
+    if not _warned:
+        _warned = True
+        warnings.warn(
+            "easrl.train.trainer.Trainer is deprecated and goes in the next release; use "
+            "easrl.train.builders.make_run, easrl.train.loop.train and "
+            "easrl.train.checkpointing.restore_run",
+            DeprecationWarning,
+            stacklevel=3,
+        )
 
 
 class Trainer:
@@ -55,12 +63,13 @@ class Trainer:
 
     def __init__(
         self,
-        cfg: Any,
+        cfg: TrainConfig,
         run_dir: str | os.PathLike,
         decoder: ActionSequenceDecoder | None = None,
         decoder_info: dict[str, Any] | None = None,
         run: RunParts | None = None,
     ) -> None:
+        _warn_once()
         self.run = run or make_run(cfg, run_dir, decoder, decoder_info)
 
     @classmethod

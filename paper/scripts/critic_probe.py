@@ -50,7 +50,7 @@ def task(cfg: DictConfig) -> None:
     except (CheckpointError, ValueError) as err:
         raise UsageError(str(err)) from None
     states = int(stored.shape[0])
-    steps = trainer.state["env_steps"]
+    steps = trainer.state.env_steps
     if cfg.out:
         result = {"states": states, "q_by_length": {str(k): q for k, q in profile.items()}}
         record_probe(cfg.out, "critic", trainer.cfg, steps, result, task_overrides())

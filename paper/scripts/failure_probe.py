@@ -103,7 +103,7 @@ def task(cfg: DictConfig) -> None:
         "seed": int(cfg.seed),
         "policy": str(cfg.policy),
     }
-    steps = int(run.progress["env_steps"])
+    steps = int(run.progress.env_steps)
     if cfg.out:
         identity = probe_run_identity(run.cfg, steps)
         if cfg.policy == "prior_mean":  # its own row beside the trained actor's

@@ -87,7 +87,7 @@ def task(cfg: DictConfig) -> None:
         )
     except ValueError as err:
         raise UsageError(str(err)) from None
-    steps = trainer.state["env_steps"]
+    steps = trainer.state.env_steps
     if cfg.out:
         record_probe(cfg.out, "latent", trainer.cfg, steps, result, task_overrides())
         print(f"recorded in {cfg.out}", file=sys.stderr)

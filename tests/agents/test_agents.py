@@ -4,6 +4,7 @@ import functools
 
 import pytest
 import torch
+from config_helpers import ppo_config, sac_config
 from tensordict import TensorDict
 from torchrl.data import Bounded
 from torchrl.objectives.value import GAE, TD0Estimator
@@ -13,7 +14,6 @@ from easrl.agents.networks import MacroFeatures, make_actor, make_qvalue
 from easrl.agents.ppo import make_ppo
 from easrl.agents.sac import make_sac
 from easrl.agents.smdp import smdp_gae, smdp_td0_target, use_smdp_discount
-from easrl.config import PPOConfig, SACConfig
 from easrl.decoders.simple import ActionRepeatDecoder
 from easrl.envs.fetch import fetch_compute_reward
 
@@ -81,7 +81,7 @@ def test_gae_smdp_matches_reference_loop(vectorized):
 
 def test_sac_loss_uses_gamma_power_k():
     spec = Bounded(-1.0, 1.0, shape=(2,))
-    agent = make_sac({"observation": 3}, spec, SACConfig(hidden=[8], gamma=0.5))
+    agent = make_sac({"observation": 3}, spec, sac_config(hidden=[8], gamma=0.5))
     td = TensorDict(
         {
             ("next", "chunk_length"): torch.tensor([[1], [3]]),
@@ -113,7 +113,7 @@ def _sac_batch(spec, max_length, B=16):
 
 def test_sac_update_changes_actor_and_critic():
     spec = Bounded(-3.0, 3.0, shape=(5,))
-    agent = make_sac({"observation": 4}, spec, SACConfig(hidden=[16], batch_size=8))
+    agent = make_sac({"observation": 4}, spec, sac_config(hidden=[16], batch_size=8))
     td = _sac_batch(spec, max_length=8)
     before = [p.detach().clone() for p in agent.loss.parameters()]
     stats = agent.update(td)
@@ -124,7 +124,7 @@ def test_sac_update_changes_actor_and_critic():
 
 def test_a_critic_only_update_leaves_actor_and_alpha_alone():
     spec = Bounded(-3.0, 3.0, shape=(5,))
-    agent = make_sac({"observation": 4}, spec, SACConfig(hidden=[16], batch_size=8))
+    agent = make_sac({"observation": 4}, spec, sac_config(hidden=[16], batch_size=8))
     td = _sac_batch(spec, max_length=8)
     loss = agent.loss
     actor = [p.detach().clone() for p in loss.actor_network_params.values(True, True)]
@@ -145,7 +145,7 @@ def test_a_critic_only_update_leaves_actor_and_alpha_alone():
 
 def test_ppo_update_runs_on_a_batch():
     spec = Bounded(-3.0, 3.0, shape=(3,))
-    agent = make_ppo({"observation": 4}, spec, PPOConfig(hidden=[8], minibatch_size=8, epochs=2))
+    agent = make_ppo({"observation": 4}, spec, ppo_config(hidden=[8], minibatch_size=8, epochs=2))
     N, T = 2, 8
     with torch.no_grad():
         td = agent.actor(TensorDict({"observation": torch.randn(N, T, 4)}, [N, T]))
@@ -257,7 +257,7 @@ def test_macro_features_integrate_the_decoded_macro_action():
 def test_sac_with_macro_features_keeps_the_decoder_frozen_and_trains():
     dec = ActionRepeatDecoder(action_dim=2, max_repeat=4)
     spec = Bounded(-3.0, 3.0, shape=(3,))
-    agent = make_sac({"observation": 4}, spec, SACConfig(hidden=[16]), macro_decoder=dec)
+    agent = make_sac({"observation": 4}, spec, sac_config(hidden=[16]), macro_decoder=dec)
     names = [n for n, _ in agent.loss.named_parameters()]
     assert not any("decoder" in n for n in names)
     assert not any("decoder" in k for k in agent.loss.state_dict())
@@ -289,21 +289,21 @@ def _macro_transitions(spec: Bounded, reward: torch.Tensor) -> TensorDict:
 def test_sac_targets_are_clipped_to_the_value_bounds():
     spec = Bounded(-1.0, 1.0, shape=(2,))
     td = _macro_transitions(spec, torch.linspace(-50.0, 50.0, 32)[:, None])
-    free = make_sac({"observation": 4}, spec, SACConfig(hidden=[16]))
-    bounded = make_sac({"observation": 4}, spec, SACConfig(hidden=[16]), value_bounds=(-20.0, 0.0))
+    free = make_sac({"observation": 4}, spec, sac_config(hidden=[16]))
+    bounded = make_sac({"observation": 4}, spec, sac_config(hidden=[16]), value_bounds=(-20.0, 0.0))
     t_free = free.loss._compute_target_v2(td.clone())
     t_bounded = bounded.loss._compute_target_v2(td.clone())
     assert t_free.max() > 0 and t_free.min() < -20
     assert t_bounded.max() <= 0 and t_bounded.min() >= -20
-    upper = make_sac({"observation": 4}, spec, SACConfig(hidden=[16]), value_bounds=(None, 0.0))
+    upper = make_sac({"observation": 4}, spec, sac_config(hidden=[16]), value_bounds=(None, 0.0))
     t_upper = upper.loss._compute_target_v2(td.clone())
     assert t_upper.max() <= 0 and t_upper.min() < -20
     with pytest.raises(ValueError, match="value_bounds"):
-        make_sac({"observation": 4}, spec, SACConfig(hidden=[16]), value_bounds=(1.0, 0.0))
+        make_sac({"observation": 4}, spec, sac_config(hidden=[16]), value_bounds=(1.0, 0.0))
 
 
 def test_sac_without_the_kl_in_the_target_bootstraps_from_q_alone():
-    """``algo.kl_in_target=false``: alpha (and so the KL to the prior) leaves the TD target,
+    """``algo.critic.kl_in_target=false``: alpha (and so the KL to the prior) leaves the TD target,
     but still weighs the actor's loss."""
     from easrl.decoders.prior import StandardNormalPrior
 
@@ -312,7 +312,7 @@ def test_sac_without_the_kl_in_the_target_bootstraps_from_q_alone():
 
     def targets(kl_in_target: bool, log_alpha: float) -> tuple[torch.Tensor, torch.Tensor]:
         torch.manual_seed(0)
-        cfg = SACConfig(hidden=[16], target_kl=1.0, kl_in_target=kl_in_target)
+        cfg = sac_config(hidden=[16], target_kl=1.0, kl_in_target=kl_in_target)
         agent = make_sac({"observation": 4}, spec, cfg, prior=StandardNormalPrior(2))
         agent.loss.log_alpha.data.fill_(log_alpha)
         torch.manual_seed(1)
@@ -341,7 +341,7 @@ def test_sac_q_init_sets_what_the_untrained_critics_score():
         agent = make_sac(
             {"observation": 4},
             spec,
-            SACConfig(hidden=[16], q_init=q_init),
+            sac_config(hidden=[16], q_init=q_init),
             macro_decoder=dec,
             macro_only=True,
         )
@@ -360,13 +360,13 @@ def test_sac_entropy_target_scales_with_the_action_box():
     """'auto' is TorchRL's -dim on [-1, 1] and -dim + dim*log(3) on a [-3, 3] latent box."""
     import math
 
-    primitive = make_sac({"observation": 4}, Bounded(-1.0, 1.0, shape=(4,)), SACConfig(hidden=[8]))
+    primitive = make_sac({"observation": 4}, Bounded(-1.0, 1.0, shape=(4,)), sac_config(hidden=[8]))
     assert float(primitive.loss.target_entropy) == pytest.approx(-4.0)
-    latent = make_sac({"observation": 4}, Bounded(-3.0, 3.0, shape=(7,)), SACConfig(hidden=[8]))
+    latent = make_sac({"observation": 4}, Bounded(-3.0, 3.0, shape=(7,)), sac_config(hidden=[8]))
     assert float(latent.loss.target_entropy) == pytest.approx(-7.0 + 7 * math.log(3.0), abs=1e-5)
     fixed = make_sac(
         {"observation": 4},
         Bounded(-3.0, 3.0, shape=(7,)),
-        SACConfig(hidden=[8], target_entropy="-2.5"),
+        sac_config(hidden=[8], target_entropy="-2.5"),
     )
     assert float(fixed.loss.target_entropy) == pytest.approx(-2.5)

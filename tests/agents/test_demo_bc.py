@@ -1,7 +1,9 @@
-"""Q-filtered behaviour cloning (algo.bc_weight): the term, the filter, its gradient, refusals."""
+"""Q-filtered behaviour cloning (algo.demos.bc_weight): the term, the filter, its gradient,
+refusals."""
 
 import pytest
 import torch
+from config_helpers import sac_config
 from tensordict import TensorDict
 from torchrl.data import Bounded, LazyTensorStorage, ReplayBuffer
 
@@ -10,7 +12,7 @@ from easrl.agents.demo_replay import DemoReplay
 from easrl.agents.networks import MacroFeatures, summarise_macro
 from easrl.agents.sac import make_sac
 from easrl.agents.sub_macro import MACRO_FEATURES_KEY
-from easrl.config import ActionSpaceConfig, DemosConfig, EnvConfig, SACConfig, TrainConfig
+from easrl.config import ActionSpaceConfig, DemosConfig, EnvConfig, TrainConfig
 from easrl.config_validation import validate
 from easrl.decoders.simple import RawChunkDecoder
 
@@ -31,7 +33,7 @@ def _batch(n_online: int, demo_actions: torch.Tensor, obs_dim: int = 3) -> Tenso
 
 def _primitive_agent(**cfg):
     spec = Bounded(-1.0, 1.0, shape=(2,))
-    return make_sac({"observation": 3}, spec, SACConfig(hidden=[8], **cfg))
+    return make_sac({"observation": 3}, spec, sac_config(hidden=[8], **cfg))
 
 
 def _policy_action(agent, batch):
@@ -109,7 +111,7 @@ def test_only_the_actor_receives_the_gradient_and_rows_off_the_demos_do_not_coun
 def test_a_latent_policy_clones_the_demo_windows_macro_features():
     decoder = RawChunkDecoder(action_dim=2, chunk_length=3)
     spec = Bounded(-1.0, 1.0, shape=(decoder.latent_dim,))
-    agent = make_sac({"observation": 3}, spec, SACConfig(hidden=[8], bc_weight=0.5),
+    agent = make_sac({"observation": 3}, spec, sac_config(hidden=[8], bc_weight=0.5),
                      macro_decoder=decoder, macro_only=True, precomputed_features=True)  # fmt: skip
     assert agent.bc is not None and agent.bc.weight == 0.5
     batch = _batch(2, torch.zeros(3, decoder.latent_dim))  # demo latents: placeholders
@@ -122,7 +124,7 @@ def test_a_latent_policy_clones_the_demo_windows_macro_features():
     assert loss.item() == pytest.approx((mine - demo_features[2:]).pow(2).sum(-1).mean().item())
     stats = agent.update(batch)
     assert {"bc_loss", "bc_kept"} <= set(stats)
-    with pytest.raises(ValueError, match="algo.critic_input=macro"):
+    with pytest.raises(ValueError, match="algo.critic.input=macro"):
         QFilteredBC(agent.loss, 1.0, features=MacroFeatures(decoder, include_latent=True))
     with pytest.raises(ValueError, match="must be > 0"):
         QFilteredBC(agent.loss, 0.0)
@@ -140,17 +142,17 @@ def test_bc_without_demos_in_the_batch_is_refused_with_the_fix(tmp_path):
     def cfg(**algo):
         return TrainConfig(
             env=EnvConfig(name="FetchReach", demo_env="FetchReach", position_control=True),
-            algo=SACConfig(hidden=[8], **algo),
+            algo=sac_config(hidden=[8], **algo),
             action_space=ActionSpaceConfig(name="primitive", kind="primitive"),
             demos=DemosConfig(n_episodes=2),
             artifacts_dir=str(tmp_path),
         )
 
-    with pytest.raises(ValueError, match=r"set algo.demo_fraction > 0 \(e.g. 0.5\), or algo.bc_"):
+    with pytest.raises(ValueError, match=r"set algo.demos.fraction > 0 \(e.g. 0.5\), or algo.bc_"):
         validate(cfg(bc_weight=1.0))
-    with pytest.raises(ValueError, match="algo.bc_weight=-1.0 must be >= 0"):
+    with pytest.raises(ValueError, match="algo.demos.bc_weight=-1.0 must be >= 0"):
         validate(cfg(bc_weight=-1.0, demo_fraction=0.5))
-    with pytest.raises(ValueError, match="algo.bc_target=stepz is not one of window, steps"):
+    with pytest.raises(ValueError, match="algo.demos.bc_target=stepz is not one of window, steps"):
         validate(cfg(bc_weight=1.0, demo_fraction=0.5, bc_target="stepz"))
     validate(cfg(bc_weight=1.0, demo_fraction=0.5))
 
@@ -163,7 +165,7 @@ def test_no_bc_by_default():
 def test_the_steps_target_is_the_demos_own_actions_over_the_steps_the_macro_runs():
     decoder = RawChunkDecoder(action_dim=2, chunk_length=3)
     spec = Bounded(-1.0, 1.0, shape=(decoder.latent_dim,))
-    cfg = SACConfig(hidden=[8], bc_weight=1.0, bc_target="steps")
+    cfg = sac_config(hidden=[8], bc_weight=1.0, bc_target="steps")
     agent = make_sac({"observation": 3}, spec, cfg, macro_decoder=decoder, macro_only=True,
                      precomputed_features=True)  # fmt: skip
     assert agent.bc.target == "steps"
@@ -180,7 +182,7 @@ def test_the_steps_target_is_the_demos_own_actions_over_the_steps_the_macro_runs
     per_step = (mine - expert[1:]).pow(2).sum(-1)
     expected = torch.stack([per_step[0].mean(), per_step[1, :2].mean()]).mean()
     assert loss.item() == pytest.approx(expected.item(), rel=1e-5)
-    with pytest.raises(ValueError, match="algo.bc_target='stepz' is not one of"):
+    with pytest.raises(ValueError, match="algo.demos.bc_target='stepz' is not one of"):
         QFilteredBC(agent.loss, 1.0, features=agent.bc.features, target="stepz")
 
 

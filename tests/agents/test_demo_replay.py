@@ -4,11 +4,12 @@ import functools
 
 import pytest
 import torch
+from config_helpers import sac_config
 from tensordict import TensorDict
 from torchrl.data import LazyTensorStorage, ReplayBuffer
 
 from easrl.agents.demo_replay import DemoReplay, demo_transitions
-from easrl.config import ActionSpaceConfig, DemosConfig, EnvConfig, SACConfig, TrainConfig
+from easrl.config import ActionSpaceConfig, DemosConfig, EnvConfig, TrainConfig
 from easrl.config_validation import validate
 from easrl.decoders.build import ensure_demos
 from easrl.decoders.simple import RawChunkDecoder
@@ -103,7 +104,7 @@ def test_demo_replay_fills_its_share_of_every_batch_with_the_online_keys_and_dty
 def _fetch_cfg(tmp_path, **algo):
     return TrainConfig(
         env=EnvConfig(name="FetchReach", demo_env="FetchReach", position_control=True),
-        algo=SACConfig(hidden=[8], **algo),
+        algo=sac_config(hidden=[8], **algo),
         action_space=ActionSpaceConfig(name="raw_chunk", kind="raw_chunk", chunk_length=3),
         demos=DemosConfig(n_episodes=2),
         artifacts_dir=str(tmp_path),
@@ -123,18 +124,18 @@ def test_demo_replay_builds_macro_windows_for_a_macro_critic(tmp_path):
 def test_demo_replay_refuses_what_it_cannot_replay(tmp_path):
     decoder = RawChunkDecoder(action_dim=4, chunk_length=3)
     latent = _fetch_cfg(tmp_path, demo_fraction=0.5, critic_input="latent")
-    with pytest.raises(SpecMismatchError, match="algo.critic_input=macro"):
+    with pytest.raises(SpecMismatchError, match="algo.critic.input=macro"):
         make_demo_replay(latent, decoder, 10)
-    with pytest.raises(SpecMismatchError, match="25-d ones; set algo.demo_env=FetchReach"):
+    with pytest.raises(SpecMismatchError, match="25-d ones; set algo.demos.env=FetchReach"):
         make_demo_replay(_fetch_cfg(tmp_path, demo_fraction=0.5), decoder, 25)
-    with pytest.raises(ValueError, match="algo.demo_fraction=1.0 must be >= 0 and < 1"):
+    with pytest.raises(ValueError, match="algo.demos.fraction=1.0 must be >= 0 and < 1"):
         validate(_fetch_cfg(tmp_path, demo_fraction=1.0))
     cw = _fetch_cfg(tmp_path, demo_fraction=0.5)
     cw.env = EnvConfig(name="ContinuousWorld-DownOnly", goal_conditioned=False)
     with pytest.raises(ValueError, match="not a Fetch task; set it to 0"):
         validate(cw)
     elsewhere = _fetch_cfg(tmp_path, demo_fraction=0.5, demo_env="ContinuousWorld-DownOnly")
-    with pytest.raises(ValueError, match="algo.demo_env=ContinuousWorld-DownOnly is not a Fetch"):
+    with pytest.raises(ValueError, match="algo.demos.env=ContinuousWorld-DownOnly is not a Fetch"):
         validate(elsewhere)
 
 

@@ -8,12 +8,12 @@ by the time limit. These tests check each against the reference SMDP GAE loop, a
 
 import pytest
 import torch
+from config_helpers import ppo_config
 from torchrl.collectors import Collector
 from torchrl.data import Bounded
 
 from easrl.agents.ppo import make_ppo
 from easrl.agents.smdp import smdp_gae
-from easrl.config import PPOConfig
 from easrl.envs.continuous_world import ContinuousWorldEnv
 
 
@@ -22,7 +22,7 @@ def _collected_batch(n_worlds=3, steps=12, max_episode_steps=5, seed=0):
     torch.manual_seed(seed)
     env = ContinuousWorldEnv("WallGap", batch_size=[n_worlds], max_episode_steps=max_episode_steps)
     agent = make_ppo(
-        {"observation": 6}, env.action_spec, PPOConfig(hidden=[8], gamma=0.9, lmbda=0.8)
+        {"observation": 6}, env.action_spec, ppo_config(hidden=[8], gamma=0.9, lmbda=0.8)
     )
     env.set_seed(seed)
     collector = Collector(
@@ -93,7 +93,7 @@ def test_reward_scale_scales_the_value_targets_and_leaves_the_batch_alone(scale)
     scaled.set(("next", "reward"), reward * scale)
     with torch.no_grad():
         agent.advantage(scaled)
-    agent.cfg = PPOConfig(hidden=[8], gamma=0.9, lmbda=0.8, reward_scale=scale, epochs=1)
+    agent.cfg = ppo_config(hidden=[8], gamma=0.9, lmbda=0.8, reward_scale=scale, epochs=1)
     out = agent.advantages(batch)
     torch.testing.assert_close(out["value_target"], scaled["value_target"])
     torch.testing.assert_close(batch["next", "reward"], reward)  # the caller's rewards
@@ -111,7 +111,7 @@ def test_reward_scale_must_be_positive():
 
     cfg = TrainConfig(
         env=EnvConfig(name="ContinuousWorld-WallGap", goal_conditioned=False),
-        algo=PPOConfig(reward_scale=0.0),
+        algo=ppo_config(reward_scale=0.0),
         action_space=ActionSpaceConfig(name="primitive", kind="primitive"),
     )
     with pytest.raises(ConfigError, match="algo.reward_scale"):
@@ -119,5 +119,5 @@ def test_reward_scale_must_be_positive():
 
 
 def test_make_ppo_reads_the_box_it_acts_in():
-    agent = make_ppo({"observation": 6}, Bounded(-3.0, 3.0, shape=(7,)), PPOConfig(hidden=[8]))
+    agent = make_ppo({"observation": 6}, Bounded(-3.0, 3.0, shape=(7,)), ppo_config(hidden=[8]))
     assert agent.cfg.reward_scale == 1.0  # the default leaves rewards as collected

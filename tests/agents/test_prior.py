@@ -5,6 +5,7 @@ import math
 
 import pytest
 import torch
+from config_helpers import ppo_config, sac_config
 from tensordict import TensorDict
 from tiny_runs import sac_batch
 from torchrl.data import Bounded
@@ -20,8 +21,6 @@ from easrl.checkpoint import atomic_save
 from easrl.config import (
     ActionSpaceConfig,
     EnvConfig,
-    PPOConfig,
-    SACConfig,
     TrainConfig,
 )
 from easrl.config_validation import validate
@@ -56,7 +55,7 @@ def test_prior_shapes_and_the_actor_writes_the_prior_parameters():
     assert loc.shape == scale.shape == (4, 5, 2)
     assert bool((scale >= math.exp(-1.0) - 1e-6).all() and (scale <= math.exp(0.5) + 1e-6).all())
     assert learned.log_prob(torch.zeros(4, 5, 2), obs).shape == (4, 5)
-    with pytest.raises(SpecMismatchError, match="algo.prior=standard"):
+    with pytest.raises(SpecMismatchError, match="algo.prior.kind=standard"):
         learned(torch.zeros(2, 4))
     actor = make_actor({"observation": 3}, SPEC, [8], prior=learned)
     td = actor(TensorDict({"observation": obs[0]}, [5]))
@@ -76,7 +75,7 @@ def test_prior_none_builds_todays_actor():
     assert type(plain.get_dist(td)) is TanhNormal
     for (ka, a), (kb, b) in zip(plain.state_dict().items(), again.state_dict().items()):
         assert ka == kb and torch.equal(a, b)
-    agent = make_sac({"observation": 3}, SPEC, SACConfig(hidden=[8]))
+    agent = make_sac({"observation": 3}, SPEC, sac_config(hidden=[8]))
     assert agent.prior is None and sorted(agent.update(sac_batch())) == [
         "alpha",
         "entropy",
@@ -139,7 +138,7 @@ def test_sampled_kl_matches_the_closed_form(prior_loc, prior_scale):
 
 # -- SAC and PPO ---------------------------------------------------------------------------
 def test_sac_with_a_prior_tunes_alpha_toward_target_kl():
-    cfg = SACConfig(hidden=[16], target_kl=0.5, alpha_init=0.1)
+    cfg = sac_config(hidden=[16], target_kl=0.5, alpha_init=0.1)
     agent = make_sac({"observation": 3}, SPEC, cfg, prior=LearnedPrior(3, 2, [8]))
     assert float(agent.loss.target_entropy) == -0.5
     batch = sac_batch()
@@ -188,7 +187,7 @@ def test_ppo_with_a_prior_keeps_the_ratio_and_penalises_the_kl():
     torch.testing.assert_close(out_prior["loss_entropy"], 0.1 * kl_hat)
     assert not torch.allclose(out_prior["entropy"], out_plain["entropy"])
     agent = make_ppo(
-        {"observation": 3}, SPEC, PPOConfig(hidden=[8], prior_coef=0.2, epochs=1), prior=prior
+        {"observation": 3}, SPEC, ppo_config(hidden=[8], prior_coef=0.2, epochs=1), prior=prior
     )
     assert float(agent.loss.entropy_coeff) == pytest.approx(0.2)
 
@@ -249,7 +248,7 @@ def test_fitting_the_actor_to_the_prior_moves_the_actor_only():
     from easrl.agents.prior import pre_tanh_kl
 
     agent = make_sac(
-        {"observation": 3}, SPEC, SACConfig(hidden=[16]), prior=LearnedPrior(3, 2, [8])
+        {"observation": 3}, SPEC, sac_config(hidden=[16]), prior=LearnedPrior(3, 2, [8])
     )
     states = TensorDict({"observation": torch.randn(64, 3)}, [64])
     prior_weights = [p.detach().clone() for p in agent.prior.parameters()]
@@ -261,41 +260,41 @@ def test_fitting_the_actor_to_the_prior_moves_the_actor_only():
     assert all(torch.equal(b, p) for b, p in zip(prior_weights, agent.prior.parameters()))
     after = agent.loss.qvalue_network_params.values(True, True)
     assert all(torch.equal(b, p) for b, p in zip(critic, after))
-    plain = make_sac({"observation": 3}, SPEC, SACConfig(hidden=[8]))
+    plain = make_sac({"observation": 3}, SPEC, sac_config(hidden=[8]))
     with pytest.raises(ValueError, match="needs a prior; set algo.prior"):
         plain.fit_actor_to_prior(lambda: states, 1)
 
 
 def test_validate_prior_settings():
     def cfg(**algo):
-        return TrainConfig(algo=SACConfig(**algo))
+        return TrainConfig(algo=sac_config(**algo))
 
     validate(cfg(prior="standard"))
     validate(cfg(prior="standard", prior_init_steps=100))
-    with pytest.raises(ConfigError, match="prior_init_steps=100 .* but algo.prior=none"):
+    with pytest.raises(ConfigError, match="prior_init_steps=100 .* but algo.prior.kind=none"):
         validate(cfg(prior_init_steps=100))
-    with pytest.raises(ConfigError, match="algo.prior_init_steps=-1 must be >= 0"):
+    with pytest.raises(ConfigError, match="algo.prior.init_steps=-1 must be >= 0"):
         validate(cfg(prior="standard", prior_init_steps=-1))
     with pytest.raises(ConfigError, match="algo.prior='gauss' is unknown"):
         validate(cfg(prior="gauss"))
-    with pytest.raises(ConfigError, match="algo.target_kl=0"):
+    with pytest.raises(ConfigError, match="algo.prior.target_kl=0"):
         validate(cfg(prior="standard", target_kl=0.0))
-    with pytest.raises(ConfigError, match="use algo.prior=none"):
+    with pytest.raises(ConfigError, match="use algo.prior.kind=none"):
         validate(
             TrainConfig(
-                algo=SACConfig(prior="standard"),
+                algo=sac_config(prior="standard"),
                 action_space=ActionSpaceConfig(name="primitive", kind="primitive"),
             )
         )
-    with pytest.raises(ConfigError, match="use algo.prior=standard"):
+    with pytest.raises(ConfigError, match="use algo.prior.kind=standard"):
         validate(
             TrainConfig(
-                algo=SACConfig(prior="learned"),
+                algo=sac_config(prior="learned"),
                 action_space=ActionSpaceConfig(name="raw_chunk", kind="raw_chunk"),
             )
         )
-    with pytest.raises(ConfigError, match="algo.prior_coef=-1"):
-        validate(TrainConfig(algo=PPOConfig(prior="learned", prior_coef=-1.0)))
+    with pytest.raises(ConfigError, match="algo.prior.coef=-1"):
+        validate(TrainConfig(algo=ppo_config(prior="learned", prior_coef=-1.0)))
 
 
 def test_a_learned_prior_refuses_other_observations():
@@ -303,7 +302,7 @@ def test_a_learned_prior_refuses_other_observations():
     with pytest.raises(SpecMismatchError) as err:
         check_prior_observations(25, 10, "FetchPickAndPlace", "FetchReach")
     message = str(err.value)
-    assert "\n" not in message and "algo.prior=standard" in message
+    assert "\n" not in message and "algo.prior.kind=standard" in message
     assert "25-d" in message and "10-d" in message
 
 
@@ -312,12 +311,12 @@ def test_the_refusal_comes_before_the_decoder_is_fitted(tmp_path):
 
     cfg = TrainConfig(
         env=EnvConfig(name="FetchReach", demo_env="FetchPickAndPlace"),
-        algo=SACConfig(prior="learned"),
+        algo=sac_config(prior="learned"),
         artifacts_dir=str(tmp_path),
     )
     cfg.demos.n_episodes = 1
     cfg.decoder = {"kind": "favae"}
-    with pytest.raises(SpecMismatchError, match="use algo.prior=standard"):
+    with pytest.raises(SpecMismatchError, match="use algo.prior.kind=standard"):
         make_decoder(cfg, [-1.0] * 4, [1.0] * 4, 4, progress=False)
     assert not (tmp_path / "decoders").exists() and (tmp_path / "demos").is_dir()
 
@@ -328,7 +327,7 @@ def test_a_run_reads_its_cached_prior_and_refuses_one_of_another_size(tmp_path):
     from easrl.train.builders import make_run
 
     cfg = tiny_sac_config(artifacts_dir=str(tmp_path))
-    cfg.algo.prior = "learned"
+    cfg.algo.prior.kind = "learned"
     decoder = tiny_decoder()
     path = prior_cache_path(decoder, cfg.env.demo_env, 100, 0, tmp_path)
     path.parent.mkdir(parents=True)
@@ -338,7 +337,7 @@ def test_a_run_reads_its_cached_prior_and_refuses_one_of_another_size(tmp_path):
     td = run.agent.actor(run.env.reset())
     assert td["prior_loc"].shape == td["action"].shape
     save_prior(LearnedPrior(7, decoder.latent_dim, [8]), path)
-    with pytest.raises(SpecMismatchError, match="use algo.prior=standard"):
+    with pytest.raises(SpecMismatchError, match="use algo.prior.kind=standard"):
         make_run(cfg, tmp_path / "other", decoder)
 
 
@@ -357,7 +356,7 @@ def test_recorded_cuts_are_used_only_for_the_decoders_own_demos():
 def test_a_learned_prior_on_another_tasks_demos_reads_that_tasks_observations(tmp_path):
     """FetchReach's own demos under a decoder fitted on FetchPush demos (as many episodes):
     the prior is fitted on FetchReach's 10-d observations, its segments cut afresh, and a
-    run with ``algo.demo_env=FetchReach`` gets it where the decoder's demos are refused."""
+    run with ``algo.demos.env=FetchReach`` gets it where the decoder's demos are refused."""
     from easrl.decoders.build import ensure_demos, ensure_prior
     from easrl.train.builders import check_prior_fits_env, make_prior
 
@@ -372,12 +371,12 @@ def test_a_learned_prior_on_another_tasks_demos_reads_that_tasks_observations(tm
     assert "FetchReach" in info["path"] and "FetchReach" in prior.checkpoint_meta["demos"]
     cfg = TrainConfig(
         env=EnvConfig(name="FetchReach", demo_env="FetchPush"),
-        algo=SACConfig(prior="learned"),
+        algo=sac_config(prior="learned"),
         artifacts_dir=str(tmp_path),
     )
     cfg.demos.n_episodes = 2
-    with pytest.raises(SpecMismatchError, match="algo.demo_env=FetchReach"):
+    with pytest.raises(SpecMismatchError, match="algo.demos.env=FetchReach"):
         check_prior_fits_env(cfg)  # the decoder's FetchPush demos: 25-d
-    cfg.algo.demo_env = "FetchReach"
+    cfg.algo.demos.env = "FetchReach"
     check_prior_fits_env(cfg)
     assert make_prior(cfg, decoder, obs_size=10)[0].obs_dim == 10

@@ -1,5 +1,5 @@
-"""SAC's KL-to-prior options: ``algo.kl_space``, ``algo.prior_min_std``, ``algo.max_alpha``,
-``algo.alpha_lr``, and the box-space KL split the agent logs."""
+"""SAC's KL-to-prior options: ``algo.prior.kl_space``, ``algo.prior.min_std``,
+``algo.prior.max_alpha``, ``algo.prior.alpha_lr``, and the box-space KL split the agent logs."""
 
 from __future__ import annotations
 
@@ -7,6 +7,7 @@ import math
 
 import pytest
 import torch
+from config_helpers import sac_config
 from tiny_runs import sac_batch
 from torch.distributions import Normal, kl_divergence
 from torchrl.data import Bounded
@@ -20,7 +21,7 @@ from easrl.agents.prior import (
     pre_tanh_kl,
 )
 from easrl.agents.sac import make_sac
-from easrl.config import SACConfig, TrainConfig
+from easrl.config import TrainConfig
 from easrl.config_validation import validate
 from easrl.decoders.prior import LearnedPrior, StandardNormalPrior
 from easrl.errors import ConfigError
@@ -114,9 +115,11 @@ def test_prior_min_scale_floors_the_prior():
 
 
 def test_a_bad_kl_space_names_the_choices():
-    with pytest.raises(ValueError, match=r"algo.kl_space='tanh' is unknown; pick one of box, pre"):
+    with pytest.raises(
+        ValueError, match=r"algo.prior.kl_space='tanh' is unknown; pick one of box, pre"
+    ):
         check_kl_space("tanh")
-    with pytest.raises(ValueError, match="algo.kl_space='x'"):
+    with pytest.raises(ValueError, match="algo.prior.kl_space='x'"):
         _dist(
             torch.zeros(1, 2), torch.ones(1, 2), torch.zeros(1, 2), torch.ones(1, 2), kl_space="x"
         )
@@ -127,22 +130,24 @@ def test_a_bad_kl_space_names_the_choices():
 
 def test_validate_the_kl_settings():
     def cfg(**algo):
-        return TrainConfig(algo=SACConfig(prior="standard", **algo))
+        return TrainConfig(algo=sac_config(prior="standard", **algo))
 
     validate(cfg(kl_space="pre_tanh", prior_min_std=0.3, max_alpha=1.0, alpha_lr=1e-4))
-    with pytest.raises(ConfigError, match="algo.kl_space='gauss' is unknown; pick one of box"):
+    with pytest.raises(
+        ConfigError, match="algo.prior.kl_space='gauss' is unknown; pick one of box"
+    ):
         validate(cfg(kl_space="gauss"))
-    with pytest.raises(ConfigError, match="algo.prior_min_std=-0.1 must be >= 0"):
+    with pytest.raises(ConfigError, match="algo.prior.min_std=-0.1 must be >= 0"):
         validate(cfg(prior_min_std=-0.1))
-    with pytest.raises(ConfigError, match="algo.max_alpha=0.0 must be > 0"):
+    with pytest.raises(ConfigError, match="algo.prior.max_alpha=0.0 must be > 0"):
         validate(cfg(max_alpha=0.0))
-    with pytest.raises(ConfigError, match="algo.alpha_lr=-1.0 must be > 0"):
+    with pytest.raises(ConfigError, match="algo.prior.alpha_lr=-1.0 must be > 0"):
         validate(cfg(alpha_lr=-1.0))
 
 
 # -- SAC ------------------------------------------------------------------------------------
 def test_sac_reads_the_kl_settings():
-    cfg = SACConfig(hidden=[8], kl_space="pre_tanh", prior_min_std=0.5, max_alpha=0.2,
+    cfg = sac_config(hidden=[8], kl_space="pre_tanh", prior_min_std=0.5, max_alpha=0.2,
                     alpha_lr=5e-2, alpha_init=0.1, target_kl=0.01)  # fmt: skip
     agent = make_sac({"observation": 3}, SPEC, cfg, prior=LearnedPrior(3, 2, [8]))
     batch = sac_batch()
@@ -160,11 +165,11 @@ def test_sac_reads_the_kl_settings():
 
 
 def test_sac_defaults_keep_the_box_estimate():
-    agent = make_sac({"observation": 3}, SPEC, SACConfig(hidden=[8]), prior=StandardNormalPrior(2))
+    agent = make_sac({"observation": 3}, SPEC, sac_config(hidden=[8]), prior=StandardNormalPrior(2))
     dist = agent.actor.get_dist(sac_batch())
     assert dist.kl_space == "box" and dist.prior_min_scale == 0.0
     assert agent.loss.max_log_alpha is None
-    assert agent.optimizers["alpha"].param_groups[0]["lr"] == SACConfig().lr
+    assert agent.optimizers["alpha"].param_groups[0]["lr"] == sac_config().lr
     stats = agent.update(sac_batch())
     parts = {k: v for k, v in stats.items() if k.startswith("prior_")}
     assert math.isclose(
@@ -196,17 +201,17 @@ def test_prior_obs_clip_holds_a_learned_prior_to_the_demos_range():
     # off by default, and N(0, I) has no demo statistics to clip to
     assert torch.equal(PriorParameters(prior).clip_observation(far), far)
     assert torch.equal(PriorParameters(StandardNormalPrior(3), 2.0).clip_observation(far), far)
-    with pytest.raises(ValueError, match="algo.prior_obs_clip=0 must be > 0"):
+    with pytest.raises(ValueError, match="algo.prior.obs_clip=0 must be > 0"):
         PriorParameters(prior, obs_clip=0)
 
 
 def test_sac_passes_the_obs_clip_to_the_prior():
     from easrl.agents.prior import PriorParameters
 
-    cfg = SACConfig(hidden=[8], prior_obs_clip=3.0)
+    cfg = sac_config(hidden=[8], prior_obs_clip=3.0)
     agent = make_sac({"observation": 3}, SPEC, cfg, prior=LearnedPrior(3, 2, [8]))
     (params,) = [m for m in agent.actor.modules() if isinstance(m, PriorParameters)]
     assert params.obs_clip == 3.0
-    validate(TrainConfig(algo=SACConfig(prior="learned", prior_obs_clip=3.0)))
-    with pytest.raises(ConfigError, match="algo.prior_obs_clip=-2.0 must be > 0"):
-        validate(TrainConfig(algo=SACConfig(prior="learned", prior_obs_clip=-2.0)))
+    validate(TrainConfig(algo=sac_config(prior="learned", prior_obs_clip=3.0)))
+    with pytest.raises(ConfigError, match="algo.prior.obs_clip=-2.0 must be > 0"):
+        validate(TrainConfig(algo=sac_config(prior="learned", prior_obs_clip=-2.0)))

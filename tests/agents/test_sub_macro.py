@@ -4,13 +4,13 @@ import functools
 
 import pytest
 import torch
+from config_helpers import sac_config
 from torchrl.data import Bounded
 from torchrl.envs import TransformedEnv
 
 from easrl.agents.networks import MacroFeatures
 from easrl.agents.sac import make_sac
 from easrl.agents.sub_macro import MACRO_FEATURES_KEY, SubMacroRelabeller, macro_features
-from easrl.config import SACConfig
 from easrl.decoders.simple import ActionRepeatDecoder
 from easrl.envs import make_env
 from easrl.envs.fetch import fetch_compute_reward
@@ -142,7 +142,7 @@ def test_critic_reads_precomputed_features_and_actor_ignores_them():
     agent = make_sac(
         {"observation": 4},
         spec,
-        SACConfig(hidden=[16]),
+        sac_config(hidden=[16]),
         macro_decoder=dec,
         macro_only=True,
         precomputed_features=True,
@@ -183,7 +183,7 @@ def test_precomputed_features_need_a_macro_only_critic():
         make_sac(
             {"observation": 4},
             spec,
-            SACConfig(hidden=[16]),
+            sac_config(hidden=[16]),
             macro_decoder=dec,
             precomputed_features=True,
         )

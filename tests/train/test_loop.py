@@ -12,9 +12,10 @@ import torch
 from tiny_runs import tiny_decoder, tiny_ppo_config, tiny_sac_config
 
 from easrl.errors import CheckpointError
-from easrl.train.builders import make_collector, make_run, new_progress
+from easrl.train.builders import make_collector, make_run
 from easrl.train.checkpointing import restore_run, save, state_dict
 from easrl.train.loop import train
+from easrl.train.progress import Progress
 
 ROOT = Path(__file__).resolve().parents[2]
 
@@ -68,26 +69,33 @@ def test_the_status_line_times_only_this_processes_steps():
 
 def test_collector_rounds_batches_and_random_steps_to_whole_batches(tmp_path):
     cfg = tiny_sac_config()
-    cfg.algo.frames_per_batch, cfg.algo.init_random_frames = 7, 8  # two envs: 6 per batch
+    cfg.algo.frames_per_batch, cfg.algo.schedule.init_random_frames = 7, 8  # two envs: 6 per batch
     run = make_run(cfg, tmp_path / "run", tiny_decoder())
-    collector = make_collector(cfg, run.env, run.agent.actor, new_progress())
+    collector = make_collector(cfg, run.choices, run.env, run.agent.actor, Progress())
     try:
         assert next(iter(collector)).shape == (2, 3)  # 6 policy steps, 3 per env
         assert collector.init_random_frames == 12
     finally:
         collector.shutdown()
-    resumed = {**new_progress(), "policy_steps": 12}
-    collector = make_collector(cfg, run.env, run.agent.actor, resumed)
+    resumed = Progress(policy_steps=12)
+    collector = make_collector(cfg, run.choices, run.env, run.agent.actor, resumed)
     try:
         assert not collector.init_random_frames  # the random steps were taken before
     finally:
         collector.shutdown()
 
 
+def _store_and_update(run, transitions, env_steps, decisions):
+    """What the loop does with a relabelled batch: store it in replay, then update."""
+    for part in transitions:
+        run.replay.extend(part)
+    return run.update(transitions, env_steps, decisions)
+
+
 def _run_and_first_batch(cfg, tmp_path):
     """The built run of ``cfg`` and the first batch its collector gathers."""
     run = make_run(cfg, tmp_path / "run", tiny_decoder())
-    collector = make_collector(cfg, run.env, run.agent.actor, run.progress)
+    collector = make_collector(cfg, run.choices, run.env, run.agent.actor, run.progress)
     try:
         return run, next(iter(collector))
     finally:
@@ -96,43 +104,45 @@ def _run_and_first_batch(cfg, tmp_path):
 
 def test_sac_update_stores_everything_and_waits_for_the_random_steps(tmp_path):
     cfg = tiny_sac_config()
-    cfg.algo.utd_ratio = 0.5
+    cfg.algo.schedule.utd_ratio = 0.5
     run, batch = _run_and_first_batch(cfg, tmp_path)
     steps = int(batch["next", "chunk_length"].sum())
-    run.progress["policy_steps"] = 0  # still taking random steps: store only
-    assert run.update(run.relabel(batch), steps, batch.numel()) == {}
-    assert len(run.replay) == batch.numel() and run.progress["updates"] == 0
-    run.progress["policy_steps"] = cfg.algo.init_random_frames
-    run.update(run.relabel(batch), steps, batch.numel())  # 0.5 gradient steps per env step
-    run.update(run.relabel(batch), 1, 1)
-    assert run.progress["updates"] == int(0.5 * steps + 0.5)
-    assert run.progress["update_carry"] == pytest.approx((0.5 * steps + 0.5) % 1)
+    run.progress.policy_steps = 0  # still taking random steps: store only
+    assert _store_and_update(run, run.relabel(batch), steps, batch.numel()) == {}
+    assert len(run.replay) == batch.numel() and run.progress.updates == 0
+    run.progress.policy_steps = cfg.algo.schedule.init_random_frames
+    _store_and_update(
+        run, run.relabel(batch), steps, batch.numel()
+    )  # 0.5 gradient steps per env step
+    _store_and_update(run, run.relabel(batch), 1, 1)
+    assert run.progress.updates == int(0.5 * steps + 0.5)
+    assert run.progress.update_carry == pytest.approx((0.5 * steps + 0.5) % 1)
 
 
 @pytest.mark.parametrize("basis", ["decisions", "transitions"])
 def test_sac_update_schedule_counts_decisions_or_stored_transitions(tmp_path, basis):
     cfg = tiny_sac_config()
-    cfg.algo.utd_basis = basis
+    cfg.algo.schedule.utd_basis = basis
     cfg.algo.batch_size = 4  # updates start with the first batch in the buffer
     run, batch = _run_and_first_batch(cfg, tmp_path)
     steps = int(batch["next", "chunk_length"].sum())
     assert steps > batch.numel()  # 3-step chunks: fewer decisions than env steps
-    run.progress["policy_steps"] = cfg.algo.init_random_frames
+    run.progress.policy_steps = cfg.algo.schedule.init_random_frames
     transitions = run.relabel(batch)
-    run.update(transitions, steps, batch.numel())
+    _store_and_update(run, transitions, steps, batch.numel())
     stored = sum(int(part.shape[0]) for part in transitions)
-    assert run.progress["updates"] == (batch.numel() if basis == "decisions" else stored)
+    assert run.progress.updates == (batch.numel() if basis == "decisions" else stored)
 
 
 def test_a_delayed_actor_steps_on_every_nth_update(tmp_path):
     cfg = tiny_sac_config()
-    cfg.algo.actor_every = 3
+    cfg.algo.schedule.actor_every = 3
     cfg.algo.batch_size = 4
     run, batch = _run_and_first_batch(cfg, tmp_path)
-    run.progress["policy_steps"] = cfg.algo.init_random_frames
+    run.progress.policy_steps = cfg.algo.schedule.init_random_frames
     steps = int(batch["next", "chunk_length"].sum())
-    run.update(run.relabel(batch), steps, batch.numel())
-    updates = run.progress["updates"]
+    _store_and_update(run, run.relabel(batch), steps, batch.numel())
+    updates = run.progress.updates
     assert updates == steps >= 4
 
     def adam_steps(name):
@@ -147,23 +157,25 @@ def test_prior_init_fits_the_actor_to_the_prior_once_before_the_first_update(tmp
     from easrl.agents.prior import pre_tanh_kl
 
     cfg = tiny_sac_config()
-    cfg.algo.prior = "standard"
-    cfg.algo.prior_init_steps = 200
+    cfg.algo.prior.kind = "standard"
+    cfg.algo.prior.init_steps = 200
     cfg.algo.batch_size = 4
     run, batch = _run_and_first_batch(cfg, tmp_path)
-    run.progress["policy_steps"] = cfg.algo.init_random_frames
+    run.progress.policy_steps = cfg.algo.schedule.init_random_frames
     transitions = run.relabel(batch)
     before = float(pre_tanh_kl(run.agent.actor.get_dist(batch)).mean())
     critic = [p.detach().clone() for p in run.agent.loss.qvalue_network_params.values(True, True)]
     # no update due yet: the actor is not touched
-    assert run.update(transitions, 0, 0) == {} and run.progress["updates"] == 0
+    assert _store_and_update(run, transitions, 0, 0) == {} and run.progress.updates == 0
     assert float(pre_tanh_kl(run.agent.actor.get_dist(batch)).mean()) == before
-    stats = run.update([], 1, 1)  # the first gradient update: fitted first, then one step
-    assert run.progress["updates"] == 1
+    stats = _store_and_update(
+        run, [], 1, 1
+    )  # the first gradient update: fitted first, then one step
+    assert run.progress.updates == 1
     assert stats["train/prior_init_kl"] < before / 4
     after = list(run.agent.loss.qvalue_network_params.values(True, True))
     assert any(not torch.equal(b, p) for b, p in zip(critic, after))  # the update ran too
-    later = run.update([], 3, 3)  # three updates: the last one logs the KL's parts
+    later = _store_and_update(run, [], 3, 3)  # three updates: the last one logs the KL's parts
     assert "train/prior_init_kl" not in later  # fitted once only
     assert {"train/kl_prior", "train/prior_kl_hat", "train/prior_kl_analytic"} <= set(later)
 
@@ -172,8 +184,8 @@ def test_restore_run_rebuilds_the_trained_run(tmp_path):
     run = make_run(tiny_sac_config(), tmp_path / "run", tiny_decoder())
     summary = train(run)
     again = restore_run(tmp_path / "run")
-    assert again.progress["env_steps"] == summary["env_steps"]
-    assert again.progress["resumed"] == 1 and again.cfg.resume is False
+    assert again.progress.env_steps == summary["env_steps"]
+    assert again.progress.resumed == 1 and again.cfg.resume is False
     assert again.decoder.config() == tiny_decoder().config()  # the raw-chunk baseline, rebuilt
     weights, restored = run.agent.loss.state_dict(), again.agent.loss.state_dict()
     assert all(torch.equal(weights[k], restored[k]) for k in weights)
@@ -190,11 +202,12 @@ def test_restore_run_needs_the_decoder_path_of_a_learned_decoder(tmp_path):
 
 
 def test_trainer_facade_keeps_the_old_names(tmp_path):
-    from easrl.train.trainer import Trainer, build_env
+    from easrl.train.builders import make_env as build_env
+    from easrl.train.trainer import Trainer
 
     summary = Trainer(tiny_sac_config(), tmp_path / "run", tiny_decoder()).train()
     trainer = Trainer.from_checkpoint(tmp_path / "run")
-    assert trainer.state["env_steps"] == summary["env_steps"]
+    assert trainer.state.env_steps == summary["env_steps"]
     assert trainer.cfg.algo.name == "sac" and len(trainer.agent.buffer) > 0
     assert trainer.env.batch_size == torch.Size([2]) and trainer.decoder is not None
     assert callable(build_env)

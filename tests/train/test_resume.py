@@ -11,6 +11,7 @@ from pathlib import Path
 
 import pytest
 import torch
+from config_helpers import sac_config
 from tiny_runs import tiny_decoder as _decoder
 from tiny_runs import tiny_sac_config as _cfg
 
@@ -183,7 +184,7 @@ CLI = [
     "plot=false",
     "progress=false",
     "algo.frames_per_batch=8",
-    "algo.init_random_frames=16",
+    "algo.schedule.init_random_frames=16",
     "algo.batch_size=32",
 ]
 
@@ -239,7 +240,7 @@ def test_resume_with_sub_macro_relabelling_restores_buffer_and_draws(tmp_path):
     stored = run.replay.storage[:n]
     assert "macro_features" in stored.keys()
     # more stored transitions than policy steps: the pieces were added
-    assert n > run.progress["policy_steps"]
+    assert n > run.progress.policy_steps
     fresh = make_run(cfg, tmp_path / "other", _decoder())
     load(fresh, tmp_path / "run" / "checkpoint.pt")
     assert (fresh.replay.storage[:n] == stored).all()
@@ -283,7 +284,7 @@ def test_a_killed_and_resumed_run_ends_as_an_uninterrupted_one(
         c = _cfg(steps=240, checkpoint_every=48)
         c.eval_every = 96
         c.env.position_control = position_control
-        c.algo.actor_every = actor_every
+        c.algo.schedule.actor_every = actor_every
         return c
 
     _train(cfg(), tmp_path / "whole")
@@ -317,7 +318,7 @@ def test_a_killed_and_resumed_her_run_ends_as_an_uninterrupted_one(
     the same way whether the run goes on or dies there and is resumed; demo replay's
     transitions and draws are the same after a resume too."""
     import easrl.train.loop as loop
-    from easrl.config import ActionSpaceConfig, DemosConfig, EnvConfig, SACConfig, TrainConfig
+    from easrl.config import ActionSpaceConfig, DemosConfig, EnvConfig, TrainConfig
 
     def cfg():
         return TrainConfig(
@@ -327,7 +328,7 @@ def test_a_killed_and_resumed_her_run_ends_as_an_uninterrupted_one(
                 position_control=True,
                 demo_env="FetchReach",
             ),
-            algo=SACConfig(
+            algo=sac_config(
                 hidden=[16],
                 init_random_frames=10,
                 batch_size=16,
@@ -471,10 +472,10 @@ def test_resume_with_a_learned_prior_restores_the_prior_it_trained_with(tmp_path
 
 def test_resume_with_the_standard_prior_continues_the_run(tmp_path):
     cfg = _cfg(steps=96)
-    cfg.algo.prior, cfg.algo.target_kl = "standard", 2.0
+    cfg.algo.prior, cfg.algo.prior.target_kl = "standard", 2.0
     first = _train(cfg, tmp_path / "run")
     longer = _cfg(steps=192)
-    longer.algo.prior, longer.algo.target_kl = "standard", 2.0
+    longer.algo.prior, longer.algo.prior.target_kl = "standard", 2.0
     second = _train(longer, tmp_path / "run")
     assert second["resumed"] == 1 and second["policy_steps"] > first["policy_steps"]
     logs = (tmp_path / "run" / "logs").rglob("*.csv")

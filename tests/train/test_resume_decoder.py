@@ -9,12 +9,13 @@ from __future__ import annotations
 
 from pathlib import Path
 
+from config_helpers import ppo_config
+
 from easrl.config import (
     ActionSpaceConfig,
     DemosConfig,
     EnvConfig,
     LoggerConfig,
-    PPOConfig,
     TrainConfig,
 )
 from easrl.train.checkpointing import saved_decoder_path
@@ -46,7 +47,7 @@ def _cfg(total: int, run_dir: Path) -> TrainConfig:
             demo_env="ContinuousWorld-DownOnly",
             num_envs=2,
         ),
-        algo=PPOConfig(hidden=[8], frames_per_batch=8, minibatch_size=8, epochs=1),
+        algo=ppo_config(hidden=[8], frames_per_batch=8, minibatch_size=8, epochs=1),
         action_space=ActionSpaceConfig(name="latent", kind="latent"),
         decoder=dict(TINY_DECODER),
         demos=DemosConfig(n_episodes=3),
@@ -98,7 +99,7 @@ def test_run_folder_keeps_its_decoder_when_artifacts_move(tmp_path, monkeypatch)
     (tmp_path / "art").rename(tmp_path / "moved")
     run = restore_run(run_dir)
     assert run.decoder_info["fingerprint"] == done["decoder"]["fingerprint"]
-    assert run.decoder is not None and run.progress["env_steps"] == done["env_steps"]
+    assert run.decoder is not None and run.progress.env_steps == done["env_steps"]
     local.unlink()  # neither left: one line naming the stored path
     with pytest.raises(CheckpointError, match=f"the decoder '{stored}'.*is gone"):
         restore_run(run_dir)

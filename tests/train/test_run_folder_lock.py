@@ -10,9 +10,10 @@ import threading
 from pathlib import Path
 
 import pytest
+from config_helpers import ppo_config
 from tiny_runs import tiny_decoder, tiny_sac_config
 
-from easrl.config import ActionSpaceConfig, EnvConfig, LoggerConfig, PPOConfig, TrainConfig
+from easrl.config import ActionSpaceConfig, EnvConfig, LoggerConfig, TrainConfig
 from easrl.decoders.build import ensure_demos
 from easrl.locks import (
     RUN_LOCK_NAME,
@@ -53,7 +54,7 @@ def holder(tmp_path):
 def _ppo_cfg() -> TrainConfig:
     return TrainConfig(
         env=EnvConfig(name="ContinuousWorld-DownOnly", goal_conditioned=False, num_envs=2),
-        algo=PPOConfig(hidden=[8], frames_per_batch=16, epochs=1, minibatch_size=16),
+        algo=ppo_config(hidden=[8], frames_per_batch=16, epochs=1, minibatch_size=16),
         action_space=ActionSpaceConfig(name="primitive", kind="primitive"),
         logger=LoggerConfig(wandb=False),
         total_env_steps=32,

@@ -1,6 +1,7 @@
 """Short real runs: each algorithm x action space on ContinuousWorld and FetchReach, logs,
 metrics, the cached decoder pipeline, and a multirun with a crashing job."""
 
+import copy
 import json
 import os
 import subprocess
@@ -9,13 +10,12 @@ from pathlib import Path
 
 import pytest
 import torch
+from config_helpers import ppo_config, sac_config
 
 from easrl.config import (
     ActionSpaceConfig,
     EnvConfig,
     LoggerConfig,
-    PPOConfig,
-    SACConfig,
     TrainConfig,
 )
 from easrl.decoders.base import save_decoder
@@ -85,11 +85,11 @@ def _cfg(env, algo, space, tmp, decoder_path=None, steps=120, **kw):
         num_envs=1 if fetch else 4,
     )
     algo_cfg = (
-        SACConfig(
+        sac_config(
             hidden=[16], batch_size=16, init_random_frames=8, frames_per_batch=8, buffer_size=2000
         )
         if algo == "sac"
-        else PPOConfig(hidden=[16], frames_per_batch=32, minibatch_size=16, epochs=1)
+        else ppo_config(hidden=[16], frames_per_batch=32, minibatch_size=16, epochs=1)
     )
     space_cfg = ActionSpaceConfig(
         name=space, kind=space, decoder_path=decoder_path, chunk_length=3, max_repeat=4
@@ -333,11 +333,15 @@ def test_sac_updates_start_before_a_full_batch(tmp_path):
 
 def test_fetch_sac_clips_targets_to_the_return_range(tiny_decoders, tmp_path):
     from easrl.decoders.base import load_decoder
-    from easrl.train.builders import make_run, value_bounds
+    from easrl.train.builders import make_run
+    from easrl.train.choices import RunChoices
+
+    def value_bounds(cfg):
+        return RunChoices.resolve(cfg).value_bounds
 
     cfg = _cfg("FetchReach", "sac", "latent", tmp_path, tiny_decoders["latent", 4])
     assert value_bounds(cfg) is None  # off unless asked for
-    cfg.algo.clip_targets = True
+    cfg.algo.critic.clip_targets = True
     gamma = float(cfg.algo.gamma)
     assert value_bounds(cfg) == pytest.approx((-1.0 / (1.0 - gamma), 0.0))
     run = make_run(cfg, tmp_path / "a", decoder=load_decoder(tiny_decoders["latent", 4]))
@@ -345,13 +349,20 @@ def test_fetch_sac_clips_targets_to_the_return_range(tiny_decoders, tmp_path):
     cfg.env.sparse = False
     assert value_bounds(cfg) == (None, 0.0)
     cw = _cfg("ContinuousWorld-DownOnly", "sac", "latent", tmp_path)
-    cw.algo.clip_targets = True
+    cw.algo.critic.clip_targets = True
     assert value_bounds(cw) is None
 
 
 def test_critic_input_auto_resolves_per_task(tiny_decoders, tmp_path):
     from easrl.decoders.base import load_decoder
-    from easrl.train.builders import critic_input, make_run
+    from easrl.train.builders import make_run
+    from easrl.train.choices import RunChoices
+
+    def critic_input(cfg, decoder):
+        if decoder is None:
+            cfg = copy.deepcopy(cfg)
+            cfg.action_space.kind = "primitive"
+        return RunChoices.resolve(cfg).critic_input
 
     dec = load_decoder(tiny_decoders["latent", 4])
     fetch = _cfg("FetchReach", "sac", "latent", tmp_path, tiny_decoders["latent", 4])
@@ -363,27 +374,27 @@ def test_critic_input_auto_resolves_per_task(tiny_decoders, tmp_path):
     assert critic_input(cw, dec) == "macro"
     sub_macro = make_run(fetch, tmp_path / "a", decoder=dec).relabel.sub_macro
     assert sub_macro is not None and sub_macro.samples == 8
-    fetch.algo.critic_input = "latent+macro"  # z too: pieces have no z, so no sub-macro data
+    fetch.algo.critic.input = "latent+macro"  # z too: pieces have no z, so no sub-macro data
     assert make_run(fetch, tmp_path / "b", decoder=dec).relabel.sub_macro is None
 
 
 @pytest.mark.parametrize("critic", ["macro", "latent+macro"])
 def test_continuous_world_runs_with_macro_critics(critic, tiny_decoders, tmp_path):
     cfg = _cfg("ContinuousWorld-DownOnly", "sac", "latent", tmp_path, tiny_decoders["latent", 2])
-    cfg.algo.critic_input = critic
+    cfg.algo.critic.input = critic
     summary = run_from_config(cfg, tmp_path / "run")
     _check_run(summary, tmp_path / "run", cfg)
 
 
 def test_fetch_reach_runs_with_a_latent_critic(tiny_decoders, tmp_path):
     cfg = _cfg("FetchReach", "sac", "latent", tmp_path, tiny_decoders["latent", 4], steps=40)
-    cfg.algo.critic_input = "latent"
+    cfg.algo.critic.input = "latent"
     summary = run_from_config(cfg, tmp_path / "run")
     _check_run(summary, tmp_path / "run", cfg)
 
 
 def test_unknown_critic_input_is_a_clear_error(tmp_path):
     cfg = _cfg("FetchReach", "sac", "primitive", tmp_path)
-    cfg.algo.critic_input = "macros"
+    cfg.algo.critic.input = "macros"
     with pytest.raises(ValueError, match="critic_input='macros' is unknown; pick one of auto"):
         run_from_config(cfg, tmp_path / "run")
