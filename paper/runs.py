@@ -32,6 +32,7 @@ from typing import Any
 
 import numpy as np
 
+from easrl.config import flat_algo_keys, upgrade_config
 from easrl.train.metrics import read_metrics
 from easrl.train.scalar_logs import read_scalar_log
 from paper.stats import early_late
@@ -110,9 +111,18 @@ class Run:
     train_curves: dict[str, list[tuple[float, float]]] = field(default_factory=dict)
     error: str | None = None
 
+    def __post_init__(self) -> None:
+        # runs written before the algo groups: today's layout and override spellings
+        self.config = upgrade_config(self.config)
+        algo = str(self.value("algo.name", "sac"))
+        self.overrides = [upgrade_override(o, algo) for o in self.overrides]
+
     def value(self, dotted: str, default: Any = None) -> Any:
-        """A config entry by dotted key (``"decoder.model.beta"``)."""
+        """A config entry by dotted key (``"decoder.model.beta"``); a result column named by
+        an algorithm's old flat key reads its group (``"algo.prior"`` is
+        ``algo.prior.kind``, :func:`config_key`)."""
         node: Any = self.config
+        dotted = config_key(dotted, str((self.config.get("algo") or {}).get("name", "sac")))
         for part in dotted.split("."):
             if not isinstance(node, Mapping) or part not in node:
                 return default
@@ -123,6 +133,33 @@ class Run:
     def seed(self) -> int | None:
         seed = self.metrics.get("seed", self.value("seed"))
         return None if seed is None else int(seed)
+
+
+def config_key(column: str, algo: str) -> str:
+    """The config path a result column reads: results keep the algorithm's old flat key
+    names as column names (``algo.demo_fraction``), the config has them in groups.
+
+    Examples:
+        >>> config_key("algo.demo_fraction", "sac"), config_key("algo.prior", "ppo")
+        ('algo.demos.fraction', 'algo.prior.kind')
+        >>> config_key("algo.gamma", "sac")
+        'algo.gamma'
+    """
+    head, _, key = column.partition(".")
+    moved = flat_algo_keys(algo).get(key) if head == "algo" else None
+    return f"algo.{moved[0]}.{moved[1]}" if moved else column
+
+
+def upgrade_override(override: str, algo: str) -> str:
+    """A command-line override of a run made before the algorithm groups, spelled as today.
+
+    Examples:
+        >>> upgrade_override("algo.prior=learned", "sac"), upgrade_override("seed=1", "sac")
+        ('algo.prior.kind=learned', 'seed=1')
+    """
+    plus = override[: len(override) - len(override.lstrip("+"))]
+    key, eq, value = override.lstrip("+").partition("=")
+    return f"{plus}{config_key(key, algo)}{eq}{value}" if eq else override
 
 
 def _read_yaml(path: Path) -> Any:
@@ -239,15 +276,17 @@ def pinned_overrides(
     Examples:
         >>> runs = [Run(path="r", status="ok", config={"algo": {"demo_fraction": 0.5}})]
         >>> pinned_overrides(runs, ["seed=1"], ("algo.demo_fraction", "algo.bc_weight"))
-        ['algo.demo_fraction=0.5', 'algo.bc_weight=0.0']
+        ['algo.demos.fraction=0.5', 'algo.demos.bc_weight=0.0']
     """
     out = []
     for key in pin:
-        if _sets(overrides, key):
+        algos = {str(r.value("algo.name", "sac")) for r in runs} or {"sac"}
+        path = config_key(key, algos.pop()) if len(algos) == 1 else key
+        if _sets(overrides, key) or _sets(overrides, path):
             continue
         values = {_override_text(r.value(key, GROUP_DEFAULTS.get(key))) for r in runs}
         if len(values) == 1:
-            out.append(f"{key}={values.pop()}")
+            out.append(f"{path}={values.pop()}")
     return out
 
 
@@ -260,7 +299,7 @@ def run_command(run: Run, pin: Sequence[str] = ()) -> str:
         >>> run = Run(path="r", status="ok", config={"algo": {"bc_weight": 1.0}},
         ...           overrides=["experiment=fetch_pick_and_place_prior", "seed=1"])
         >>> run_command(run, pin=("algo.demo_fraction", "algo.bc_weight")).split()[3:]
-        ['seed=1', 'algo.demo_fraction=0.0', 'algo.bc_weight=1.0']
+        ['seed=1', 'algo.demos.fraction=0.0', 'algo.demos.bc_weight=1.0']
     """
     return " ".join(
         ["python scripts/train.py", *run.overrides, *pinned_overrides([run], run.overrides, pin)]
