@@ -149,7 +149,8 @@ class LatentActionTransform(Transform):
         check_bounds: raise :class:`~easrl.errors.SpecMismatchError` when the decoder's
             action bounds differ from the parent's action spec (default ``True``: a decoder
             fit for other bounds emits actions on the wrong scale); ``False`` only warns.
-        in_key: alias of ``latent_key``.
+        in_key: deprecated alias of ``latent_key`` (warns with a ``DeprecationWarning``;
+            removed in the next release): pass ``latent_key=...`` instead.
         compile: compile the decode path with :func:`torch.compile` (``True`` for its
             defaults, or a dict of its keyword arguments); default ``False`` (eager).
 
@@ -187,7 +188,12 @@ class LatentActionTransform(Transform):
         in_key: NestedKey | None = None,
         compile: bool | dict[str, Any] = False,
     ) -> None:
-        if in_key is not None:  # an alias of latent_key
+        if in_key is not None:  # a deprecated alias of latent_key
+            warnings.warn(
+                "in_key is deprecated; use latent_key=... (removed in the next release)",
+                DeprecationWarning,
+                stacklevel=2,
+            )
             latent_key = in_key
         compiled_module = None
         if isinstance(getattr(decoder, "_orig_mod", None), ActionSequenceDecoder):

@@ -38,3 +38,15 @@ def test_a_policy_that_tracks_gradients_steps_without_warnings(env):
         warnings.simplefilter("error")  # any warning fails the test
         out = env.step(env.reset().set("action", z))
     assert out["next", "reward"].shape == (1,)
+
+
+def test_in_key_is_a_deprecated_alias_of_latent_key():
+    decoder = RawChunkDecoder(4, 2)
+    message = r"^in_key is deprecated; use latent_key=\.\.\. \(removed in the next release\)$"
+    with pytest.warns(DeprecationWarning, match=message) as record:
+        transform = LatentActionTransform(decoder, in_key="latent")
+    assert sum("in_key" in str(w.message) for w in record) == 1  # once
+    assert transform.latent_key == "latent" and transform.out_keys_inv == ["latent"]
+    with warnings.catch_warnings():
+        warnings.simplefilter("error", DeprecationWarning)  # latent_key itself never warns
+        assert LatentActionTransform(decoder, latent_key="latent").latent_key == "latent"
