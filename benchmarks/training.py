@@ -65,7 +65,7 @@ def compose_config(overrides: Sequence[str]) -> Any:
 def warmup_env_steps(cfg: Any) -> int:
     """Env steps the random warm-up takes: ``init_random_frames`` decisions of uniform
     latents, each as long as the decoder's mean macro under such latents."""
-    from easrl.train.builders import make_decoder
+    from easrl.train.decoder_builder import make_decoder
 
     decisions = int(cfg.algo.schedule.init_random_frames)
     if cfg.action_space.kind == "primitive":

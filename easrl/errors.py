@@ -379,7 +379,30 @@ def hydra_error_line(text: str) -> str | None:
         parts.append(line.strip().rstrip("."))
     if options:
         parts[-1] += " " + ", ".join(options)
-    return "; ".join(parts) or None
+    hint = moved_key_hint(message)
+    return "; ".join(parts + ([hint] if hint else [])) or None
+
+
+def moved_key_hint(message: str) -> str | None:
+    """``"algo.X is now algo.<group>.<key>"`` when ``message`` names an algorithm key of the
+    layout before the ``algo`` groups (:data:`easrl.config.FLAT_SAC_KEYS`), else ``None``.
+
+    Examples:
+        >>> moved_key_hint("Could not override 'algo.demo_fraction'")
+        'algo.demo_fraction is now algo.demos.fraction'
+        >>> moved_key_hint("Could not override 'algo.lrr'") is None
+        True
+    """
+    import re
+
+    from easrl.config import FLAT_PPO_KEYS, FLAT_SAC_KEYS
+
+    moves = {**FLAT_SAC_KEYS, **FLAT_PPO_KEYS}
+    for match in re.finditer(r"\balgo\.(\w+)\b(?!\.)", message):
+        if match.group(1) in moves:
+            group, key = moves[match.group(1)]
+            return f"algo.{match.group(1)} is now algo.{group}.{key}"
+    return None
 
 
 def group_options(group: str) -> str:

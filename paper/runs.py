@@ -317,6 +317,10 @@ def sweep_command(
         return None
     cfg = _read_yaml(path) or {}
     task = [str(t) for t in ((cfg.get("hydra") or {}).get("overrides") or {}).get("task") or []]
+    algos = {str(r.value("algo.name", "sac")) for r in runs} or {"sac"}
+    if len(algos) == 1:  # a sweep made before the algo groups: today's spellings
+        algo = algos.pop()
+        task = [upgrade_override(t, algo) for t in task]
     pins = pinned_overrides(runs, task, pin) if runs else []
     return " ".join(["python scripts/train.py -m", *task, *pins])
 

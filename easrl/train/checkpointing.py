@@ -42,7 +42,7 @@ import numpy as np
 import torch
 
 from easrl.checkpoint import atomic_save, safe_load
-from easrl.config import config_differences, to_plain, upgrade_config
+from easrl.config import TrainConfig, config_differences, to_plain, upgrade_config
 from easrl.errors import CheckpointError
 from easrl.train.builders import RunParts, make_run
 from easrl.train.decoder_builder import SIMPLE_DECODERS, action_space_of, make_decoder
@@ -205,7 +205,7 @@ def resume(run: RunParts) -> None:
         load(run, checkpoint_path(run))
 
 
-def resume_source(cfg: Any, run_dir: str | os.PathLike) -> Path | None:
+def resume_source(cfg: TrainConfig, run_dir: str | os.PathLike) -> Path | None:
     """The checkpoint a run of ``cfg`` in ``run_dir`` continues from (``None``: a fresh run).
 
     The same rule as :func:`resume`, before the run is built.
@@ -225,7 +225,7 @@ def resume_source(cfg: Any, run_dir: str | os.PathLike) -> Path | None:
     return own if asked is None and own.exists() else None
 
 
-def saved_decoder_path(cfg: Any, run_dir: str | os.PathLike) -> str | None:
+def saved_decoder_path(cfg: TrainConfig, run_dir: str | os.PathLike) -> str | None:
     """The decoder file recorded by the checkpoint a resumed run continues from.
 
     ``None`` for a fresh run, a run without a learned decoder, or a recorded path that is
@@ -296,7 +296,7 @@ def restore_run(path: str | os.PathLike, run_dir: str | os.PathLike | None = Non
     """Rebuild a run (its config, decoder and weights) from a checkpoint or run folder.
 
     The decoder is loaded from the path the checkpoint recorded (or built again for the
-    non-learned baselines, :func:`~easrl.train.builders.make_decoder`). ``run_dir``: where
+    non-learned baselines, :func:`~easrl.train.decoder_builder.make_decoder`). ``run_dir``: where
     the rebuilt run writes (the checkpoint's folder by default).
     """
     from easrl.config import config_from_dict

@@ -16,11 +16,11 @@ import os
 from pathlib import Path
 from typing import Any
 
-from easrl.config import to_plain
+from easrl.config import TrainConfig, to_plain
 
 
 def make_loggers(
-    cfg: Any, run_dir: Path, exp_name: str, wandb_id: str | None = None, start_step: int = 0
+    cfg: TrainConfig, run_dir: Path, exp_name: str, wandb_id: str | None = None, start_step: int = 0
 ) -> list:
     """CSV always; wandb (offline by default) and TensorBoard as configured.
 

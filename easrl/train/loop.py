@@ -107,9 +107,7 @@ def _train(run: RunParts, stop: StopSignals) -> dict[str, Any]:
             # relabel (SAC: + HER copies, + sub-macro pieces; PPO: the batch as collected)
             transitions = run.relabel(batch)
             # store (SAC's replay buffer), then update (SAC: its update schedule; PPO: epochs)
-            if run.replay is not None:
-                for part in transitions:
-                    run.replay.extend(part)
+            _store(run, transitions)
             stats = run.update(transitions, steps, batch.numel())
             collector.update_policy_weights_()
             updates = progress.updates - updates_before
@@ -185,8 +183,16 @@ def _checkpoint(run: RunParts) -> None:
     flush = getattr(run.relabel, "flush", None)
     unfinished = flush() if flush is not None else []
     if unfinished:
-        run.update(unfinished, 0, 0)  # store: no new env steps, no decisions
+        _store(run, unfinished)
+        run.update(unfinished, 0, 0)  # no new env steps, no decisions
     save(run)
+
+
+def _store(run: RunParts, transitions: list[TensorDictBase]) -> None:
+    """Write the relabelled transitions into the replay buffer (SAC; PPO has none)."""
+    if run.replay is not None:
+        for part in transitions:
+            run.replay.extend(part)
 
 
 def _restart_collector(run: RunParts, collector: Any) -> Any:

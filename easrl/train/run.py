@@ -12,7 +12,7 @@ from typing import Any
 
 import torch
 
-from easrl.config import to_plain
+from easrl.config import TrainConfig, to_plain
 from easrl.locks import RunFolderInUseError, run_folder_lock
 from easrl.train.builders import make_run
 from easrl.train.checkpointing import keep_decoder_in_run, saved_decoder_path
@@ -54,7 +54,7 @@ def format_summary(summary: dict[str, Any]) -> str:
 
 
 def run_from_config(
-    cfg: Any,
+    cfg: TrainConfig,
     run_dir: str | os.PathLike,
     catch_errors: bool = False,
     resume_command: str | None = None,

@@ -16,11 +16,11 @@ Examples:
     >>> from tensordict import TensorDict
     >>> from torchrl.data import Bounded
     >>> from easrl.agents.sac import make_sac
-    >>> from easrl.config import SACConfig
+    >>> from easrl.config import SACConfig, SACCriticConfig
     >>> from easrl.decoders.simple import ActionRepeatDecoder
     >>> agent = make_sac({"observation": 4}, Bounded(-3.0, 3.0, shape=(3,)),
-    ...     SACConfig(hidden=[8], q_init=-20.0), macro_decoder=ActionRepeatDecoder(2, 4),
-    ...     macro_only=True, precomputed_features=True)
+    ...     SACConfig(hidden=[8], critic=SACCriticConfig(q_init=-20.0)),
+    ...     macro_decoder=ActionRepeatDecoder(2, 4), macro_only=True, precomputed_features=True)
     >>> states = TensorDict({"observation": torch.zeros(5, 4)}, [5])
     >>> profile = critic_length_profile(agent.loss, states, action_dim=2, max_length=4,
     ...     lengths=(1, 4))

@@ -38,7 +38,8 @@ def random_reach(cfg, worlds: int = 1000, seed: int = 0) -> float:
     """The share of ``worlds`` first episodes a random policy ends at the goal, in the env
     of train config ``cfg`` (``action_space=primitive``: uniform actions; a learned action
     space: ``z = high * tanh(N(0, I))`` through its decoder)."""
-    from easrl.train.builders import action_space_of, make_decoder, make_env
+    from easrl.train.builders import make_env
+    from easrl.train.decoder_builder import action_space_of, make_decoder
 
     decoder = None
     if cfg.action_space.kind != "primitive":

@@ -11,12 +11,13 @@ Light to import: no torch.
 Examples:
     >>> import json, tempfile
     >>> from pathlib import Path
-    >>> from easrl.config import SACConfig, TrainConfig
-    >>> cfg = TrainConfig(algo=SACConfig(q_init=-20.0), seed=7)
+    >>> from easrl.config import SACConfig, SACCriticConfig, SACPriorConfig, TrainConfig
+    >>> cfg = TrainConfig(algo=SACConfig(critic=SACCriticConfig(q_init=-20.0)), seed=7)
     >>> run = probe_run_identity(cfg, env_steps=6000)
     >>> run["setting"], run["env_steps"]
     ('algo.q_init=-20.0', 6000)
-    >>> probe_run_identity(TrainConfig(algo=SACConfig(target_kl=10.0)), 10)["setting"]
+    >>> no_prior = SACConfig(prior=SACPriorConfig(target_kl=10.0))
+    >>> probe_run_identity(TrainConfig(algo=no_prior), 10)["setting"]
     'preset'
 
     >>> path = Path(tempfile.mkdtemp()) / PROBES_FILE
@@ -36,7 +37,7 @@ from collections.abc import Mapping, Sequence
 from pathlib import Path
 from typing import Any
 
-from easrl.config import ActionSpaceConfig, SACConfig, TrainConfig
+from easrl.config import FLAT_SAC_KEYS, ActionSpaceConfig, SACConfig, TrainConfig
 
 __all__ = [
     "PROBES_FILE",
@@ -67,7 +68,17 @@ SAC_SETTINGS = (
     "bc_target",
 )
 """SAC options the diagnosis varied: a run's ``setting`` lists those it changed
-(``target_kl`` only with a prior: without one it is unused)."""
+(``target_kl`` only with a prior: without one it is unused), by the flat names the recorded
+probes use (``algo.q_init``; in the config ``algo.critic.q_init``, :data:`FLAT_SAC_KEYS`)."""
+
+
+def _setting(algo: Any, key: str) -> Any:
+    """The value of the SAC setting ``key`` (a name of :data:`SAC_SETTINGS`) in ``algo``."""
+    if key in FLAT_SAC_KEYS:
+        group, name = FLAT_SAC_KEYS[key]
+        return getattr(getattr(algo, group), name)
+    return getattr(algo, key)
+
 
 _RUN_KEYS = ("env", "seed", "setting", "env_steps")
 _RUN_HEAD = ("task", "decoder", "seed", "setting", "env steps")
@@ -77,7 +88,7 @@ _NO_FLOOR = ActionSpaceConfig().min_macro_length
 """The library's default macro floor (none): a setting names the floor only when it differs."""
 
 _SPELLED_OUT = {
-    "algo.prior": str(SACConfig().prior),
+    "algo.prior": str(SACConfig().prior.kind),
     "action_space.min_macro_length": str(_NO_FLOOR),
 }
 """Latent-action keys a setting leaves out at their library default, and that default."""
@@ -86,15 +97,16 @@ _SPELLED_OUT = {
 def probe_run_identity(cfg: TrainConfig, env_steps: int) -> dict[str, Any]:
     """What names a probed run: its task, seed, changed SAC settings and env steps."""
     defaults = SACConfig()
-    prior = getattr(cfg.algo, "prior", "none")
+    sac = cfg.algo.name == "sac"
+    prior = cfg.algo.prior.kind
     changed = [
-        f"algo.{key}={getattr(cfg.algo, key)}"
+        f"algo.{key}={_setting(cfg.algo, key)}"
         for key in SAC_SETTINGS
-        if hasattr(cfg.algo, key)
-        and getattr(cfg.algo, key) != getattr(defaults, key)
+        if sac
+        and _setting(cfg.algo, key) != _setting(defaults, key)
         and not (key == "target_kl" and prior == "none")
     ]
-    floor = int(getattr(cfg.action_space, "min_macro_length", _NO_FLOOR) or _NO_FLOOR)
+    floor = int(cfg.action_space.min_macro_length)
     if floor != _NO_FLOOR:
         changed.append(f"action_space.min_macro_length={floor}")
     if cfg.her is False:

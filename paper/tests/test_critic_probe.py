@@ -7,12 +7,12 @@ from pathlib import Path
 
 import pytest
 import torch
+from config_helpers import sac_config
 from tensordict import TensorDict
 from tiny_runs import tiny_decoder, tiny_sac_config
 from torchrl.data import Bounded
 
 from easrl.agents.sac import make_sac
-from easrl.config import SACConfig
 from easrl.decoders.simple import ActionRepeatDecoder
 from easrl.train.trainer import Trainer
 from paper.probes.critic import critic_length_profile
@@ -26,7 +26,7 @@ def _macro_agent(q_init=None):
     return make_sac(
         {"observation": 4},
         SPEC,
-        SACConfig(hidden=[8], q_init=q_init),
+        sac_config(hidden=[8], q_init=q_init),
         macro_decoder=ActionRepeatDecoder(action_dim=2, max_repeat=4),
         macro_only=True,
         precomputed_features=True,
@@ -48,7 +48,7 @@ def test_profile_is_the_minimum_over_the_critics():
 
 def test_profile_refuses_what_it_cannot_score():
     states = TensorDict({"observation": torch.randn(4, 4)}, [4])
-    latent_critic = make_sac({"observation": 4}, SPEC, SACConfig(hidden=[8]))
+    latent_critic = make_sac({"observation": 4}, SPEC, sac_config(hidden=[8]))
     with pytest.raises(ValueError, match="critic_input=macro"):
         critic_length_profile(latent_critic.loss, states, 2, 4)
     with pytest.raises(ValueError, match=r"lengths must lie in 1\.\.4"):

@@ -7,6 +7,7 @@ from pathlib import Path
 
 import pytest
 import torch
+from config_helpers import sac_config
 from tensordict import TensorDict
 
 from paper.probes.failures import OUTCOMES, episode_outcome, summarise
@@ -92,13 +93,13 @@ def _script(*args: str) -> subprocess.CompletedProcess:
 def _fetch_run(tmp_path: Path, env: str, latent: bool = False) -> Path:
     """A real, tiny SAC+HER run on ``env``, trained and checkpointed: primitive actions, or
     (``latent``) 3-step raw chunks under the standard skill prior."""
-    from easrl.config import ActionSpaceConfig, EnvConfig, LoggerConfig, SACConfig, TrainConfig
+    from easrl.config import ActionSpaceConfig, EnvConfig, LoggerConfig, TrainConfig
     from easrl.train.builders import make_run
     from easrl.train.loop import train
 
     cfg = TrainConfig(
         env=EnvConfig(name=env, max_episode_steps=10, position_control=True, demo_env=env),
-        algo=SACConfig(
+        algo=sac_config(
             hidden=[16],
             init_random_frames=10,
             batch_size=16,

@@ -3,9 +3,10 @@
 import json
 
 import pytest
+from config_helpers import sac_config
 from fake_runs import SEEDS, write_sweep
 
-from easrl.config import SACConfig, TrainConfig
+from easrl.config import TrainConfig
 from paper.probes.records import (
     PROBES_FILE,
     add_probe_entry,
@@ -43,7 +44,7 @@ LATENT = {
 
 
 def _run(**kw):
-    return probe_run_identity(TrainConfig(algo=SACConfig(**kw), seed=101745), env_steps=6014)
+    return probe_run_identity(TrainConfig(algo=sac_config(**kw), seed=101745), env_steps=6014)
 
 
 def test_a_run_is_named_by_what_it_changed():
@@ -51,7 +52,7 @@ def test_a_run_is_named_by_what_it_changed():
     assert _run(clip_targets=True, q_init=-20.0)["setting"] == (
         "algo.clip_targets=True algo.q_init=-20.0"
     )
-    cfg = TrainConfig(algo=SACConfig(critic_input="latent"), her=False)
+    cfg = TrainConfig(algo=sac_config(critic_input="latent"), her=False)
     assert probe_run_identity(cfg, 1500)["setting"] == "algo.critic_input=latent her=false"
     cfg = TrainConfig(decoder={"model": {"units": [12, 8, 4], "epochs": 1000}})
     run = probe_run_identity(cfg, 1500)
@@ -75,7 +76,7 @@ def test_probing_a_run_again_replaces_its_row_and_keeps_the_others(tmp_path):
 
 def test_recorded_commands_name_no_local_folder(tmp_path):
     path = tmp_path / PROBES_FILE
-    cfg = TrainConfig(algo=SACConfig(), seed=1)
+    cfg = TrainConfig(algo=sac_config(), seed=1)
     overrides = ["run='/tmp/my run'", "states=64", f"out={path}", "lengths=[1,3]", "json=true"]
     record_probe(path, "critic", cfg, 100, {"q_by_length": {"1": -1.0}}, overrides)
     record_probe(path, "critic", cfg, 100, {"q_by_length": {"1": -1.0}}, [f"out={path}"])
@@ -130,10 +131,10 @@ def test_a_table_names_the_prior_and_floor_on_every_latent_row_once_one_row_does
     def critic(run):
         return {"probe": "critic", "run": run, "result": {"q_by_length": {"1": -1.0}}}
 
-    learned = TrainConfig(algo=SACConfig(prior="learned", target_kl=10.0), seed=1)
+    learned = TrainConfig(algo=sac_config(prior="learned", target_kl=10.0), seed=1)
     learned.action_space.min_macro_length = 3
-    without = TrainConfig(algo=SACConfig(demo_fraction=0.5), seed=1)
-    primitive = TrainConfig(algo=SACConfig(demo_fraction=0.5), seed=1)
+    without = TrainConfig(algo=sac_config(demo_fraction=0.5), seed=1)
+    primitive = TrainConfig(algo=sac_config(demo_fraction=0.5), seed=1)
     primitive.action_space.name = "primitive"
     runs = [probe_run_identity(c, 100) for c in (learned, without, primitive)]
     assert runs[1]["setting"] == "algo.demo_fraction=0.5"  # the record itself is unchanged

@@ -71,7 +71,7 @@ def test_collect_and_render_search(tmp_path, monkeypatch):
     )
     meta = json.loads((out / "meta.json").read_text())
     # the keys whose preset default changed are pinned to what the runs ran with
-    pins = "algo.gamma=0.99 algo.reward_scale=1.0 algo.prior_coef=0.01"
+    pins = "algo.gamma=0.99 algo.reward_scale=1.0 algo.prior.coef=0.01"
     assert meta["commands"] == ["python scripts/train.py -m " + " ".join(task) + " " + pins]
     assert meta["seeds"] == sorted(SEEDS) and meta["total_env_steps"] == [300000]
     assert meta["n_runs"] == 7 and meta["n_failed"] == 1
@@ -423,17 +423,17 @@ def test_recorded_commands_pin_the_keys_whose_preset_default_changed(tmp_path):
     out = collect("fetch_pick_and_place", [old, bc], tmp_path / "results")
     commands = json.loads((out / "meta.json").read_text())["commands"]
     assert sorted(commands) == [
-        "python scripts/train.py experiment=fetch_pick_and_place_prior algo.bc_weight=1.0 "
-        "algo.demo_fraction=0.5 algo.bc_target=steps",
+        "python scripts/train.py experiment=fetch_pick_and_place_prior algo.demos.bc_weight=1.0 "
+        "algo.demos.fraction=0.5 algo.demos.bc_target=steps",
         "python scripts/train.py experiment=fetch_pick_and_place_prior "
-        f"seed={SEEDS[0]} algo.demo_fraction=0.0 algo.bc_weight=0.0 algo.bc_target=window",
+        f"seed={SEEDS[0]} algo.demos.fraction=0.0 algo.demos.bc_weight=0.0 "
+        "algo.demos.bc_target=window",
     ]
     task = ["experiment=fetch_pick_and_place_prior", "seed=1,2", "algo.bc_weight=0"]
     jobs = [dict(**fetch, seed=s, algo_extra={"demo_fraction": 0.5}) for s in (1, 2)]
     sweep = write_sweep(tmp_path / "sweep", task, jobs)
     out = collect("fetch_pick_and_place", [sweep], tmp_path / "results2")
     assert json.loads((out / "meta.json").read_text())["commands"] == [
-        "python scripts/train.py -m "
-        + " ".join(task)
-        + " algo.demo_fraction=0.5 algo.bc_target=window"
+        "python scripts/train.py -m experiment=fetch_pick_and_place_prior seed=1,2 "
+        "algo.demos.bc_weight=0 algo.demos.fraction=0.5 algo.demos.bc_target=window"
     ]

@@ -148,11 +148,11 @@ def test_bc_without_demos_in_the_batch_is_refused_with_the_fix(tmp_path):
             artifacts_dir=str(tmp_path),
         )
 
-    with pytest.raises(ValueError, match=r"set algo.demos.fraction > 0 \(e.g. 0.5\), or algo.bc_"):
+    with pytest.raises(ValueError, match=r"set algo.demos.fraction > 0 \(e.g. 0.5\), or algo"):
         validate(cfg(bc_weight=1.0))
     with pytest.raises(ValueError, match="algo.demos.bc_weight=-1.0 must be >= 0"):
         validate(cfg(bc_weight=-1.0, demo_fraction=0.5))
-    with pytest.raises(ValueError, match="algo.demos.bc_target=stepz is not one of window, steps"):
+    with pytest.raises(ValueError, match="algo.demos.bc_target=.stepz. is unknown; pick one of"):
         validate(cfg(bc_weight=1.0, demo_fraction=0.5, bc_target="stepz"))
     validate(cfg(bc_weight=1.0, demo_fraction=0.5))
 

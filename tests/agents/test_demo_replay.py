@@ -15,7 +15,7 @@ from easrl.decoders.build import ensure_demos
 from easrl.decoders.simple import RawChunkDecoder
 from easrl.envs.fetch import fetch_compute_reward
 from easrl.errors import SpecMismatchError
-from easrl.train.builders import make_demo_replay
+from easrl.train.demo_builders import make_demo_replay
 
 GAMMA = 0.9
 

@@ -271,11 +271,11 @@ def test_validate_prior_settings():
 
     validate(cfg(prior="standard"))
     validate(cfg(prior="standard", prior_init_steps=100))
-    with pytest.raises(ConfigError, match="prior_init_steps=100 .* but algo.prior.kind=none"):
+    with pytest.raises(ConfigError, match="prior.init_steps=100 .* but algo.prior.kind=none"):
         validate(cfg(prior_init_steps=100))
     with pytest.raises(ConfigError, match="algo.prior.init_steps=-1 must be >= 0"):
         validate(cfg(prior="standard", prior_init_steps=-1))
-    with pytest.raises(ConfigError, match="algo.prior='gauss' is unknown"):
+    with pytest.raises(ConfigError, match="algo.prior.kind='gauss' is unknown"):
         validate(cfg(prior="gauss"))
     with pytest.raises(ConfigError, match="algo.prior.target_kl=0"):
         validate(cfg(prior="standard", target_kl=0.0))
@@ -307,7 +307,7 @@ def test_a_learned_prior_refuses_other_observations():
 
 
 def test_the_refusal_comes_before_the_decoder_is_fitted(tmp_path):
-    from easrl.train.builders import make_decoder
+    from easrl.train.decoder_builder import make_decoder
 
     cfg = TrainConfig(
         env=EnvConfig(name="FetchReach", demo_env="FetchPickAndPlace"),
@@ -358,7 +358,7 @@ def test_a_learned_prior_on_another_tasks_demos_reads_that_tasks_observations(tm
     the prior is fitted on FetchReach's 10-d observations, its segments cut afresh, and a
     run with ``algo.demos.env=FetchReach`` gets it where the decoder's demos are refused."""
     from easrl.decoders.build import ensure_demos, ensure_prior
-    from easrl.train.builders import check_prior_fits_env, make_prior
+    from easrl.train.demo_builders import check_prior_fits_env, make_prior
 
     _, push_path = ensure_demos("FetchPush", 2, 0, tmp_path, progress=False)
     decoder = FAVAEDecoder(action_dim=4, max_length=10, units=[2, 1])

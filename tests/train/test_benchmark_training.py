@@ -35,6 +35,6 @@ def test_the_primitive_arm_is_plain_sac_her_whatever_the_preset():
     )
     assert cfg.action_space.min_macro_length == 1 and float(cfg.algo.demos.fraction) == 0.0
     assert float(cfg.algo.demos.bc_weight) == 0.0
-    for key in ("utd_basis", "utd_ratio", "lr", "gamma", "tau", "batch_size", "hidden"):
+    for key in ("lr", "gamma", "tau", "batch_size", "hidden", "schedule"):
         assert cfg.algo[key] == plain.algo[key], key
     assert cfg.her == plain.her and cfg.her_k == plain.her_k

@@ -432,7 +432,7 @@ def test_resume_with_a_learned_prior_restores_the_prior_it_trained_with(tmp_path
     from easrl.train.checkpointing import prior_record, restore_run
 
     cfg = _cfg(artifacts_dir=str(tmp_path / "artifacts"))
-    cfg.algo.prior, cfg.demos.n_episodes = "learned", 4
+    cfg.algo.prior.kind, cfg.demos.n_episodes = "learned", 4
     decoder = _decoder()
     cached = prior_cache_path(decoder, cfg.env.demo_env, 4, 0, tmp_path / "artifacts")
     cached.parent.mkdir(parents=True)
@@ -472,10 +472,10 @@ def test_resume_with_a_learned_prior_restores_the_prior_it_trained_with(tmp_path
 
 def test_resume_with_the_standard_prior_continues_the_run(tmp_path):
     cfg = _cfg(steps=96)
-    cfg.algo.prior, cfg.algo.prior.target_kl = "standard", 2.0
+    cfg.algo.prior.kind, cfg.algo.prior.target_kl = "standard", 2.0
     first = _train(cfg, tmp_path / "run")
     longer = _cfg(steps=192)
-    longer.algo.prior, longer.algo.prior.target_kl = "standard", 2.0
+    longer.algo.prior.kind, longer.algo.prior.target_kl = "standard", 2.0
     second = _train(longer, tmp_path / "run")
     assert second["resumed"] == 1 and second["policy_steps"] > first["policy_steps"]
     logs = (tmp_path / "run" / "logs").rglob("*.csv")
@@ -484,7 +484,7 @@ def test_resume_with_the_standard_prior_continues_the_run(tmp_path):
 
 def test_resume_with_another_decoder_is_refused_by_name(tmp_path):
     from easrl.decoders import RawChunkDecoder
-    from easrl.train.builders import identified
+    from easrl.train.decoder_builder import identified
 
     first = _decoder()
     train(make_run(_cfg(), tmp_path / "run", first, identified(first, {"kind": "raw_chunk"})))

@@ -396,5 +396,5 @@ def test_fetch_reach_runs_with_a_latent_critic(tiny_decoders, tmp_path):
 def test_unknown_critic_input_is_a_clear_error(tmp_path):
     cfg = _cfg("FetchReach", "sac", "primitive", tmp_path)
     cfg.algo.critic.input = "macros"
-    with pytest.raises(ValueError, match="critic_input='macros' is unknown; pick one of auto"):
+    with pytest.raises(ValueError, match="critic.input='macros' is unknown; pick one of auto"):
         run_from_config(cfg, tmp_path / "run")
