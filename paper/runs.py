@@ -301,8 +301,9 @@ def run_command(run: Run, pin: Sequence[str] = ()) -> str:
         >>> run_command(run, pin=("algo.demo_fraction", "algo.bc_weight")).split()[3:]
         ['seed=1', 'algo.demos.fraction=0.0', 'algo.demos.bc_weight=1.0']
     """
+    overrides = [o for o in run.overrides if not _sets([o], "artifacts_dir")]  # where, not what
     return " ".join(
-        ["python scripts/train.py", *run.overrides, *pinned_overrides([run], run.overrides, pin)]
+        ["python scripts/train.py", *overrides, *pinned_overrides([run], run.overrides, pin)]
     )
 
 
