@@ -38,7 +38,7 @@ class PPOPriorConfig:
 
     kind: str = choice("none", PriorKind)
     """``none`` (the ``entropy_coef`` bonus), ``standard`` (``N(0, I)``) or ``learned``
-    (``p(z | s)`` fitted on the base-task demos, :mod:`easrl.decoders.prior`)."""
+    (``p(z | s)`` fitted on the base-task demos, :mod:`easrl.decoders.skill_prior`)."""
     coef: float = 0.01
     """With a prior: the weight of ``KL(pi || p)``, which replaces the entropy bonus."""
 
@@ -153,7 +153,7 @@ class SACPriorConfig:
 
     kind: str = choice("none", PriorKind)
     """``none`` (plain SAC), ``standard`` (``N(0, I)``) or ``learned`` (``p(z | s)`` fitted
-    on the base-task demos, :mod:`easrl.decoders.prior`)."""
+    on the base-task demos, :mod:`easrl.decoders.skill_prior`)."""
     target_kl: float = 5.0
     """With a prior: alpha is tuned so that ``KL(pi || p)`` stays near this many nats."""
     kl_space: str = choice("box", KLSpace)

@@ -47,7 +47,7 @@ PUBLIC_FUNCTIONS = [
     ("easrl.decoders", "save_decoder"),
     ("easrl.decoders", "load_decoder"),
     ("easrl.decoders.build", "build_decoder_from_demos"),
-    ("easrl.decoders.prior", "fit_prior_for_decoder"),
+    ("easrl.decoders.skill_prior", "fit_prior_for_decoder"),
     ("easrl.demos.segmentation", "segment_episodes"),
     ("easrl.envs", "make_env"),
     ("easrl.envs", "make_expert"),

@@ -7,6 +7,8 @@
 * :mod:`easrl.agents.her`: hindsight relabelling of macro transitions.
 * :mod:`easrl.agents.sub_macro`: pieces of executed macro actions as critic transitions.
 * :mod:`easrl.agents.relabel`: what a learner stores of a batch (HER, then sub-macro pieces).
+* :mod:`easrl.agents.sac_schedule`: SAC's update schedule (warm-up, update ratio, actor delay).
+* :mod:`easrl.agents.prior_kl`: the KL of a policy to a skill prior.
 
 Examples:
     >>> from easrl.agents import make_sac, make_ppo

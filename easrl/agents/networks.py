@@ -132,8 +132,8 @@ def make_actor(
     """A TanhNormal policy over ``action_spec``'s box, reading ``obs_sizes``' keys.
 
     With a ``prior`` (an ``observation -> (loc, scale)`` module over the same latents, see
-    :mod:`easrl.decoders.prior`), the prior runs inside the actor on ``prior_key`` and the
-    distribution is a :class:`~easrl.agents.prior.PriorRegularisedTanhNormal`: its
+    :mod:`easrl.decoders.skill_prior`), the prior runs inside the actor on ``prior_key`` and the
+    distribution is a :class:`~easrl.agents.prior_kl.PriorRegularisedTanhNormal`: its
     ``log_prob`` is ``log pi - log p``, which turns SAC's entropy terms and PPO's entropy
     bonus into KL-to-prior ones. Sampling is unchanged.
 
@@ -141,7 +141,7 @@ def make_actor(
         >>> import torch
         >>> from tensordict import TensorDict
         >>> from torchrl.data import Bounded
-        >>> from easrl.decoders.prior import StandardNormalPrior
+        >>> from easrl.decoders.skill_prior import StandardNormalPrior
         >>> actor = make_actor({"observation": 4}, Bounded(-3.0, 3.0, shape=(2,)), [8],
         ...                    prior=StandardNormalPrior(2))
         >>> td = actor(TensorDict({"observation": torch.zeros(5, 4)}, [5]))
@@ -156,7 +156,7 @@ def make_actor(
     if prior is not None:
         from tensordict.nn import TensorDictSequential
 
-        from easrl.agents.prior import PRIOR_KEYS, PriorParameters, PriorRegularisedTanhNormal
+        from easrl.agents.prior_kl import PRIOR_KEYS, PriorParameters, PriorRegularisedTanhNormal
 
         if int(prior.latent_dim) != action_dim:
             raise ValueError(

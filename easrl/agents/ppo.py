@@ -112,14 +112,14 @@ def make_ppo(
     Args:
         smdp: GAE with ``gamma ** ("next", "chunk_length")`` per transition (constant gamma
             if False or for primitive actions).
-        prior: a skill prior ``p(z | s)`` over the latent box (:mod:`easrl.decoders.prior`):
+        prior: a skill prior ``p(z | s)`` over the latent box (:mod:`easrl.decoders.skill_prior`):
             the entropy bonus becomes a penalty ``cfg.prior.coef * KL(pi || p)`` (sampled,
-            :mod:`easrl.agents.prior`); ``None``: the ``cfg.entropy_coef`` bonus.
+            :mod:`easrl.agents.prior_kl`); ``None``: the ``cfg.entropy_coef`` bonus.
 
     Examples:
         >>> from torchrl.data import Bounded
         >>> from easrl.config import PPOPriorConfig
-        >>> from easrl.decoders.prior import StandardNormalPrior
+        >>> from easrl.decoders.skill_prior import StandardNormalPrior
         >>> agent = make_ppo({"observation": 3}, Bounded(-3.0, 3.0, shape=(2,)),
         ...     PPOConfig(hidden=[8], prior=PPOPriorConfig(coef=0.05)),
         ...     prior=StandardNormalPrior(2))

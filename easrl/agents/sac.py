@@ -26,7 +26,7 @@ from torchrl.objectives import SACLoss, SoftUpdate, ValueEstimators
 
 from easrl.agents.demo_bc import QFilteredBC
 from easrl.agents.networks import MacroFeatures, make_actor, make_qvalue
-from easrl.agents.prior import configure_prior_kl, kl_parts
+from easrl.agents.prior_kl import configure_prior_kl, kl_parts
 from easrl.agents.smdp import use_smdp_discount
 from easrl.agents.sub_macro import MACRO_FEATURES_KEY
 from easrl.config import ADAM_IMPLEMENTATIONS, SACConfig
@@ -75,7 +75,7 @@ class SACAgent:
 
         With a prior the stats report ``kl_prior`` (the divergence alpha is tuned on,
         ``algo.prior.kl_space``'s) in place of ``entropy``, and as ``prior_*`` the box-space
-        ``KL_hat`` of one fresh draw split into its parts (:func:`~easrl.agents.prior.kl_parts`);
+        ``KL_hat`` of one fresh draw split into its parts (:func:`~easrl.agents.prior_kl.kl_parts`);
         ``diagnostics=False`` skips those parts (an extra actor pass; the loop logs only the
         last update of each batch). With behaviour cloning (``algo.demos.bc_weight``) the actor's
         loss also carries :class:`~easrl.agents.demo_bc.QFilteredBC`'s term, reported as
@@ -127,7 +127,7 @@ class SACAgent:
 
         SPiRL starts its policy as the prior; here the actor (which reads other inputs than
         the prior) is fitted to it by minimising the closed-form pre-tanh KL
-        (:func:`~easrl.agents.prior.pre_tanh_kl`) over the states ``sample()`` returns
+        (:func:`~easrl.agents.prior_kl.pre_tanh_kl`) over the states ``sample()`` returns
         (replayed batches), with its own Adam so the actor's optimiser state starts clean.
         Returns the mean KL over the last step.
 
@@ -135,7 +135,7 @@ class SACAgent:
             >>> import torch
             >>> from tensordict import TensorDict
             >>> from torchrl.data import Bounded
-            >>> from easrl.decoders.prior import StandardNormalPrior
+            >>> from easrl.decoders.skill_prior import StandardNormalPrior
             >>> agent = make_sac({"observation": 3}, Bounded(-3.0, 3.0, shape=(2,)),
             ...     SACConfig(hidden=[16]), prior=StandardNormalPrior(2))
             >>> batch = lambda: TensorDict({"observation": torch.randn(64, 3)}, [64])
@@ -143,7 +143,7 @@ class SACAgent:
             >>> agent.fit_actor_to_prior(batch, 300) < first / 10
             True
         """
-        from easrl.agents.prior import pre_tanh_kl
+        from easrl.agents.prior_kl import pre_tanh_kl
 
         if self.prior is None:
             raise ValueError("fit_actor_to_prior needs a prior; set algo.prior.kind")
@@ -318,14 +318,14 @@ def make_sac(
         precomputed_features: the critics score a replayed transition from its
             ``"macro_features"`` entry (sub-macro relabelling; needs ``macro_only``).
         value_bounds: clip TD targets to ``(low, high)`` (:class:`BoundedTargetSACLoss`).
-        prior: a skill prior ``p(z | s)`` over the latent box (:mod:`easrl.decoders.prior`):
+        prior: a skill prior ``p(z | s)`` over the latent box (:mod:`easrl.decoders.skill_prior`):
             SAC's entropy terms become ``-KL(pi || p)`` and alpha is tuned toward
-            ``cfg.prior.target_kl`` nats (:mod:`easrl.agents.prior`); ``None``: plain SAC.
+            ``cfg.prior.target_kl`` nats (:mod:`easrl.agents.prior_kl`); ``None``: plain SAC.
 
     Examples:
         >>> from torchrl.data import Bounded
         >>> from easrl.config import SACPriorConfig
-        >>> from easrl.decoders.prior import StandardNormalPrior
+        >>> from easrl.decoders.skill_prior import StandardNormalPrior
         >>> agent = make_sac({"observation": 3}, Bounded(-3.0, 3.0, shape=(2,)),
         ...     SACConfig(hidden=[8], prior=SACPriorConfig(target_kl=2.0)),
         ...     prior=StandardNormalPrior(2))

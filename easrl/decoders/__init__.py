@@ -3,7 +3,9 @@
 * :mod:`easrl.decoders.base`: the interface, the registry and the checkpoint format
   (:func:`save_decoder` / :func:`load_decoder`).
 * :mod:`easrl.decoders.simple`: non-learned decoders (raw chunks, action repeat, constant).
-* :mod:`easrl.decoders.favae`: FAVAE, the paper's ladder VAE over macro actions.
+* :mod:`easrl.decoders.favae`: FAVAE, the paper's ladder VAE over macro actions (its network
+  and loss: :mod:`easrl.decoders.favae_model`).
+* :mod:`easrl.decoders.skill_prior`: skill priors ``p(z | s)`` over a decoder's latents.
 * :mod:`easrl.decoders.baselines`: the comparison models (vae, fixed_vae, segment_library).
 * :mod:`easrl.decoders.build`: demos -> segmentation -> fitted decoder, cached.
 

@@ -379,7 +379,7 @@ def prior_cache_path(
 
     The key holds the decoder's content hash, the demos' settings and the fit settings.
     """
-    from easrl.decoders.prior import PriorFitConfig
+    from easrl.decoders.skill_prior import PriorFitConfig
 
     fit_cfg = asdict(PriorFitConfig(**dict(fit or {})))
     key = config_hash(
@@ -438,7 +438,7 @@ def ensure_prior(
     are its own; else the segmentation run on them with ``segmentation``, the decoder's own
     settings by default, e.g. for FetchReach's demos under a pick-and-place decoder) gives
     one pair (segment start observation, the decoder's posterior of the segment);
-    :func:`easrl.decoders.prior.fit_prior` fits the prior on them and reports its held-out
+    :func:`easrl.decoders.skill_prior.fit_prior` fits the prior on them and reports its held-out
     log-likelihood. The prior is cached under ``artifacts_dir/priors`` (keyed by
     :func:`prior_cache_path`) with its fit report beside it (``.json``). Fitting draws
     nothing from the global random streams.
@@ -455,7 +455,13 @@ def ensure_prior(
         SpecMismatchError: the demos' observations differ from the target env's, or the
             decoder has no encoder.
     """
-    from easrl.decoders.prior import PriorFitConfig, fit_prior, load_prior, prior_pairs, save_prior
+    from easrl.decoders.skill_prior import (
+        PriorFitConfig,
+        fit_prior,
+        load_prior,
+        prior_pairs,
+        save_prior,
+    )
     from easrl.demos.segmentation import segment_episodes
 
     path = prior_cache_path(decoder, demo_env, n_demos, demo_seed, artifacts_dir, fit)

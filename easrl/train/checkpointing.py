@@ -110,13 +110,13 @@ def prior_record(agent: Any) -> dict[str, Any] | None:
         >>> from torchrl.data import Bounded
         >>> from easrl.agents.sac import make_sac
         >>> from easrl.config import SACConfig
-        >>> from easrl.decoders.prior import StandardNormalPrior
+        >>> from easrl.decoders.skill_prior import StandardNormalPrior
         >>> agent = make_sac({"observation": 3}, Bounded(-1.0, 1.0, shape=(2,)),
         ...                  SACConfig(hidden=[8]), prior=StandardNormalPrior(2))
         >>> prior_record(agent)["kind"]
         'standard'
     """
-    from easrl.decoders.prior import prior_fingerprint
+    from easrl.decoders.skill_prior import prior_fingerprint
 
     prior = getattr(agent, "prior", None)
     if prior is None:

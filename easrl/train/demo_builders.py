@@ -29,7 +29,7 @@ import torch
 from easrl.agents.demo_replay import DemoReplay, demo_transitions
 from easrl.config import TrainConfig, to_plain
 from easrl.decoders.base import ActionSequenceDecoder
-from easrl.decoders.prior import LearnedPrior, StandardNormalPrior
+from easrl.decoders.skill_prior import LearnedPrior, StandardNormalPrior
 from easrl.demos.dataset import DemoDataset
 from easrl.envs import make_env as make_task_env
 from easrl.train.choices import RunChoices, goal_reward_fn
@@ -109,7 +109,7 @@ def make_prior(
             "decoder (action_space=primitive); use algo.prior.kind=none"
         )
     if kind == "standard":
-        from easrl.decoders.prior import StandardNormalPrior
+        from easrl.decoders.skill_prior import StandardNormalPrior
 
         return StandardNormalPrior(decoder.latent_dim), {"kind": "standard"}
     if kind != "learned":

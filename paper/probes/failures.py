@@ -160,7 +160,7 @@ def prior_mean_policy(prior: nn.Module, low: Tensor, high: Tensor) -> TensorDict
     Examples:
         >>> import torch
         >>> from tensordict import TensorDict
-        >>> from easrl.decoders.prior import StandardNormalPrior
+        >>> from easrl.decoders.skill_prior import StandardNormalPrior
         >>> policy = prior_mean_policy(StandardNormalPrior(2), -torch.ones(2), torch.ones(2))
         >>> policy(TensorDict({"observation": torch.zeros(3, 5)}, [3]))["action"].shape
         torch.Size([3, 2])

@@ -110,7 +110,7 @@ def prior_geometry(run: str | os.PathLike, states: int = 2048, floor: float = -1
 
     import torch
 
-    from easrl.agents.prior import box_centre_and_half_width, kl_parts
+    from easrl.agents.prior_kl import box_centre_and_half_width, kl_parts
     from paper.probes.probed_run import load_probed_run
 
     trainer, batch = load_probed_run(run, states)
@@ -223,7 +223,7 @@ def kl_floor(
 
     import torch
 
-    from easrl.agents.prior import configure_prior_kl, pre_tanh_kl
+    from easrl.agents.prior_kl import configure_prior_kl, pre_tanh_kl
     from paper.probes.probed_run import load_probed_run
 
     trainer, batch = load_probed_run(run, states)

@@ -305,7 +305,7 @@ def test_sac_targets_are_clipped_to_the_value_bounds():
 def test_sac_without_the_kl_in_the_target_bootstraps_from_q_alone():
     """``algo.critic.kl_in_target=false``: alpha (and so the KL to the prior) leaves the TD target,
     but still weighs the actor's loss."""
-    from easrl.decoders.prior import StandardNormalPrior
+    from easrl.decoders.skill_prior import StandardNormalPrior
 
     spec = Bounded(-3.0, 3.0, shape=(2,))
     td = _macro_transitions(spec, -torch.ones(16, 1))

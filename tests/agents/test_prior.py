@@ -15,7 +15,7 @@ from torchrl.objectives import ClipPPOLoss
 
 from easrl.agents.networks import make_actor, make_value
 from easrl.agents.ppo import make_ppo
-from easrl.agents.prior import PriorRegularisedTanhNormal
+from easrl.agents.prior_kl import PriorRegularisedTanhNormal
 from easrl.agents.sac import make_sac
 from easrl.checkpoint import atomic_save
 from easrl.config import (
@@ -26,7 +26,7 @@ from easrl.config import (
 from easrl.config_validation import validate
 from easrl.decoders.build import check_prior_observations, prior_cache_path
 from easrl.decoders.favae import FAVAEDecoder
-from easrl.decoders.prior import (
+from easrl.decoders.skill_prior import (
     LearnedPrior,
     PriorFitConfig,
     PriorPairs,
@@ -245,7 +245,7 @@ def test_prior_file_round_trip_and_corruption(tmp_path):
 
 # -- config and the observation-spec refusal ----------------------------------------------
 def test_fitting_the_actor_to_the_prior_moves_the_actor_only():
-    from easrl.agents.prior import pre_tanh_kl
+    from easrl.agents.prior_kl import pre_tanh_kl
 
     agent = make_sac(
         {"observation": 3}, SPEC, sac_config(hidden=[16]), prior=LearnedPrior(3, 2, [8])

@@ -12,7 +12,7 @@ from tiny_runs import sac_batch
 from torch.distributions import Normal, kl_divergence
 from torchrl.data import Bounded
 
-from easrl.agents.prior import (
+from easrl.agents.prior_kl import (
     KL_SPACES,
     PriorRegularisedTanhNormal,
     check_kl_space,
@@ -23,7 +23,7 @@ from easrl.agents.prior import (
 from easrl.agents.sac import make_sac
 from easrl.config import TrainConfig
 from easrl.config_validation import validate
-from easrl.decoders.prior import LearnedPrior, StandardNormalPrior
+from easrl.decoders.skill_prior import LearnedPrior, StandardNormalPrior
 from easrl.errors import ConfigError
 
 SPEC = Bounded(-3.0, 3.0, shape=(2,))
@@ -189,7 +189,7 @@ def test_configure_prior_kl_leaves_an_actor_without_a_prior_alone():
 
 # -- the prior's observation clip ------------------------------------------------------
 def test_prior_obs_clip_holds_a_learned_prior_to_the_demos_range():
-    from easrl.agents.prior import PriorParameters
+    from easrl.agents.prior_kl import PriorParameters
 
     prior = LearnedPrior(2, 3, [8], obs_mean=[1.0, -1.0], obs_std=[0.5, 2.0])
     clipped = PriorParameters(prior, obs_clip=2.0)
@@ -206,7 +206,7 @@ def test_prior_obs_clip_holds_a_learned_prior_to_the_demos_range():
 
 
 def test_sac_passes_the_obs_clip_to_the_prior():
-    from easrl.agents.prior import PriorParameters
+    from easrl.agents.prior_kl import PriorParameters
 
     cfg = sac_config(hidden=[8], prior_obs_clip=3.0)
     agent = make_sac({"observation": 3}, SPEC, cfg, prior=LearnedPrior(3, 2, [8]))

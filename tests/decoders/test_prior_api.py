@@ -7,7 +7,7 @@ import torch
 
 from easrl.decoders.base import load_decoder, save_decoder
 from easrl.decoders.favae import FAVAEDecoder
-from easrl.decoders.prior import PriorFitConfig, fit_prior_for_decoder
+from easrl.decoders.skill_prior import PriorFitConfig, fit_prior_for_decoder
 from easrl.errors import DatasetError
 
 CFG = PriorFitConfig(max_steps=30, hidden=[16])

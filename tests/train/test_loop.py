@@ -154,7 +154,7 @@ def test_a_delayed_actor_steps_on_every_nth_update(tmp_path):
 
 
 def test_prior_init_fits_the_actor_to_the_prior_once_before_the_first_update(tmp_path):
-    from easrl.agents.prior import pre_tanh_kl
+    from easrl.agents.prior_kl import pre_tanh_kl
 
     cfg = tiny_sac_config()
     cfg.algo.prior.kind = "standard"

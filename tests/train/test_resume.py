@@ -428,7 +428,7 @@ def test_three_sigkills_then_resume_end_as_an_uninterrupted_run(tmp_path):
 
 def test_resume_with_a_learned_prior_restores_the_prior_it_trained_with(tmp_path):
     from easrl.decoders.build import prior_cache_path
-    from easrl.decoders.prior import LearnedPrior, prior_fingerprint, save_prior
+    from easrl.decoders.skill_prior import LearnedPrior, prior_fingerprint, save_prior
     from easrl.train.checkpointing import prior_record, restore_run
 
     cfg = _cfg(artifacts_dir=str(tmp_path / "artifacts"))

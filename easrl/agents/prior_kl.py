@@ -1,6 +1,6 @@
 """KL-to-prior regularisation of a latent policy, from TorchRL's own losses.
 
-With a skill prior ``p(z | s)`` (:mod:`easrl.decoders.prior`), the policy's distribution
+With a skill prior ``p(z | s)`` (:mod:`easrl.decoders.skill_prior`), the policy's distribution
 is a :class:`PriorRegularisedTanhNormal`: a :class:`~torchrl.modules.TanhNormal` over the
 latent box that samples as usual but whose ``log_prob(z)`` is
 ``log pi(z | s) - log p(z | s)`` (``p`` evaluated at the squashed ``z``). TorchRL's losses
@@ -42,7 +42,7 @@ from torch import Tensor, nn
 from torchrl.modules import TanhNormal
 
 from easrl.config import KL_SPACES
-from easrl.decoders.prior import gaussian_kl, gaussian_log_prob
+from easrl.decoders.skill_prior import gaussian_kl, gaussian_log_prob
 
 PRIOR_KEYS = ("prior_loc", "prior_scale")
 """Where :class:`PriorParameters` writes the prior's parameters in the actor's TensorDict."""
@@ -274,7 +274,7 @@ def configure_prior_kl(
     Examples:
         >>> from torchrl.data import Bounded
         >>> from easrl.agents.networks import make_actor
-        >>> from easrl.decoders.prior import StandardNormalPrior
+        >>> from easrl.decoders.skill_prior import StandardNormalPrior
         >>> actor = make_actor({"observation": 3}, Bounded(-3.0, 3.0, shape=(2,)), [8],
         ...                    prior=StandardNormalPrior(2))
         >>> configure_prior_kl(actor, "pre_tanh", prior_min_scale=0.5)
@@ -309,14 +309,14 @@ class PriorParameters(nn.Module):
     with respect to ``z`` only.
 
     ``obs_clip`` (``None``: off) clips each observation unit into ``obs_mean +- obs_clip *
-    obs_std`` (the demos' statistics a :class:`~easrl.decoders.prior.LearnedPrior` keeps)
+    obs_std`` (the demos' statistics a :class:`~easrl.decoders.skill_prior.LearnedPrior` keeps)
     before the prior reads it: on states far from every demo (an object knocked off the
     table) the MLP extrapolates, and its means leave the latent box. A prior without
     observation statistics (``N(0, I)``) is unaffected.
 
     Examples:
         >>> import torch
-        >>> from easrl.decoders.prior import StandardNormalPrior
+        >>> from easrl.decoders.skill_prior import StandardNormalPrior
         >>> loc, scale = PriorParameters(StandardNormalPrior(2))(torch.zeros(3, 4))
         >>> loc.shape, loc.requires_grad
         (torch.Size([3, 2]), False)

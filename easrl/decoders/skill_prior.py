@@ -2,7 +2,7 @@
 
 A latent policy that leaves the region its decoder was fitted on gets degenerate macro
 actions. A *prior* says which latents the demonstrations use: SAC or PPO can then be
-regularised by ``KL(pi(z|s) || p(z|s))`` (see :mod:`easrl.agents.prior`). Two priors:
+regularised by ``KL(pi(z|s) || p(z|s))`` (see :mod:`easrl.agents.prior_kl`). Two priors:
 
 * :class:`StandardNormalPrior`: ``N(0, I)`` whatever the state, the prior the decoder was
   trained under (its VAE's KL term);
@@ -477,7 +477,7 @@ def fit_prior_for_decoder(
     segment (:func:`prior_pairs`), and a :class:`LearnedPrior` is fitted on the pairs
     (:func:`fit_prior`). The prior then gives ``loc, scale = prior(observation)`` (a
     diagonal Gaussian over the decoder's latents, the distribution a latent policy is
-    kept near by ``KL(pi(z|s) || p(z|s))``, :mod:`easrl.agents.prior`) and
+    kept near by ``KL(pi(z|s) || p(z|s))``, :mod:`easrl.agents.prior_kl`) and
     ``prior.log_prob(z, observation)``; :func:`save_prior` / :func:`load_prior` store it.
 
     Args:
