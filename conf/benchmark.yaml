@@ -1,6 +1,6 @@
 # python scripts/benchmark.py SUITE [quick=true] [SUITE.option=value ...]
 # Each suite compares against a baseline in the same run and prints ratios.
-suite: all          # env | transform | sac | segmentation | training | all (the first three)
+suite: all          # env | transform | sac | segmentation | training | profile | all (the first three)
 quick: false        # a short smoke run of the suite (seconds to a minute)
 threads: 1          # torch threads
 
@@ -45,6 +45,15 @@ training:           # EASRL-SAC vs SAC+HER training throughput, same env steps
   overrides: []          # more training overrides for both arms, e.g. "['algo.schedule.utd_ratio=2']" (quoted)
   latent_overrides: []   # overrides for the EASRL-SAC arm only, e.g. "['algo.schedule.utd_basis=decisions']"
 
+profile:            # one SAC update of the preset under torch.profiler, against batch sampling alone
+  experiment: fetch_pick_and_place_prior  # prior + demo replay + Q-filtered BC, as configured
+  env: FetchPickAndPlace
+  seed: 0
+  replay: 2000           # transitions of random latents collected before timing
+  updates: 20            # updates timed (and profiled)
+  rows: 25               # operators shown, by self CPU time
+  overrides: []          # more training overrides, e.g. "['action_space=primitive']" (quoted)
+
 hydra:
   job:
     chdir: false
@@ -62,6 +71,7 @@ hydra:
         python scripts/benchmark.py sac                     # SAC update cost per critic input
         python scripts/benchmark.py segmentation            # Algorithm 1 vs the experts' switches
         python scripts/benchmark.py training                # EASRL-SAC vs SAC+HER env steps/s on Fetch
+        python scripts/benchmark.py profile                 # where a preset's SAC update spends its time
         python scripts/benchmark.py all [quick=true]
 
       A bare first word is the suite (the same as suite=WORD).

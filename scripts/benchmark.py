@@ -1,7 +1,7 @@
 """easrl benchmarks: each compares against a baseline in the same run and prints ratios.
 
 python scripts/benchmark.py env [quick=true]
-python scripts/benchmark.py transform | sac | segmentation | training | all
+python scripts/benchmark.py transform | sac | segmentation | training | profile | all
 python scripts/benchmark.py --help
 """
 
@@ -18,8 +18,8 @@ import hydra  # noqa: E402
 import torch  # noqa: E402
 from omegaconf import DictConfig  # noqa: E402
 
-SUITES = ("env", "transform", "sac", "segmentation", "training")
-SLOW_SUITES = ("segmentation", "training")  # left out of suite=all
+SUITES = ("env", "transform", "sac", "segmentation", "training", "profile")
+SLOW_SUITES = ("segmentation", "training", "profile")  # left out of suite=all
 
 
 def _suite_word_as_override(argv: list[str]) -> list[str]:

@@ -1,0 +1,136 @@
+"""Profile one SAC gradient update of a preset: where its milliseconds go (torch.profiler).
+
+Builds the preset's run as ``scripts/train.py`` would (decoder, prior, demo replay, BC),
+fills the replay buffer with ``profile.replay`` transitions of random latents (real
+collection through the transform, relabelled as in training), then times
+``profile.updates`` updates (each on a batch sampled as the run samples it, demo share
+included) and prints torch.profiler's top operators by self CPU time. The baseline in the
+same run is primitive SAC+HER's update on the same preset (no prior, no demos: the
+``training`` suite's primitive arm), so the last line reads
+``profile ms per update: latent=<x> primitive=<y> ratio=<x/y>``.
+
+Usage (options: the ``profile:`` block of ``conf/benchmark.yaml``):
+    python scripts/benchmark.py profile                                   # the Fetch preset
+    python scripts/benchmark.py profile profile.rows=40
+    python scripts/benchmark.py profile "profile.overrides=['action_space=primitive']"
+"""
+
+from __future__ import annotations
+
+import tempfile
+import time
+from collections.abc import Callable, Mapping
+from typing import Any
+
+from tensordict import TensorDictBase
+
+from benchmarks.training import compose_config
+
+
+def _fill(run: Any, transitions: int) -> float:
+    """Collect random-latent batches into ``run``'s replay buffer; the mean macro length."""
+    from easrl.train.builders import make_collector
+
+    collector = make_collector(run.cfg, run.choices, run.env, run.agent.actor, run.progress)
+    steps = decisions = 0
+    try:
+        for batch in collector:
+            for part in run.relabel(batch):
+                run.replay.extend(part)
+            lengths = batch.get(("next", "chunk_length"), None)
+            steps += int(lengths.sum()) if lengths is not None else batch.numel()
+            decisions += batch.numel()
+            if len(run.replay) >= transitions:
+                break
+    finally:
+        collector.shutdown()
+    return steps / max(decisions, 1)
+
+
+def _ms_per_call(fn: Callable[[], Any], calls: int) -> float:
+    start = time.perf_counter()
+    for _ in range(calls):
+        fn()
+    return 1e3 * (time.perf_counter() - start) / max(calls, 1)
+
+
+def time_arm(
+    overrides: list[str], transitions: int, updates: int, profiled: bool
+) -> dict[str, Any]:
+    """Build the run of ``overrides``, fill its replay, time ``updates`` updates (and, with
+    ``profiled``, profile as many more); ms per update and per sampled batch, macro length."""
+    from torch.profiler import ProfilerActivity, profile
+
+    from easrl.train.builders import make_run
+    from easrl.train.decoder_builder import action_space_of, make_decoder
+
+    cfg = compose_config(overrides)
+    if cfg.algo.name != "sac":
+        raise SystemExit("[easrl] profile times SAC updates; this preset is PPO")
+    low, high, dim = action_space_of(cfg)
+    decoder, info = make_decoder(cfg, low, high, dim, progress=False)
+    with tempfile.TemporaryDirectory() as run_dir:
+        run = make_run(cfg, run_dir, decoder, info)
+        macro = _fill(run, transitions)
+        batch_size = int(cfg.algo.batch_size)
+
+        def sample() -> TensorDictBase:
+            if run.demo_replay is None:
+                return run.replay.sample(batch_size)
+            return run.demo_replay.sample(run.replay, batch_size)
+
+        def update() -> None:
+            run.agent.update(sample(), diagnostics=False)
+
+        _ms_per_call(update, 2)  # warm-up: allocator, lazy init
+        out: dict[str, Any] = {
+            "update_ms": _ms_per_call(update, updates),
+            "sample_ms": _ms_per_call(sample, updates),
+            "macro_length": macro,
+            "replay": len(run.replay),
+            "batch_size": batch_size,
+            "profile": None,
+        }
+        if profiled:
+            with profile(activities=[ProfilerActivity.CPU]) as prof:
+                for _ in range(updates):
+                    update()
+            out["profile"] = prof.key_averages()
+    return out
+
+
+def main(options: Mapping[str, Any], quick: bool = False) -> dict[str, float]:
+    """Profile the preset's update with the ``profile:`` options of ``conf/benchmark.yaml``;
+    the baseline: primitive SAC+HER (:data:`~benchmarks.training.PRIMITIVE_OVERRIDES`)."""
+    from benchmarks.training import PRIMITIVE_OVERRIDES
+
+    updates = 3 if quick else int(options["updates"])
+    transitions = 300 if quick else int(options["replay"])
+    common = [
+        f"experiment={options['experiment']}",
+        f"env={options['env']}",
+        f"seed={int(options['seed'])}",
+        "logger=csv",
+        "progress=false",
+        *list(options["overrides"]),
+    ]
+    latent = time_arm([*common, "action_space=latent"], transitions, updates, profiled=True)
+    primitive = time_arm(
+        [*common, "action_space=primitive", *PRIMITIVE_OVERRIDES], transitions, updates, False
+    )
+    print(
+        f"latent preset: replay {latent['replay']} transitions, mean macro length "
+        f"{latent['macro_length']:.1f} env steps; {updates} updates of {latent['batch_size']}, "
+        f"{latent['update_ms']:.1f} ms each ({latent['sample_ms']:.1f} ms of it sampling)"
+    )
+    print(
+        latent["profile"].table(
+            sort_by="self_cpu_time_total", row_limit=int(options["rows"]), max_name_column_width=50
+        )
+    )
+    ratio = latent["update_ms"] / max(primitive["update_ms"], 1e-9)
+    print(
+        f"profile ms per update: latent={latent['update_ms']:.1f} "
+        f"primitive={primitive['update_ms']:.1f} ratio={ratio:.2f}"
+    )
+    return {"latent_ms": latent["update_ms"], "primitive_ms": primitive["update_ms"]}
