@@ -26,6 +26,7 @@ from easrl.config import (
     LoggerConfig,
     PPOConfig,
     SACConfig,
+    TrainConfig,
     to_plain,
 )
 
@@ -319,7 +320,7 @@ def _check_device(device: str) -> None:
         _fail(f"device={device!r}: easrl trains on cpu or cuda; use device=cpu or device=cuda")
 
 
-def validate(cfg: Any) -> None:
+def validate(cfg: TrainConfig) -> None:
     """Checks Hydra's types cannot express, before any expensive work.
 
     Ranges (``algo.gamma`` in ``(0, 1]``, counts ``>= 1``, seeds in ``[0, 2**32)``...),
