@@ -1,6 +1,6 @@
 """What a trained macro critic thinks of macro length: Q against the executed length.
 
-EASRL-SAC's macro critic (``algo.critic_input=macro``) scores a latent by what its decoded
+EASRL-SAC's macro critic (``algo.critic.input=macro``) scores a latent by what its decoded
 macro action does: the summed actions and the relative length ``k / L``
 (:class:`~easrl.agents.networks.MacroFeatures`). :func:`critic_length_profile` holds the
 summed actions fixed and sweeps ``k``, so it shows how much the critic alone rewards short
@@ -52,7 +52,7 @@ def critic_length_profile(
 
     Args:
         loss: the run's SAC loss (``trainer.agent.loss``), whose critics read the macro
-            features from ``"macro_features"`` (``algo.critic_input=macro`` with sub-macro
+            features from ``"macro_features"`` (``algo.critic.input=macro`` with sub-macro
             samples, the Fetch preset).
         states: observations (the critics' observation keys), e.g. replayed transitions.
         action_dim: env action size.
@@ -68,8 +68,8 @@ def critic_length_profile(
     if MACRO_FEATURES_KEY not in qnet.in_keys:
         raise ValueError(
             "critic_length_profile needs a critic that scores macro features "
-            f"({MACRO_FEATURES_KEY!r} in its inputs: algo.critic_input=macro with "
-            f"algo.sub_macro_samples > 0); this one reads {qnet.in_keys}"
+            f"({MACRO_FEATURES_KEY!r} in its inputs: algo.critic.input=macro with "
+            f"algo.critic.sub_macro_samples > 0); this one reads {qnet.in_keys}"
         )
     bad = [k for k in lengths if not 1 <= int(k) <= int(max_length)]
     if bad:
