@@ -85,8 +85,8 @@ def task(cfg: DictConfig) -> None:
 
         if getattr(run.agent, "prior", None) is None:
             raise UsageError(
-                f"{cfg.run} trained without a skill prior (algo.prior.kind=none); policy=prior_mean "
-                "needs a run with algo.prior.kind=learned or standard"
+                f"{cfg.run} trained without a skill prior (algo.prior.kind=none); "
+                "policy=prior_mean needs a run with algo.prior.kind=learned or standard"
             )
         box = run.eval_env.action_spec_unbatched.space
         policy = prior_mean_policy(run.agent.prior, box.low, box.high)
