@@ -49,7 +49,7 @@ def test_profile_is_the_minimum_over_the_critics():
 def test_profile_refuses_what_it_cannot_score():
     states = TensorDict({"observation": torch.randn(4, 4)}, [4])
     latent_critic = make_sac({"observation": 4}, SPEC, sac_config(hidden=[8]))
-    with pytest.raises(ValueError, match="critic_input=macro"):
+    with pytest.raises(ValueError, match="critic.input=macro"):
         critic_length_profile(latent_critic.loss, states, 2, 4)
     with pytest.raises(ValueError, match=r"lengths must lie in 1\.\.4"):
         critic_length_profile(_macro_agent().loss, states, 2, 4, lengths=(0, 5))

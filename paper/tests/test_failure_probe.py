@@ -187,6 +187,6 @@ def test_the_prior_mean_plays_through_the_decoder_and_gets_its_own_row(tmp_path,
     actor, prior = load_probe_entries(record)
     assert prior["run"]["setting"] == actor["run"]["setting"] + "; policy: the skill prior's mean"
     out = _script(str(push_run), "episodes=1", "policy=prior_mean")
-    assert out.returncode != 0 and "algo.prior=none" in out.stderr.strip().splitlines()[-1]
+    assert out.returncode != 0 and "algo.prior.kind=none" in out.stderr.strip().splitlines()[-1]
     out = _script(str(push_run), "episodes=1", "policy=mean")
     assert out.returncode != 0 and "actor, prior_mean" in out.stderr.strip().splitlines()[-1]
