@@ -399,20 +399,32 @@ RESUMABLE_KEYS = (
 what is trained. Any other difference from the checkpoint's config refuses the resume."""
 
 
+def _unused(saved: Any, current: Any, name: str) -> bool:
+    """Whether the group ``name`` is switched off on both sides, so its other settings do not
+    act (``algo.prior`` with ``kind: none``: a preset that changes its weight does not change
+    a run without a prior)."""
+    if name != "algo.prior" or not (isinstance(saved, dict) and isinstance(current, dict)):
+        return False
+    return saved.get("kind") == current.get("kind") == "none"
+
+
 def config_differences(saved: Any, current: Any, prefix: str = "") -> list[str]:
     """``"key: saved -> current"`` for every leaf that differs (keys only one side has,
     e.g. options added to the code later, are not differences), except
-    :data:`RESUMABLE_KEYS`.
+    :data:`RESUMABLE_KEYS` and the settings of a prior both sides have switched off.
 
     Examples:
         >>> config_differences({"seed": 1, "algo": {"lr": 0.1}, "total_env_steps": 5},
         ...                    {"seed": 1, "algo": {"lr": 0.2}, "total_env_steps": 9})
         ['algo.lr: 0.1 -> 0.2']
+        >>> config_differences({"algo": {"prior": {"kind": "none", "coef": 0.01}}},
+        ...                    {"algo": {"prior": {"kind": "none", "coef": 0.001}}})
+        []
     """
     out: list[str] = []
     for key in saved.keys() & current.keys():
         name = f"{prefix}{key}"
-        if name in RESUMABLE_KEYS:
+        if name in RESUMABLE_KEYS or _unused(saved[key], current[key], name):
             continue
         a, b = saved[key], current[key]
         if isinstance(a, dict) and isinstance(b, dict):

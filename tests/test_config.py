@@ -332,3 +332,20 @@ def test_the_search_ladder_scales_ppos_rewards_for_the_critic():
     cfg = _compose("experiment=search_ladder")
     assert (cfg.algo.name, cfg.algo.reward_scale, cfg.algo.gamma) == ("ppo", 0.01, 0.99)
     validate(cfg)
+
+
+def test_resume_ignores_the_settings_of_a_prior_both_runs_have_off():
+    from dataclasses import asdict
+
+    from easrl.config import PPOConfig, PPOPriorConfig, TrainConfig, config_differences
+
+    def plain(kind, coef):
+        return asdict(TrainConfig(algo=PPOConfig(prior=PPOPriorConfig(kind=kind, coef=coef))))
+
+    assert config_differences(plain("none", 0.01), plain("none", 0.001)) == []
+    assert config_differences(plain("learned", 0.01), plain("learned", 0.001)) == [
+        "algo.prior.coef: 0.01 -> 0.001"
+    ]
+    assert config_differences(plain("none", 0.01), plain("learned", 0.01)) == [
+        "algo.prior.kind: 'none' -> 'learned'"
+    ]
