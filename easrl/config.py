@@ -8,7 +8,8 @@ Hydra's own message (``Key 'lrr' not in 'SACConfig'``).
 Schemas registered (at the top level, not in the groups, so ``--help`` lists only real
 options; a group's YAML names its schema with ``- /schema_sac@_here_``):
     ``base_config`` (the whole run, :class:`TrainConfig`), ``schema_env``, ``schema_ppo``,
-    ``schema_sac``, ``schema_action_space``, ``schema_logger``.
+    ``schema_sac``, ``schema_action_space``, ``schema_logger``, ``schema_segmentation``
+    (:class:`~easrl.demos.segmentation.SegmentationConfig`, the decoder's segmentation block).
 
 Examples:
     >>> from easrl.config import SACConfig, TrainConfig
@@ -271,6 +272,10 @@ def register_configs() -> None:
     cs.store(name="schema_sac", node=SACConfig)
     cs.store(name="schema_action_space", node=ActionSpaceConfig)
     cs.store(name="schema_logger", node=LoggerConfig)
+    from easrl.demos.segmentation import SegmentationConfig
+
+    # the decoder group's segmentation block: its heuristics take their defaults from here
+    cs.store(name="schema_segmentation", node=SegmentationConfig)
 
 
 # -- configs written before the algorithm groups were nested -------------------------------

@@ -30,12 +30,15 @@ from omegaconf import DictConfig, OmegaConf
 from torchrl.record.loggers.csv import CSVLogger
 
 from easrl.checkpoint import check_writable_dir
+from easrl.config import register_configs  # noqa: E402
 from easrl.config_validation import validate_decoder_config
 from easrl.decoders.base import save_decoder
 from easrl.decoders.build import build_decoder_from_demos, config_hash
 from easrl.demos.dataset import check_action_bounds
 from easrl.demos.segmentation import load_demos
 from easrl.errors import ConfigError, one_line_errors, run_script
+
+register_configs()  # the schemas the decoder group names (schema_segmentation)
 
 
 def decoder_path(cfg: DictConfig, dcfg: dict[str, Any]) -> Path:

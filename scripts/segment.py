@@ -21,6 +21,7 @@ import torch
 from omegaconf import DictConfig, OmegaConf
 
 from easrl.checkpoint import check_writable_dir
+from easrl.config import register_configs  # noqa: E402
 from easrl.config_validation import validate_decoder_config
 from easrl.demos.dataset import check_action_bounds
 from easrl.demos.macro import build_macro_dataset
@@ -33,6 +34,8 @@ from easrl.demos.segmentation import (
 )
 from easrl.errors import one_line_errors, run_script
 from easrl.plots import plot_segmentation
+
+register_configs()  # the schemas the decoder group names (schema_segmentation)
 
 
 @hydra.main(config_path="../conf", config_name="segment", version_base="1.3")

@@ -199,7 +199,6 @@ def test_script_help_lists_its_own_groups_resolved(script, groups):
         (["decoder.model.lr=abc"], r"decoder\.model\.lr='abc' must be float"),
         (["decoder.model.epochs=1.5"], r"decoder\.model\.epochs=1\.5 must be int"),
         (["+decoder.model.lrr=1"], r"decoder\.model\.lrr is not a setting"),
-        (["decoder.segmentation.window=x"], r"decoder\.segmentation\.window='x' must be int"),
         (["decoder.model.kernel_size=4"], r"decoder\.model: .*kernel_size must be odd"),
         (["decoder.max_length=0"], r"decoder\.max_length=0 must be a whole number >= 1"),
         (["action_space.decoder_path=nope.pt"], r"decoder_path='nope\.pt' is not a file"),
@@ -349,3 +348,23 @@ def test_resume_ignores_the_settings_of_a_prior_both_runs_have_off():
     assert config_differences(plain("none", 0.01), plain("learned", 0.01)) == [
         "algo.prior.kind: 'none' -> 'learned'"
     ]
+
+
+@pytest.mark.parametrize(
+    ("override", "message"),
+    [
+        ("decoder.segmentation.window=x", "decoder.segmentation.window=x"),
+        ("decoder.segmentation.windw=3", "decoder.segmentation.windw"),
+    ],
+)
+def test_the_segmentation_block_is_typed_by_its_schema(override, message):
+    from hydra.errors import HydraException
+    from omegaconf.errors import OmegaConfBaseException
+
+    with pytest.raises((HydraException, OmegaConfBaseException), match=message):
+        _compose(override)
+    # the heuristics the YAML leaves out take SegmentationConfig's defaults
+    from easrl.demos.segmentation import SegmentationConfig
+
+    block = _compose().decoder.segmentation
+    assert block.settle_radius == SegmentationConfig.settle_radius and block.min_distance is None
