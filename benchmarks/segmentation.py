@@ -15,7 +15,9 @@ Collects each demo set from its scripted expert, segments it with
 and prints precision / recall / F1 of the cuts against the expert's phase switches (a cut
 matches a switch within ``±3`` steps, one to one; cuts are interior, never 0 or ``T``) and
 the cuts per episode. Demo sets: RobotHand (smooth proportional control, 4 channels),
-RobotHand with noise 0.05 on the desired velocities, the four ContinuousWorld sets
+RobotHand with noise 0.05 on the desired velocities, RobotHand under the lumpy proportional
+control of real robot demos (:data:`easrl.envs.hand_experts.LUMPY_CONTROL`), the four
+ContinuousWorld sets
 (bang-bang), FetchPickAndPlace (2-step phases).
 
 Usage (options: the ``segmentation:`` block of ``conf/benchmark.yaml``):
@@ -47,6 +49,7 @@ from easrl.demos.segmentation import (  # noqa: E402
     segment_episodes,
     switch_points,
 )
+from easrl.envs.hand_experts import LUMPY_CONTROL  # noqa: E402
 
 PAPER_RULE: dict[str, Any] = {
     "window": 4,
@@ -74,6 +77,7 @@ TOLERANCE = 3
 DEMO_SETS: dict[str, tuple[str, dict[str, Any]]] = {
     "RobotHand": ("RobotHand", {}),
     "RobotHand-noise": ("RobotHand", {"noise": 0.05}),
+    "RobotHand-lumpy": ("RobotHand", {**LUMPY_CONTROL}),
     "ContinuousWorld-DownAndUp": ("ContinuousWorld-DownAndUp", {}),
     "ContinuousWorld-DownOnly": ("ContinuousWorld-DownOnly", {}),
     "ContinuousWorld-PushedDownAndUp": ("ContinuousWorld-PushedDownAndUp", {}),
@@ -96,7 +100,7 @@ def collect(set_name: str, n_demos: int, seed: int) -> tuple[list[torch.Tensor],
 
     env_name, expert_kwargs = DEMO_SETS[set_name]
     env = make_env(env_name, num_envs=1 if is_fetch(env_name) else n_demos, seed=seed)
-    if expert_kwargs.get("noise"):
+    if expert_kwargs.get("noise") or expert_kwargs.get("gain_jitter"):
         expert_kwargs = {**expert_kwargs, "seed": seed}
     expert = make_expert(env_name, env=env, **expert_kwargs)
     demos = collect_demos(env, expert, n_demos, seed=seed, progress=False, env_name=env_name)

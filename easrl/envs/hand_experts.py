@@ -40,7 +40,7 @@ import torch
 from tensordict import TensorDictBase
 from tensordict.nn import TensorDictModuleBase
 
-from easrl.envs.noise import SeededGaussianNoise
+from easrl.envs.noise import SeededGaussianNoise, SeededUniformFactor
 from easrl.envs.robot_hand import (
     OBSERVATION_LAYOUT,
     OBSERVATION_SIZE,
@@ -57,6 +57,20 @@ PHASE_NAMES: tuple[str, ...] = (
     "transport",
     "release",
 )
+LUMPY_CONTROL: dict[str, float] = {
+    "smoothing": 1.0,
+    "gain": 6.0,
+    "gain_jitter": 0.5,
+    "command_noise": 0.01,
+    "grasp_close": 0.5,
+    "grasp_open": -0.5,
+}
+""":class:`RobotHandExpert` settings whose demos look like those recorded from a real robot
+hand under proportional control: after a switch a command jumps to saturation, holds it while
+the target is far, then decays toward 0 by uneven steps (the gains change by up to ±50% per
+step); idle channels jitter by about ±0.02; the grasp channel holds ±0.5 for whole phases.
+``make_expert("RobotHand", **LUMPY_CONTROL, seed=0)``."""
+
 _XY_TARGET = ("rod", "rod", "rod", "start", "start", "basket", "basket")
 _ANGLE_TARGET = (None, "rod", "rod", "rod", "basket", "basket", "basket")  # None: angle 0
 
@@ -76,7 +90,14 @@ class RobotHandExpert(TensorDictModuleBase):
         noise: standard deviation of Gaussian noise on the *desired* velocities of the
             three velocity channels (before the smoothing, so the commands stay smooth and
             their own spread is ``noise * sqrt(smoothing / (2 - smoothing))``); 0: none.
-        seed: seeds the noise generator.
+        gain_jitter: the position and turn gains change by up to ``±gain_jitter`` (a
+            fraction) from step to step and channel to channel, as contact, lag and a real
+            controller's own dynamics make a commanded decay lumpy; 0: constant gains.
+        command_noise: standard deviation of Gaussian noise on the velocity *commands*
+            themselves (after the smoothing: an idle channel jitters around 0); 0: none.
+        grasp_close, grasp_open: the grasp channel's value while closing and opening (held
+            for whole phases: a constant channel).
+        seed: seeds the noise generators.
         observation_key: where the ``[*B, 17]`` observation is read.
 
     Examples:
@@ -101,6 +122,10 @@ class RobotHandExpert(TensorDictModuleBase):
         angle_tol: float = 0.02,
         settle_speed: float = 0.1,
         noise: float = 0.0,
+        gain_jitter: float = 0.0,
+        command_noise: float = 0.0,
+        grasp_close: float = 1.0,
+        grasp_open: float = -1.0,
         seed: int | None = None,
         observation_key: str = "observation",
     ) -> None:
@@ -110,8 +135,18 @@ class RobotHandExpert(TensorDictModuleBase):
                 raise ValueError(f"{name} must be > 0, got {value}")
         if not 0 < smoothing <= 1:
             raise ValueError(f"smoothing must lie in (0, 1], got {smoothing}")
-        if noise < 0:
-            raise ValueError(f"noise must be >= 0 (a standard deviation), got {noise}")
+        if noise < 0 or command_noise < 0:
+            raise ValueError(
+                f"noise and command_noise must be >= 0 (standard deviations), got {noise} "
+                f"and {command_noise}"
+            )
+        if not 0 <= gain_jitter < 1:
+            raise ValueError(f"gain_jitter must lie in [0, 1) (a fraction), got {gain_jitter}")
+        if not (0 < grasp_close <= 1 and -1 <= grasp_open < 0):
+            raise ValueError(
+                f"grasp_close must lie in (0, 1] and grasp_open in [-1, 0), got {grasp_close} "
+                f"and {grasp_open}"
+            )
         self.physics = physics if physics is not None else RobotHandPhysics()
         self.gain = float(gain)
         self.turn_gain = float(turn_gain)
@@ -122,16 +157,30 @@ class RobotHandExpert(TensorDictModuleBase):
         self.noise = float(noise)
         self.seed = seed
         self._noise = SeededGaussianNoise(self.noise, seed)
+        self.gain_jitter = float(gain_jitter)
+        self.command_noise = float(command_noise)
+        self.grasp_close, self.grasp_open = float(grasp_close), float(grasp_open)
+        offset = None if seed is None else int(seed)  # their own streams, from the same seed
+        self._jitter = SeededUniformFactor(self.gain_jitter, None if offset is None else offset + 1)
+        self._command_noise = SeededGaussianNoise(
+            self.command_noise, None if offset is None else offset + 2
+        )
         self.phase_names: list[str] = list(PHASE_NAMES)
         self.observation_key = observation_key
         self.in_keys = [observation_key]
         self.out_keys = ["action", "expert_phase"]
 
     def act(
-        self, observation: torch.Tensor, desired_noise: torch.Tensor | None = None
+        self,
+        observation: torch.Tensor,
+        desired_noise: torch.Tensor | None = None,
+        gain_factors: torch.Tensor | None = None,
+        command_noise: torch.Tensor | None = None,
     ) -> tuple[torch.Tensor, torch.Tensor]:
         """Actions ``[*B, 4]`` and phases ``[*B]`` (int64) for observations ``[*B, 17]``;
-        ``desired_noise`` ``[*B, 3]`` is added to the desired velocities before smoothing."""
+        ``desired_noise`` ``[*B, 3]`` is added to the desired velocities before smoothing,
+        ``gain_factors`` ``[*B, 3]`` multiply the x, y and turn gains, ``command_noise``
+        ``[*B, 3]`` is added to the velocity commands after it."""
         if observation.shape[-1] != OBSERVATION_SIZE:
             raise ValueError(
                 f"RobotHandExpert: observation must end with {OBSERVATION_SIZE} entries "
@@ -188,15 +237,21 @@ class RobotHandExpert(TensorDictModuleBase):
             if _ANGLE_TARGET[k] is not None:
                 angle_target = torch.where(m, angles[_ANGLE_TARGET[k]], angle_target)
         close = (phase >= 2) & (phase <= 5)
-        desired_xy = self.gain * (xy_target - pos)
+        factors = torch.ones_like(obs[:, :3])
+        if gain_factors is not None:
+            factors = gain_factors.reshape(-1, 3).to(obs)
+        desired_xy = self.gain * factors[:, :2] * (xy_target - pos)
         desired_xy = desired_xy / norm(desired_xy).clamp_min(1.0)
-        desired_rot = (self.turn_gain * (angle_target - angle)).clamp(-1.0, 1.0)
+        desired_rot = (self.turn_gain * factors[:, 2:] * (angle_target - angle)).clamp(-1.0, 1.0)
         if desired_noise is not None:
             eps = desired_noise.reshape(-1, 3).to(obs)
             desired_xy, desired_rot = desired_xy + eps[:, :2], desired_rot + eps[:, 2:]
         xy = vel + self.smoothing * (desired_xy - vel)
         rot = turn + self.smoothing * (desired_rot - turn)
-        grasp = torch.where(close, 1.0, -1.0).to(obs.dtype)
+        if command_noise is not None:
+            eps = command_noise.reshape(-1, 3).to(obs)
+            xy, rot = xy + eps[:, :2], rot + eps[:, 2:]
+        grasp = torch.where(close, self.grasp_close, self.grasp_open).to(obs.dtype)
         action = torch.cat((xy, rot, grasp), -1).clamp(-1.0, 1.0) + 0.0  # "+ 0": no -0.0
         return action.reshape(*batch, 4), phase.reshape(batch)
 
@@ -207,8 +262,11 @@ class RobotHandExpert(TensorDictModuleBase):
                 f"RobotHandExpert needs {self.observation_key!r} in the tensordict, got "
                 f"keys {list(tensordict.keys())}"
             )
-        noise = self._noise(obs[..., :3]) if self.noise > 0 else None
-        action, phase = self.act(obs, noise)
+        like = obs[..., :3]
+        noise = self._noise(like) if self.noise > 0 else None
+        factors = self._jitter(like) if self.gain_jitter > 0 else None
+        jitter = self._command_noise(like) if self.command_noise > 0 else None
+        action, phase = self.act(obs, noise, factors, jitter)
         tensordict.set("action", action)
         tensordict.set("expert_phase", phase)
         return tensordict

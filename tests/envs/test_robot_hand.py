@@ -285,3 +285,40 @@ def test_noise_option_is_seeded_and_keeps_success() -> None:
     stats = evaluate_robot_hand_expert(n_episodes=10, seed=1)
     assert stats["success_rate"] == 1.0 and stats["mean_phase_changes"] == 6.0
     assert stats["min_phase_length"] >= 3
+
+
+def test_lumpy_control_saturates_decays_unevenly_and_keeps_success() -> None:
+    from easrl.envs.hand_experts import LUMPY_CONTROL
+
+    env, _, td, lengths = _expert_rollout(40, 2, **LUMPY_CONTROL, seed=3)
+    again = _expert_rollout(40, 2, **LUMPY_CONTROL, seed=3)[2]
+    assert torch.equal(td["action"], again["action"])  # seeded
+    assert td["next", "terminated"].any(1).float().mean() == 1.0
+    actions, phases = td["action"], td["expert_phase"]
+    grasp = actions[..., 3][torch.arange(td.shape[1]) < lengths[:, None]]
+    assert set(grasp.unique().tolist()) == {-0.5, 0.5}  # a channel held constant per phase
+    velocity = actions[..., :3]
+    assert (velocity.abs() >= 0.99).any()  # commands saturate
+    # the decay after saturation is lumpy: the step-to-step ratio of a decaying command varies
+    x = velocity[..., 0].abs()
+    decaying = (x[:, 1:] < x[:, :-1]) & (x[:, 1:] > 0.2) & (x[:, :-1] < 0.95)
+    ratios = (x[:, 1:] / x[:, :-1].clamp_min(1e-6))[decaying]
+    assert ratios.numel() > 50 and float(ratios.std()) > 0.05
+    clean = _expert_rollout(40, 2, smoothing=1.0, gain=6.0, grasp_close=0.5, grasp_open=-0.5)[2]
+    steady = clean["action"][..., 0].abs()
+    smooth = (steady[:, 1:] < steady[:, :-1]) & (steady[:, 1:] > 0.2) & (steady[:, :-1] < 0.95)
+    smooth_ratios = (steady[:, 1:] / steady[:, :-1].clamp_min(1e-6))[smooth]
+    assert float(ratios.std()) > 2 * float(smooth_ratios.std())  # the jitter makes it lumpy
+    # the labels stay clean: every episode has the task's 6 switches
+    for i, length in enumerate(lengths.tolist()):
+        changes = int((phases[i, 1:length] != phases[i, : length - 1]).sum())
+        assert changes == 6
+
+
+def test_lumpy_options_refuse_bad_values() -> None:
+    with pytest.raises(ValueError, match="gain_jitter must lie in"):
+        RobotHandExpert(gain_jitter=1.0)
+    with pytest.raises(ValueError, match="command_noise must be >= 0"):
+        RobotHandExpert(command_noise=-0.1)
+    with pytest.raises(ValueError, match="grasp_close must lie in"):
+        RobotHandExpert(grasp_close=0.0)
