@@ -42,6 +42,7 @@ os.environ.setdefault("MUJOCO_GL", "egl")
 
 import torch  # noqa: E402
 
+from easrl.demos.cut_points import drop_decay_cuts  # noqa: E402
 from easrl.demos.segmentation import (  # noqa: E402
     SegmentationConfig,
     cut_point_scores,
@@ -72,6 +73,9 @@ ONSET: dict[str, Any] = {
 
 
 SETTLE_RADIUS = 3
+COMMAND_SPAN = 2
+"""``since-peak+command``: the default's cuts, kept only where a command changes between 2
+steps before and 2 after (:func:`easrl.demos.cut_points.drop_decay_cuts`)."""
 TOLERANCE = 3
 
 DEMO_SETS: dict[str, tuple[str, dict[str, Any]]] = {
@@ -90,7 +94,7 @@ CHANNELS = {
     "RobotHand": ["x_vel", "y_vel", "rotation", "grasp"],
     "FetchPickAndPlace": ["dx", "dy", "dz", "gripper"],
 }
-METHODS = ("paper", "onset", "onset+settle", "since-peak")
+METHODS = ("paper", "onset", "onset+settle", "since-peak", "since-peak+command")
 
 
 def collect(set_name: str, n_demos: int, seed: int) -> tuple[list[torch.Tensor], list[list[int]]]:
@@ -144,6 +148,12 @@ def run_set(set_name: str, n_demos: int, seed: int, quick: bool) -> dict[str, An
         "cuts": drop_settling_cuts(onset["cuts"], episodes, SETTLE_RADIUS),
         "distances": onset["distances"],
         "seconds": onset["seconds"],
+    }
+    since_peak = out["methods"]["since-peak"]
+    out["methods"]["since-peak+command"] = {  # a candidate rule, not yet a default
+        "cuts": drop_decay_cuts(since_peak["cuts"], episodes, COMMAND_SPAN),
+        "distances": since_peak["distances"],
+        "seconds": since_peak["seconds"],
     }
     for method in out["methods"].values():
         method["scores"] = cut_point_scores(method["cuts"], truth, tolerance=TOLERANCE)

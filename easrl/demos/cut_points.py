@@ -21,6 +21,7 @@ from torch import Tensor
 from easrl.demos.episodes import check_episodes
 
 __all__ = [
+    "drop_decay_cuts",
     "pick_peaks",
     "pick_onsets",
     "drop_settling_cuts",
@@ -175,6 +176,63 @@ def drop_settling_cuts(
                 )
             ]
         )
+    return out
+
+
+def drop_decay_cuts(
+    cut_points: Sequence[Sequence[int]],
+    episodes: Sequence[Tensor],
+    span: int = 2,
+    tolerance: float = 0.5,
+    jump: float = 0.5,
+) -> list[list[int]]:
+    """Keep only the cuts where some channel's command *changes*: between ``a[t - span]`` and
+    ``a[t + span]`` it rises in magnitude, flips sign or moves by more than ``tolerance``
+    times the channel's standard deviation other than by decaying. A channel *decays* when it
+    goes towards 0 (same sign, smaller; or to about 0) without any single step larger than
+    ``jump`` times its largest magnitude: a proportional controller's decay, whose kinks
+    (a gain that varies from step to step) an autoencoder's distance peaks on, is dropped; a
+    bang-bang stop (a command that falls to 0 in one step) is kept. A candidate rule, scored
+    by ``python scripts/benchmark.py segmentation`` (method ``since-peak+command``).
+
+    Examples:
+        >>> import torch
+        >>> x = torch.tensor([0.0, 0.0, 1.0, 1.0, 0.6, 0.5, 0.2, 0.18, 0.1, -1.0, -1.0, -0.5])
+        >>> a = torch.stack([x, torch.zeros_like(x)], -1)
+        >>> drop_decay_cuts([[2, 4, 6, 9]], [a], span=1)  # 4 and 6 are kinks of the decay
+        [[2, 9]]
+        >>> stop = torch.tensor([[0.0], [1.0], [1.0], [1.0], [0.0], [0.0]])  # bang-bang
+        >>> drop_decay_cuts([[1, 4]], [stop], span=1)
+        [[1, 4]]
+    """
+    episodes = check_episodes(episodes)
+    if len(cut_points) != len(episodes):
+        raise ValueError(
+            f"cut_points has {len(cut_points)} episodes but episodes has {len(episodes)}"
+        )
+    if span < 1:
+        raise ValueError(f"span must be >= 1 step, got {span}")
+    flat = torch.cat(episodes)
+    tol = tolerance * flat.std(0, unbiased=False).clamp_min(1e-6)
+    largest_step = jump * flat.abs().max(0).values.clamp_min(1e-6)
+    out = []
+    for cuts, ep in zip(cut_points, episodes):
+        last = ep.shape[0] - 1
+        kept = []
+        for t in cuts:
+            lo, hi = max(t - span, 0), min(t + span, last)
+            before, after = ep[lo], ep[hi]
+            changed = (after - before).abs() > tol
+            steps = ep[lo : hi + 1].diff(dim=0).abs()
+            gradual = (steps <= largest_step).all(0) if steps.shape[0] else changed
+            decays = (
+                gradual
+                & (after.abs() < before.abs())
+                & ((after.sign() == before.sign()) | (after.abs() <= tol))
+            )
+            if bool((changed & ~decays).any()):
+                kept.append(int(t))
+        out.append(kept)
     return out
 
 

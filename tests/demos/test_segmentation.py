@@ -275,3 +275,19 @@ def test_benchmark_script_smoke(tmp_path, capsys):
     assert scores["paper"]["f1"] >= 0.99 and scores["onset"]["f1"] >= 0.99
     assert (tmp_path / "segmentation_ContinuousWorld-DownOnly.png").stat().st_size > 10_000
     assert results[0]["n_demos"] == 6
+
+
+def test_drop_decay_cuts_keeps_switches_and_drops_kinks_of_a_lumpy_decay():
+    from easrl.demos.cut_points import drop_decay_cuts
+
+    # x saturates, decays by uneven steps (kinks at 5 and 7), then a new command at 10;
+    # y starts at 10 too; a bang-bang stop of y at 13 is a switch, not a decay
+    x = torch.tensor([0.0, 1.0, 1.0, 1.0, 0.8, 0.5, 0.45, 0.2, 0.15, 0.1, -1.0, -1.0, -1.0])
+    y = torch.tensor([0.0] * 10 + [1.0, 1.0, 1.0])
+    a = torch.stack([x, y], -1)
+    stop = torch.cat([a, torch.tensor([[-1.0, 0.0], [-1.0, 0.0]])])
+    assert drop_decay_cuts([[1, 5, 7, 10, 13]], [stop], span=1) == [[1, 10, 13]]
+    with pytest.raises(ValueError, match="span must be >= 1"):
+        drop_decay_cuts([[1]], [a], span=0)
+    with pytest.raises(ValueError, match="cut_points has 2 episodes"):
+        drop_decay_cuts([[1], [2]], [a])
