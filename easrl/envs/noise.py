@@ -53,7 +53,7 @@ class SeededUniformFactor(_SeededGenerator):
         return (1.0 + self.spread * (2.0 * u - 1.0)).to(device=like.device, dtype=like.dtype)
 
 
-class SeededGaussianNoise:
+class SeededGaussianNoise(_SeededGenerator):
     """``scale * N(0, 1)`` samples shaped like a tensor, from a private CPU generator.
 
     The generator is created lazily and seeded with ``seed`` (or from system entropy when
@@ -68,16 +68,9 @@ class SeededGaussianNoise:
     """
 
     def __init__(self, scale: float, seed: int | None = None) -> None:
+        super().__init__(seed)
         self.scale = float(scale)
-        self.seed = seed
-        self._generator: torch.Generator | None = None
 
     def __call__(self, like: torch.Tensor) -> torch.Tensor:
-        if self._generator is None:
-            self._generator = torch.Generator(device="cpu")
-            if self.seed is None:
-                self._generator.seed()
-            else:
-                self._generator.manual_seed(int(self.seed))
-        eps = torch.randn(like.shape, generator=self._generator, dtype=torch.float32)
+        eps = torch.randn(like.shape, generator=self.generator, dtype=torch.float32)
         return eps.to(device=like.device, dtype=like.dtype) * self.scale
