@@ -1,5 +1,9 @@
 # python scripts/benchmark.py SUITE [quick=true] [SUITE.option=value ...]
-# Each suite compares against a baseline in the same run and prints ratios.
+# Each suite compares against a baseline in the same run and prints ratios; it writes no file
+# unless an option asks for one (json=, figures=): no Hydra run folder, no log file.
+defaults:
+  - override hydra/job_logging: none
+  - _self_
 suite: all          # env | transform | sac | segmentation | training | profile | all (the first three)
 quick: false        # a short smoke run of the suite (seconds to a minute)
 threads: 1          # torch threads
@@ -58,7 +62,7 @@ hydra:
   job:
     chdir: false
   run:
-    dir: outputs/benchmark/${now:%Y-%m-%d_%H-%M-%S}
+    dir: .
   output_subdir: null
   help:
     app_name: easrl benchmark

@@ -401,7 +401,7 @@ def test_benchmark_cli_takes_the_suite_as_a_bare_word(tmp_path) -> None:
         capture_output=True,
         text=True,
         timeout=120,
-        cwd=tmp_path,  # Hydra's run folder (outputs/benchmark/<date>) goes under tmp_path
+        cwd=tmp_path,  # where a Hydra run folder would go
     )
     assert out.returncode != 0 and "unknown benchmark 'nope'" in out.stderr
     help_text = subprocess.run(
@@ -413,7 +413,7 @@ def test_benchmark_cli_takes_the_suite_as_a_bare_word(tmp_path) -> None:
     ).stdout
     assert "python scripts/benchmark.py training" in help_text
     assert _tree_outputs(root) == before  # nothing written into the working tree
-    assert list((tmp_path / "outputs" / "benchmark").glob("*"))
+    assert list(tmp_path.iterdir()) == []  # nor where it ran: no run folder, no log file
 
 
 @pytest.mark.parametrize("variant", VARIANTS)
