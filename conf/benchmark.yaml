@@ -3,6 +3,7 @@
 # unless an option asks for one (json=, figures=): no Hydra run folder, no log file.
 defaults:
   - override hydra/job_logging: none
+  - override hydra/hydra_logging: none
   - _self_
 suite: all          # env | transform | sac | segmentation | training | profile | all (the first three)
 quick: false        # a short smoke run of the suite (seconds to a minute)
