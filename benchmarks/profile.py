@@ -102,18 +102,11 @@ def time_arm(
 def main(options: Mapping[str, Any], quick: bool = False) -> dict[str, float]:
     """Profile the preset's update with the ``profile:`` options of ``conf/benchmark.yaml``;
     the baseline: primitive SAC+HER (:data:`~benchmarks.training.PRIMITIVE_OVERRIDES`)."""
-    from benchmarks.training import PRIMITIVE_OVERRIDES
+    from benchmarks.training import PRIMITIVE_OVERRIDES, preset_overrides
 
     updates = 3 if quick else int(options["updates"])
     transitions = 300 if quick else int(options["replay"])
-    common = [
-        f"experiment={options['experiment']}",
-        f"env={options['env']}",
-        f"seed={int(options['seed'])}",
-        "logger=csv",
-        "progress=false",
-        *list(options["overrides"]),
-    ]
+    common = preset_overrides(options)
     latent = time_arm([*common, "action_space=latent"], transitions, updates, profiled=True)
     primitive = time_arm(
         [*common, "action_space=primitive", *PRIMITIVE_OVERRIDES], transitions, updates, False

@@ -62,6 +62,26 @@ def compose_config(overrides: Sequence[str]) -> Any:
         return compose("config", overrides=list(overrides))
 
 
+def preset_overrides(options: Mapping[str, Any], *extra: str) -> list[str]:
+    """The training overrides of a suite's ``experiment``, ``env``, ``seed`` and
+    ``overrides`` options (CSV logs, no progress bars), ``extra`` before the user's own.
+
+    Examples:
+        >>> preset_overrides({"experiment": "e", "env": "FetchPush", "seed": 1,
+        ...                   "overrides": ["algo.lr=1e-4"]}, "plot=false")[3:]
+        ['logger=csv', 'progress=false', 'plot=false', 'algo.lr=1e-4']
+    """
+    return [
+        f"experiment={options['experiment']}",
+        f"env={options['env']}",
+        f"seed={int(options['seed'])}",
+        "logger=csv",
+        "progress=false",
+        *extra,
+        *list(options["overrides"]),
+    ]
+
+
 def warmup_env_steps(cfg: Any) -> int:
     """Env steps the random warm-up takes: ``init_random_frames`` decisions of uniform
     latents, each as long as the decoder's mean macro under such latents."""
@@ -126,19 +146,14 @@ def format_rows(rows: Sequence[Mapping[str, Any]]) -> str:
 def main(options: Mapping[str, Any], quick: bool = False) -> list[dict[str, float]]:
     """Run both arms with the ``training:`` options of ``conf/benchmark.yaml``."""
     env_steps = 300 if quick else int(options["env_steps"])
-    common = [
-        f"experiment={options['experiment']}",
-        f"env={options['env']}",
-        f"seed={int(options['seed'])}",
+    common = preset_overrides(
+        options,
         "eval_every=0",
         "checkpoint_every=0",
         f"eval_episodes={int(options['eval_episodes'])}",
-        "logger=csv",
         "plot=false",
-        "progress=false",
         f"threads={torch.get_num_threads()}",
-        *list(options["overrides"]),
-    ]
+    )
     rows = [
         run_arm(
             "EASRL-SAC (latent)",
