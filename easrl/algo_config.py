@@ -129,6 +129,13 @@ class SACCriticConfig:
     sub_macro_samples: int = 8
     """With ``input: macro``: pieces of each executed macro added as critic transitions
     (:mod:`easrl.agents.sub_macro`; 0: off)."""
+    decode_horizon: int | None = None
+    """Decode only this many steps of a latent the critics score (fresh actor latents, the
+    TD target's next latents, behaviour cloning's) where its macro has stopped within them
+    (soft probability of still running below 1e-6), the whole ``L_max`` of the others: the
+    same features, fewer steps computed (FAVAE decoders;
+    :meth:`~easrl.decoders.favae.FAVAEDecoder.decode_with_mask`).
+    ``null``: always the whole sequence."""
     q_init: float | None = None
     """The critics' initial output (last layer's bias); ``null``: PyTorch's (near 0). At
     ``-1 / (1 - gamma)`` an untrained critic does not rank macros by length."""

@@ -119,6 +119,16 @@ def _check_sac_groups(algo: SACConfig) -> None:
     _check_range(schedule, "utd_ratio", 0.0, None, "algo.schedule.", low_open=True)
     _check_range(schedule, "actor_every", 1, None, "algo.schedule.", integer=True)
     _check_range(critic, "sub_macro_samples", 0, None, "algo.critic.", integer=True)
+    if critic.decode_horizon is not None:
+        _check_range(
+            critic,
+            "decode_horizon",
+            1,
+            None,
+            "algo.critic.",
+            integer=True,
+            hint=" (decoded steps; null: all of them)",
+        )
     if critic.q_init is not None:
         _check_range(critic, "q_init", None, None, "algo.critic.")
     _check_range(prior, "init_steps", 0, None, "algo.prior.", integer=True)

@@ -22,3 +22,7 @@ schedule:
   # primitive actions, 2 per decision for latent macro actions
   utd_ratio: ${action_space.utd_ratio}
   utd_basis: ${action_space.utd_basis}
+critic:
+  # the critics decode a latent only as deep as its macro runs (the same features and
+  # gradients, fewer steps computed; null: always L_max steps; docs/throughput.md)
+  decode_horizon: 16

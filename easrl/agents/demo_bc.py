@@ -147,7 +147,7 @@ class QFilteredBC:
             target = demo.get(MACRO_FEATURES_KEY).to(mine.dtype)
             error = (mine - target).pow(2).sum(-1)
         else:  # the demo's own actions over the steps the policy's macro runs
-            steps, running = self.features.decoder.decode_with_mask(action)
+            steps, running = self.features.decoder.decode_with_mask(action, self.features.horizon)
             mine = summarise_macro(steps, running).to(action.dtype)  # for the Q-filter
             expert = demo.get(DEMO_ACTIONS_KEY).to(steps.dtype)
             running = running * demo.get(DEMO_VALID_KEY).to(steps.dtype)

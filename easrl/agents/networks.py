@@ -215,6 +215,9 @@ class MacroFeatures(nn.Module):
     Args:
         decoder: the :class:`~easrl.decoders.base.ActionSequenceDecoder` the env's
             :class:`~easrl.transform.LatentActionTransform` uses.
+        include_latent: prepend ``z`` itself (``False``: the macro's features only).
+        horizon: decode that many steps of a macro that stops well before them, the whole
+            sequence of the others (``decode_with_mask``'s ``horizon``; ``None``: always whole).
 
     Examples:
         >>> import torch
@@ -226,7 +229,9 @@ class MacroFeatures(nn.Module):
         torch.Size([5, 6])
     """
 
-    def __init__(self, decoder: nn.Module, include_latent: bool = True) -> None:
+    def __init__(
+        self, decoder: nn.Module, include_latent: bool = True, horizon: int | None = None
+    ) -> None:
         super().__init__()
         # a plain attribute outside nn.Module's registry: frozen, not a critic parameter
         # (and no weight gradients: backward only goes through it, to z)
@@ -234,6 +239,7 @@ class MacroFeatures(nn.Module):
         decoder.requires_grad_(False)
         self.latent_dim = int(decoder.latent_dim)
         self.include_latent = bool(include_latent)
+        self.horizon = None if horizon is None else int(horizon)
         self.out_features = self.latent_dim * self.include_latent + int(decoder.action_dim) + 1
 
     @property
@@ -242,7 +248,7 @@ class MacroFeatures(nn.Module):
 
     def forward(self, z: Tensor) -> Tensor:
         dec = self._decoder
-        actions, running = dec.decode_with_mask(z)  # straight-through if learned
+        actions, running = dec.decode_with_mask(z, self.horizon)  # straight-through if learned
         macro = summarise_macro(actions, running).to(z.dtype)
         return torch.cat([z, macro], dim=-1) if self.include_latent else macro
 

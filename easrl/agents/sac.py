@@ -342,7 +342,9 @@ def make_sac(
         )
     features = None
     if macro_decoder is not None:
-        features = MacroFeatures(macro_decoder, include_latent=not macro_only)
+        features = MacroFeatures(
+            macro_decoder, include_latent=not macro_only, horizon=cfg.critic.decode_horizon
+        )
     qvalue = make_qvalue(
         obs_sizes,
         int(action_spec.shape[-1]),

@@ -167,13 +167,15 @@ class ActionSequenceDecoder(nn.Module):
     def forward(self, z: Tensor) -> tuple[Tensor, Tensor]:
         return self.decode(z)
 
-    def decode_with_mask(self, z: Tensor) -> tuple[Tensor, Tensor]:
+    def decode_with_mask(self, z: Tensor, horizon: int | None = None) -> tuple[Tensor, Tensor]:
         """``(actions [*B, L, A], running [*B, L])``: ``running`` is 1.0 on executed steps.
 
         For gradient-based users (a critic that scores ``z`` by its macro action): decoders
         whose length comes from differentiable scores override this so that ``running``
         carries a gradient (straight-through); the default mask is constant. Lengths are
-        floored at :attr:`min_length`, as the transform executes them.
+        floored at :attr:`min_length`, as the transform executes them. ``horizon`` lets a
+        decoder compute fewer steps where the macro has stopped before them (FAVAE); the
+        others ignore it.
         """
         actions, lengths = self.decode(z)
         steps = torch.arange(actions.shape[-2], device=actions.device)

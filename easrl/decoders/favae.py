@@ -54,6 +54,14 @@ __all__ = [
 ]
 
 
+HORIZON_TOLERANCE = 1e-6
+"""A macro's decode stops at a horizon when it has stopped before it and its soft probability
+of still running there is below this (:meth:`FAVAEDecoder.decode_with_mask`)."""
+
+OFF_LOGIT = 30.0
+"""The on/off logits (``-OFF_LOGIT``, ``+OFF_LOGIT``) of steps past a decode horizon."""
+
+
 def default_units(action_dim: int) -> list[int]:
     """The paper's latent units per ladder: ``[4, 2, 1]`` for 2-D actions (ContinuousWorld),
     ``[12, 8, 4]`` for larger action spaces (RobotHand / Fetch).
@@ -223,8 +231,10 @@ class FAVAEDecoder(ActionSequenceDecoder):
             "z_clip": self.z_clip,
         }
 
-    def decode_raw(self, z: Tensor) -> Tensor:
-        """``z [*B, D]`` -> the model's raw output ``[*B, L, A+2]`` (normalised, logits)."""
+    def decode_raw(self, z: Tensor, horizon: int | None = None) -> Tensor:
+        """``z [*B, D]`` -> the model's raw output ``[*B, L, A+2]`` (normalised, logits).
+
+        With ``horizon``, see :meth:`decode_with_mask`."""
         self.check_latent(z)
         if not bool(torch.isfinite(z).all()):
             raise LatentActionError(
@@ -234,14 +244,41 @@ class FAVAEDecoder(ActionSequenceDecoder):
         batch = z.shape[:-1]
         if not z.requires_grad and torch.is_grad_enabled():
             with torch.no_grad():  # RL-time decoding: no autograd graph
-                return self.decode_raw(z)
+                return self.decode_raw(z, horizon)
         z = (
             z.reshape(-1, self.latent_dim)
             .to(self.action_mean.dtype)
             .clamp(-self.z_clip, self.z_clip)
         )
-        out = self.model.decode(z)
+        if horizon is None or int(horizon) >= self.max_length:
+            out = self.model.decode(z)
+        else:
+            out = self._decode_within(z, int(horizon))
         return out.reshape(*batch, self.max_length, self.action_dim + 2)
+
+    def _decode_within(self, z: Tensor, horizon: int) -> Tensor:
+        """The raw output of ``z [N, D]``, decoded ``horizon`` steps deep where that suffices.
+
+        Every latent is decoded for ``horizon`` steps. Where its macro stops within them and
+        its soft probability of still running at the last of them is below
+        :data:`HORIZON_TOLERANCE`, the steps past ``horizon`` are filled with "off" (logits
+        ``-/+ OFF_LOGIT``, normalised action 0); the other latents are decoded whole.
+        """
+        if horizon < 1:
+            raise ValueError(f"a decode horizon must be >= 1 step, got {horizon}")
+        A = self.action_dim
+        head = self.model.decode(z, steps=horizon)
+        on, off = head[..., A], head[..., A + 1]
+        p_run = torch.sigmoid(on[:, 1:] - off[:, 1:])  # step 0 always runs
+        still = p_run.log().sum(-1) >= math.log(HORIZON_TOLERANCE)
+        whole = still | (lengths_from_on_off(on, off) >= horizon)
+        tail = head.new_zeros(z.shape[0], self.max_length - horizon, A + 2)
+        tail[..., A], tail[..., A + 1] = -OFF_LOGIT, OFF_LOGIT
+        out = torch.cat([head, tail], dim=1)
+        if bool(whole.any()):
+            rows = whole.nonzero().squeeze(1)
+            out = out.index_put((rows,), self.model.decode(z[rows]))
+        return out
 
     def lengths_of(self, out: Tensor) -> Tensor:
         """Lengths from a raw output's on/off logit channels."""
@@ -254,15 +291,34 @@ class FAVAEDecoder(ActionSequenceDecoder):
         actions = self.clip_actions(out[..., :A] * self.action_std + self.action_mean)
         return actions, self.lengths_of(out)
 
-    def decode_with_mask(self, z: Tensor) -> tuple[Tensor, Tensor]:
+    def decode_with_mask(self, z: Tensor, horizon: int | None = None) -> tuple[Tensor, Tensor]:
         """The executed-step mask, with a straight-through gradient from the on/off logits.
 
         Forward it is the hard mask of :meth:`decode`'s length; backward it is the soft
         probability of still running, ``prod_{m <= j} sigmoid(on_m - off_m)`` (step 0
         always runs), so gradients reach the macro's length as well as its actions. With a
         :attr:`min_length` floor the first ``min_length`` steps always run.
+
+        ``horizon`` (``None``: ``L_max``) decodes only that many steps of every latent whose
+        macro stops before them with a soft probability of still running there below
+        :data:`HORIZON_TOLERANCE`, and the whole sequence of the others: the actions,
+        lengths and hard mask are those of the whole decode, and the backward pass leaves
+        out only the soft mask's tail past ``horizon`` (below that probability). A critic
+        scoring short macros pays for their steps only (``algo.critic.decode_horizon``).
+
+        Examples:
+            >>> import torch
+            >>> dec = FAVAEDecoder(action_dim=2, max_length=40, units=[2, 1])
+            >>> z = torch.randn(16, 3)
+            >>> actions, mask = dec.decode_with_mask(z)
+            >>> cut_actions, cut_mask = dec.decode_with_mask(z, horizon=12)
+            >>> bool(torch.equal(mask, cut_mask))
+            True
+            >>> torch.allclose(actions * mask[..., None], cut_actions * cut_mask[..., None],
+            ...                atol=1e-5)
+            True
         """
-        out = self.decode_raw(z)
+        out = self.decode_raw(z, horizon)
         A = self.action_dim
         actions = self.clip_actions(out[..., :A] * self.action_std + self.action_mean)
         lengths = self.floor_lengths(self.lengths_of(out))

@@ -93,15 +93,34 @@ class FAVAE(nn.Module):
             logvars.append(logvar.clamp(-12.0, 8.0))
         return mus, logvars
 
-    def decode(self, z: Tensor) -> Tensor:
-        """``z [B, sum(units)]`` -> ``[B, L, A+2]`` (normalised action means, on/off logits)."""
+    def decode(self, z: Tensor, steps: int | None = None) -> Tensor:
+        """``z [B, sum(units)]`` -> ``[B, L, A+2]`` (normalised action means, on/off logits).
+
+        With ``steps`` (< ``L_max``) only the first ``steps`` outputs are computed, as
+        ``[B, steps, A+2]``: the same values as the first ``steps`` of the whole sequence
+        (the convolution reads ``kernel_size // 2`` columns past each output, so that many
+        more columns of the linear map are computed and dropped after it).
+
+        Examples:
+            >>> import torch
+            >>> m = FAVAE(action_dim=2, max_length=20, units=[2, 1])
+            >>> z = torch.randn(3, 3)
+            >>> torch.allclose(m.decode(z, steps=8), m.decode(z)[:, :8], atol=1e-6)
+            True
+        """
         zs = z.split(self.units, dim=-1)
         h = None
         for l in reversed(range(len(self.units))):  # noqa: E741
             inp = zs[l] if h is None else torch.cat([zs[l], h], dim=-1)
             h = F.elu(self.top_down[l](inp))
-        seq = self.to_seq(h).view(-1, self.channels, self.max_length)
-        return self.decode_steps(seq)
+        if steps is None or steps >= self.max_length:
+            seq = self.to_seq(h).view(-1, self.channels, self.max_length)
+            return self.decode_steps(seq)
+        columns = min(int(steps) + self.out[1].padding[0], self.max_length)
+        weight = self.to_seq.weight.view(self.channels, self.max_length, -1)[:, :columns]
+        bias = self.to_seq.bias.view(self.channels, self.max_length)[:, :columns]
+        seq = F.linear(h, weight.reshape(-1, weight.shape[-1]), bias.reshape(-1))
+        return self.decode_steps(seq.view(-1, self.channels, columns))[:, : int(steps)]
 
     def decode_steps(self, seq: Tensor) -> Tensor:
         """``self.out`` on ``seq [B, C, L]``, as ``[B, L, A+2]``.

@@ -192,3 +192,47 @@ def test_channels_last_decode_matches_the_sequential_output_stack():
     (g_ref,) = torch.autograd.grad(reference.square().sum(), seq)
     (g_fast,) = torch.autograd.grad(fast.square().sum(), seq)
     torch.testing.assert_close(g_fast, g_ref, rtol=1e-5, atol=1e-5)
+
+
+@pytest.fixture(scope="module")
+def long_horizon_decoder():
+    """A FAVAE over 24-step sequences whose macros run 3 or 6 steps."""
+    g = torch.Generator().manual_seed(1)
+    eps, cuts = [], []
+    for _ in range(24):
+        a = 0.3 + 0.5 * torch.rand(1, generator=g).item()
+        eps.append(
+            torch.cat([torch.tensor([[a, -a]]).expand(3, 2), torch.tensor([[-a, a]]).expand(6, 2)])
+        )
+        cuts.append([3])
+    ds = build_macro_dataset(eps, cuts, max_length=24, action_low=-1.0, action_high=1.0)
+    cfg = FAVAEConfig(units=[2, 1], channels=16, hidden=32, epochs=150, batch_size=16, beta=0.01)
+    return train_favae(ds, cfg, progress=False)[0]
+
+
+def test_a_decode_horizon_gives_the_whole_decode_s_features_and_gradients(long_horizon_decoder):
+    """``decode_with_mask(z, horizon)`` computes fewer steps where the macro stopped before
+    them: masks, executed actions and the gradient to z are those of the whole decode, also
+    for latents whose macro runs past the horizon (decoded whole)."""
+    from easrl.agents.networks import summarise_macro
+
+    dec = long_horizon_decoder
+    z = torch.cat([torch.randn(60, dec.latent_dim), torch.full((4, dec.latent_dim), 40.0)])
+    _, lengths = dec.decode(z)
+    assert bool((lengths < 8).any())
+    for horizon in (6, 10, 24, 100):
+        whole_z, cut_z = z.clone().requires_grad_(), z.clone().requires_grad_()
+        actions, mask = dec.decode_with_mask(whole_z)
+        cut_actions, cut_mask = dec.decode_with_mask(cut_z, horizon=horizon)
+        assert cut_actions.shape == actions.shape and torch.equal(cut_mask, mask)
+        torch.testing.assert_close(
+            cut_actions * cut_mask[..., None], actions * mask[..., None], atol=1e-5, rtol=1e-5
+        )
+        summarise_macro(actions, mask).sum().backward()
+        summarise_macro(cut_actions, cut_mask).sum().backward()
+        torch.testing.assert_close(cut_z.grad, whole_z.grad, atol=1e-4, rtol=1e-3)
+
+
+def test_a_decode_horizon_must_be_positive(long_horizon_decoder):
+    with pytest.raises(ValueError, match="horizon"):
+        long_horizon_decoder.decode_with_mask(torch.zeros(2, 3), horizon=0)
