@@ -5,8 +5,8 @@ fills the replay buffer with ``profile.replay`` transitions of random latents (r
 collection through the transform, relabelled as in training), then times
 ``profile.updates`` updates (each on a batch sampled as the run samples it, demo share
 included) and prints torch.profiler's top operators by self CPU time. The baseline in the
-same run is primitive SAC+HER's update on the same preset (no prior, no demos: the
-``training`` suite's primitive arm), so the last line reads
+same run is primitive SAC+HER's update with the same demos (``profile.primitive_experiment``,
+``fetch_pick_and_place_demos``: the ``training`` suite's primitive arm), so the last line reads
 ``profile ms per update: latent=<x> primitive=<y> ratio=<x/y>``.
 
 Usage (options: the ``profile:`` block of ``conf/benchmark.yaml``):
@@ -101,15 +101,20 @@ def time_arm(
 
 def main(options: Mapping[str, Any], quick: bool = False) -> dict[str, float]:
     """Profile the preset's update with the ``profile:`` options of ``conf/benchmark.yaml``;
-    the baseline: primitive SAC+HER (:data:`~benchmarks.training.PRIMITIVE_OVERRIDES`)."""
-    from benchmarks.training import PRIMITIVE_OVERRIDES, preset_overrides
+    the baseline: SAC+HER with the same demos (``profile.primitive_experiment``)."""
+    from benchmarks.training import preset_overrides
 
     updates = 3 if quick else int(options["updates"])
     transitions = 300 if quick else int(options["replay"])
-    common = preset_overrides(options)
-    latent = time_arm([*common, "action_space=latent"], transitions, updates, profiled=True)
+    latent = time_arm(
+        [*preset_overrides(options), "action_space=latent"], transitions, updates, profiled=True
+    )
+    primitive_options = {**options, "experiment": options["primitive_experiment"]}
     primitive = time_arm(
-        [*common, "action_space=primitive", *PRIMITIVE_OVERRIDES], transitions, updates, False
+        [*preset_overrides(primitive_options), "action_space=primitive"],
+        transitions,
+        updates,
+        False,
     )
     print(
         f"latent preset: replay {latent['replay']} transitions, mean macro length "

@@ -1,24 +1,28 @@
-"""Benchmark training throughput: EASRL-SAC against our primitive SAC+HER, same env steps.
+"""Benchmark what a whole training run costs: EASRL-SAC's Fetch preset against SAC+HER with
+the same demos.
 
 Both arms run the real training loop (:func:`easrl.train.run.run_from_config`) on
-FetchPickAndPlace with the Fetch preset of EASRL-SAC (``fetch_pick_and_place_prior``: the
-learned skill prior, 2 updates per decision): EASRL-SAC in the preset decoder's latent space
-(``action_space=latent``) and our SAC+HER on primitive actions (``action_space=primitive``
-with :data:`PRIMITIVE_OVERRIDES`: no prior, 1 update per env step, no alpha cap, SAC's
-entropy in the TD target, no macro floor, no demo replay, i.e. the SAC+HER of the
-``paper_fetch`` and ``fetch_pick_and_place`` sweeps and of
-``experiment=fetch_pick_and_place_her``).
-Each runs ``training.env_steps`` env steps after its random warm-up (the loop's timers start
-at the first gradient update) and reports env steps/s, ms per update, updates per env step,
-and the ms per env step spent collecting vs updating. The last line reads
-``training env steps/s: latent=<x> primitive=<y> ratio=<x/y>``.
+FetchPickAndPlace, each with its preset as configured: EASRL-SAC with
+``fetch_pick_and_place_prior`` (the learned skill prior, demo replay, Q-filtered behaviour
+cloning toward the demos' steps, 2 updates per decision) in the preset decoder's latent
+space, and SAC+HER with ``fetch_pick_and_place_demos`` (the same 100 demos replayed as half
+of every batch, Q-filtered behaviour cloning, 1 update per env step; Nair et al. 2018's
+recipe) on primitive actions.
+
+Each arm trains ``training.env_steps`` env steps after its random warm-up (the loop's timers
+start at the first gradient update). That window gives the cost of one update and of
+collecting one decision; the printed whole run (:func:`whole_run`) scales them to
+``training.run_env_steps`` with the macro length of a real run: the latent policy's executed
+macros shorten from 8-17 env steps early on to about 4.4 over a whole 200k run
+(``training.run_macro_length``, read from the preset's recorded runs), so a 3,000-step window
+alone overstates the latent arm's speed several times. The last line reads
+``training env steps/s: latent=<x> primitive=<y> ratio=<x/y>``, for whole runs.
 
 Usage (options: the ``training:`` block of ``conf/benchmark.yaml``):
     python scripts/benchmark.py training                          # 3,000 env steps per arm
     python scripts/benchmark.py training training.env_steps=500   # a quicker look
-    python scripts/benchmark.py training \
-        "training.latent_overrides=['algo.schedule.utd_basis=env_steps','algo.schedule.utd_ratio=1']"
-    python scripts/benchmark.py training training.experiment=paper_fetch   # no prior (experiment 6)
+    python scripts/benchmark.py training "training.latent_overrides=['algo.schedule.utd_ratio=1']"
+    python scripts/benchmark.py training training.primitive_experiment=fetch_pick_and_place_her
 
 The first run on a fresh machine also builds the preset's decoder (demos, segmentation and
 a 1000-epoch FAVAE: several minutes), cached under ``artifacts/`` for the next.
@@ -27,6 +31,7 @@ a 1000-epoch FAVAE: several minutes), cached under ``artifacts/`` for the next.
 from __future__ import annotations
 
 import tempfile
+import time
 from collections.abc import Mapping, Sequence
 from pathlib import Path
 from typing import Any
@@ -34,19 +39,6 @@ from typing import Any
 import torch
 
 CONF_DIR = Path(__file__).resolve().parents[1] / "conf"
-PRIMITIVE_OVERRIDES = (
-    "algo.prior.kind=none",
-    "algo.schedule.utd_basis=env_steps",
-    "algo.schedule.utd_ratio=1",
-    "algo.prior.max_alpha=null",
-    "algo.critic.kl_in_target=true",
-    "action_space.min_macro_length=1",
-    "algo.demos.fraction=0",
-    "algo.demos.bc_weight=0",
-)
-"""The primitive arm is plain SAC+HER whatever the preset: a skill prior lives in a latent
-space, and SAC+HER takes one update per env step (for primitive actions a decision *is* an
-env step, so a preset's "2 per decision" would double its updates)."""
 
 
 def compose_config(overrides: Sequence[str]) -> Any:
@@ -103,8 +95,9 @@ def warmup_env_steps(cfg: Any) -> int:
     return int(decisions * float(length.float().mean()))
 
 
-def run_arm(name: str, overrides: Sequence[str], env_steps: int) -> dict[str, float]:
-    """Train one arm for ``env_steps`` after its warm-up; its throughput figures."""
+def run_arm(name: str, overrides: Sequence[str], env_steps: int) -> dict[str, Any]:
+    """Train one arm for ``env_steps`` after its warm-up; its throughput figures over that
+    window, with the config's update schedule for :func:`whole_run`."""
     from easrl.train.run import run_from_config
 
     cfg = compose_config(overrides)
@@ -113,16 +106,81 @@ def run_arm(name: str, overrides: Sequence[str], env_steps: int) -> dict[str, fl
         summary = run_from_config(cfg, run_dir)
     timing = summary["timing"]
     steps = max(int(timing["env_steps"]), 1)
+    decisions = max(int(timing["decisions"]), 1)
     seconds = timing["collect_s"] + timing["update_s"]
     return {
         "arm": name,
         "env_steps": steps,
+        "decisions": decisions,
+        "collect_s": float(timing["collect_s"]),
         "env_steps_per_s": steps / max(seconds, 1e-9),
         "ms_per_update": 1e3 * timing["update_s"] / max(int(timing["updates"]), 1),
         "updates_per_env_step": int(timing["updates"]) / steps,
         "collect_ms_per_env_step": 1e3 * timing["collect_s"] / steps,
         "update_ms_per_env_step": 1e3 * timing["update_s"] / steps,
-        "macro_length": steps / max(int(timing["decisions"]), 1),
+        "macro_length": steps / decisions,
+        "env_name": str(cfg.env.name),
+        "utd_basis": str(cfg.algo.schedule.utd_basis),
+        "utd_ratio": float(cfg.algo.schedule.utd_ratio),
+        "primitive": cfg.action_space.kind == "primitive",
+    }
+
+
+def mujoco_step_ms(env_name: str, steps: int = 2000) -> float:
+    """Milliseconds per ``step`` of the raw gymnasium env behind ``env_name`` (random actions,
+    resets included): the part of collection that grows with env steps, not decisions."""
+    import gymnasium as gym
+
+    from easrl.envs import FETCH_IDS
+
+    env = gym.make(FETCH_IDS[env_name])
+    env.reset(seed=0)
+    env.action_space.seed(0)
+    start = time.perf_counter()
+    for _ in range(int(steps)):
+        _, _, terminated, truncated, _ = env.step(env.action_space.sample())
+        if terminated or truncated:
+            env.reset()
+    env.close()
+    return 1e3 * (time.perf_counter() - start) / max(int(steps), 1)
+
+
+def whole_run(
+    row: Mapping[str, Any], run_env_steps: int, run_macro_length: float, step_ms: float
+) -> dict[str, float]:
+    """A whole run's figures from a timed window (:func:`run_arm`).
+
+    The window gives the cost of an update and the collection cost per decision beyond the
+    simulator's own steps (``step_ms`` per env step, :func:`mujoco_step_ms`); the run makes
+    ``run_env_steps / run_macro_length`` decisions (primitive actions: one per env step) and
+    the config's updates per decision or per env step. So the estimate is
+    ``updates * ms_per_update + decisions * collect_ms_per_decision + env_steps * step_ms``
+    (evaluation and checkpoints left out, as in the window).
+
+    Examples:
+        >>> row = {"env_steps": 1000, "decisions": 100, "collect_s": 0.3, "ms_per_update": 20.0,
+        ...        "utd_basis": "decisions", "utd_ratio": 2.0, "primitive": False}
+        >>> out = whole_run(row, 200_000, 4.0, step_ms=0.1)
+        >>> out["decisions"], out["updates"], round(out["collect_ms_per_decision"], 2)
+        (50000, 100000, 2.0)
+    """
+    steps = int(run_env_steps)
+    length = 1.0 if row["primitive"] else float(run_macro_length)
+    decisions = int(round(steps / length))
+    per = {"decisions": decisions, "env_steps": steps, "transitions": decisions}
+    updates = int(round(float(row["utd_ratio"]) * per[str(row["utd_basis"])]))
+    window_steps_ms = int(row["env_steps"]) * float(step_ms)
+    per_decision = max(1e3 * float(row["collect_s"]) - window_steps_ms, 0.0) / int(row["decisions"])
+    update_s = updates * float(row["ms_per_update"]) / 1e3
+    collect_s = (decisions * per_decision + steps * float(step_ms)) / 1e3
+    return {
+        "decisions": decisions,
+        "updates": updates,
+        "collect_ms_per_decision": per_decision,
+        "update_s": update_s,
+        "collect_s": collect_s,
+        "train_min": (update_s + collect_s) / 60.0,
+        "env_steps_per_s": steps / max(update_s + collect_s, 1e-9),
     }
 
 
@@ -143,33 +201,72 @@ def format_rows(rows: Sequence[Mapping[str, Any]]) -> str:
     return "\n".join([head, *body])
 
 
-def main(options: Mapping[str, Any], quick: bool = False) -> list[dict[str, float]]:
-    """Run both arms with the ``training:`` options of ``conf/benchmark.yaml``."""
+def format_whole_runs(
+    rows: Sequence[Mapping[str, Any]], runs: Sequence[Mapping[str, Any]], run_env_steps: int
+) -> str:
+    """A markdown table of :func:`whole_run` estimates beside their arms."""
+    head = (
+        f"| arm ({run_env_steps:,} env steps) | decisions | updates | updates/env step | "
+        "ms/update | collect ms/decision | train min | env steps/s |\n"
+        "|---|---:|---:|---:|---:|---:|---:|---:|"
+    )
+    body = [
+        f"| {r['arm']} | {w['decisions']:,} | {w['updates']:,} | "
+        f"{w['updates'] / run_env_steps:.3f} | {r['ms_per_update']:.1f} | "
+        f"{w['collect_ms_per_decision']:.2f} | {w['train_min']:.1f} | {w['env_steps_per_s']:.1f} |"
+        for r, w in zip(rows, runs)
+    ]
+    return "\n".join([head, *body])
+
+
+def main(options: Mapping[str, Any], quick: bool = False) -> list[dict[str, Any]]:
+    """Run both arms with the ``training:`` options of ``conf/benchmark.yaml``: a timed window
+    of each, then the whole run it implies (:func:`whole_run`)."""
     env_steps = 300 if quick else int(options["env_steps"])
-    common = preset_overrides(
-        options,
+    timing = (
         "eval_every=0",
         "checkpoint_every=0",
         f"eval_episodes={int(options['eval_episodes'])}",
         "plot=false",
         f"threads={torch.get_num_threads()}",
     )
+    latent_options = dict(options)
+    primitive_options = {**options, "experiment": options["primitive_experiment"]}
     rows = [
         run_arm(
-            "EASRL-SAC (latent)",
-            [*common, "action_space=latent", *list(options.get("latent_overrides") or [])],
+            f"EASRL-SAC (latent, {options['experiment']})",
+            [
+                *preset_overrides(latent_options, *timing),
+                "action_space=latent",
+                *list(options.get("latent_overrides") or []),
+            ],
             env_steps,
         ),
         run_arm(
-            "SAC+HER (primitive)",
-            [*common, "action_space=primitive", *PRIMITIVE_OVERRIDES],
+            f"SAC+HER (primitive, {options['primitive_experiment']})",
+            [
+                *preset_overrides(primitive_options, *timing),
+                "action_space=primitive",
+                *list(options.get("primitive_overrides") or []),
+            ],
             env_steps,
         ),
     ]
+    print(f"window: {env_steps:,} env steps per arm after its warm-up")
     print(format_rows(rows))
-    latent, primitive = rows[0]["env_steps_per_s"], rows[1]["env_steps_per_s"]
+    step_ms = mujoco_step_ms(str(rows[0]["env_name"]), 200 if quick else 2000)
+    run_steps, run_length = int(options["run_env_steps"]), float(options["run_macro_length"])
+    runs = [whole_run(r, run_steps, run_length, step_ms) for r in rows]
+    print(
+        f"whole runs: {run_steps:,} env steps, the latent policy's macros {run_length:g} env "
+        f"steps long (training.run_macro_length), simulator {step_ms:.3f} ms per env step"
+    )
+    print(format_whole_runs(rows, runs, run_steps))
+    latent, primitive = runs[0]["env_steps_per_s"], runs[1]["env_steps_per_s"]
     print(
         f"training env steps/s: latent={latent:.1f} primitive={primitive:.1f} "
         f"ratio={latent / primitive:.2f}"
     )
+    for row, run in zip(rows, runs):
+        row["whole_run"] = run
     return rows

@@ -41,17 +41,24 @@ segmentation:       # Algorithm 1's cuts against the experts' phase switches: pa
   json: null             # write the scores to this JSON file
   markdown: false        # print a Markdown table too
 
-training:           # EASRL-SAC vs SAC+HER training throughput, same env steps
-  experiment: fetch_pick_and_place_prior  # the preset both arms use (latent / primitive: plain SAC+HER)
+training:           # a whole run's cost: EASRL-SAC's Fetch preset vs SAC+HER with the same demos
+  experiment: fetch_pick_and_place_prior            # the latent arm, as configured (prior, demo replay, BC)
+  primitive_experiment: fetch_pick_and_place_demos  # the primitive arm: SAC+HER + the same demos + Q-filtered BC
   env: FetchPickAndPlace
   env_steps: 3000        # env steps timed per arm, after its random warm-up
+  run_env_steps: 200000  # the whole run the window is scaled to
+  # the latent policy's mean executed macro over a whole run: the preset's recorded 200k runs
+  # executed 4.10, 3.86, 4.88 and 4.69 env steps per decision (paper/results/fetch_pick_and_place)
+  run_macro_length: 4.38
   seed: 0
   eval_episodes: 1       # the final evaluation is not timed; keep it short
-  overrides: []          # more training overrides for both arms, e.g. "['algo.schedule.utd_ratio=2']" (quoted)
-  latent_overrides: []   # overrides for the EASRL-SAC arm only, e.g. "['algo.schedule.utd_basis=decisions']"
+  overrides: []          # more training overrides for both arms, e.g. "['algo.lr=3e-4']" (quoted)
+  latent_overrides: []   # overrides for the EASRL-SAC arm only, e.g. "['algo.schedule.utd_ratio=1']"
+  primitive_overrides: []  # overrides for the SAC+HER arm only
 
 profile:            # one SAC update of the preset under torch.profiler, against batch sampling alone
   experiment: fetch_pick_and_place_prior  # prior + demo replay + Q-filtered BC, as configured
+  primitive_experiment: fetch_pick_and_place_demos  # the baseline: SAC+HER with the same demos
   env: FetchPickAndPlace
   seed: 0
   replay: 2000           # transitions of random latents collected before timing
