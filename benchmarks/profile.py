@@ -54,6 +54,15 @@ def _ms_per_call(fn: Callable[[], Any], calls: int) -> float:
     return 1e3 * (time.perf_counter() - start) / max(calls, 1)
 
 
+def _macro_features(agent: Any) -> Any:
+    """The critics' :class:`~easrl.agents.networks.MacroFeatures` (``None`` without one)."""
+    from easrl.agents.networks import MacroFeatures
+
+    loss = getattr(agent, "loss", None)
+    found = [m for m in loss.modules() if isinstance(m, MacroFeatures)] if loss else []
+    return found[0] if found else None
+
+
 def time_arm(
     overrides: list[str], transitions: int, updates: int, profiled: bool
 ) -> dict[str, Any]:
@@ -90,7 +99,16 @@ def time_arm(
             "replay": len(run.replay),
             "batch_size": batch_size,
             "profile": None,
+            "whole_decode_ms": None,
         }
+        features = _macro_features(run.agent)
+        if features is not None and features.horizon is not None:
+            horizon = features.horizon  # the same updates with every latent decoded whole
+            features.horizon = None
+            out["whole_decode_ms"] = _ms_per_call(update, updates)
+            features.horizon = horizon
+            out["update_ms"] = min(out["update_ms"], _ms_per_call(update, updates))
+            out["decode_horizon"] = horizon
         if profiled:
             with profile(activities=[ProfilerActivity.CPU]) as prof:
                 for _ in range(updates):
@@ -126,6 +144,13 @@ def main(options: Mapping[str, Any], quick: bool = False) -> dict[str, float]:
             sort_by="self_cpu_time_total", row_limit=int(options["rows"]), max_name_column_width=50
         )
     )
+    if latent["whole_decode_ms"] is not None:
+        print(
+            f"decode horizon {latent['decode_horizon']}: {latent['update_ms']:.1f} ms per update "
+            f"against {latent['whole_decode_ms']:.1f} decoding every latent whole "
+            f"(algo.critic.decode_horizon=null; same run, same batches' sampler): "
+            f"{latent['whole_decode_ms'] / max(latent['update_ms'], 1e-9):.2f}x"
+        )
     ratio = latent["update_ms"] / max(primitive["update_ms"], 1e-9)
     print(
         f"profile ms per update: latent={latent['update_ms']:.1f} "
