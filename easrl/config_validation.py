@@ -364,7 +364,7 @@ def validate(cfg: TrainConfig) -> None:
     _check_range(cfg.env, "max_episode_steps", 1, None, "env.", integer=True)
     _check_range(cfg.env, "num_envs", 1, None, "env.", integer=True)
     _check_range(cfg.logger, "log_every", 1, None, "logger.", integer=True)
-    from easrl.envs import check_env_name, is_fetch
+    from easrl.envs import check_env_name, is_goal_conditioned
 
     check_env_name(cfg.env.name)
     check_env_name(cfg.env.demo_env)
@@ -373,13 +373,16 @@ def validate(cfg: TrainConfig) -> None:
             f"her=true needs algo=sac: hindsight relabelling rewrites SAC's replay buffer and "
             f"{cfg.algo.name} has none; drop her=true or use algo=sac"
         )
-    if cfg.her and not is_fetch(cfg.env.name):
-        _fail(f"her=true needs a goal-conditioned Fetch env, not {cfg.env.name}; drop her=true")
+    if cfg.her and not is_goal_conditioned(cfg.env.name):
+        _fail(
+            f"her=true needs a goal-conditioned env (Fetch, PointMaze), not {cfg.env.name}; "
+            "drop her=true"
+        )
     penalty = float(cfg.env.time_penalty)
-    if penalty and is_fetch(cfg.env.name):
+    if penalty and is_goal_conditioned(cfg.env.name):
         _fail(
             f"env.time_penalty={penalty} is a ContinuousWorld setting; {cfg.env.name} has its "
-            "own reward (sparse -1/0 or dense); drop env.time_penalty"
+            "own reward (sparse or dense); drop env.time_penalty"
         )
     if not math.isfinite(penalty) or penalty < 0:
         _fail(f"env.time_penalty must be a finite number >= 0, got {penalty}")
@@ -417,11 +420,11 @@ def validate(cfg: TrainConfig) -> None:
     prior = cfg.algo.prior.kind
     if cfg.algo.name == "sac":
         fraction = float(cfg.algo.demos.fraction)
-        if fraction and not is_fetch(cfg.env.name):
+        if fraction and not is_goal_conditioned(cfg.env.name):
             _fail(f"algo.demos.fraction: {cfg.env.name} is not a Fetch task; set it to 0")
         demo_env = cfg.algo.demos.env
-        if demo_env is not None and not is_fetch(demo_env) and fraction:
-            _fail(f"algo.demos.env={demo_env} is not a Fetch task; demo replay needs one, or null")
+        if demo_env is not None and not is_goal_conditioned(demo_env) and fraction:
+            _fail(f"algo.demos.env={demo_env} is not goal-conditioned; demo replay needs one")
     if prior != "none" and kind == "primitive":
         _fail(
             f"algo.prior.kind={prior} is a prior over a decoder's latents and "

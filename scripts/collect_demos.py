@@ -2,6 +2,7 @@
 
     python scripts/collect_demos.py                                   # 100 FetchPickAndPlace demos
     python scripts/collect_demos.py env=ContinuousWorld-DownOnly      # 100 DownOnly demos, batched
+    python scripts/collect_demos.py env=PointMaze-Medium              # random start/goal pairs
     python scripts/collect_demos.py n_episodes=20 noise=0.1 out=artifacts/demos/pnp_noisy
 
 Writes a dataset folder (``meta.json`` + memory-mapped ``td/``, see :mod:`easrl.demos.dataset`) at
@@ -24,7 +25,7 @@ from omegaconf import DictConfig
 from easrl.checkpoint import check_writable_dir
 from easrl.config_validation import SEED_LIMIT
 from easrl.demos.dataset import DemoDataset, collect_demos
-from easrl.envs import check_env_name, is_fetch, make_env, make_expert
+from easrl.envs import check_env_name, is_goal_conditioned, make_env, make_expert
 from easrl.errors import ConfigError, one_line_errors, run_script
 
 
@@ -64,8 +65,8 @@ def collect(cfg: DictConfig) -> None:
     name = cfg.env.name
     out = DemoDataset.check_writable(to_absolute_path(cfg.out), overwrite=cfg.overwrite)
     check_writable_dir(Path(out).parent, "the folder of out", create=False)
-    fetch = is_fetch(name)
-    num_envs = cfg.num_envs or (1 if fetch else cfg.n_episodes)
+    gym_task = is_goal_conditioned(name)  # Fetch, PointMaze: gym envs, one at a time
+    num_envs = cfg.num_envs or (1 if gym_task else cfg.n_episodes)
     env = make_env(
         name,
         num_envs=num_envs,

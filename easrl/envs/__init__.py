@@ -9,7 +9,13 @@ Names:
     ``ContinuousWorld-PushedDownAndUp``, ``ContinuousWorld-PushedDownOnly``,
     ``ContinuousWorld-WallGap`` (the extensive-search variant),
     ``RobotHand`` (a kinematic hand that carries a rod to a basket, the paper's second base
-    task, with smooth proportional-control demos; :mod:`easrl.envs.robot_hand`).
+    task, with smooth proportional-control demos; :mod:`easrl.envs.robot_hand`),
+    ``PointMaze-Medium``, ``PointMaze-Large`` (gymnasium-robotics ``-v3``, MuJoCo, the D4RL
+    maze2d mazes; goal-conditioned, episodes end at the goal; :mod:`easrl.envs.point_maze`).
+
+Goal-conditioned tasks (Fetch and PointMaze: :func:`is_goal_conditioned`) have a per-step
+reward of ``(achieved_goal, desired_goal)`` for hindsight relabelling
+(:func:`relabel_reward_fn`) and a goal success test (:func:`goal_success_fn`).
 
 Examples:
     >>> from easrl.envs import make_env
@@ -21,8 +27,10 @@ Examples:
 from __future__ import annotations
 
 import difflib
+from collections.abc import Callable
 from typing import Any
 
+import torch
 from torchrl.envs import EnvBase
 
 from easrl.errors import UnknownEnvError
@@ -40,11 +48,16 @@ CONTINUOUS_WORLD_VARIANTS = (
     "WallGap",
 )
 ROBOT_HAND = "RobotHand"
+POINT_MAZE_NAMES = ("PointMaze-Medium", "PointMaze-Large")
 ENV_NAMES = (
     tuple(FETCH_IDS)
     + tuple(f"ContinuousWorld-{v}" for v in CONTINUOUS_WORLD_VARIANTS)
     + (ROBOT_HAND,)
+    + POINT_MAZE_NAMES
 )
+
+GoalFn = Callable[[torch.Tensor, torch.Tensor], torch.Tensor]
+"""``(achieved_goal [..., G], desired_goal [..., G]) -> [...]`` (a reward or a success flag)."""
 
 
 def check_env_name(name: str) -> None:
@@ -63,6 +76,109 @@ def is_fetch(name: str) -> bool:
     return name in FETCH_IDS
 
 
+def is_point_maze(name: str) -> bool:
+    """Whether ``name`` is a (goal-conditioned, MuJoCo) PointMaze task.
+
+    Examples:
+        >>> is_point_maze("PointMaze-Large"), is_point_maze("FetchReach")
+        (True, False)
+    """
+    check_env_name(name)
+    return name in POINT_MAZE_NAMES
+
+
+def is_goal_conditioned(name: str) -> bool:
+    """Whether ``name`` is a goal-conditioned task (Fetch, PointMaze): dict observations with
+    ``achieved_goal`` / ``desired_goal``, a reward of the two (hindsight relabelling).
+
+    Examples:
+        >>> is_goal_conditioned("PointMaze-Medium"), is_goal_conditioned("FetchPush")
+        (True, True)
+        >>> is_goal_conditioned("ContinuousWorld-DownOnly")
+        False
+    """
+    check_env_name(name)
+    return name in FETCH_IDS or name in POINT_MAZE_NAMES
+
+
+def _check_goal_conditioned(name: str) -> None:
+    if not is_goal_conditioned(name):
+        goal = [n for n in ENV_NAMES if n in FETCH_IDS or n in POINT_MAZE_NAMES]
+        raise ValueError(f"{name} is not a goal-conditioned task; these are: {', '.join(goal)}")
+
+
+def relabel_reward_fn(name: str, sparse: bool = True) -> GoalFn:
+    """The per-step reward ``(achieved, desired) -> reward [...]`` of a goal-conditioned task,
+    batched in torch, for hindsight relabelling (the env's own ``compute_reward``).
+
+    Fetch: sparse -1 / 0 (5 cm), dense ``-distance``; PointMaze: sparse 0 / 1 (0.45 m),
+    dense ``exp(-distance)``.
+
+    Raises:
+        ValueError: ``name`` is not goal-conditioned.
+
+    Examples:
+        >>> import torch
+        >>> reward = relabel_reward_fn("PointMaze-Medium")
+        >>> reward(torch.zeros(2, 2), torch.tensor([[0.1, 0.0], [1.0, 0.0]])).tolist()
+        [1.0, 0.0]
+        >>> relabel_reward_fn("FetchReach")(torch.zeros(1, 3), torch.ones(1, 3)).tolist()
+        [-1.0]
+    """
+    import functools
+
+    _check_goal_conditioned(name)
+    reward_type = "sparse" if sparse else "dense"
+    if name in FETCH_IDS:
+        from easrl.envs.fetch import fetch_compute_reward
+
+        return functools.partial(fetch_compute_reward, FETCH_IDS[name], reward_type=reward_type)
+    from easrl.envs.point_maze import point_maze_compute_reward
+
+    return functools.partial(point_maze_compute_reward, reward_type=reward_type)
+
+
+def goal_success_fn(name: str) -> GoalFn:
+    """The success test ``(achieved, desired) -> bool [...]`` of a goal-conditioned task
+    (Fetch: within 5 cm; PointMaze: within 0.45 m).
+
+    Raises:
+        ValueError: ``name`` is not goal-conditioned.
+
+    Examples:
+        >>> import torch
+        >>> goal_success_fn("PointMaze-Large")(torch.zeros(2), torch.tensor([0.3, 0.0]))
+        tensor(True)
+    """
+    _check_goal_conditioned(name)
+    if name in FETCH_IDS:
+        from easrl.envs.fetch import fetch_is_success
+
+        return fetch_is_success
+    from easrl.envs.point_maze import point_maze_is_success
+
+    return point_maze_is_success
+
+
+def goal_value_bounds(
+    name: str, gamma: float, sparse: bool = True
+) -> tuple[float | None, float | None]:
+    """The range of a goal-conditioned task's discounted returns (for clipping TD targets).
+
+    Fetch: sparse ``[-1 / (1 - gamma), 0]``, dense ``(None, 0]``; PointMaze (rewards in
+    ``[0, 1]``): ``[0, 1 / (1 - gamma)]`` (relabelled goals do not end the episode, so a
+    return can exceed 1).
+
+    Examples:
+        >>> goal_value_bounds("FetchReach", 0.98)[0] < 0, goal_value_bounds("PointMaze-Medium", 0.5)
+        (True, (0.0, 2.0))
+    """
+    _check_goal_conditioned(name)
+    if name in FETCH_IDS:
+        return (-1.0 / (1.0 - float(gamma)), 0.0) if sparse else (None, 0.0)
+    return (0.0, 1.0 / (1.0 - float(gamma)))
+
+
 def make_env(
     name: str,
     num_envs: int = 1,
@@ -78,15 +194,16 @@ def make_env(
     Args:
         name: one of :data:`ENV_NAMES`.
         num_envs: number of worlds. ContinuousWorld and RobotHand batch them natively
-            (``batch_size=[num_envs]``); Fetch uses one ``GymWrapper`` for 1, else a
+            (``batch_size=[num_envs]``); Fetch and PointMaze use one ``GymWrapper`` for 1, else a
             ``SerialEnv`` (or ``ParallelEnv`` with ``parallel=True``).
         seed: seeds the env (identical seeds give identical rollouts).
         device: the env's device.
         max_episode_steps: episode limit (truncation); ``None`` keeps the task default
-            (ContinuousWorld 400, Fetch 50, RobotHand 500).
+            (ContinuousWorld 400, Fetch 50, RobotHand 500, PointMaze-Medium 600,
+            PointMaze-Large 800).
         sparse: ContinuousWorld: drop the per-step ``-|p - g|`` term; RobotHand: drop the
-            per-step ``-(remaining path)`` term; Fetch: sparse (``True``, the default) or
-            dense reward.
+            per-step ``-(remaining path)`` term; Fetch, PointMaze: sparse (``True``, the
+            default) or dense reward.
         **kwargs: passed to the underlying builder.
 
     Examples:
@@ -108,6 +225,24 @@ def make_env(
 
         return make_fetch_env(
             FETCH_IDS[name],
+            num_envs=num_envs,
+            seed=seed,
+            device=device,
+            max_episode_steps=max_episode_steps,
+            reward_type="dense" if sparse is False else "sparse",
+            parallel=parallel,
+            **kwargs,
+        )
+    if name in POINT_MAZE_NAMES:
+        from easrl.envs.point_maze import make_point_maze_env
+
+        if kwargs.pop("time_penalty", 0.0):
+            raise ValueError(
+                f"time_penalty is a ContinuousWorld setting; {name} has its own reward "
+                "(sparse 0/1 or dense); set env.time_penalty=0"
+            )
+        return make_point_maze_env(
+            name,
             num_envs=num_envs,
             seed=seed,
             device=device,
@@ -164,6 +299,10 @@ def make_expert(name: str, env: EnvBase | None = None, **kwargs: Any):
         from easrl.envs.fetch_experts import make_fetch_expert
 
         return make_fetch_expert(FETCH_IDS[name], env=env, **kwargs)
+    if name in POINT_MAZE_NAMES:
+        from easrl.envs.maze_experts import make_point_maze_expert
+
+        return make_point_maze_expert(name, env=env, **kwargs)
     if name == ROBOT_HAND:
         from easrl.envs.hand_experts import make_robot_hand_expert
 

@@ -17,7 +17,6 @@ Examples:
 
 from __future__ import annotations
 
-import functools
 from collections.abc import Callable
 from dataclasses import dataclass
 
@@ -25,7 +24,7 @@ import torch
 
 from easrl.agents.networks import GOAL_KEYS
 from easrl.config import TrainConfig
-from easrl.envs import FETCH_IDS, is_fetch
+from easrl.envs import goal_value_bounds, is_fetch, is_goal_conditioned, relabel_reward_fn
 
 
 @dataclass(frozen=True)
@@ -34,7 +33,8 @@ class RunChoices:
 
     Attributes:
         algo: ``"sac"`` or ``"ppo"``.
-        fetch: the task is a Fetch task (goal rewards, one evaluation env).
+        fetch: the task is a goal-conditioned gym task, Fetch or PointMaze (goal rewards
+            for HER, one evaluation env).
         has_decoder: the action space decodes latents (every kind but ``primitive``).
         policy_keys: the observation keys the policy reads (the goal too on
             goal-conditioned tasks).
@@ -45,7 +45,7 @@ class RunChoices:
         sub_macro_samples: sub-macro pieces per executed macro (0: off; only with a
             ``"macro"`` critic).
         value_bounds: the range of the task's discounted returns SAC clips its TD targets
-            to (``algo.critic.clip_targets`` on a Fetch task), else ``None``.
+            to (``algo.critic.clip_targets`` on a goal-conditioned task), else ``None``.
         prior: the skill prior's kind (``"none"``, ``"standard"``, ``"learned"``).
         demo_env: the task whose demos the agent uses (demo replay, the learned prior):
             ``algo.demos.env``, else the decoder's ``env.demo_env``.
@@ -84,17 +84,18 @@ class RunChoices:
         """The choices of ``cfg`` (a :class:`~easrl.config.TrainConfig` or its OmegaConf form)."""
         algo, env = cfg.algo, cfg.env
         sac = algo.name == "sac"
-        fetch = is_fetch(env.name)
+        fetch = is_goal_conditioned(env.name)
         has_decoder = cfg.action_space.kind != "primitive"
         critic = "latent"
         if sac and has_decoder:
             critic = str(algo.critic.input)
             if critic == "auto":
-                position = fetch if env.position_control is None else bool(env.position_control)
+                control = env.position_control  # None: Fetch's mocap displacements
+                position = is_fetch(env.name) if control is None else bool(control)
                 critic = "macro" if position else "latent"
         bounds = None
         if sac and bool(algo.critic.clip_targets) and fetch:
-            bounds = (-1.0 / (1.0 - float(algo.gamma)), 0.0) if env.sparse else (None, 0.0)
+            bounds = goal_value_bounds(env.name, float(algo.gamma), bool(env.sparse))
         samples = int(algo.critic.sub_macro_samples) if sac and critic == "macro" else 0
         demo_env = (algo.demos.env if sac else None) or env.demo_env
         return cls(
@@ -121,7 +122,8 @@ class RunChoices:
 def goal_reward_fn(
     env_name: str, sparse: bool
 ) -> Callable[[torch.Tensor, torch.Tensor], torch.Tensor]:
-    """A Fetch task's per-step reward ``(achieved, desired) -> reward``, for relabelling.
+    """A goal-conditioned task's per-step reward ``(achieved, desired) -> reward``, for
+    relabelling (:func:`easrl.envs.relabel_reward_fn`).
 
     Examples:
         >>> import torch
@@ -129,8 +131,4 @@ def goal_reward_fn(
         >>> reward(torch.zeros(1, 3), torch.ones(1, 3)).tolist()
         [-1.0]
     """
-    from easrl.envs.fetch import fetch_compute_reward
-
-    return functools.partial(
-        fetch_compute_reward, FETCH_IDS[env_name], reward_type="sparse" if sparse else "dense"
-    )
+    return relabel_reward_fn(env_name, sparse=bool(sparse))

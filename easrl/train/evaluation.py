@@ -59,18 +59,32 @@ def default_success(last: TensorDictBase) -> bool:
 
 
 def success_fn_for(env_name: str) -> SuccessFn:
-    """The success rule of an easrl env: :func:`goal_success` for Fetch, else
+    """The success rule of an easrl env: :func:`goal_success` for Fetch, the task's own
+    goal test for another goal-conditioned task (PointMaze: within 0.45 m), else
     :func:`default_success`.
 
     Examples:
         >>> success_fn_for("FetchReach").__name__
         'goal_success'
+        >>> success_fn_for("PointMaze-Medium").__name__
+        'goal_success_PointMaze-Medium'
         >>> success_fn_for("ContinuousWorld-DownOnly").__name__
         'default_success'
     """
-    from easrl.envs import is_fetch
+    from easrl.envs import goal_success_fn, is_fetch, is_goal_conditioned
 
-    return goal_success if is_fetch(env_name) else default_success
+    if is_fetch(env_name):
+        return goal_success
+    if not is_goal_conditioned(env_name):
+        return default_success
+    is_success = goal_success_fn(env_name)
+
+    def success(last: TensorDictBase) -> bool:
+        nxt = last.get("next")
+        return bool(is_success(nxt.get("achieved_goal"), nxt.get("desired_goal")).all())
+
+    success.__name__ = success.__qualname__ = f"goal_success_{env_name}"
+    return success
 
 
 def episode_stats(

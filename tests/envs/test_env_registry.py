@@ -15,4 +15,4 @@ def test_unknown_name_suggests_the_closest():
 
 def test_is_fetch():
     assert is_fetch("FetchPush") and not is_fetch("ContinuousWorld-DownOnly")
-    assert len(ENV_NAMES) == 9
+    assert len(ENV_NAMES) == 11
