@@ -375,7 +375,7 @@ def validate(cfg: TrainConfig) -> None:
         )
     if cfg.her and not is_goal_conditioned(cfg.env.name):
         _fail(
-            f"her=true needs a goal-conditioned env (Fetch, PointMaze), not {cfg.env.name}; "
+            f"her=true needs a goal-conditioned Fetch or PointMaze env, not {cfg.env.name}; "
             "drop her=true"
         )
     penalty = float(cfg.env.time_penalty)
@@ -424,7 +424,7 @@ def validate(cfg: TrainConfig) -> None:
             _fail(f"algo.demos.fraction: {cfg.env.name} is not a Fetch task; set it to 0")
         demo_env = cfg.algo.demos.env
         if demo_env is not None and not is_goal_conditioned(demo_env) and fraction:
-            _fail(f"algo.demos.env={demo_env} is not goal-conditioned; demo replay needs one")
+            _fail(f"algo.demos.env={demo_env} is not a Fetch task; demo replay needs one, or null")
     if prior != "none" and kind == "primitive":
         _fail(
             f"algo.prior.kind={prior} is a prior over a decoder's latents and "
