@@ -199,3 +199,32 @@ def test_configs_validate_with_her_and_resolve_goal_choices(name):
     assert success(last) is True
     last["next", "desired_goal"] = torch.tensor([2.0, 1.0])
     assert success(last) is False
+
+
+def test_a_tiny_sac_her_run_on_point_maze(tmp_path):
+    """SAC + HER with primitive actions runs end to end (relabelling with PointMaze's reward)."""
+    from easrl.config import (
+        ActionSpaceConfig,
+        EnvConfig,
+        LoggerConfig,
+        SACConfig,
+        SACScheduleConfig,
+        TrainConfig,
+    )
+    from easrl.train.run import run_from_config
+
+    cfg = TrainConfig(
+        env=EnvConfig(name="PointMaze-Medium", max_episode_steps=20, demo_env="PointMaze-Medium"),
+        algo=SACConfig(hidden=[8], batch_size=8, schedule=SACScheduleConfig(init_random_frames=8)),
+        action_space=ActionSpaceConfig(name="primitive", kind="primitive"),
+        logger=LoggerConfig(wandb=False),
+        total_env_steps=48,
+        eval_every=0,
+        eval_episodes=1,
+        checkpoint_every=0,
+        progress=False,
+        plot=False,
+    )
+    summary = run_from_config(cfg, str(tmp_path / "run"))
+    assert summary["status"] == "ok" and summary["env_steps"] == 48
+    assert 0.0 <= summary["success_rate"] <= 1.0
