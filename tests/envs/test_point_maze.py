@@ -228,3 +228,26 @@ def test_a_tiny_sac_her_run_on_point_maze(tmp_path):
     summary = run_from_config(cfg, str(tmp_path / "run"))
     assert summary["status"] == "ok" and summary["env_steps"] == 48
     assert 0.0 <= summary["success_rate"] <= 1.0
+
+
+def test_the_latent_transform_runs_chunks_on_the_raw_gym_path():
+    from torchrl.envs import TransformedEnv
+
+    from easrl.decoders.simple import RawChunkDecoder
+    from easrl.transform import LatentActionTransform
+
+    decoder = RawChunkDecoder(action_dim=2, chunk_length=3)
+    for execution in ("gym", "generic"):
+        base = make_env("PointMaze-Medium", seed=0)
+        transform = LatentActionTransform(
+            decoder, execution=execution, stack_steps=True, stack_keys=["achieved_goal"]
+        )
+        env = TransformedEnv(base, transform)
+        torch.manual_seed(0)
+        td = env.rollout(4)
+        assert td["next", "chunk_length"].flatten().tolist() == [3, 3, 3, 3]
+        assert td["next", "chunk", "achieved_goal"].shape == (4, 3, 2)
+        if execution == "gym":
+            fast = td
+        env.close()
+    torch.testing.assert_close(fast["next", "observation"], td["next", "observation"])
