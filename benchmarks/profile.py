@@ -58,8 +58,10 @@ def _macro_features(agent: Any) -> Any:
     """The critics' :class:`~easrl.agents.networks.MacroFeatures` (``None`` without one)."""
     from easrl.agents.networks import MacroFeatures
 
-    loss = getattr(agent, "loss", None)
-    found = [m for m in loss.modules() if isinstance(m, MacroFeatures)] if loss else []
+    critic = getattr(getattr(agent, "loss", None), "qvalue_network", None)
+    found = (
+        [m for m in critic.modules() if isinstance(m, MacroFeatures)] if critic is not None else []
+    )
     return found[0] if found else None
 
 
