@@ -23,6 +23,8 @@ Usage (options: the ``training:`` block of ``conf/benchmark.yaml``):
     python scripts/benchmark.py training training.env_steps=500   # a quicker look
     python scripts/benchmark.py training "training.latent_overrides=['algo.schedule.utd_ratio=1']"
     python scripts/benchmark.py training training.primitive_experiment=fetch_pick_and_place_her
+    python scripts/benchmark.py training \
+        "training.latent_variants=[[algo.critic.decode_horizon=null],[algo.schedule.utd_ratio=1]]"
 
 The first run on a fresh machine also builds the preset's decoder (demos, segmentation and
 a 1000-epoch FAVAE: several minutes), cached under ``artifacts/`` for the next.
@@ -252,6 +254,21 @@ def main(options: Mapping[str, Any], quick: bool = False) -> list[dict[str, Any]
             env_steps,
         ),
     ]
+    for variant in options.get("latent_variants") or []:  # more latent arms, same window
+        variant = [str(v) for v in variant]
+        rows.insert(
+            len(rows) - 1,
+            run_arm(
+                f"EASRL-SAC + {' '.join(variant)}",
+                [
+                    *preset_overrides(latent_options, *timing),
+                    "action_space=latent",
+                    *list(options.get("latent_overrides") or []),
+                    *variant,
+                ],
+                env_steps,
+            ),
+        )
     print(f"window: {env_steps:,} env steps per arm after its warm-up")
     print(format_rows(rows))
     step_ms = mujoco_step_ms(str(rows[0]["env_name"]), 200 if quick else 2000)
@@ -262,7 +279,7 @@ def main(options: Mapping[str, Any], quick: bool = False) -> list[dict[str, Any]
         f"steps long (training.run_macro_length), simulator {step_ms:.3f} ms per env step"
     )
     print(format_whole_runs(rows, runs, run_steps))
-    latent, primitive = runs[0]["env_steps_per_s"], runs[1]["env_steps_per_s"]
+    latent, primitive = runs[0]["env_steps_per_s"], runs[-1]["env_steps_per_s"]
     print(
         f"training env steps/s: latent={latent:.1f} primitive={primitive:.1f} "
         f"ratio={latent / primitive:.2f}"
