@@ -165,6 +165,9 @@ class SegmentationConfig:
     batch_size: int = 32
     max_updates: int | None = 4000
     seed: int = 190312
+    plateau_tol: float = 0.0
+    plateau_updates: int = 100
+    plateau_patience: int = 2
     peak_height: float = 0.1
     min_peak_height: float = 0.05
     min_distance: int | None = None
@@ -187,7 +190,8 @@ class SegmentationConfig:
             )
         if self.min_distance is None:
             self.min_distance = int(self.window) + 1 if self.peak_rule == "height" else 2
-        for name in ("window", "n_features", "hidden", "epochs", "batch_size", "min_distance"):
+        names = ("window", "n_features", "hidden", "epochs", "batch_size", "min_distance")
+        for name in (*names, "plateau_updates", "plateau_patience"):
             if int(getattr(self, name)) < 1:
                 raise ValueError(
                     f"SegmentationConfig.{name} must be >= 1, got {getattr(self, name)}"
@@ -214,6 +218,10 @@ class SegmentationConfig:
         if not self.settle_tolerance > 0:
             raise ValueError(
                 f"SegmentationConfig.settle_tolerance must be > 0, got {self.settle_tolerance}"
+            )
+        if not 0.0 <= self.plateau_tol < 1.0:
+            raise ValueError(
+                f"SegmentationConfig.plateau_tol must be in [0, 1), got {self.plateau_tol}"
             )
         if self.max_updates is not None and self.max_updates < 1:
             raise ValueError(
@@ -310,6 +318,70 @@ class WindowAutoencoder(nn.Module):
         return self.decoder(self.encoder(x))
 
 
+class _AdamTrainer:
+    """Adam (torch's update, default betas and eps) on a :class:`WindowAutoencoder`'s
+    squared reconstruction error, with the gradients written out by hand and every parameter
+    a view of one flat buffer: about 30 small tensor operations per step instead of
+    autograd's graph and eight per-parameter updates, which dominate the cost of so small a
+    model (a few times faster per step on one core)."""
+
+    def __init__(self, model: WindowAutoencoder, lr: float) -> None:
+        self.model = model
+        self.params = [
+            model.encoder[0].weight,
+            model.encoder[0].bias,
+            model.encoder[2].weight,
+            model.encoder[2].bias,
+            model.decoder[0].weight,
+            model.decoder[0].bias,
+            model.decoder[2].weight,
+            model.decoder[2].bias,
+        ]
+        sizes = [p.numel() for p in self.params]
+        self.flat = torch.cat([p.detach().reshape(-1) for p in self.params])
+        self.grad = torch.zeros_like(self.flat)
+        self.p = [v.view_as(p) for v, p in zip(self.flat.split(sizes), self.params)]
+        self.g = [v.view_as(p) for v, p in zip(self.grad.split(sizes), self.params)]
+        self.m = torch.zeros_like(self.flat)
+        self.v = torch.zeros_like(self.flat)
+        self.lr, self.betas, self.eps, self.t = lr, (0.9, 0.999), 1e-8, 0
+
+    def step(self, x: Tensor) -> float:
+        """One Adam step on the batch ``x``; returns the batch's mean squared error."""
+        w1, b1, w2, b2, w3, b3, w4, b4 = self.p
+        gw1, gb1, gw2, gb2, gw3, gb3, gw4, gb4 = self.g
+        h1 = torch.addmm(b1, x, w1.t()).tanh_()
+        z = torch.addmm(b2, h1, w2.t())
+        h2 = torch.addmm(b3, z, w3.t()).tanh_()
+        diff = torch.addmm(b4, h2, w4.t()).sub_(x)
+        loss = float(diff.square().mean())
+        dy = diff.mul_(2.0 / diff.numel())
+        torch.mm(dy.t(), h2, out=gw4)
+        torch.sum(dy, 0, out=gb4)
+        da3 = dy.mm(w4).mul_(h2.square().neg_().add_(1.0))
+        torch.mm(da3.t(), z, out=gw3)
+        torch.sum(da3, 0, out=gb3)
+        dz = da3.mm(w3)
+        torch.mm(dz.t(), h1, out=gw2)
+        torch.sum(dz, 0, out=gb2)
+        da1 = dz.mm(w2).mul_(h1.square().neg_().add_(1.0))
+        torch.mm(da1.t(), x, out=gw1)
+        torch.sum(da1, 0, out=gb1)
+        beta1, beta2 = self.betas
+        self.t += 1
+        self.m.mul_(beta1).add_(self.grad, alpha=1.0 - beta1)
+        self.v.mul_(beta2).addcmul_(self.grad, self.grad, value=1.0 - beta2)
+        denom = (self.v.sqrt() / math.sqrt(1.0 - beta2**self.t)).add_(self.eps)
+        self.flat.addcdiv_(self.m, denom, value=-self.lr / (1.0 - beta1**self.t))
+        return loss
+
+    def write_back(self) -> None:
+        """Copy the trained parameters into the model."""
+        with torch.no_grad():
+            for param, value in zip(self.params, self.p):
+                param.copy_(value)
+
+
 def _windows(ep: Tensor, w: int) -> Tensor:
     """``[T, A]`` -> ``[T - w + 1, w * A]`` (stride 1)."""
     return ep.unfold(0, w, 1).transpose(1, 2).reshape(ep.shape[0] - w + 1, -1)
@@ -335,34 +407,55 @@ def _fit_scale(
     with torch.random.fork_rng(devices=[]):
         torch.manual_seed(int(cfg.seed))
         model = WindowAutoencoder(allw.shape[1], cfg.n_features, cfg.hidden)
-    opt = torch.optim.Adam(model.parameters(), lr=cfg.lr)
+    trainer = _AdamTrainer(model, float(cfg.lr))
     batch = int(cfg.batch_size)
-    if cfg.max_updates is not None:
+    if cfg.max_updates is not None and not cfg.plateau_tol > 0:
         batch = max(batch, math.ceil(n * cfg.epochs / cfg.max_updates))
     batch = min(batch, n)
     n_batches = math.ceil(n / batch)
+    max_updates = cfg.epochs * n_batches
+    if cfg.max_updates is not None and cfg.plateau_tol > 0:
+        max_updates = min(max_updates, int(cfg.max_updates))
+    # one round: an epoch, or plateau_updates optimiser steps when an epoch is shorter
+    per_round = n_batches if not cfg.plateau_tol > 0 else max(n_batches, cfg.plateau_updates)
 
     losses: list[float] = []
     start = time.perf_counter()
-    epochs = range(cfg.epochs)
+    bar = None
     if progress:
         from tqdm.auto import tqdm
 
         desc = "segmentation AE" if w == int(cfg.window) else f"segmentation AE (window {w})"
-        epochs = tqdm(epochs, desc=desc, leave=False)
-    for _ in epochs:
-        perm = torch.randperm(n, generator=gen)
-        total = 0.0
-        for b in range(n_batches):
-            xb = allw[perm[b * batch : (b + 1) * batch]]
-            loss = (model(xb) - xb).pow(2).mean()
-            opt.zero_grad(set_to_none=True)
-            loss.backward()
-            opt.step()
-            total += float(loss.detach()) * xb.shape[0]
-        losses.append(total / n)
-        if progress:
-            epochs.set_postfix(loss=f"{losses[-1]:.4f}")
+        bar = tqdm(total=max_updates, desc=desc, leave=False)
+    updates, best, stale = 0, math.inf, 0
+    order = torch.randperm(n, generator=gen)
+    cursor = 0
+    while updates < max_updates:
+        total, seen = 0.0, 0
+        for _ in range(min(per_round, max_updates - updates)):
+            if cursor >= n:
+                order, cursor = torch.randperm(n, generator=gen), 0
+            xb = allw[order[cursor : cursor + batch]]
+            cursor += batch
+            total += trainer.step(xb) * xb.shape[0]
+            seen += xb.shape[0]
+            updates += 1
+        losses.append(total / seen)
+        if bar is not None:
+            bar.update(updates - bar.n)
+            bar.set_postfix(loss=f"{losses[-1]:.4f}")
+        if cfg.plateau_tol > 0:
+            # stop on a plateau: plateau_patience rounds in a row without a relative
+            # improvement of plateau_tol over the best round so far
+            if losses[-1] < best * (1.0 - cfg.plateau_tol):
+                best, stale = losses[-1], 0
+            else:
+                stale += 1
+                if stale >= cfg.plateau_patience:
+                    break
+    if bar is not None:
+        bar.close()
+    trainer.write_back()
     train_seconds = time.perf_counter() - start
 
     distances: list[Tensor] = []
