@@ -505,6 +505,9 @@ def segment_episodes(
     Returns:
         A :class:`SegmentationResult` (cut points and distance curves per episode).
 
+    It runs on one torch thread (the windows' matrices are too small for more to help) and
+    restores the caller's thread count afterwards.
+
     Raises:
         DatasetError: see :func:`check_episodes`.
 
@@ -517,6 +520,18 @@ def segment_episodes(
         [[20, 60]]
     """
     cfg = cfg or SegmentationConfig()
+    threads = torch.get_num_threads()
+    torch.set_num_threads(1)  # tiny matrices: more threads only add overhead
+    try:
+        return _segment(episodes, cfg, progress)
+    finally:
+        torch.set_num_threads(threads)
+
+
+def _segment(
+    episodes: Sequence[Tensor], cfg: SegmentationConfig, progress: bool
+) -> SegmentationResult:
+    """:func:`segment_episodes`' work, on one torch thread."""
     w = int(cfg.window)
     scales = sorted({w, *cfg.extra_windows})
     episodes = check_episodes(episodes, min_length=max(scales))
