@@ -77,6 +77,7 @@ from easrl.demos.cut_points import (
     _merge_scales,
     _refine,
     cut_point_scores,
+    drop_decay_cuts,
     drop_settling_cuts,
     pick_onsets,
     pick_peaks,
@@ -97,6 +98,8 @@ __all__ = [
     "pick_peaks",
     "pick_onsets",
     "drop_settling_cuts",
+    "drop_decay_cuts",
+    "smooth_jittery_channels",
     "switch_points",
     "cut_point_scores",
     "load_demos",
@@ -181,6 +184,9 @@ class SegmentationConfig:
     settle_radius: int = 5
     settle_tolerance: float = 0.5
     settle_skip_binary: bool = True
+    smooth_width: int = 1
+    smooth_jitter: float = 0.04
+    command_span: int = 0
 
     def __post_init__(self) -> None:
         if self.peak_rule not in PEAK_RULES:
@@ -210,7 +216,16 @@ class SegmentationConfig:
             raise ValueError(
                 f"SegmentationConfig.onset_rise must be in (0, 1], got {self.onset_rise}"
             )
-        for name in ("merge_distance", "settle_radius", "refine_radius"):
+        if int(self.smooth_width) < 1 or int(self.smooth_width) % 2 == 0:
+            raise ValueError(
+                f"SegmentationConfig.smooth_width must be an odd number >= 1, got "
+                f"{self.smooth_width}"
+            )
+        if self.smooth_jitter < 0:
+            raise ValueError(
+                f"SegmentationConfig.smooth_jitter must be >= 0, got {self.smooth_jitter}"
+            )
+        for name in ("merge_distance", "settle_radius", "refine_radius", "command_span"):
             if int(getattr(self, name)) < 0:
                 raise ValueError(
                     f"SegmentationConfig.{name} must be >= 0, got {getattr(self, name)}"
@@ -382,6 +397,48 @@ class _AdamTrainer:
                 param.copy_(value)
 
 
+def smooth_jittery_channels(
+    episodes: Sequence[Tensor], width: int, jitter: float = 0.04
+) -> list[Tensor]:
+    """A running median of ``width`` steps (edges repeated) on the *jittery* channels: those
+    whose median absolute second difference ``|a[t+1] - 2 a[t] + a[t-1]|`` over all steps
+    exceeds ``jitter`` times the channel's standard deviation (dataset-wide). A median keeps
+    jumps where they are and flattens step-to-step lumps (a jittering gain, command noise);
+    a bang-bang or saturated channel (second differences 0 almost everywhere) and a smooth
+    ramp (tiny ones) are left as they are.
+
+    Examples:
+        >>> import torch
+        >>> lumpy = torch.tensor([1.0, 1.0, 0.6, 0.9, 0.4, 0.6, 0.3, 0.35, 0.1, 0.2])
+        >>> step = torch.tensor([0.0] * 5 + [1.0] * 5)
+        >>> out = smooth_jittery_channels([torch.stack([lumpy, step], -1)], width=3)[0]
+        >>> [round(x, 2) for x in out[:, 0].tolist()]  # lumps flattened
+        [1.0, 1.0, 0.9, 0.6, 0.6, 0.4, 0.35, 0.3, 0.2, 0.2]
+        >>> out[:, 1].tolist() == step.tolist()  # a clean step: untouched
+        True
+    """
+    episodes = check_episodes(episodes)
+    if width < 1 or width % 2 == 0:
+        raise ValueError(f"width must be an odd number of steps >= 1, got {width}")
+    if width == 1:
+        return list(episodes)
+    flat = torch.cat(episodes)
+    std = flat.std(0, unbiased=False).clamp_min(1e-6)
+    second = [(e[2:] - 2 * e[1:-1] + e[:-2]).abs() for e in episodes if e.shape[0] >= 3]
+    if not second:
+        return list(episodes)
+    jittery = torch.cat(second).median(0).values > jitter * std
+    if not bool(jittery.any()):
+        return list(episodes)
+    half = width // 2
+    out = []
+    for ep in episodes:
+        padded = torch.cat([ep[:1].expand(half, -1), ep, ep[-1:].expand(half, -1)])
+        median = padded.unfold(0, width, 1).median(-1).values
+        out.append(torch.where(jittery, median, ep))
+    return out
+
+
 def _windows(ep: Tensor, w: int) -> Tensor:
     """``[T, A]`` -> ``[T - w + 1, w * A]`` (stride 1)."""
     return ep.unfold(0, w, 1).transpose(1, 2).reshape(ep.shape[0] - w + 1, -1)
@@ -447,7 +504,8 @@ def _fit_scale(
         if cfg.plateau_tol > 0:
             # stop on a plateau: plateau_patience rounds in a row without a relative
             # improvement of plateau_tol over the best round so far
-            if losses[-1] < best * (1.0 - cfg.plateau_tol):
+            # (the windows have unit variance: a loss under 1e-5 has nothing left to learn)
+            if losses[-1] < best * (1.0 - cfg.plateau_tol) - 1e-5:
                 best, stale = losses[-1], 0
             else:
                 stale += 1
@@ -535,6 +593,8 @@ def _segment(
     w = int(cfg.window)
     scales = sorted({w, *cfg.extra_windows})
     episodes = check_episodes(episodes, min_length=max(scales))
+    if cfg.smooth_width > 1:
+        episodes = smooth_jittery_channels(episodes, int(cfg.smooth_width), cfg.smooth_jitter)
     flat = torch.cat(episodes)
     mean, std = flat.mean(0), flat.std(0, unbiased=False).clamp_min(1e-6)
     scaled = [(ep - mean) / std for ep in episodes]
@@ -562,6 +622,8 @@ def _segment(
             float(cfg.settle_tolerance),
             cfg.settle_skip_binary,
         )
+    if cfg.command_span > 0:
+        cut_points = drop_decay_cuts(cut_points, episodes, int(cfg.command_span))
     return SegmentationResult(
         cut_points,
         curves[w],
