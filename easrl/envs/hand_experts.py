@@ -215,16 +215,31 @@ class RobotHandExpert(TensorDictModuleBase):
         # start): a settling overshoot cannot send the expert back a phase
         turning = angle.abs() > 0.25 * self.physics.min_angle
         left_start = norm(targets["start"] - pos) > 2 * self.physics.return_radius
+        # ... and so does a phase's first command, before the state shows it: at the rod, the
+        # hand turning towards the rod's angle (orient has begun); near the basket's angle, the
+        # hand moving towards the basket (transport has begun). Without these, noisy commands
+        # that lift the speed over settle_speed right after a switch sent the expert back a
+        # phase for a step or two (labels chattering reach-orient-reach, turn-transport-turn)
+        near_rod = norm(targets["rod"] - pos) < 2 * self.pos_tol
+        to_rod_angle = (turn * (angles["rod"] - angle) > 0) & (turn.abs() >= self.settle_speed)
+        at_basket_angle = (angles["basket"] - angle).abs() < 0.25 * self.physics.min_angle
+        to_basket = ((vel * (targets["basket"] - pos)).sum(-1, keepdim=True) > 0) & ~settled_xy
+        orienting = near_rod & to_rod_angle
+        transporting = at_basket_angle & to_basket
         grip = part("grip")
 
         def index(k: int) -> torch.Tensor:
             return torch.full_like(held, k, dtype=torch.int64)
 
         free = torch.where(
-            aligned | (grip > 0), index(2), torch.where(at_rod | turning, index(1), index(0))
+            aligned | (grip > 0),
+            index(2),
+            torch.where(at_rod | turning | orienting, index(1), index(0)),
         )
         placing = torch.where(
-            at_basket | (grip < 1), index(6), torch.where(turned | left_start, index(5), index(4))
+            at_basket | (grip < 1),
+            index(6),
+            torch.where(turned | left_start | transporting, index(5), index(4)),
         )
         carrying = torch.where(returned, placing, index(3))
         phase = torch.where(held, carrying, torch.where(returned, index(6), free))
