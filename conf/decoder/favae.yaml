@@ -16,10 +16,11 @@ segmentation:
   min_distance: null   # min steps between two cuts; null: window + 1
   n_features: 4
   hidden: 32
-  lr: 1.0e-3
-  epochs: 500
-  batch_size: 32
-  max_updates: 4000    # cap on AE steps: the batch grows so 500 epochs fit (null: exact paper schedule)
+  lr: 3.0e-3           # paper: 1e-3
+  epochs: 500          # at most (paper: 500 epochs)
+  batch_size: 256      # paper: 32
+  max_updates: 4000    # cap on AE steps (plateau_tol 0: the batch grows so 500 epochs fit instead)
+  plateau_tol: 0.01    # stop when 100-step rounds improve the loss by < 1% twice in a row (0: off)
   seed: 190312
 model:                 # easrl.decoders.favae.FAVAEConfig
   units: null          # null: [4, 2, 1] for 2-D actions (ContinuousWorld), [12, 8, 4] otherwise (Fetch)

@@ -163,12 +163,12 @@ class SegmentationConfig:
     window: int = 2
     n_features: int = 4
     hidden: int = 32
-    lr: float = 1e-3
+    lr: float = 3e-3
     epochs: int = 500
-    batch_size: int = 32
+    batch_size: int = 256
     max_updates: int | None = 4000
     seed: int = 190312
-    plateau_tol: float = 0.0
+    plateau_tol: float = 0.01
     plateau_updates: int = 100
     plateau_patience: int = 2
     peak_height: float = 0.1
@@ -184,9 +184,9 @@ class SegmentationConfig:
     settle_radius: int = 5
     settle_tolerance: float = 0.5
     settle_skip_binary: bool = True
-    smooth_width: int = 1
+    smooth_width: int = 9
     smooth_jitter: float = 0.04
-    command_span: int = 0
+    command_span: int = 2
 
     def __post_init__(self) -> None:
         if self.peak_rule not in PEAK_RULES:
@@ -290,7 +290,7 @@ class SegmentationResult:
     distances: list[Tensor]
     losses: list[float] = field(default_factory=list)
     train_seconds: float = 0.0
-    batch_size: int = 32
+    batch_size: int = 256
     config: SegmentationConfig = field(default_factory=SegmentationConfig)
     scale_distances: dict[int, list[Tensor]] = field(default_factory=dict)
 
