@@ -1,24 +1,34 @@
-"""Segmentation (Algorithm 1) against the experts' phase switches: the paper's rule vs ours.
+"""Segmentation (Algorithm 1) against the experts' phase switches: the paper's rule, our old
+default and the new one, with the time each takes.
 
 Collects each demo set from its scripted expert, segments it with
 
-* ``paper``: :data:`PAPER_RULE` (the paper's window 4 and 4 features, the height rule),
+* ``paper``: :data:`PAPER_RULE` (the paper's window 4 and 4 features, the height rule, the
+  paper's training: batch 32, lr 1e-3, 500 epochs, capped at 4,000 updates),
 * ``onset``: :data:`ONSET` (windows 2 and 1, the onset rule over a fixed span, a lower
-  floor; the default before the since-peak rule),
+  floor; the default before the since-peak rule; the old training),
 * ``onset+settle``: the same cuts through
   :func:`~easrl.demos.segmentation.drop_settling_cuts` (``settle_radius=3``; opt-in: it
   assumes 0 is rest in the velocity-like channels),
-* ``since-peak``: :class:`~easrl.demos.segmentation.SegmentationConfig`'s defaults (the
-  onset rise measured since the previous peak, a lower rise, and the settle filter at radius
-  5 with binary channels such as a gripper never counting as motion),
+* ``since-peak``: :data:`OLD_DEFAULT`, the default before issue 47 (the onset rise measured
+  since the previous peak, a lower rise, the binary-aware settle filter at radius 5; 500
+  epochs of the old training),
+* ``since-peak+command``: its cuts through
+  :func:`~easrl.demos.cut_points.drop_decay_cuts` (span 2), computed after the fact,
+* ``new``: :class:`~easrl.demos.segmentation.SegmentationConfig`'s defaults (the since-peak
+  rule on a running median of 9 steps of the jittery channels, the command-change filter, and
+  the autoencoder trained until its loss plateaus),
+* ``new-no-median`` / ``new-no-command``: the new default without the median
+  (``smooth_width=1``) / without the command-change filter (``command_span=0``),
 
 and prints precision / recall / F1 of the cuts against the expert's phase switches (a cut
-matches a switch within ``±3`` steps, one to one; cuts are interior, never 0 or ``T``) and
-the cuts per episode. Demo sets: RobotHand (smooth proportional control, 4 channels),
-RobotHand with noise 0.05 on the desired velocities, RobotHand under the lumpy proportional
-control of real robot demos (:data:`easrl.envs.hand_experts.LUMPY_CONTROL`), the four
-ContinuousWorld sets
-(bang-bang), FetchPickAndPlace (2-step phases).
+matches a switch within ``±3`` steps, one to one; cuts are interior, never 0 or ``T``), the
+cuts per episode, and the seconds per demo of the old and the new default (wall time of
+:func:`~easrl.demos.segmentation.segment_episodes`, one torch thread) with their ratio. Demo
+sets: RobotHand (smooth proportional control, 4 channels), RobotHand with noise 0.05 on the
+desired velocities, RobotHand under the lumpy proportional control of real robot demos
+(:data:`easrl.envs.hand_experts.LUMPY_CONTROL`), without and with that noise, the four
+ContinuousWorld sets (bang-bang), FetchPickAndPlace (2-step phases).
 
 Usage (options: the ``segmentation:`` block of ``conf/benchmark.yaml``):
     python scripts/benchmark.py segmentation                 # 100 demos per set, full AE schedule
@@ -52,7 +62,17 @@ from easrl.demos.segmentation import (  # noqa: E402
 )
 from easrl.envs.hand_experts import LUMPY_CONTROL  # noqa: E402
 
+OLD_TRAINING: dict[str, Any] = {
+    "lr": 1e-3,
+    "batch_size": 32,
+    "plateau_tol": 0.0,
+    "smooth_width": 1,
+    "command_span": 0,
+}
+"""The autoencoder's training and input before issue 47: 500 epochs (capped at 4,000
+updates), no plateau stop, no median, no command-change filter."""
 PAPER_RULE: dict[str, Any] = {
+    **OLD_TRAINING,
     "window": 4,
     "extra_windows": [],
     "peak_rule": "height",
@@ -60,16 +80,23 @@ PAPER_RULE: dict[str, Any] = {
     "settle_radius": 0,
 }
 """The paper's window with the height rule (the default before the onset rule)."""
+OLD_DEFAULT: dict[str, Any] = dict(OLD_TRAINING)
+"""The default before issue 47: the since-peak onset rule and the binary-aware settle filter."""
 RECOMMENDED: dict[str, Any] = {}
-"""Our settings: :class:`~easrl.demos.segmentation.SegmentationConfig`'s defaults (the
-since-peak onset rule and the binary-aware settle filter)."""
+"""Our settings: :class:`~easrl.demos.segmentation.SegmentationConfig`'s defaults."""
 ONSET: dict[str, Any] = {
+    **OLD_TRAINING,
     "onset_since_peak": False,
     "onset_rise": 0.8,
     "settle_radius": 0,
     "settle_skip_binary": False,
 }
 """The onset rule before the since-peak rule (and without the settle filter)."""
+ABLATIONS: dict[str, dict[str, Any]] = {
+    "new-no-median": {"smooth_width": 1},
+    "new-no-command": {"command_span": 0},
+}
+"""The new default less one of its pieces."""
 
 
 SETTLE_RADIUS = 3
@@ -82,6 +109,7 @@ DEMO_SETS: dict[str, tuple[str, dict[str, Any]]] = {
     "RobotHand": ("RobotHand", {}),
     "RobotHand-noise": ("RobotHand", {"noise": 0.05}),
     "RobotHand-lumpy": ("RobotHand", {**LUMPY_CONTROL}),
+    "RobotHand-lumpy-noise": ("RobotHand", {**LUMPY_CONTROL, "noise": 0.05}),
     "ContinuousWorld-DownAndUp": ("ContinuousWorld-DownAndUp", {}),
     "ContinuousWorld-DownOnly": ("ContinuousWorld-DownOnly", {}),
     "ContinuousWorld-PushedDownAndUp": ("ContinuousWorld-PushedDownAndUp", {}),
@@ -94,7 +122,17 @@ CHANNELS = {
     "RobotHand": ["x_vel", "y_vel", "rotation", "grasp"],
     "FetchPickAndPlace": ["dx", "dy", "dz", "gripper"],
 }
-METHODS = ("paper", "onset", "onset+settle", "since-peak", "since-peak+command")
+METHODS = (
+    "paper",
+    "onset",
+    "onset+settle",
+    "since-peak",
+    "since-peak+command",
+    "new",
+    *ABLATIONS,
+)
+TIMED = ("since-peak", "new")
+"""The old default and the new one: their seconds per demo go in the table."""
 
 
 def collect(set_name: str, n_demos: int, seed: int) -> tuple[list[torch.Tensor], list[list[int]]]:
@@ -114,17 +152,21 @@ def collect(set_name: str, n_demos: int, seed: int) -> tuple[list[torch.Tensor],
 
 
 def configs(quick: bool) -> dict[str, SegmentationConfig]:
-    """The segmentations the benchmark trains (``quick``: 1000 AE updates)."""
-    paper, ours = SegmentationConfig(**PAPER_RULE), SegmentationConfig(**ONSET)
-    since_peak = SegmentationConfig(**RECOMMENDED)
+    """The segmentations the benchmark trains (``quick``: at most 1000 AE updates)."""
+    out = {
+        "paper": SegmentationConfig(**PAPER_RULE),
+        "onset": SegmentationConfig(**ONSET),
+        "since-peak": SegmentationConfig(**OLD_DEFAULT),
+        "new": SegmentationConfig(**RECOMMENDED),
+        **{name: SegmentationConfig(**kw) for name, kw in ABLATIONS.items()},
+    }
     if quick:
-        paper, ours = replace(paper, max_updates=1000), replace(ours, max_updates=1000)
-        since_peak = replace(since_peak, max_updates=1000)
-    return {"paper": paper, "onset": ours, "since-peak": since_peak}
+        out = {name: replace(cfg, max_updates=1000) for name, cfg in out.items()}
+    return out
 
 
 def run_set(set_name: str, n_demos: int, seed: int, quick: bool) -> dict[str, Any]:
-    """Segment one demo set with every method; scores, cut points and distance curves."""
+    """Segment one demo set with every method; scores, cut points, distance curves, times."""
     t0 = time.perf_counter()
     episodes, truth = collect(set_name, n_demos, seed)
     out: dict[str, Any] = {
@@ -137,11 +179,13 @@ def run_set(set_name: str, n_demos: int, seed: int, quick: bool) -> dict[str, An
         "methods": {},
     }
     for name, cfg in configs(quick).items():
+        start = time.perf_counter()
         result = segment_episodes(episodes, cfg, progress=False)
         out["methods"][name] = {
             "cuts": result.cut_points,
             "distances": {cfg.window: result.distances, **result.scale_distances},
-            "seconds": result.train_seconds,
+            "seconds": time.perf_counter() - start,
+            "train_seconds": result.train_seconds,
         }
     onset = out["methods"]["onset"]
     out["methods"]["onset+settle"] = {
@@ -150,7 +194,7 @@ def run_set(set_name: str, n_demos: int, seed: int, quick: bool) -> dict[str, An
         "seconds": onset["seconds"],
     }
     since_peak = out["methods"]["since-peak"]
-    out["methods"]["since-peak+command"] = {  # a candidate rule, not yet a default
+    out["methods"]["since-peak+command"] = {  # the old default through the command filter
         "cuts": drop_decay_cuts(since_peak["cuts"], episodes, COMMAND_SPAN),
         "distances": since_peak["distances"],
         "seconds": since_peak["seconds"],
@@ -161,8 +205,10 @@ def run_set(set_name: str, n_demos: int, seed: int, quick: bool) -> dict[str, An
 
 
 def table(results: list[dict[str, Any]], markdown: bool = False) -> str:
-    """Precision / recall / F1 and cuts per episode, one row per demo set."""
+    """Precision / recall / F1 and cuts per episode, one row per demo set; then the seconds
+    per demo of the old default (``since-peak``) and the new one, and old / new."""
     head = ["demo set", "true/ep"] + [f"{m} P / R / F1 (cuts/ep)" for m in METHODS]
+    head += ["s/demo old", "s/demo new", "old/new"]
     rows = []
     for r in results:
         cells = [r["set"], f"{r['methods']['paper']['scores']['mean_true_per_episode']:.2f}"]
@@ -172,6 +218,8 @@ def table(results: list[dict[str, Any]], markdown: bool = False) -> str:
                 f"{s['precision']:.2f} / {s['recall']:.2f} / {s['f1']:.3f} "
                 f"({s['mean_pred_per_episode']:.2f})"
             )
+        old, new = (r["methods"][m]["seconds"] / r["n_demos"] for m in TIMED)
+        cells += [f"{old:.3f}", f"{new:.3f}", f"{old / max(new, 1e-9):.1f}x"]
         rows.append(cells)
     if markdown:
         lines = ["| " + " | ".join(head) + " |", "|" + "---|" * len(head)]
@@ -200,8 +248,8 @@ def figure(result: dict[str, Any], path: str, episode: int = 0) -> None:
     axes[0].legend(loc="upper right", fontsize=7, ncol=4, frameon=False)
     axes[0].set_ylabel("action")
     panels = (
-        (axes[1], "paper", "tab:red", "paper: window 4, height rule"),
-        (axes[2], "since-peak", "tab:green", "ours: windows 2 + 1, since-peak onset rule"),
+        (axes[1], "since-peak", "tab:red", "old default: windows 2 + 1, since-peak onset rule"),
+        (axes[2], "new", "tab:green", "new: + median of jittery channels, command filter"),
     )
     for ax, method, colour, label in panels:
         m = result["methods"][method]
@@ -254,16 +302,21 @@ def main(options: Mapping[str, Any], quick: bool = False) -> list[dict[str, Any]
     n_demos = args.demos or (30 if args.quick else 100)
     print(
         f"{n_demos} demos per set (seed {args.seed}), "
-        f"{'1000' if args.quick else '4000 (default)'} AE updates, ±{TOLERANCE} steps; "
-        f"ours = {RECOMMENDED}",
+        f"{'at most 1000' if args.quick else 'the default'} AE updates, ±{TOLERANCE} steps; "
+        f"old default = {OLD_DEFAULT}, new = SegmentationConfig() defaults",
         flush=True,
     )
     results = []
     start = time.perf_counter()
     for name in args.sets:
         r = run_set(name, n_demos, args.seed, args.quick)
-        seconds = r["collect_seconds"] + sum(r["methods"][m]["seconds"] for m in ("paper", "onset"))
-        print(f"  {name}: {r['mean_length']:.0f} steps per demo, {seconds:.0f} s", flush=True)
+        seconds = r["collect_seconds"] + sum(m["seconds"] for m in r["methods"].values())
+        old, new = (r["methods"][m]["seconds"] for m in TIMED)
+        print(
+            f"  {name}: {r['mean_length']:.0f} steps per demo, {seconds:.0f} s "
+            f"(segmentation: old default {old:.1f} s, new {new:.1f} s)",
+            flush=True,
+        )
         results.append(r)
         if args.figures:
             figure(r, os.path.join(args.figures, f"segmentation_{name}.png"))
@@ -278,9 +331,10 @@ def main(options: Mapping[str, Any], quick: bool = False) -> list[dict[str, Any]
                 "n_demos": r["n_demos"],
                 "mean_length": r["mean_length"],
                 "scores": {m: r["methods"][m]["scores"] for m in METHODS},
+                "seconds_per_demo": {m: r["methods"][m]["seconds"] / r["n_demos"] for m in METHODS},
             }
             for r in results
         ]
         with open(args.json, "w") as fh:
-            json.dump({"recommended": RECOMMENDED, "results": plain}, fh, indent=1)
+            json.dump({"old_default": OLD_DEFAULT, "results": plain}, fh, indent=1)
     return results
