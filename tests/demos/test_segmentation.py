@@ -26,8 +26,10 @@ PAPER = {
     "peak_rule": "height",
     "min_peak_height": 0.1,
     "settle_radius": 0,
+    "smooth_width": 1,
+    "command_span": 0,
 }
-FAST = SegmentationConfig(epochs=40, max_updates=400, **PAPER)
+FAST = SegmentationConfig(max_updates=400, **PAPER)  # the plateau stop, at most 400 steps
 ONSET: dict = {}  # the defaults
 
 
@@ -179,7 +181,9 @@ def _hand_demos(n: int = 12):
 def test_onset_rule_cuts_smooth_ramps_once_per_switch():
     """Proportional-control demos: the height rule over-cuts the ramps, the onset rule not."""
     eps, truth = _hand_demos()
-    short = {"epochs": 100, "max_updates": 400}
+    # the old fixed schedule (the plateau-stopped default leaves the height rule at precision
+    # 0.91 on these 12 demos: fewer, but still extra cuts along the ramps)
+    short = {"epochs": 100, "max_updates": 400, "lr": 1e-3, "batch_size": 32, "plateau_tol": 0.0}
     height = segment_episodes(eps, SegmentationConfig(**short, **PAPER), progress=False)
     onset = segment_episodes(eps, SegmentationConfig(**short, **ONSET), progress=False)
     old, new = cut_point_scores(height.cut_points, truth), cut_point_scores(onset.cut_points, truth)
@@ -211,9 +215,7 @@ def test_extra_windows_resolve_two_step_phases():
 
 def test_height_rule_with_extra_windows_merges_scales():
     eps, truth = piecewise(n_eps=4)
-    cfg = SegmentationConfig(
-        epochs=40, max_updates=400, **{**PAPER, "extra_windows": [2]}, merge_distance=3
-    )
+    cfg = SegmentationConfig(max_updates=400, **{**PAPER, "extra_windows": [2]}, merge_distance=3)
     res = segment_episodes(eps, cfg, progress=False)
     assert sorted(res.scale_distances) == [2, 4]
     assert cut_point_scores(res.cut_points, truth, tolerance=3)["f1"] >= 0.9
@@ -235,11 +237,10 @@ def test_drop_settling_cuts():
     with pytest.raises(ValueError, match="episodes"):
         drop_settling_cuts([[1], [2]], [a], radius=2)
     eps, truth = piecewise(n_eps=3)
-    cfg = SegmentationConfig(epochs=40, max_updates=400, settle_radius=3, settle_skip_binary=False)
-    res = segment_episodes(eps, cfg, progress=False)
-    assert res.cut_points == drop_settling_cuts(
-        segment_episodes(eps, FAST, progress=False).cut_points, eps, 3
-    )
+    plain = {"max_updates": 400, "command_span": 0, "settle_skip_binary": False}
+    res = segment_episodes(eps, SegmentationConfig(**plain, settle_radius=3), progress=False)
+    unfiltered = segment_episodes(eps, SegmentationConfig(**plain, settle_radius=0), False)
+    assert res.cut_points == drop_settling_cuts(unfiltered.cut_points, eps, 3)
 
 
 def test_settle_filter_can_leave_a_held_gripper_out_of_motion():
