@@ -44,11 +44,23 @@ An opt-in filter for proportional controllers whose channels settle one after an
 towards 0 while another keeps moving) within ``settle_radius`` steps of another cut is dropped
 (it assumes 0 is rest in the velocity-like channels).
 
-Speed: all windows live in one tensor and mini-batches are drawn by index. The paper's
-schedule (500 epochs of batch 32) means ``500 * n_windows / 32`` optimiser steps;
-``max_updates`` caps it: when the schedule would exceed it the batch size grows so that the 500
-epochs fit in ``max_updates`` steps (every epoch still sees every window once).
-``max_updates=None`` keeps the paper's batch of 32 exactly.
+Lumpy demos (issue 47: proportional control as recorded on a real robot: a command jumps to
+saturation, then decays by uneven steps as the gain jitters; idle channels jitter): every
+kink of such a decay lifts the distance abruptly, and the onset rule cut them all. Two more
+steps, on by default: a running median (``smooth_width``) of the channels whose step-to-step
+second differences are large (:func:`smooth_jittery_channels`; bang-bang, saturated and
+smooth channels are left as they are), and the command-change filter (``command_span``,
+:func:`~easrl.demos.cut_points.drop_decay_cuts`): a cut needs some channel's command to change
+between ``command_span`` steps before and after it other than by decaying towards 0.
+
+Speed: all windows live in one tensor and mini-batches are drawn by index; the gradients of
+the tiny autoencoder and Adam's update are written out by hand on one flat parameter buffer
+(the same update as ``torch.optim.Adam``, about 6 times cheaper per step than autograd), on
+one torch thread (the caller's count is restored). The training stops when its loss
+plateaus (``plateau_tol``): rounds of ``plateau_updates`` steps (or an epoch) until two in a
+row gain less than 1%; ``max_updates`` (4,000) and ``epochs`` (500) cap it. With
+``plateau_tol=0`` it runs the paper's schedule (500 epochs of batch 32, ``500 * n_windows /
+32`` steps), the batch growing so the 500 epochs fit in ``max_updates`` steps.
 
 The peak rules, the filters and the scoring of cut points live in :mod:`easrl.demos.cut_points`,
 the check of the episodes in :mod:`easrl.demos.episodes`; both are re-exported here.
@@ -57,7 +69,7 @@ Examples:
     >>> import torch
     >>> from easrl.demos.segmentation import SegmentationConfig, segment_episodes
     >>> a = torch.zeros(60, 2); a[20:40, 0] = 1.0; a[40:, 1] = -1.0
-    >>> res = segment_episodes([a], SegmentationConfig(epochs=60), progress=False)
+    >>> res = segment_episodes([a], SegmentationConfig(), progress=False)
     >>> res.cut_points
     [[20, 40]]
 """
@@ -110,19 +122,31 @@ __all__ = [
 class SegmentationConfig:
     """Settings of :func:`segment_episodes`: the paper's supplement values, except windows of
     2 and 1 steps (the paper: 4) and the onset peak rule, which cut smooth proportional-control
-    demos once per switch (docs/segmentation.md measures both). The paper's rule:
+    demos once per switch, the median of jittery channels and the command-change filter, which
+    cut lumpy ones once per switch, and a training that stops on a plateau
+    (docs/segmentation.md measures them). The paper's rule and schedule:
     ``SegmentationConfig(window=4, extra_windows=[], peak_rule="height", min_peak_height=0.1,
-    settle_radius=0)``.
+    settle_radius=0, smooth_width=1, command_span=0, lr=1e-3, batch_size=32,
+    plateau_tol=0)``.
 
     Args:
         window: window length ``w`` in steps (paper: 4; default 2).
         n_features: autoencoder code size (paper: 4).
         hidden: width of the autoencoder's hidden layer.
-        lr: Adam learning rate (paper: 1e-3).
-        epochs: passes over all windows (paper: 500).
-        batch_size: mini-batch size (paper: 32); may grow, see ``max_updates``.
-        max_updates: cap on optimiser steps (``None``: no cap, the paper's exact schedule).
+        lr: Adam learning rate (paper: 1e-3; default 3e-3).
+        epochs: passes over all windows, at most (paper: 500).
+        batch_size: mini-batch size (paper: 32; default 256); with ``plateau_tol=0`` it may
+            grow, see ``max_updates``.
+        max_updates: cap on optimiser steps (``None``: none). With ``plateau_tol=0`` the
+            batch grows instead so that all ``epochs`` fit (``None``: the paper's schedule).
         seed: torch seed of the autoencoder's init and batch order (paper: 190312).
+        plateau_tol: stop the training when ``plateau_patience`` rounds in a row improve the
+            best round's mean loss by less than this fraction (and 1e-5); a round is an
+            epoch, or ``plateau_updates`` steps when an epoch is shorter. The cost follows the
+            data (how soon the loss stops falling), not a fixed epoch count. 0: off (every
+            epoch runs; the schedule before issue 47).
+        plateau_updates: plateau stop: the shortest round, in optimiser steps.
+        plateau_patience: plateau stop: rounds without improvement before it stops.
         peak_height: a cut's distance must be >= this fraction of its episode's max distance.
         min_peak_height: ... and >= this fraction of the dataset's 95th-percentile episode max.
         refine_radius: each cut moves to the step within ``±refine_radius`` where the raw
@@ -152,6 +176,16 @@ class SegmentationConfig:
             never count as "still moving" (a held command is not motion).
         settle_tolerance: settle filter: a channel "changes" or "moves" when it differs by
             more than this many dataset standard deviations (per channel).
+        smooth_width: a running median of this many steps (odd; 1: off; default 9) on the
+            jittery channels before anything else (:func:`smooth_jittery_channels`): lumpy
+            proportional decays (a jittering gain, command noise) become smooth ones; jumps
+            stay where they are; bang-bang, saturated and smooth channels are untouched.
+        smooth_jitter: a channel is jittery when its median absolute second difference
+            exceeds this many of its standard deviations (lumpy robot demos: 0.07 to 0.4;
+            smooth, bang-bang or Fetch demos: at most 0.021).
+        command_span: keep a cut only where some channel's command changes between
+            ``command_span`` steps before and after it other than by decaying towards 0
+            (:func:`~easrl.demos.cut_points.drop_decay_cuts`; 0: off; default 2).
 
     Examples:
         >>> SegmentationConfig(window=6).window
@@ -270,7 +304,9 @@ class SegmentationResult:
             (never 0 or ``T``).
         distances: per episode, the distance curve ``[T]`` (``d[t]``: window ending at
             ``t`` vs window starting at ``t``, on the edge-padded sequence).
-        losses: the autoencoder's mean reconstruction loss per epoch.
+        losses: the autoencoder's mean reconstruction loss per round (an epoch, or
+            ``plateau_updates`` steps when an epoch is shorter; per epoch with
+            ``plateau_tol=0``).
         train_seconds: wall time of the autoencoder training.
         batch_size: the batch size actually used (see ``max_updates``).
         config: the settings used.
@@ -281,7 +317,8 @@ class SegmentationResult:
         >>> import torch
         >>> from easrl.demos.segmentation import SegmentationConfig, segment_episodes
         >>> a = torch.zeros(40, 2); a[20:, 0] = 1.0
-        >>> res = segment_episodes([a], SegmentationConfig(epochs=5), progress=False)
+        >>> cfg = SegmentationConfig(epochs=5, plateau_tol=0.0)  # the fixed schedule
+        >>> res = segment_episodes([a], cfg, progress=False)
         >>> len(res.cut_points), res.distances[0].shape, len(res.losses)
         (1, torch.Size([40]), 5)
     """
@@ -573,9 +610,14 @@ def segment_episodes(
         >>> import torch
         >>> ramp = 1 - 0.9 ** torch.arange(1.0, 41.0)  # a proportional ramp from step 20
         >>> a = torch.cat([torch.zeros(20), ramp, torch.full((20,), -1.0)]).unsqueeze(-1)
-        >>> cfg = SegmentationConfig(epochs=60)  # windows 2 + 1, the onset rule
-        >>> segment_episodes([a], cfg, progress=False).cut_points
+        >>> segment_episodes([a], SegmentationConfig(command_span=0), progress=False).cut_points
         [[20, 60]]
+        >>> segment_episodes([a], progress=False).cut_points  # see below
+        [[60]]
+
+    The command-change filter (``command_span``, on by default) keeps a cut only where a
+    command changes by half a standard deviation within ``±command_span`` steps: this slow
+    ramp's start (0.27 in 3 steps, the channel's std 0.75) does not, and is dropped.
     """
     cfg = cfg or SegmentationConfig()
     threads = torch.get_num_threads()
