@@ -5,10 +5,13 @@ defaults:
   - _self_
 kind: favae
 # Algorithm 1: the autoencoder over action windows and its cut rule. The paper's values, but
-# window 2 + 1 and the onset rule (docs/segmentation.md; the paper's rule: window=4
-# extra_windows=[] peak_rule=height min_peak_height=0.1 settle_radius=0). The cut heuristics
-# (peak_height, min_peak_height, refine_radius, onset_*, merge_distance, settle_*) keep
-# easrl.demos.segmentation.SegmentationConfig's defaults unless set here or in a preset.
+# window 2 + 1, the onset rule, a median of jittery channels, the command-change filter and a
+# plateau-stopped training (docs/segmentation.md; the paper's rule: window=4 extra_windows=[]
+# peak_rule=height min_peak_height=0.1 settle_radius=0 smooth_width=1 command_span=0 lr=1e-3
+# batch_size=32 plateau_tol=0). The cut heuristics (peak_height, min_peak_height,
+# refine_radius, onset_*, merge_distance, settle_*, smooth_*, command_span, plateau_updates,
+# plateau_patience) keep easrl.demos.segmentation.SegmentationConfig's defaults unless set
+# here or in a preset.
 segmentation:
   window: 2
   extra_windows: [1]   # more window lengths (one autoencoder each), cuts merged: multi-scale
