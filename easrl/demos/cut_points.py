@@ -4,9 +4,10 @@ scoring them against ground-truth phase switches.
 The rules of :func:`~easrl.demos.segmentation.segment_episodes` (explained in
 :mod:`easrl.demos.segmentation`): :func:`pick_peaks` (the height rule), :func:`pick_onsets`
 (the onset rule), the refinement of each cut to the step where the raw windows differ most,
-the merge of several window lengths' cuts and the settle filter
-(:func:`drop_settling_cuts`). Then :func:`switch_points` reads the true switches from an
-expert's phase labels and :func:`cut_point_scores` scores predicted cuts against them.
+the merge of several window lengths' cuts, the settle filter (:func:`drop_settling_cuts`)
+and the command-change filter (:func:`drop_decay_cuts`). Then :func:`switch_points` reads
+the true switches from an expert's phase labels and :func:`cut_point_scores` scores
+predicted cuts against them.
 """
 
 from __future__ import annotations
@@ -192,8 +193,8 @@ def drop_decay_cuts(
     goes towards 0 (same sign, smaller; or to about 0) without any single step larger than
     ``jump`` times its largest magnitude: a proportional controller's decay, whose kinks
     (a gain that varies from step to step) an autoencoder's distance peaks on, is dropped; a
-    bang-bang stop (a command that falls to 0 in one step) is kept. A candidate rule, scored
-    by ``python scripts/benchmark.py segmentation`` (method ``since-peak+command``).
+    bang-bang stop (a command that falls to 0 in one step) is kept. The default's last filter
+    (``SegmentationConfig.command_span``, 2), after the median of jittery channels.
 
     Examples:
         >>> import torch
