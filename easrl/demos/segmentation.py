@@ -44,11 +44,23 @@ An opt-in filter for proportional controllers whose channels settle one after an
 towards 0 while another keeps moving) within ``settle_radius`` steps of another cut is dropped
 (it assumes 0 is rest in the velocity-like channels).
 
-Speed: all windows live in one tensor and mini-batches are drawn by index. The paper's
-schedule (500 epochs of batch 32) means ``500 * n_windows / 32`` optimiser steps;
-``max_updates`` caps it: when the schedule would exceed it the batch size grows so that the 500
-epochs fit in ``max_updates`` steps (every epoch still sees every window once).
-``max_updates=None`` keeps the paper's batch of 32 exactly.
+Lumpy demos (issue 47: proportional control as recorded on a real robot: a command jumps to
+saturation, then decays by uneven steps as the gain jitters; idle channels jitter): every
+kink of such a decay lifts the distance abruptly, and the onset rule cut them all. Two more
+steps, on by default: a running median (``smooth_width``) of the channels whose step-to-step
+second differences are large (:func:`smooth_jittery_channels`; bang-bang, saturated and
+smooth channels are left as they are), and the command-change filter (``command_span``,
+:func:`~easrl.demos.cut_points.drop_decay_cuts`): a cut needs some channel's command to change
+between ``command_span`` steps before and after it other than by decaying towards 0.
+
+Speed: all windows live in one tensor and mini-batches are drawn by index; the gradients of
+the tiny autoencoder and Adam's update are written out by hand on one flat parameter buffer
+(the same update as ``torch.optim.Adam``, about 6 times cheaper per step than autograd), on
+one torch thread (the caller's count is restored). The training stops when its loss
+plateaus (``plateau_tol``): rounds of ``plateau_updates`` steps (or an epoch) until two in a
+row gain less than 1%; ``max_updates`` (4,000) and ``epochs`` (500) cap it. With
+``plateau_tol=0`` it runs the paper's schedule (500 epochs of batch 32, ``500 * n_windows /
+32`` steps), the batch growing so the 500 epochs fit in ``max_updates`` steps.
 
 The peak rules, the filters and the scoring of cut points live in :mod:`easrl.demos.cut_points`,
 the check of the episodes in :mod:`easrl.demos.episodes`; both are re-exported here.
@@ -57,7 +69,7 @@ Examples:
     >>> import torch
     >>> from easrl.demos.segmentation import SegmentationConfig, segment_episodes
     >>> a = torch.zeros(60, 2); a[20:40, 0] = 1.0; a[40:, 1] = -1.0
-    >>> res = segment_episodes([a], SegmentationConfig(epochs=60), progress=False)
+    >>> res = segment_episodes([a], SegmentationConfig(), progress=False)
     >>> res.cut_points
     [[20, 40]]
 """
@@ -77,6 +89,7 @@ from easrl.demos.cut_points import (
     _merge_scales,
     _refine,
     cut_point_scores,
+    drop_decay_cuts,
     drop_settling_cuts,
     pick_onsets,
     pick_peaks,
@@ -97,6 +110,8 @@ __all__ = [
     "pick_peaks",
     "pick_onsets",
     "drop_settling_cuts",
+    "drop_decay_cuts",
+    "smooth_jittery_channels",
     "switch_points",
     "cut_point_scores",
     "load_demos",
@@ -107,19 +122,31 @@ __all__ = [
 class SegmentationConfig:
     """Settings of :func:`segment_episodes`: the paper's supplement values, except windows of
     2 and 1 steps (the paper: 4) and the onset peak rule, which cut smooth proportional-control
-    demos once per switch (docs/segmentation.md measures both). The paper's rule:
+    demos once per switch, the median of jittery channels and the command-change filter, which
+    cut lumpy ones once per switch, and a training that stops on a plateau
+    (docs/segmentation.md measures them). The paper's rule and schedule:
     ``SegmentationConfig(window=4, extra_windows=[], peak_rule="height", min_peak_height=0.1,
-    settle_radius=0)``.
+    settle_radius=0, smooth_width=1, command_span=0, lr=1e-3, batch_size=32,
+    plateau_tol=0)``.
 
     Args:
         window: window length ``w`` in steps (paper: 4; default 2).
         n_features: autoencoder code size (paper: 4).
         hidden: width of the autoencoder's hidden layer.
-        lr: Adam learning rate (paper: 1e-3).
-        epochs: passes over all windows (paper: 500).
-        batch_size: mini-batch size (paper: 32); may grow, see ``max_updates``.
-        max_updates: cap on optimiser steps (``None``: no cap, the paper's exact schedule).
+        lr: Adam learning rate (paper: 1e-3; default 3e-3).
+        epochs: passes over all windows, at most (paper: 500).
+        batch_size: mini-batch size (paper: 32; default 256); with ``plateau_tol=0`` it may
+            grow, see ``max_updates``.
+        max_updates: cap on optimiser steps (``None``: none). With ``plateau_tol=0`` the
+            batch grows instead so that all ``epochs`` fit (``None``: the paper's schedule).
         seed: torch seed of the autoencoder's init and batch order (paper: 190312).
+        plateau_tol: stop the training when ``plateau_patience`` rounds in a row improve the
+            best round's mean loss by less than this fraction (and 1e-5); a round is an
+            epoch, or ``plateau_updates`` steps when an epoch is shorter. The cost follows the
+            data (how soon the loss stops falling), not a fixed epoch count. 0: off (every
+            epoch runs; the schedule before issue 47).
+        plateau_updates: plateau stop: the shortest round, in optimiser steps.
+        plateau_patience: plateau stop: rounds without improvement before it stops.
         peak_height: a cut's distance must be >= this fraction of its episode's max distance.
         min_peak_height: ... and >= this fraction of the dataset's 95th-percentile episode max.
         refine_radius: each cut moves to the step within ``±refine_radius`` where the raw
@@ -149,6 +176,16 @@ class SegmentationConfig:
             never count as "still moving" (a held command is not motion).
         settle_tolerance: settle filter: a channel "changes" or "moves" when it differs by
             more than this many dataset standard deviations (per channel).
+        smooth_width: a running median of this many steps (odd; 1: off; default 9) on the
+            jittery channels before anything else (:func:`smooth_jittery_channels`): lumpy
+            proportional decays (a jittering gain, command noise) become smooth ones; jumps
+            stay where they are; bang-bang, saturated and smooth channels are untouched.
+        smooth_jitter: a channel is jittery when its median absolute second difference
+            exceeds this many of its standard deviations (lumpy robot demos: 0.07 to 0.4;
+            smooth, bang-bang or Fetch demos: at most 0.021).
+        command_span: keep a cut only where some channel's command changes between
+            ``command_span`` steps before and after it other than by decaying towards 0
+            (:func:`~easrl.demos.cut_points.drop_decay_cuts`; 0: off; default 2).
 
     Examples:
         >>> SegmentationConfig(window=6).window
@@ -160,11 +197,14 @@ class SegmentationConfig:
     window: int = 2
     n_features: int = 4
     hidden: int = 32
-    lr: float = 1e-3
+    lr: float = 3e-3
     epochs: int = 500
-    batch_size: int = 32
+    batch_size: int = 256
     max_updates: int | None = 4000
     seed: int = 190312
+    plateau_tol: float = 0.01
+    plateau_updates: int = 100
+    plateau_patience: int = 2
     peak_height: float = 0.1
     min_peak_height: float = 0.05
     min_distance: int | None = None
@@ -178,6 +218,9 @@ class SegmentationConfig:
     settle_radius: int = 5
     settle_tolerance: float = 0.5
     settle_skip_binary: bool = True
+    smooth_width: int = 9
+    smooth_jitter: float = 0.04
+    command_span: int = 2
 
     def __post_init__(self) -> None:
         if self.peak_rule not in PEAK_RULES:
@@ -187,7 +230,8 @@ class SegmentationConfig:
             )
         if self.min_distance is None:
             self.min_distance = int(self.window) + 1 if self.peak_rule == "height" else 2
-        for name in ("window", "n_features", "hidden", "epochs", "batch_size", "min_distance"):
+        names = ("window", "n_features", "hidden", "epochs", "batch_size", "min_distance")
+        for name in (*names, "plateau_updates", "plateau_patience"):
             if int(getattr(self, name)) < 1:
                 raise ValueError(
                     f"SegmentationConfig.{name} must be >= 1, got {getattr(self, name)}"
@@ -206,7 +250,16 @@ class SegmentationConfig:
             raise ValueError(
                 f"SegmentationConfig.onset_rise must be in (0, 1], got {self.onset_rise}"
             )
-        for name in ("merge_distance", "settle_radius", "refine_radius"):
+        if int(self.smooth_width) < 1 or int(self.smooth_width) % 2 == 0:
+            raise ValueError(
+                f"SegmentationConfig.smooth_width must be an odd number >= 1, got "
+                f"{self.smooth_width}"
+            )
+        if self.smooth_jitter < 0:
+            raise ValueError(
+                f"SegmentationConfig.smooth_jitter must be >= 0, got {self.smooth_jitter}"
+            )
+        for name in ("merge_distance", "settle_radius", "refine_radius", "command_span"):
             if int(getattr(self, name)) < 0:
                 raise ValueError(
                     f"SegmentationConfig.{name} must be >= 0, got {getattr(self, name)}"
@@ -214,6 +267,10 @@ class SegmentationConfig:
         if not self.settle_tolerance > 0:
             raise ValueError(
                 f"SegmentationConfig.settle_tolerance must be > 0, got {self.settle_tolerance}"
+            )
+        if not 0.0 <= self.plateau_tol < 1.0:
+            raise ValueError(
+                f"SegmentationConfig.plateau_tol must be in [0, 1), got {self.plateau_tol}"
             )
         if self.max_updates is not None and self.max_updates < 1:
             raise ValueError(
@@ -247,7 +304,9 @@ class SegmentationResult:
             (never 0 or ``T``).
         distances: per episode, the distance curve ``[T]`` (``d[t]``: window ending at
             ``t`` vs window starting at ``t``, on the edge-padded sequence).
-        losses: the autoencoder's mean reconstruction loss per epoch.
+        losses: the autoencoder's mean reconstruction loss per round (an epoch, or
+            ``plateau_updates`` steps when an epoch is shorter; per epoch with
+            ``plateau_tol=0``).
         train_seconds: wall time of the autoencoder training.
         batch_size: the batch size actually used (see ``max_updates``).
         config: the settings used.
@@ -258,7 +317,8 @@ class SegmentationResult:
         >>> import torch
         >>> from easrl.demos.segmentation import SegmentationConfig, segment_episodes
         >>> a = torch.zeros(40, 2); a[20:, 0] = 1.0
-        >>> res = segment_episodes([a], SegmentationConfig(epochs=5), progress=False)
+        >>> cfg = SegmentationConfig(epochs=5, plateau_tol=0.0)  # the fixed schedule
+        >>> res = segment_episodes([a], cfg, progress=False)
         >>> len(res.cut_points), res.distances[0].shape, len(res.losses)
         (1, torch.Size([40]), 5)
     """
@@ -267,7 +327,7 @@ class SegmentationResult:
     distances: list[Tensor]
     losses: list[float] = field(default_factory=list)
     train_seconds: float = 0.0
-    batch_size: int = 32
+    batch_size: int = 256
     config: SegmentationConfig = field(default_factory=SegmentationConfig)
     scale_distances: dict[int, list[Tensor]] = field(default_factory=dict)
 
@@ -310,6 +370,112 @@ class WindowAutoencoder(nn.Module):
         return self.decoder(self.encoder(x))
 
 
+class _AdamTrainer:
+    """Adam (torch's update, default betas and eps) on a :class:`WindowAutoencoder`'s
+    squared reconstruction error, with the gradients written out by hand and every parameter
+    a view of one flat buffer: about 30 small tensor operations per step instead of
+    autograd's graph and eight per-parameter updates, which dominate the cost of so small a
+    model (a few times faster per step on one core)."""
+
+    def __init__(self, model: WindowAutoencoder, lr: float) -> None:
+        self.model = model
+        self.params = [
+            model.encoder[0].weight,
+            model.encoder[0].bias,
+            model.encoder[2].weight,
+            model.encoder[2].bias,
+            model.decoder[0].weight,
+            model.decoder[0].bias,
+            model.decoder[2].weight,
+            model.decoder[2].bias,
+        ]
+        sizes = [p.numel() for p in self.params]
+        self.flat = torch.cat([p.detach().reshape(-1) for p in self.params])
+        self.grad = torch.zeros_like(self.flat)
+        self.p = [v.view_as(p) for v, p in zip(self.flat.split(sizes), self.params)]
+        self.g = [v.view_as(p) for v, p in zip(self.grad.split(sizes), self.params)]
+        self.m = torch.zeros_like(self.flat)
+        self.v = torch.zeros_like(self.flat)
+        self.lr, self.betas, self.eps, self.t = lr, (0.9, 0.999), 1e-8, 0
+
+    def step(self, x: Tensor) -> float:
+        """One Adam step on the batch ``x``; returns the batch's mean squared error."""
+        w1, b1, w2, b2, w3, b3, w4, b4 = self.p
+        gw1, gb1, gw2, gb2, gw3, gb3, gw4, gb4 = self.g
+        h1 = torch.addmm(b1, x, w1.t()).tanh_()
+        z = torch.addmm(b2, h1, w2.t())
+        h2 = torch.addmm(b3, z, w3.t()).tanh_()
+        diff = torch.addmm(b4, h2, w4.t()).sub_(x)
+        loss = float(diff.square().mean())
+        dy = diff.mul_(2.0 / diff.numel())
+        torch.mm(dy.t(), h2, out=gw4)
+        torch.sum(dy, 0, out=gb4)
+        da3 = dy.mm(w4).mul_(h2.square().neg_().add_(1.0))
+        torch.mm(da3.t(), z, out=gw3)
+        torch.sum(da3, 0, out=gb3)
+        dz = da3.mm(w3)
+        torch.mm(dz.t(), h1, out=gw2)
+        torch.sum(dz, 0, out=gb2)
+        da1 = dz.mm(w2).mul_(h1.square().neg_().add_(1.0))
+        torch.mm(da1.t(), x, out=gw1)
+        torch.sum(da1, 0, out=gb1)
+        beta1, beta2 = self.betas
+        self.t += 1
+        self.m.mul_(beta1).add_(self.grad, alpha=1.0 - beta1)
+        self.v.mul_(beta2).addcmul_(self.grad, self.grad, value=1.0 - beta2)
+        denom = (self.v.sqrt() / math.sqrt(1.0 - beta2**self.t)).add_(self.eps)
+        self.flat.addcdiv_(self.m, denom, value=-self.lr / (1.0 - beta1**self.t))
+        return loss
+
+    def write_back(self) -> None:
+        """Copy the trained parameters into the model."""
+        with torch.no_grad():
+            for param, value in zip(self.params, self.p):
+                param.copy_(value)
+
+
+def smooth_jittery_channels(
+    episodes: Sequence[Tensor], width: int, jitter: float = 0.04
+) -> list[Tensor]:
+    """A running median of ``width`` steps (edges repeated) on the *jittery* channels: those
+    whose median absolute second difference ``|a[t+1] - 2 a[t] + a[t-1]|`` over all steps
+    exceeds ``jitter`` times the channel's standard deviation (dataset-wide). A median keeps
+    jumps where they are and flattens step-to-step lumps (a jittering gain, command noise);
+    a bang-bang or saturated channel (second differences 0 almost everywhere) and a smooth
+    ramp (tiny ones) are left as they are.
+
+    Examples:
+        >>> import torch
+        >>> lumpy = torch.tensor([1.0, 1.0, 0.6, 0.9, 0.4, 0.6, 0.3, 0.35, 0.1, 0.2])
+        >>> step = torch.tensor([0.0] * 5 + [1.0] * 5)
+        >>> out = smooth_jittery_channels([torch.stack([lumpy, step], -1)], width=3)[0]
+        >>> [round(x, 2) for x in out[:, 0].tolist()]  # lumps flattened
+        [1.0, 1.0, 0.9, 0.6, 0.6, 0.4, 0.35, 0.3, 0.2, 0.2]
+        >>> out[:, 1].tolist() == step.tolist()  # a clean step: untouched
+        True
+    """
+    episodes = check_episodes(episodes)
+    if width < 1 or width % 2 == 0:
+        raise ValueError(f"width must be an odd number of steps >= 1, got {width}")
+    if width == 1:
+        return list(episodes)
+    flat = torch.cat(episodes)
+    std = flat.std(0, unbiased=False).clamp_min(1e-6)
+    second = [(e[2:] - 2 * e[1:-1] + e[:-2]).abs() for e in episodes if e.shape[0] >= 3]
+    if not second:
+        return list(episodes)
+    jittery = torch.cat(second).median(0).values > jitter * std
+    if not bool(jittery.any()):
+        return list(episodes)
+    half = width // 2
+    out = []
+    for ep in episodes:
+        padded = torch.cat([ep[:1].expand(half, -1), ep, ep[-1:].expand(half, -1)])
+        median = padded.unfold(0, width, 1).median(-1).values
+        out.append(torch.where(jittery, median, ep))
+    return out
+
+
 def _windows(ep: Tensor, w: int) -> Tensor:
     """``[T, A]`` -> ``[T - w + 1, w * A]`` (stride 1)."""
     return ep.unfold(0, w, 1).transpose(1, 2).reshape(ep.shape[0] - w + 1, -1)
@@ -335,34 +501,56 @@ def _fit_scale(
     with torch.random.fork_rng(devices=[]):
         torch.manual_seed(int(cfg.seed))
         model = WindowAutoencoder(allw.shape[1], cfg.n_features, cfg.hidden)
-    opt = torch.optim.Adam(model.parameters(), lr=cfg.lr)
+    trainer = _AdamTrainer(model, float(cfg.lr))
     batch = int(cfg.batch_size)
-    if cfg.max_updates is not None:
+    if cfg.max_updates is not None and not cfg.plateau_tol > 0:
         batch = max(batch, math.ceil(n * cfg.epochs / cfg.max_updates))
     batch = min(batch, n)
     n_batches = math.ceil(n / batch)
+    max_updates = cfg.epochs * n_batches
+    if cfg.max_updates is not None and cfg.plateau_tol > 0:
+        max_updates = min(max_updates, int(cfg.max_updates))
+    # one round: an epoch, or plateau_updates optimiser steps when an epoch is shorter
+    per_round = n_batches if not cfg.plateau_tol > 0 else max(n_batches, cfg.plateau_updates)
 
     losses: list[float] = []
     start = time.perf_counter()
-    epochs = range(cfg.epochs)
+    bar = None
     if progress:
         from tqdm.auto import tqdm
 
         desc = "segmentation AE" if w == int(cfg.window) else f"segmentation AE (window {w})"
-        epochs = tqdm(epochs, desc=desc, leave=False)
-    for _ in epochs:
-        perm = torch.randperm(n, generator=gen)
-        total = 0.0
-        for b in range(n_batches):
-            xb = allw[perm[b * batch : (b + 1) * batch]]
-            loss = (model(xb) - xb).pow(2).mean()
-            opt.zero_grad(set_to_none=True)
-            loss.backward()
-            opt.step()
-            total += float(loss.detach()) * xb.shape[0]
-        losses.append(total / n)
-        if progress:
-            epochs.set_postfix(loss=f"{losses[-1]:.4f}")
+        bar = tqdm(total=max_updates, desc=desc, leave=False)
+    updates, best, stale = 0, math.inf, 0
+    order = torch.randperm(n, generator=gen)
+    cursor = 0
+    while updates < max_updates:
+        total, seen = 0.0, 0
+        for _ in range(min(per_round, max_updates - updates)):
+            if cursor >= n:
+                order, cursor = torch.randperm(n, generator=gen), 0
+            xb = allw[order[cursor : cursor + batch]]
+            cursor += batch
+            total += trainer.step(xb) * xb.shape[0]
+            seen += xb.shape[0]
+            updates += 1
+        losses.append(total / seen)
+        if bar is not None:
+            bar.update(updates - bar.n)
+            bar.set_postfix(loss=f"{losses[-1]:.4f}")
+        if cfg.plateau_tol > 0:
+            # stop on a plateau: plateau_patience rounds in a row without a relative
+            # improvement of plateau_tol over the best round so far
+            # (the windows have unit variance: a loss under 1e-5 has nothing left to learn)
+            if losses[-1] < best * (1.0 - cfg.plateau_tol) - 1e-5:
+                best, stale = losses[-1], 0
+            else:
+                stale += 1
+                if stale >= cfg.plateau_patience:
+                    break
+    if bar is not None:
+        bar.close()
+    trainer.write_back()
     train_seconds = time.perf_counter() - start
 
     distances: list[Tensor] = []
@@ -412,6 +600,9 @@ def segment_episodes(
     Returns:
         A :class:`SegmentationResult` (cut points and distance curves per episode).
 
+    It runs on one torch thread (the windows' matrices are too small for more to help) and
+    restores the caller's thread count afterwards.
+
     Raises:
         DatasetError: see :func:`check_episodes`.
 
@@ -419,14 +610,33 @@ def segment_episodes(
         >>> import torch
         >>> ramp = 1 - 0.9 ** torch.arange(1.0, 41.0)  # a proportional ramp from step 20
         >>> a = torch.cat([torch.zeros(20), ramp, torch.full((20,), -1.0)]).unsqueeze(-1)
-        >>> cfg = SegmentationConfig(epochs=60)  # windows 2 + 1, the onset rule
-        >>> segment_episodes([a], cfg, progress=False).cut_points
+        >>> segment_episodes([a], SegmentationConfig(command_span=0), progress=False).cut_points
         [[20, 60]]
+        >>> segment_episodes([a], progress=False).cut_points  # see below
+        [[60]]
+
+    The command-change filter (``command_span``, on by default) keeps a cut only where a
+    command changes by half a standard deviation within ``±command_span`` steps: this slow
+    ramp's start (0.27 in 3 steps, the channel's std 0.75) does not, and is dropped.
     """
     cfg = cfg or SegmentationConfig()
+    threads = torch.get_num_threads()
+    torch.set_num_threads(1)  # tiny matrices: more threads only add overhead
+    try:
+        return _segment(episodes, cfg, progress)
+    finally:
+        torch.set_num_threads(threads)
+
+
+def _segment(
+    episodes: Sequence[Tensor], cfg: SegmentationConfig, progress: bool
+) -> SegmentationResult:
+    """:func:`segment_episodes`' work, on one torch thread."""
     w = int(cfg.window)
     scales = sorted({w, *cfg.extra_windows})
     episodes = check_episodes(episodes, min_length=max(scales))
+    if cfg.smooth_width > 1:
+        episodes = smooth_jittery_channels(episodes, int(cfg.smooth_width), cfg.smooth_jitter)
     flat = torch.cat(episodes)
     mean, std = flat.mean(0), flat.std(0, unbiased=False).clamp_min(1e-6)
     scaled = [(ep - mean) / std for ep in episodes]
@@ -454,6 +664,8 @@ def segment_episodes(
             float(cfg.settle_tolerance),
             cfg.settle_skip_binary,
         )
+    if cfg.command_span > 0:
+        cut_points = drop_decay_cuts(cut_points, episodes, int(cfg.command_span))
     return SegmentationResult(
         cut_points,
         curves[w],
