@@ -24,7 +24,7 @@ Usage (options: the ``training:`` block of ``conf/benchmark.yaml``):
     python scripts/benchmark.py training "training.latent_overrides=['algo.schedule.utd_ratio=1']"
     python scripts/benchmark.py training training.primitive_experiment=fetch_pick_and_place_her
     python scripts/benchmark.py training \
-        "training.latent_variants=[[algo.critic.decode_horizon=null],[algo.schedule.utd_ratio=1]]"
+        "training.latent_variants=[['algo.critic.decode_horizon=null'],['algo.schedule.utd_ratio=1']]"
 
 The first run on a fresh machine also builds the preset's decoder (demos, segmentation and
 a 1000-epoch FAVAE: several minutes), cached under ``artifacts/`` for the next.

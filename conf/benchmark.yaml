@@ -55,7 +55,7 @@ training:           # a whole run's cost: EASRL-SAC's Fetch preset vs SAC+HER wi
   overrides: []          # more training overrides for both arms, e.g. "['algo.lr=3e-4']" (quoted)
   latent_overrides: []   # overrides for the EASRL-SAC arm only, e.g. "['algo.schedule.utd_ratio=1']"
   primitive_overrides: []  # overrides for the SAC+HER arm only
-  latent_variants: []    # more EASRL-SAC arms, one list of overrides each, e.g. "[[algo.critic.decode_horizon=null]]"
+  latent_variants: []    # more EASRL-SAC arms, one list of overrides each, e.g. "[['algo.critic.decode_horizon=null']]"
 
 profile:            # one SAC update of the preset under torch.profiler, against batch sampling alone
   experiment: fetch_pick_and_place_prior  # prior + demo replay + Q-filtered BC, as configured

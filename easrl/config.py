@@ -71,6 +71,10 @@ class EnvConfig:
         goal_conditioned: observations carry ``achieved_goal`` / ``desired_goal``.
         demo_env: the base task whose expert demonstrations train the decoder.
         num_envs: worlds per collector (ContinuousWorld batches them; Fetch: SerialEnv).
+        num_workers: worker processes that step the ``num_envs`` worlds (a TorchRL
+            ``ParallelEnv``, each worker with its share of the worlds and its own copy of
+            the latent transform; 1: all in the training process). ``num_envs`` must be a
+            multiple of it.
         position_control: actions command displacements (Fetch's mocap), so a macro
             action's summed actions say where it goes; SAC's ``critic_input: auto`` then
             scores latents by their decoded macro action. ``None``: true for Fetch tasks.
@@ -93,6 +97,7 @@ class EnvConfig:
     goal_conditioned: bool = True
     demo_env: str = "FetchPickAndPlace"
     num_envs: int = 1
+    num_workers: int = 1
     position_control: bool | None = None
     physics: dict[str, float] = field(default_factory=dict)
     level: int | None = None

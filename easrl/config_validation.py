@@ -373,6 +373,13 @@ def validate(cfg: TrainConfig) -> None:
     _check_range(cfg, "her_k", 0, None, integer=True)
     _check_range(cfg.env, "max_episode_steps", 1, None, "env.", integer=True)
     _check_range(cfg.env, "num_envs", 1, None, "env.", integer=True)
+    _check_range(cfg.env, "num_workers", 1, None, "env.", integer=True)
+    if int(cfg.env.num_envs) % int(cfg.env.num_workers):
+        _fail(
+            f"env.num_envs={cfg.env.num_envs} worlds cannot be split evenly over "
+            f"env.num_workers={cfg.env.num_workers} worker processes; make env.num_envs a "
+            "multiple of env.num_workers"
+        )
     _check_range(cfg.logger, "log_every", 1, None, "logger.", integer=True)
     from easrl.envs import check_env_name, is_goal_conditioned
 

@@ -3,8 +3,6 @@
 demos:
   n_episodes: 10
 decoder:
-  segmentation:
-    epochs: 20
   model:
     epochs: 10
 total_env_steps: 400

@@ -77,7 +77,7 @@ def ensure_demos(
         ``(DemoDataset, path)``.
     """
     from easrl.demos.dataset import DemoDataset, collect_demos
-    from easrl.envs import make_env, make_expert
+    from easrl.envs import EXPERT_REVISIONS, make_env, make_expert
 
     key = {
         "v": PIPELINE_VERSION,
@@ -86,6 +86,8 @@ def ensure_demos(
         "seed": int(seed),
         "expert": dict(expert_kwargs or {}),
     }
+    if env_name in EXPERT_REVISIONS:  # an expert whose demos changed: new cache entries
+        key["expert_revision"] = EXPERT_REVISIONS[env_name]
     path = Path(artifacts_dir) / "demos" / f"{env_name}-{config_hash(key)}"
     with cache_entry_lock(path):  # a second builder waits, then reuses it
         _remove_stale_partial(path)

@@ -60,6 +60,13 @@ GoalFn = Callable[[torch.Tensor, torch.Tensor], torch.Tensor]
 """``(achieved_goal [..., G], desired_goal [..., G]) -> [...]`` (a reward or a success flag)."""
 
 
+EXPERT_REVISIONS: dict[str, int] = {"RobotHand": 2}
+"""Environments whose scripted expert changed what it demonstrates, by revision: their
+cached demos (:func:`easrl.decoders.build.ensure_demos`) are keyed by it, so demos of an
+older expert are collected anew. RobotHand 2: under noise the expert no longer falls back a
+phase right after a switch."""
+
+
 def check_env_name(name: str) -> None:
     if name in ENV_NAMES:
         return

@@ -23,6 +23,7 @@ Examples:
 
 from __future__ import annotations
 
+import functools
 import os
 import random
 from collections.abc import Callable, Sequence
@@ -36,7 +37,7 @@ from tensordict import TensorDictBase
 from tensordict.nn import TensorDictModule
 from torchrl.collectors import Collector
 from torchrl.data import ReplayBuffer
-from torchrl.envs import EnvBase, RewardSum, TransformedEnv
+from torchrl.envs import EnvBase, EnvCreator, ParallelEnv, RewardSum, TransformedEnv
 
 from easrl.agents.demo_replay import DemoReplay
 from easrl.agents.her import HindsightRelabeller
@@ -111,12 +112,45 @@ def make_env(
     seed: int,
     reward_mode: str | None = None,
     stack_steps: bool = False,
+    workers: int = 1,
 ) -> EnvBase:
     """The env the policy acts in: the task, through the latent transform unless primitive.
 
     A :class:`~torchrl.envs.RewardSum` is appended (``"episode_reward"`` for logs).
     ``stack_steps`` keeps each macro action's per-step observations (for relabelling).
+    With ``workers`` > 1 (the training env: ``env.num_workers``) the ``num_envs`` worlds are
+    stepped by that many worker processes (a :class:`~torchrl.envs.ParallelEnv`), each
+    holding its share of the worlds *and its own copy of the latent transform*, so a macro
+    action's decoded steps run inside the worker and only the macro's outcome crosses the
+    process boundary.
     """
+    workers = int(workers)
+    if workers > 1:
+        if num_envs % workers:
+            raise ValueError(
+                f"env.num_envs={num_envs} worlds cannot be split evenly over "
+                f"env.num_workers={workers} worker processes; make num_envs a multiple of it"
+            )
+        make = functools.partial(
+            _worker_env, cfg, decoder, num_envs // workers, None, reward_mode, stack_steps
+        )
+        env: EnvBase = ParallelEnv(workers, EnvCreator(make), device=cfg.device)
+        env.set_seed(int(seed))  # worker i: seed + i * (its worlds), as SerialEnv seeds worlds
+    else:
+        env = _worker_env(cfg, decoder, num_envs, int(seed), reward_mode, stack_steps)
+    return TransformedEnv(env, RewardSum())
+
+
+def _worker_env(
+    cfg: TrainConfig,
+    decoder: ActionSequenceDecoder | None,
+    num_envs: int,
+    seed: int | None,
+    reward_mode: str | None,
+    stack_steps: bool,
+) -> EnvBase:
+    """The task's ``num_envs`` worlds (seeded with ``seed``; ``None``: the ``ParallelEnv``
+    seeds its workers) through the latent transform, unless the actions are primitive."""
     base = make_task_env(
         cfg.env.name,
         num_envs=num_envs,
@@ -128,7 +162,7 @@ def make_env(
         **dict(cfg.env.physics),
     )
     if cfg.action_space.kind == "primitive":
-        return TransformedEnv(base, RewardSum())
+        return base
     if decoder is None:
         raise ValueError(f"action_space.kind={cfg.action_space.kind!r} needs a decoder")
     from easrl.transform import LatentActionTransform
@@ -142,9 +176,7 @@ def make_env(
         stack_steps=stack_steps,
         stack_keys=["achieved_goal"] if stack_steps else None,
     )
-    env = TransformedEnv(base, transform)
-    env.append_transform(RewardSum())
-    return env
+    return TransformedEnv(base, transform)
 
 
 def make_eval_env(
@@ -314,7 +346,14 @@ def make_run(
     apply_min_macro_length(cfg, decoder)
     relabel = make_relabel(cfg, choices, decoder)
     stack_steps = relabel.needs_step_stacks and decoder is not None
-    env = make_env(cfg, decoder, int(cfg.env.num_envs), int(cfg.seed), stack_steps=stack_steps)
+    env = make_env(
+        cfg,
+        decoder,
+        int(cfg.env.num_envs),
+        int(cfg.seed),
+        stack_steps=stack_steps,
+        workers=int(cfg.env.num_workers),
+    )
     eval_env = make_eval_env(cfg, choices, decoder)
     agent = make_agent(cfg, choices, env, decoder, run_dir, relabel.sub_macro is not None)
     obs_size = observation_sizes(env, ["observation"])["observation"]
