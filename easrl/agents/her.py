@@ -7,6 +7,17 @@ achieved goal: the transform's per-step stacks ``("next", "chunk", "achieved_goa
 ``sum_j w_j r(ag_j, g)`` with ``w_j = gamma**j`` (``reward_mode="discounted"``) or 1
 (``"sum"``). Transitions without stacks (primitive actions) use ``("next", "achieved_goal")``.
 
+Tasks whose episodes end at success (PointMaze; the reward function's ``terminal_success``,
+:class:`easrl.envs.GoalReward`, or ``success_fn=``): a copy is relabelled as the env would
+have run it for the new goal. With stacks, its first executed step that reaches the goal
+ends it: the reward sums the steps up to and including that one (the transform stops a
+chunk at its first done the same way), and ``("next", "terminated")`` / ``("next", "done")``
+say whether such a step exists (``done = terminated | truncated``, the original truncation
+kept); without stacks the success is the one of ``("next", "achieved_goal")``. The copy's
+``chunk_length`` stays the executed length (a terminated target does not bootstrap, so its
+discount is unused). Tasks that never terminate (Fetch: no ``terminal_success``) keep every
+flag of the original transition, and their copies are computed exactly as before.
+
 Strategy "future" (Andrychowicz et al. 2017): each transition of a finished episode gets
 ``k`` copies whose goal is the achieved goal at the end of a uniformly drawn later (or the
 same) transition of that episode. :class:`EpisodeSplitter` cuts collector batches into
@@ -53,6 +64,10 @@ class HindsightRelabeller:
             ``"discounted"`` (``sum_j gamma**j r_j``).
         gamma: the discount of ``"discounted"``.
         generator: a torch generator for the goal draws (reproducible relabelling).
+        success_fn: ``(achieved, desired) -> bool [...]``, the success test of a task whose
+            episodes end at success: copies terminate at their relabelled success. ``None``:
+            ``reward_fn.terminal_success`` if it has one (:func:`easrl.envs.relabel_reward_fn`
+            gives PointMaze's), else the copies keep the original flags (Fetch).
 
     Examples:
         >>> import torch
@@ -69,6 +84,7 @@ class HindsightRelabeller:
         reward_mode: str = "discounted",
         gamma: float = 0.99,
         generator: torch.Generator | None = None,
+        success_fn: RewardFn | None = None,
     ) -> None:
         if k < 0:
             raise ValueError(f"HER k must be >= 0, got {k}")
@@ -79,9 +95,19 @@ class HindsightRelabeller:
         self.reward_mode = reward_mode
         self.gamma = float(gamma)
         self.generator = generator
+        if success_fn is None:
+            success_fn = getattr(reward_fn, "terminal_success", None)
+        self.success_fn = success_fn
+
+    @property
+    def terminates(self) -> bool:
+        """Whether copies terminate at their relabelled success (a task ending at success)."""
+        return self.success_fn is not None
 
     def chunk_reward(self, episode: TensorDictBase, goal: Tensor) -> Tensor:
         """The reward ``[T, 1]`` each transition of ``episode`` would get for ``goal [T, G]``."""
+        if self.terminates:
+            return self.chunk_outcome(episode, goal)[0]
         stacks = episode.get(("next", "chunk", "achieved_goal"), None)
         if stacks is None:
             return self.reward_fn(episode.get(("next", "achieved_goal")), goal).unsqueeze(-1)
@@ -94,6 +120,45 @@ class HindsightRelabeller:
         if self.reward_mode == "discounted":
             weights = valid * self.gamma ** steps.to(stacks.dtype)
         return (per_step * weights).sum(-1, keepdim=True)
+
+    def chunk_outcome(self, episode: TensorDictBase, goal: Tensor) -> tuple[Tensor, Tensor]:
+        """For a task ending at success: the reward ``[T, 1]`` and the success ``[T, 1]`` (bool)
+        each transition of ``episode`` would have had with ``goal [T, G]``, its steps after
+        the first successful one cut off (the episode would have ended there).
+
+        Examples:
+            >>> import torch
+            >>> from tensordict import TensorDict
+            >>> from easrl.envs import relabel_reward_fn
+            >>> her = HindsightRelabeller(relabel_reward_fn("PointMaze-Medium"), reward_mode="sum")
+            >>> stacks = torch.tensor([[[5.0, 0], [0, 0], [0.1, 0]]])  # [T=1, L=3, G=2]
+            >>> ep = TensorDict({("next", "chunk", "achieved_goal"): stacks,
+            ...                  ("next", "chunk_length"): torch.tensor([[3]])}, [1])
+            >>> reward, success = her.chunk_outcome(ep, torch.zeros(1, 2))
+            >>> reward.tolist(), success.tolist()  # steps 1 and 2 reach it: the episode ends at 1
+            ([[1.0]], [[True]])
+        """
+        if self.success_fn is None:
+            raise ValueError("chunk_outcome needs a success_fn (a task that ends at success)")
+        stacks = episode.get(("next", "chunk", "achieved_goal"), None)
+        if stacks is None:
+            achieved = episode.get(("next", "achieved_goal"))
+            reward = self.reward_fn(achieved, goal).unsqueeze(-1)
+            return reward, self.success_fn(achieved, goal).bool().unsqueeze(-1)
+        L = stacks.shape[-2]
+        lengths = episode.get(("next", "chunk_length")).reshape(-1, 1)
+        steps = torch.arange(L, device=stacks.device)
+        valid = steps < lengths  # [T, L]
+        goals = goal.unsqueeze(-2).expand_as(stacks)
+        hit = self.success_fn(stacks, goals).bool() & valid  # [T, L]
+        # steps up to and including the first hit (all valid steps when none)
+        before = (hit.long().cumsum(-1) - hit.long()) == 0
+        weights = (valid & before).to(stacks.dtype)
+        if self.reward_mode == "discounted":
+            weights = weights * self.gamma ** steps.to(stacks.dtype)
+        per_step = self.reward_fn(stacks, goals)  # [T, L]
+        reward = (per_step * weights).sum(-1, keepdim=True)
+        return reward, hit.any(-1, keepdim=True)
 
     def relabel_episode(self, episode: TensorDictBase) -> TensorDictBase:
         """``k * T`` relabelled copies of the ``T`` transitions of one finished episode."""
@@ -108,8 +173,19 @@ class HindsightRelabeller:
         goal = episode.get(("next", "achieved_goal"))[future]
         out.set("desired_goal", goal.clone())
         out.set(("next", "desired_goal"), goal.clone())
-        reward = self.chunk_reward(out, goal)
+        if not self.terminates:  # Fetch: the original flags, as before
+            reward = self.chunk_reward(out, goal)
+            out.set(("next", "reward"), reward.to(out.get(("next", "reward")).dtype))
+            return out
+        reward, success = self.chunk_outcome(out, goal)
         out.set(("next", "reward"), reward.to(out.get(("next", "reward")).dtype))
+        terminated = out.get(("next", "terminated"), None)
+        shape = terminated.shape if terminated is not None else success.shape
+        terminated = success.reshape(shape)
+        out.set(("next", "terminated"), terminated)
+        truncated = out.get(("next", "truncated"), None)
+        done = terminated if truncated is None else terminated | truncated.reshape(shape).bool()
+        out.set(("next", "done"), done)
         return out
 
 

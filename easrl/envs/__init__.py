@@ -15,7 +15,8 @@ Names:
 
 Goal-conditioned tasks (Fetch and PointMaze: :func:`is_goal_conditioned`) have a per-step
 reward of ``(achieved_goal, desired_goal)`` for hindsight relabelling
-(:func:`relabel_reward_fn`) and a goal success test (:func:`goal_success_fn`).
+(:func:`relabel_reward_fn`) and a goal success test (:func:`goal_success_fn`); PointMaze's
+episodes end at success (:func:`goal_terminates`), Fetch's never do.
 
 Examples:
     >>> from easrl.envs import make_env
@@ -58,6 +59,34 @@ ENV_NAMES = (
 
 GoalFn = Callable[[torch.Tensor, torch.Tensor], torch.Tensor]
 """``(achieved_goal [..., G], desired_goal [..., G]) -> [...]`` (a reward or a success flag)."""
+
+
+class GoalReward:
+    """A goal-conditioned task's relabelling reward, and where its episodes end.
+
+    Calling it is calling ``reward``. ``terminal_success`` is the task's success test when an
+    episode ends at success (PointMaze), ``None`` when success ends nothing (Fetch): hindsight
+    relabelling (:class:`~easrl.agents.her.HindsightRelabeller`) reads it to make a copy whose
+    new goal is reached terminate there.
+
+    Examples:
+        >>> import torch
+        >>> r = relabel_reward_fn("PointMaze-Medium")
+        >>> r(torch.zeros(1, 2), torch.zeros(1, 2)).tolist(), r.terminal_success is not None
+        ([1.0], True)
+        >>> relabel_reward_fn("FetchReach").terminal_success is None
+        True
+    """
+
+    def __init__(self, reward: GoalFn, terminal_success: GoalFn | None = None) -> None:
+        self.reward = reward
+        self.terminal_success = terminal_success
+
+    def __call__(self, achieved: torch.Tensor, desired: torch.Tensor) -> torch.Tensor:
+        return self.reward(achieved, desired)
+
+    def __repr__(self) -> str:
+        return f"GoalReward({self.reward!r}, terminal_success={self.terminal_success!r})"
 
 
 def check_env_name(name: str) -> None:
@@ -107,12 +136,29 @@ def _check_goal_conditioned(name: str) -> None:
         raise ValueError(f"{name} is not a goal-conditioned task; these are: {', '.join(goal)}")
 
 
-def relabel_reward_fn(name: str, sparse: bool = True) -> GoalFn:
-    """The per-step reward ``(achieved, desired) -> reward [...]`` of a goal-conditioned task,
-    batched in torch, for hindsight relabelling (the env's own ``compute_reward``).
+def goal_terminates(name: str) -> bool:
+    """Whether a goal-conditioned task's episode ends (``terminated``) when the goal is reached.
 
-    Fetch: sparse -1 / 0 (5 cm), dense ``-distance``; PointMaze: sparse 0 / 1 (0.45 m),
-    dense ``exp(-distance)``.
+    PointMaze: yes (``continuing_task=False``); Fetch: no (its episodes are only truncated).
+
+    Raises:
+        ValueError: ``name`` is not goal-conditioned.
+
+    Examples:
+        >>> goal_terminates("PointMaze-Medium"), goal_terminates("FetchPickAndPlace")
+        (True, False)
+    """
+    _check_goal_conditioned(name)
+    return name in POINT_MAZE_NAMES
+
+
+def relabel_reward_fn(name: str, sparse: bool = True) -> GoalReward:
+    """The per-step reward ``(achieved, desired) -> reward [...]`` of a goal-conditioned task,
+    batched in torch, for hindsight relabelling (the env's own ``compute_reward``), as a
+    :class:`GoalReward` that also carries the success test of tasks ending at success.
+
+    Fetch: sparse -1 / 0 (5 cm), dense ``-distance``, no termination; PointMaze: sparse
+    0 / 1 (0.45 m), dense ``exp(-distance)``, the episode terminates at success.
 
     Raises:
         ValueError: ``name`` is not goal-conditioned.
@@ -132,10 +178,12 @@ def relabel_reward_fn(name: str, sparse: bool = True) -> GoalFn:
     if name in FETCH_IDS:
         from easrl.envs.fetch import fetch_compute_reward
 
-        return functools.partial(fetch_compute_reward, FETCH_IDS[name], reward_type=reward_type)
+        reward = functools.partial(fetch_compute_reward, FETCH_IDS[name], reward_type=reward_type)
+        return GoalReward(reward)
     from easrl.envs.point_maze import point_maze_compute_reward
 
-    return functools.partial(point_maze_compute_reward, reward_type=reward_type)
+    reward = functools.partial(point_maze_compute_reward, reward_type=reward_type)
+    return GoalReward(reward, goal_success_fn(name) if goal_terminates(name) else None)
 
 
 def goal_success_fn(name: str) -> GoalFn:
@@ -165,18 +213,22 @@ def goal_value_bounds(
 ) -> tuple[float | None, float | None]:
     """The range of a goal-conditioned task's discounted returns (for clipping TD targets).
 
-    Fetch: sparse ``[-1 / (1 - gamma), 0]``, dense ``(None, 0]``; PointMaze (rewards in
-    ``[0, 1]``): ``[0, 1 / (1 - gamma)]`` (relabelled goals do not end the episode, so a
-    return can exceed 1).
+    Fetch: sparse ``[-1 / (1 - gamma), 0]``, dense ``(None, 0]``. PointMaze: sparse
+    ``[0, 1]``: the reward is 1 only at success and the episode ends there (hindsight copies
+    too: :class:`~easrl.agents.her.HindsightRelabeller` terminates a copy at its first
+    successful step and counts its reward up to that step), so a return is ``gamma**t`` or
+    0; dense (``exp(-distance)`` in ``(0, 1]`` every step): ``[0, 1 / (1 - gamma)]``.
 
     Examples:
         >>> goal_value_bounds("FetchReach", 0.98)[0] < 0, goal_value_bounds("PointMaze-Medium", 0.5)
-        (True, (0.0, 2.0))
+        (True, (0.0, 1.0))
+        >>> goal_value_bounds("PointMaze-Medium", 0.5, sparse=False)
+        (0.0, 2.0)
     """
     _check_goal_conditioned(name)
     if name in FETCH_IDS:
         return (-1.0 / (1.0 - float(gamma)), 0.0) if sparse else (None, 0.0)
-    return (0.0, 1.0 / (1.0 - float(gamma)))
+    return (0.0, 1.0) if sparse else (0.0, 1.0 / (1.0 - float(gamma)))
 
 
 def make_env(

@@ -143,7 +143,9 @@ def test_names_and_goal_conditioned_lookups():
         -0.0,
         -1.0,
     ]
-    assert goal_value_bounds("PointMaze-Large", 0.99) == pytest.approx((0.0, 100.0))
+    # sparse 0/1 and the episode (and every HER copy) ends at success: returns in [0, 1]
+    assert goal_value_bounds("PointMaze-Large", 0.99) == (0.0, 1.0)
+    assert goal_value_bounds("PointMaze-Large", 0.99, sparse=False) == pytest.approx((0.0, 100.0))
     assert goal_value_bounds("FetchPush", 0.98, sparse=False) == (None, 0.0)
 
 
@@ -181,9 +183,10 @@ def test_configs_validate_with_her_and_resolve_goal_choices(name):
     choices = RunChoices.resolve(cfg)
     assert choices.her and choices.fetch and choices.eval_envs == 1
     assert choices.policy_keys == ("observation", "desired_goal", "achieved_goal")
-    assert choices.value_bounds == pytest.approx((0.0, 1.0 / (1.0 - float(cfg.algo.gamma))))
+    assert choices.value_bounds == (0.0, 1.0)  # sparse, the episode ends at the goal
     reward = goal_reward_fn(name, sparse=True)
     assert reward(torch.zeros(1, 2), torch.tensor([[0.2, 0.0]])).tolist() == [1.0]
+    assert reward.terminal_success is not None  # HER copies terminate at their success
     latent = RunChoices.resolve(_compose(f"env={name}"))
     assert latent.critic_input == "latent"  # forces, not displacements
     success = success_fn_for(name)
