@@ -1,13 +1,14 @@
 # python scripts/collect_demos.py                      (100 FetchPickAndPlace demos)
 # python scripts/collect_demos.py env=ContinuousWorld-DownOnly n_episodes=100
+# python scripts/collect_demos.py env=PointMaze-Medium n_episodes=100
 # python scripts/collect_demos.py noise=0.1 out=artifacts/demos/pnp_noisy overwrite=true
 defaults:
   - env: FetchPickAndPlace
   - _self_
 n_episodes: 100
 seed: 190312           # the paper's segmentation seed; seeds the env and the expert's noise
-noise: 0.0             # std of Gaussian noise on the expert's motion channels (Fetch only)
-num_envs: null         # worlds run at once; null: all episodes at once for ContinuousWorld, 1 for Fetch
+noise: 0.0             # std of Gaussian noise on the expert's actions (Fetch: its motion channels only)
+num_envs: null         # worlds run at once; null: all episodes at once for ContinuousWorld, 1 for Fetch and PointMaze
 out: artifacts/demos/${env.name}   # folder written by DemoDataset.save (relative to the launch dir)
 overwrite: false       # replace an existing dataset at `out` (atomically)
 progress: true

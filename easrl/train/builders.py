@@ -84,7 +84,7 @@ def make_relabel(
     her = sub_macro = None
     if choices.her:
         if not choices.fetch:
-            raise ValueError("her=true needs a goal-conditioned Fetch env")
+            raise ValueError("her=true needs a goal-conditioned env (Fetch, PointMaze)")
         her = HindsightRelabeller(
             goal_reward_fn(cfg.env.name, cfg.env.sparse),
             k=int(cfg.her_k),
