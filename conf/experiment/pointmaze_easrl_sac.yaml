@@ -32,6 +32,7 @@ algo:
     max_alpha: 1.0      # alpha capped at 1, a guard
   critic:
     input: auto         # -> latent: forces, not displacements (env.position_control: false)
+    clip_targets: true  # TD targets clipped to [0, 1]: sparse 0/1, every episode (and HER copy) ends at success
     kl_in_target: false # the TD target bootstraps min Q' alone: the KL regularises the policy only
   demos:
     fraction: 0.5       # half of every SAC batch: windows cut from the maze expert's demos

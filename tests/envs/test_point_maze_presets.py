@@ -42,9 +42,9 @@ def test_each_arm_composes_validates_and_resolves(preset):
     assert (choices.algo, cfg.action_space.kind, choices.prior) == (algo, kind, prior)
     assert choices.demo_fraction == fraction
     assert (choices.algo == "sac" and choices.her) == her
-    if algo == "sac" and kind == "latent":
-        assert choices.critic_input == "latent"  # auto on forces
-        assert choices.value_bounds is None or choices.value_bounds == (0.0, 1.0)
+    if algo == "sac":
+        assert choices.value_bounds == (0.0, 1.0)  # sparse 0/1, episodes end at success
+        assert choices.critic_input == "latent"  # auto on forces (and primitive actions)
     sweep = _compose(f"experiment={preset}", sweep=True).hydra
     assert sweep.sweeper.params.seed == SEEDS
     assert preset in sweep.sweep.dir
