@@ -31,7 +31,7 @@ algo:
     obs_clip: 5.0       # the prior reads the observation clipped to 5 demo stds
     max_alpha: 1.0      # alpha capped at 1, a guard
   critic:
-    input: auto         # -> latent: forces, not displacements (env.position_control: false)
+    input: macro        # demo replay needs it (demo windows have no latent; auto would pick latent on forces)
     clip_targets: true  # TD targets clipped to [0, 1]: sparse 0/1, every episode (and HER copy) ends at success
     kl_in_target: false # the TD target bootstraps min Q' alone: the KL regularises the policy only
   demos:

@@ -14,6 +14,7 @@ algo:
     kind: none
     max_alpha: null
   critic:
+    input: auto       # primitive actions: latent (the action itself)
     kl_in_target: true
   demos:
     fraction: 0.0

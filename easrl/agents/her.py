@@ -13,10 +13,13 @@ have run it for the new goal. With stacks, its first executed step that reaches 
 ends it: the reward sums the steps up to and including that one (the transform stops a
 chunk at its first done the same way), and ``("next", "terminated")`` / ``("next", "done")``
 say whether such a step exists (``done = terminated | truncated``, the original truncation
-kept); without stacks the success is the one of ``("next", "achieved_goal")``. The copy's
-``chunk_length`` stays the executed length (a terminated target does not bootstrap, so its
-discount is unused). Tasks that never terminate (Fetch: no ``terminal_success``) keep every
-flag of the original transition, and their copies are computed exactly as before.
+kept); without stacks the success is the one of ``("next", "achieved_goal")``. A copy that
+ends early also gets the length it would have run: ``("next", "chunk_length")`` (and
+``chunk_discount``, the stacks' ``mask``) stop at that step, so the macro critic's features
+and sub-macro pieces (:mod:`easrl.agents.sub_macro`) see the macro as executed up to the
+success; its next observations stay the macro's last (a terminated target does not read
+them). Tasks that never terminate (Fetch: no ``terminal_success``) keep every flag of the
+original transition, and their copies are computed exactly as before.
 
 Strategy "future" (Andrychowicz et al. 2017): each transition of a finished episode gets
 ``k`` copies whose goal is the achieved goal at the end of a uniformly drawn later (or the
@@ -121,10 +124,13 @@ class HindsightRelabeller:
             weights = valid * self.gamma ** steps.to(stacks.dtype)
         return (per_step * weights).sum(-1, keepdim=True)
 
-    def chunk_outcome(self, episode: TensorDictBase, goal: Tensor) -> tuple[Tensor, Tensor]:
-        """For a task ending at success: the reward ``[T, 1]`` and the success ``[T, 1]`` (bool)
-        each transition of ``episode`` would have had with ``goal [T, G]``, its steps after
-        the first successful one cut off (the episode would have ended there).
+    def chunk_outcome(
+        self, episode: TensorDictBase, goal: Tensor
+    ) -> tuple[Tensor, Tensor, Tensor | None]:
+        """For a task ending at success: the reward ``[T, 1]``, the success ``[T, 1]`` (bool)
+        and the executed length ``[T, 1]`` (``None`` without per-step stacks) each transition
+        of ``episode`` would have had with ``goal [T, G]``: its steps after the first
+        successful one cut off (the episode would have ended there).
 
         Examples:
             >>> import torch
@@ -134,9 +140,9 @@ class HindsightRelabeller:
             >>> stacks = torch.tensor([[[5.0, 0], [0, 0], [0.1, 0]]])  # [T=1, L=3, G=2]
             >>> ep = TensorDict({("next", "chunk", "achieved_goal"): stacks,
             ...                  ("next", "chunk_length"): torch.tensor([[3]])}, [1])
-            >>> reward, success = her.chunk_outcome(ep, torch.zeros(1, 2))
-            >>> reward.tolist(), success.tolist()  # steps 1 and 2 reach it: the episode ends at 1
-            ([[1.0]], [[True]])
+            >>> reward, success, length = her.chunk_outcome(ep, torch.zeros(1, 2))
+            >>> reward.tolist(), success.tolist(), length.tolist()  # steps 1, 2 reach it: ends at 1
+            ([[1.0]], [[True]], [[2]])
         """
         if self.success_fn is None:
             raise ValueError("chunk_outcome needs a success_fn (a task that ends at success)")
@@ -144,7 +150,7 @@ class HindsightRelabeller:
         if stacks is None:
             achieved = episode.get(("next", "achieved_goal"))
             reward = self.reward_fn(achieved, goal).unsqueeze(-1)
-            return reward, self.success_fn(achieved, goal).bool().unsqueeze(-1)
+            return reward, self.success_fn(achieved, goal).bool().unsqueeze(-1), None
         L = stacks.shape[-2]
         lengths = episode.get(("next", "chunk_length")).reshape(-1, 1)
         steps = torch.arange(L, device=stacks.device)
@@ -158,7 +164,10 @@ class HindsightRelabeller:
             weights = weights * self.gamma ** steps.to(stacks.dtype)
         per_step = self.reward_fn(stacks, goals)  # [T, L]
         reward = (per_step * weights).sum(-1, keepdim=True)
-        return reward, hit.any(-1, keepdim=True)
+        success = hit.any(-1, keepdim=True)
+        first = hit.long().argmax(-1, keepdim=True)  # the first hit (0 when none)
+        length = torch.where(success, first + 1, lengths.to(first.dtype))
+        return reward, success, length
 
     def relabel_episode(self, episode: TensorDictBase) -> TensorDictBase:
         """``k * T`` relabelled copies of the ``T`` transitions of one finished episode."""
@@ -177,8 +186,10 @@ class HindsightRelabeller:
             reward = self.chunk_reward(out, goal)
             out.set(("next", "reward"), reward.to(out.get(("next", "reward")).dtype))
             return out
-        reward, success = self.chunk_outcome(out, goal)
+        reward, success, length = self.chunk_outcome(out, goal)
         out.set(("next", "reward"), reward.to(out.get(("next", "reward")).dtype))
+        if length is not None:
+            self._stop_at(out, length)
         terminated = out.get(("next", "terminated"), None)
         shape = terminated.shape if terminated is not None else success.shape
         terminated = success.reshape(shape)
@@ -187,6 +198,20 @@ class HindsightRelabeller:
         done = terminated if truncated is None else terminated | truncated.reshape(shape).bool()
         out.set(("next", "done"), done)
         return out
+
+    def _stop_at(self, out: TensorDictBase, length: Tensor) -> None:
+        """Set ``out``'s executed length to ``length [T, 1]`` (at most the recorded one): the
+        chunk length, its discount and the stacks' mask."""
+        recorded = out.get(("next", "chunk_length"))
+        out.set(("next", "chunk_length"), length.to(recorded.dtype).reshape(recorded.shape))
+        discount = out.get(("next", "chunk_discount"), None)
+        if discount is not None:
+            value = self.gamma ** length.to(discount.dtype)
+            out.set(("next", "chunk_discount"), value.reshape(discount.shape))
+        mask = out.get(("next", "chunk", "mask"), None)
+        if mask is not None:
+            steps = torch.arange(mask.shape[-1], device=mask.device)
+            out.set(("next", "chunk", "mask"), mask & (steps < length.reshape(-1, 1)))
 
 
 class EpisodeSplitter:

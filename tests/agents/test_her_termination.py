@@ -78,6 +78,8 @@ def _episode(T, G, L=None, seed=0, scale=0.05):
         stacks[~mask] = 0.0  # the transform's stacks hold zeros after the stop
         td[("next", "chunk", "achieved_goal")] = stacks
         td[("next", "chunk_length")] = lengths
+        td[("next", "chunk_discount")] = 0.9 ** lengths.float()
+        td[("next", "chunk", "mask")] = mask
         td[("next", "achieved_goal")] = stacks[torch.arange(T), lengths[:, 0] - 1]
     return TensorDict(td, [T])
 
@@ -144,23 +146,28 @@ def test_point_maze_macro_copies_end_at_their_first_successful_step(mode):
     )
     out = her.relabel_episode(episode)
     stacks = out.get(("next", "chunk", "achieved_goal"))
+    recorded = episode.get(("next", "chunk_length"))[:, 0].repeat(4)  # copies: k x T, in order
     lengths = out.get(("next", "chunk_length"))[:, 0]
     goal = out.get("desired_goal")
     success = goal_success_fn("PointMaze-Large")
     for i in range(out.shape[0]):
-        hits = [j for j in range(int(lengths[i])) if bool(success(stacks[i, j], goal[i]))]
+        hits = [j for j in range(int(recorded[i])) if bool(success(stacks[i, j], goal[i]))]
         want_reward = 0.0 if not hits else (gamma ** hits[0] if mode == "discounted" else 1.0)
         assert bool(out.get(("next", "terminated"))[i]) == bool(hits)
         assert float(out.get(("next", "reward"))[i]) == pytest.approx(want_reward)
+        # the executed length, its discount and the mask stop at the first successful step
+        want_length = hits[0] + 1 if hits else int(recorded[i])
+        assert int(lengths[i]) == want_length
+        assert float(out.get(("next", "chunk_discount"))[i]) == pytest.approx(gamma**want_length)
+        assert out.get(("next", "chunk", "mask"))[i].tolist() == [j < want_length for j in range(L)]
+    assert (lengths < recorded).any()  # some copies end before their macro did
     # the copy whose goal is its own final achieved goal always terminates
-    own = (goal == out.get(("next", "achieved_goal"))).all(-1)
+    own = (goal == out.get(("next", "achieved_goal"))).all(-1)  # (next obs stay the last)
     assert own.any() and out.get(("next", "terminated"))[own].all()
     # sparse 0/1 with termination: every relabelled return lies in [0, 1]
     low, high = goal_value_bounds("PointMaze-Large", gamma)
     assert (low, high) == (0.0, 1.0)
     assert (out.get(("next", "reward")) <= high).all()
-    # chunk lengths (and every other entry) are the executed ones
-    assert torch.equal(out.get(("next", "chunk_length"))[:, 0], lengths)
 
 
 def test_without_termination_a_macro_copy_sums_every_hit():
@@ -209,3 +216,59 @@ def test_relabelled_copies_of_a_real_point_maze_episode():
     assert torch.equal(copies.get(("next", "reward"))[:, 0], success.float())
     assert torch.equal(copies.get(("next", "done"))[:, 0], success)  # never truncated here
     env.close()
+
+
+def test_macro_copies_and_their_sub_macro_pieces_pay_only_at_their_end():
+    """Real PointMaze macro transitions (an action-repeat decoder, stacked achieved goals)
+    through HER then sub-macro pieces: every stored transition, original, copy or piece,
+    is rewarded exactly when it terminates, at its last step (``gamma**(k - 1)``), as the env
+    itself pays a chunk that stops at the goal."""
+    from torchrl.envs import TransformedEnv
+
+    from easrl.agents.sub_macro import SubMacroRelabeller
+    from easrl.decoders.simple import ActionRepeatDecoder
+    from easrl.transform import LatentActionTransform
+
+    gamma = 0.9
+    dec = ActionRepeatDecoder(action_dim=2, max_repeat=8)
+    env = TransformedEnv(
+        make_env("PointMaze-Medium", max_episode_steps=120),
+        LatentActionTransform(
+            dec,
+            reward_mode="discounted",
+            gamma=gamma,
+            stack_steps=True,
+            stack_keys=["achieved_goal"],
+        ),
+    )
+    env.set_seed(0)
+    gen = torch.Generator().manual_seed(0)
+    spec = env.action_spec
+
+    def policy(td):
+        td.set("action", spec.rand().uniform_(-1, 1, generator=gen) * 3)
+        return td
+
+    batch = env.rollout(200, policy, break_when_any_done=False)
+    env.close()
+    reward_fn = relabel_reward_fn("PointMaze-Medium")
+    relabel = ReplayRelabelling(
+        her=HindsightRelabeller(
+            reward_fn, k=4, reward_mode="discounted", gamma=gamma,
+            generator=torch.Generator().manual_seed(1),
+        ),
+        sub_macro=SubMacroRelabeller(
+            dec, samples=4, gamma=gamma, reward_mode="discounted", reward_fn=reward_fn,
+            generator=torch.Generator().manual_seed(2),
+        ),
+    )  # fmt: skip
+    parts = relabel(batch) + relabel.flush()
+    assert len(parts) >= 3  # the batch, copies, pieces
+    stored = torch.cat([p.select(("next", "reward"), ("next", "terminated"),
+                                 ("next", "chunk_length")) for p in parts], 0)  # fmt: skip
+    reward = stored.get(("next", "reward"))[:, 0]
+    terminated = stored.get(("next", "terminated"))[:, 0]
+    k = stored.get(("next", "chunk_length"))[:, 0].float()
+    assert terminated.sum() > 10 and (~terminated).sum() > 10
+    torch.testing.assert_close(reward[terminated], gamma ** (k[terminated] - 1))
+    assert (reward[~terminated] == 0).all()

@@ -44,7 +44,9 @@ def test_each_arm_composes_validates_and_resolves(preset):
     assert (choices.algo == "sac" and choices.her) == her
     if algo == "sac":
         assert choices.value_bounds == (0.0, 1.0)  # sparse 0/1, episodes end at success
-        assert choices.critic_input == "latent"  # auto on forces (and primitive actions)
+        # demo replay in a latent space needs the macro critic (and its sub-macro pieces)
+        assert choices.critic_input == ("macro" if kind == "latent" else "latent")
+        assert (choices.sub_macro_samples > 0) == (kind == "latent")
     sweep = _compose(f"experiment={preset}", sweep=True).hydra
     assert sweep.sweeper.params.seed == SEEDS
     assert preset in sweep.sweep.dir
