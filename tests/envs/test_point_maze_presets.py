@@ -15,6 +15,7 @@ from easrl.train.choices import RunChoices
 CONF = str(Path(__file__).resolve().parents[2] / "conf")
 ARMS = {  # preset: (algo, action space kind, prior, demo fraction, HER)
     "pointmaze_easrl_sac": ("sac", "latent", "learned", 0.5, True),
+    "pointmaze_easrl_sac_prior_only": ("sac", "latent", "learned", 0.0, True),
     "pointmaze_sac_her": ("sac", "primitive", "none", 0.0, True),
     "pointmaze_sac_her_demos": ("sac", "primitive", "none", 0.5, True),
     "pointmaze_easrl_ppo": ("ppo", "latent", "learned", 0.0, False),
@@ -45,8 +46,9 @@ def test_each_arm_composes_validates_and_resolves(preset):
     if algo == "sac":
         assert choices.value_bounds == (0.0, 1.0)  # sparse 0/1, episodes end at success
         # demo replay in a latent space needs the macro critic (and its sub-macro pieces)
-        assert choices.critic_input == ("macro" if kind == "latent" else "latent")
-        assert (choices.sub_macro_samples > 0) == (kind == "latent")
+        macro = kind == "latent" and fraction > 0
+        assert choices.critic_input == ("macro" if macro else "latent")
+        assert (choices.sub_macro_samples > 0) == macro
     sweep = _compose(f"experiment={preset}", sweep=True).hydra
     assert sweep.sweeper.params.seed == SEEDS
     assert preset in sweep.sweep.dir
