@@ -431,16 +431,20 @@ def validate(cfg: TrainConfig) -> None:
     if cfg.algo.name == "sac":
         fraction = float(cfg.algo.demos.fraction)
         if fraction and not is_goal_conditioned(cfg.env.name):
-            _fail(
-                f"algo.demos.fraction: {cfg.env.name} is not a goal-conditioned task (Fetch, "
-                "PointMaze); set it to 0"
-            )
+            _fail(f"algo.demos.fraction: {cfg.env.name} is not a Fetch task; set it to 0")
+        if fraction and kind != "primitive":  # (demo_builders.py would refuse it after the decoder)
+            from easrl.train.choices import RunChoices
+
+            choices = RunChoices.resolve(cfg)
+            if choices.critic_input != "macro" or not choices.sub_macro_samples:
+                _fail(
+                    "algo.demos.fraction replays demo action sequences, which have no latent: "
+                    "the critics must read macro features only; set algo.critic.input=macro "
+                    "and algo.critic.sub_macro_samples > 0, or algo.demos.fraction=0"
+                )
         demo_env = cfg.algo.demos.env
         if demo_env is not None and not is_goal_conditioned(demo_env) and fraction:
-            _fail(
-                f"algo.demos.env={demo_env} is not a goal-conditioned task (Fetch, PointMaze); "
-                "demo replay needs one, or null"
-            )
+            _fail(f"algo.demos.env={demo_env} is not a Fetch task; demo replay needs one, or null")
     if prior != "none" and kind == "primitive":
         _fail(
             f"algo.prior.kind={prior} is a prior over a decoder's latents and "

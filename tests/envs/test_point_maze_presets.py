@@ -67,3 +67,13 @@ def test_large_is_one_override():
     validate(cfg)
     assert cfg.env.name == cfg.env.demo_env == "PointMaze-Large"
     assert cfg.env.max_episode_steps == 800
+
+
+def test_demo_replay_without_the_macro_critic_fails_at_validation():
+    """Arm 1 with the latent critic is refused before the decoder is built (it used to be
+    refused by demo_builders.py after a ~10 minute decoder fit)."""
+    from easrl.errors import ConfigError
+
+    for bad in ("algo.critic.input=auto", "algo.critic.sub_macro_samples=0"):
+        with pytest.raises(ConfigError, match="have no latent"):
+            validate(_compose("experiment=pointmaze_easrl_sac", bad))
