@@ -30,7 +30,7 @@ algo:
 action_space:
   min_macro_length: 3   # as pointmaze_easrl_sac
 
-total_env_steps: 300000 # Medium; Large: up to 1000000
+total_env_steps: 300000 # Medium; Large: up to 1000000 with eval_every=25000
 eval_every: 10000
 eval_episodes: 20
 checkpoint_every: 10000

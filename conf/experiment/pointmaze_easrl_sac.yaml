@@ -6,7 +6,7 @@
 # pointmaze_sac_her, pointmaze_sac_her_demos, pointmaze_easrl_ppo, pointmaze_ppo.
 #   python scripts/train.py experiment=pointmaze_easrl_sac                       # one run
 #   python scripts/train.py -m experiment=pointmaze_easrl_sac                    # 5 seeds
-#   python scripts/train.py -m experiment=pointmaze_easrl_sac env=PointMaze-Large total_env_steps=1000000
+#   python scripts/train.py -m experiment=pointmaze_easrl_sac env=PointMaze-Large total_env_steps=1000000 eval_every=25000
 defaults:
   - override /env: PointMaze-Medium
   - override /algo: sac
@@ -42,7 +42,7 @@ algo:
 action_space:
   min_macro_length: 3   # every decision executes at least 3 decoded steps
 
-total_env_steps: 300000 # Medium; Large: up to 1000000 (docs/pointmaze.md, "Budget")
+total_env_steps: 300000 # Medium; Large: up to 1000000 with eval_every=25000 (docs/pointmaze.md, "Budget plan")
 eval_every: 10000
 eval_episodes: 20       # one eval env, episodes one after another (<= 600 steps each)
 checkpoint_every: 10000
