@@ -10,6 +10,9 @@ from easrl.train.builders import make_run
 from easrl.train.checkpointing import restore_run
 from easrl.train.loop import train
 
+NEWER_THAN_THE_FLAT_LAYOUT = {("critic", "decode_horizon")}
+"""Settings added after the groups: a flat-layout config has none of them (their defaults)."""
+
 
 def _as_before_the_groups(config: dict) -> dict:
     """``config`` in the flat layout older checkpoints hold (``algo.prior: learned``)."""
@@ -19,10 +22,21 @@ def _as_before_the_groups(config: dict) -> dict:
     for key, value in algo.items():
         if isinstance(value, dict):
             for name, inner in value.items():
-                flat[inverse[(key, name)]] = inner
+                if (key, name) not in NEWER_THAN_THE_FLAT_LAYOUT:
+                    flat[inverse[(key, name)]] = inner
         else:
             flat[key] = value
     return {**config, "algo": flat}
+
+
+def _without_newer_settings(config: dict) -> dict:
+    algo = {
+        key: {n: v for n, v in value.items() if (key, n) not in NEWER_THAN_THE_FLAT_LAYOUT}
+        if isinstance(value, dict)
+        else value
+        for key, value in config["algo"].items()
+    }
+    return {**config, "algo": algo}
 
 
 @pytest.mark.parametrize("make_cfg", [tiny_sac_config, tiny_ppo_config])
@@ -30,8 +44,8 @@ def test_upgrade_undoes_the_flat_layout_for_every_setting(make_cfg):
     plain = to_plain(make_cfg())
     old = _as_before_the_groups(plain)
     assert not any(isinstance(v, dict) for v in old["algo"].values())  # really flat
-    assert upgrade_config(old) == plain
-    assert to_plain(config_from_dict(old)) == plain
+    assert upgrade_config(old) == _without_newer_settings(plain)
+    assert to_plain(config_from_dict(old)) == plain  # the newer settings at their defaults
 
 
 def test_an_old_checkpoint_resumes_and_restores(tmp_path):
