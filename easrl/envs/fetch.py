@@ -227,17 +227,40 @@ def make_fetch_env(
         >>> env.close()
     """
     env_id = canonical_fetch_id(env_id)
+    if max_episode_steps is None:
+        max_episode_steps = DEFAULT_MAX_EPISODE_STEPS
+    check_gym_env_args(num_envs, reward_type, max_episode_steps)
+    make: Callable[[], GymWrapper] = functools.partial(
+        _make_single, env_id, int(max_episode_steps), reward_type, device, dict(kwargs)
+    )
+    return batch_gym_envs(make, num_envs, parallel, device, seed)
+
+
+def check_gym_env_args(num_envs: int, reward_type: str, max_episode_steps: int) -> None:
+    """The arguments every gymnasium-robotics task builder takes, checked (``ValueError``)."""
     if reward_type not in ("sparse", "dense"):
         raise ValueError(f"reward_type must be 'sparse' or 'dense', got {reward_type!r}")
     if int(num_envs) < 1:
         raise ValueError(f"num_envs must be >= 1, got {num_envs}")
-    if max_episode_steps is None:
-        max_episode_steps = DEFAULT_MAX_EPISODE_STEPS
     if int(max_episode_steps) < 1:
         raise ValueError(f"max_episode_steps must be >= 1 or None, got {max_episode_steps}")
-    make: Callable[[], GymWrapper] = functools.partial(
-        _make_single, env_id, int(max_episode_steps), reward_type, device, dict(kwargs)
-    )
+
+
+def batch_gym_envs(
+    make: Callable[[], GymWrapper],
+    num_envs: int,
+    parallel: bool,
+    device: str | torch.device,
+    seed: int | None,
+) -> EnvBase:
+    """``make()`` for one world, else a ``SerialEnv`` (``ParallelEnv`` with ``parallel``) of
+    ``num_envs`` of them, seeded with ``seed`` (world ``i``: ``seed + i``) unless ``None``.
+
+    Examples:
+        >>> make = functools.partial(_make_single, "FetchReach-v4", 50, "sparse", "cpu", {})
+        >>> batch_gym_envs(make, 2, False, "cpu", seed=0).batch_size
+        torch.Size([2])
+    """
     if num_envs == 1:
         env: EnvBase = make()
     elif parallel:

@@ -37,9 +37,9 @@ from collections.abc import Callable
 from typing import Any
 
 import torch
-from torchrl.envs import EnvBase, GymWrapper, ParallelEnv, SerialEnv
+from torchrl.envs import EnvBase, GymWrapper
 
-from easrl.envs.fetch import Float32Observation, _gym
+from easrl.envs.fetch import Float32Observation, _gym, batch_gym_envs, check_gym_env_args
 from easrl.errors import UnknownEnvError
 
 POINT_MAZE_IDS: dict[str, str] = {
@@ -135,14 +135,9 @@ def make_point_maze_env(
         >>> env.close()
     """
     name = canonical_point_maze_name(name)
-    if reward_type not in ("sparse", "dense"):
-        raise ValueError(f"reward_type must be 'sparse' or 'dense', got {reward_type!r}")
-    if int(num_envs) < 1:
-        raise ValueError(f"num_envs must be >= 1, got {num_envs}")
     if max_episode_steps is None:
         max_episode_steps = DEFAULT_MAX_EPISODE_STEPS[name]
-    if int(max_episode_steps) < 1:
-        raise ValueError(f"max_episode_steps must be >= 1 or None, got {max_episode_steps}")
+    check_gym_env_args(num_envs, reward_type, max_episode_steps)
     make: Callable[[], GymWrapper] = functools.partial(
         _make_single,
         POINT_MAZE_IDS[name],
@@ -152,15 +147,7 @@ def make_point_maze_env(
         device,
         dict(kwargs),
     )
-    if num_envs == 1:
-        env: EnvBase = make()
-    elif parallel:
-        env = ParallelEnv(int(num_envs), make, device=device)
-    else:
-        env = SerialEnv(int(num_envs), make, device=device)
-    if seed is not None:
-        env.set_seed(int(seed))
-    return env
+    return batch_gym_envs(make, num_envs, parallel, device, seed)
 
 
 def point_maze_compute_reward(
