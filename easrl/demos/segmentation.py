@@ -83,7 +83,7 @@ from dataclasses import asdict, dataclass, field
 from typing import Any
 
 import torch
-from torch import Tensor, nn
+from torch import Tensor
 
 from easrl.demos.cut_points import (
     _merge_scales,
@@ -96,6 +96,8 @@ from easrl.demos.cut_points import (
     switch_points,
 )
 from easrl.demos.episodes import check_episodes
+from easrl.demos.smoothing import smooth_jittery_channels
+from easrl.demos.window_autoencoder import AdamTrainer, WindowAutoencoder
 
 PEAK_RULES = ("height", "onset")
 """The cut-point rules of :class:`SegmentationConfig` (``peak_rule``)."""
@@ -344,138 +346,6 @@ class SegmentationResult:
         }
 
 
-class WindowAutoencoder(nn.Module):
-    """A small MLP autoencoder over flattened action windows ``[N, window * action_dim]``.
-
-    Examples:
-        >>> import torch
-        >>> ae = WindowAutoencoder(in_dim=8, n_features=4)
-        >>> ae.encode(torch.zeros(3, 8)).shape
-        torch.Size([3, 4])
-    """
-
-    def __init__(self, in_dim: int, n_features: int = 4, hidden: int = 32) -> None:
-        super().__init__()
-        self.encoder = nn.Sequential(
-            nn.Linear(in_dim, hidden), nn.Tanh(), nn.Linear(hidden, n_features)
-        )
-        self.decoder = nn.Sequential(
-            nn.Linear(n_features, hidden), nn.Tanh(), nn.Linear(hidden, in_dim)
-        )
-
-    def encode(self, x: Tensor) -> Tensor:
-        return self.encoder(x)
-
-    def forward(self, x: Tensor) -> Tensor:
-        return self.decoder(self.encoder(x))
-
-
-class _AdamTrainer:
-    """Adam (torch's update, default betas and eps) on a :class:`WindowAutoencoder`'s
-    squared reconstruction error, with the gradients written out by hand and every parameter
-    a view of one flat buffer: about 30 small tensor operations per step instead of
-    autograd's graph and eight per-parameter updates, which dominate the cost of so small a
-    model (a few times faster per step on one core)."""
-
-    def __init__(self, model: WindowAutoencoder, lr: float) -> None:
-        self.model = model
-        self.params = [
-            model.encoder[0].weight,
-            model.encoder[0].bias,
-            model.encoder[2].weight,
-            model.encoder[2].bias,
-            model.decoder[0].weight,
-            model.decoder[0].bias,
-            model.decoder[2].weight,
-            model.decoder[2].bias,
-        ]
-        sizes = [p.numel() for p in self.params]
-        self.flat = torch.cat([p.detach().reshape(-1) for p in self.params])
-        self.grad = torch.zeros_like(self.flat)
-        self.p = [v.view_as(p) for v, p in zip(self.flat.split(sizes), self.params)]
-        self.g = [v.view_as(p) for v, p in zip(self.grad.split(sizes), self.params)]
-        self.m = torch.zeros_like(self.flat)
-        self.v = torch.zeros_like(self.flat)
-        self.lr, self.betas, self.eps, self.t = lr, (0.9, 0.999), 1e-8, 0
-
-    def step(self, x: Tensor) -> float:
-        """One Adam step on the batch ``x``; returns the batch's mean squared error."""
-        w1, b1, w2, b2, w3, b3, w4, b4 = self.p
-        gw1, gb1, gw2, gb2, gw3, gb3, gw4, gb4 = self.g
-        h1 = torch.addmm(b1, x, w1.t()).tanh_()
-        z = torch.addmm(b2, h1, w2.t())
-        h2 = torch.addmm(b3, z, w3.t()).tanh_()
-        diff = torch.addmm(b4, h2, w4.t()).sub_(x)
-        loss = float(diff.square().mean())
-        dy = diff.mul_(2.0 / diff.numel())
-        torch.mm(dy.t(), h2, out=gw4)
-        torch.sum(dy, 0, out=gb4)
-        da3 = dy.mm(w4).mul_(h2.square().neg_().add_(1.0))
-        torch.mm(da3.t(), z, out=gw3)
-        torch.sum(da3, 0, out=gb3)
-        dz = da3.mm(w3)
-        torch.mm(dz.t(), h1, out=gw2)
-        torch.sum(dz, 0, out=gb2)
-        da1 = dz.mm(w2).mul_(h1.square().neg_().add_(1.0))
-        torch.mm(da1.t(), x, out=gw1)
-        torch.sum(da1, 0, out=gb1)
-        beta1, beta2 = self.betas
-        self.t += 1
-        self.m.mul_(beta1).add_(self.grad, alpha=1.0 - beta1)
-        self.v.mul_(beta2).addcmul_(self.grad, self.grad, value=1.0 - beta2)
-        denom = (self.v.sqrt() / math.sqrt(1.0 - beta2**self.t)).add_(self.eps)
-        self.flat.addcdiv_(self.m, denom, value=-self.lr / (1.0 - beta1**self.t))
-        return loss
-
-    def write_back(self) -> None:
-        """Copy the trained parameters into the model."""
-        with torch.no_grad():
-            for param, value in zip(self.params, self.p):
-                param.copy_(value)
-
-
-def smooth_jittery_channels(
-    episodes: Sequence[Tensor], width: int, jitter: float = 0.04
-) -> list[Tensor]:
-    """A running median of ``width`` steps (edges repeated) on the *jittery* channels: those
-    whose median absolute second difference ``|a[t+1] - 2 a[t] + a[t-1]|`` over all steps
-    exceeds ``jitter`` times the channel's standard deviation (dataset-wide). A median keeps
-    jumps where they are and flattens step-to-step lumps (a jittering gain, command noise);
-    a bang-bang or saturated channel (second differences 0 almost everywhere) and a smooth
-    ramp (tiny ones) are left as they are.
-
-    Examples:
-        >>> import torch
-        >>> lumpy = torch.tensor([1.0, 1.0, 0.6, 0.9, 0.4, 0.6, 0.3, 0.35, 0.1, 0.2])
-        >>> step = torch.tensor([0.0] * 5 + [1.0] * 5)
-        >>> out = smooth_jittery_channels([torch.stack([lumpy, step], -1)], width=3)[0]
-        >>> [round(x, 2) for x in out[:, 0].tolist()]  # lumps flattened
-        [1.0, 1.0, 0.9, 0.6, 0.6, 0.4, 0.35, 0.3, 0.2, 0.2]
-        >>> out[:, 1].tolist() == step.tolist()  # a clean step: untouched
-        True
-    """
-    episodes = check_episodes(episodes)
-    if width < 1 or width % 2 == 0:
-        raise ValueError(f"width must be an odd number of steps >= 1, got {width}")
-    if width == 1:
-        return list(episodes)
-    flat = torch.cat(episodes)
-    std = flat.std(0, unbiased=False).clamp_min(1e-6)
-    second = [(e[2:] - 2 * e[1:-1] + e[:-2]).abs() for e in episodes if e.shape[0] >= 3]
-    if not second:
-        return list(episodes)
-    jittery = torch.cat(second).median(0).values > jitter * std
-    if not bool(jittery.any()):
-        return list(episodes)
-    half = width // 2
-    out = []
-    for ep in episodes:
-        padded = torch.cat([ep[:1].expand(half, -1), ep, ep[-1:].expand(half, -1)])
-        median = padded.unfold(0, width, 1).median(-1).values
-        out.append(torch.where(jittery, median, ep))
-    return out
-
-
 def _windows(ep: Tensor, w: int) -> Tensor:
     """``[T, A]`` -> ``[T - w + 1, w * A]`` (stride 1)."""
     return ep.unfold(0, w, 1).transpose(1, 2).reshape(ep.shape[0] - w + 1, -1)
@@ -501,7 +371,7 @@ def _fit_scale(
     with torch.random.fork_rng(devices=[]):
         torch.manual_seed(int(cfg.seed))
         model = WindowAutoencoder(allw.shape[1], cfg.n_features, cfg.hidden)
-    trainer = _AdamTrainer(model, float(cfg.lr))
+    trainer = AdamTrainer(model, float(cfg.lr))
     batch = int(cfg.batch_size)
     if cfg.max_updates is not None and not cfg.plateau_tol > 0:
         batch = max(batch, math.ceil(n * cfg.epochs / cfg.max_updates))

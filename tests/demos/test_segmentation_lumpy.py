@@ -18,6 +18,7 @@ from easrl.demos.segmentation import (
     smooth_jittery_channels,
     switch_points,
 )
+from easrl.demos.window_autoencoder import AdamTrainer
 from easrl.envs.hand_experts import LUMPY_CONTROL, RobotHandExpert
 from easrl.envs.robot_hand import RobotHandEnv
 from easrl.errors import DatasetError
@@ -171,7 +172,7 @@ def test_hand_written_adam_matches_torch():
     a, b = WindowAutoencoder(6, 3, 16), WindowAutoencoder(6, 3, 16)
     b.load_state_dict(a.state_dict())
     opt = torch.optim.Adam(a.parameters(), lr=1e-2)
-    trainer = segmentation._AdamTrainer(b, 1e-2)
+    trainer = AdamTrainer(b, 1e-2)
     for _ in range(20):
         x = torch.randn(32, 6)
         loss = (a(x) - x).pow(2).mean()
