@@ -12,7 +12,11 @@ length 1, with the demo's action itself.
 :func:`demo_transitions` cuts the windows: ``windows_per_step`` per demo step, their lengths
 drawn from the decoder's own demo segments (what a macro action of this decoder looks
 like), each with the demo's goal and ``her_k`` hindsight goals (achieved goals of later demo
-steps, HER's "future" strategy; rewards recomputed with the task's reward function).
+steps, HER's "future" strategy; rewards recomputed with the task's reward function). On a
+task whose episodes end at success (PointMaze: the reward function's ``terminal_success``), a
+window, or a hindsight copy, whose goal is reached inside it ends at that step, as the env
+would have ended it: ``terminated``, its length, next state and features cut there
+(:meth:`~easrl.agents.her.HindsightRelabeller.chunk_outcome`); Fetch's windows are as before.
 :class:`DemoReplay` keeps them apart from the replay buffer (they are never overwritten) and
 fills a fixed fraction of every gradient batch with them, as RLPD (Ball et al. 2023,
 symmetric sampling) and DDPGfD-style methods do.
@@ -145,8 +149,18 @@ def demo_transitions(
          ("next", "chunk_length"): rep(length[:, None])},
         batch_size=[goal.shape[0]],
     )  # fmt: skip
-    reward = hindsight.chunk_reward(windows, goal).float()
     nxt = demos.get("next")
+    actions = demos.get("action").float()
+    success = None
+    if hindsight.terminates:  # a task ending at success: each copy ends at its first one
+        reward, success, cut = hindsight.chunk_outcome(windows, goal)
+        reward = reward.float()
+        start, length = rep(start), cut.reshape(-1).to(length.dtype)
+        last = start + length - 1
+        index = torch.minimum(start[:, None] + steps, last[:, None])
+        rep = lambda x: x  # noqa: E731  (every entry is per copy already)
+    else:
+        reward = hindsight.chunk_reward(windows, goal).float()
     out = TensorDict(
         {
             "observation": rep(demos.get("observation")[start]).float(),
@@ -161,7 +175,11 @@ def demo_transitions(
     )
     for flag in _FLAGS:
         out.set(("next", flag), rep(nxt.get(flag)[last].reshape(-1, 1).bool()))
-    actions = demos.get("action").float()
+    if success is not None:  # terminated where the copy's goal is reached, else as the demo
+        truncated = out.get(("next", "truncated")) & ~success
+        out.set(("next", "terminated"), success)
+        out.set(("next", "truncated"), truncated)
+        out.set(("next", "done"), success | truncated)
     if macro:
         features = macro_features(actions[index], torch.zeros_like(length), length)
         out.set(MACRO_FEATURES_KEY, rep(features))

@@ -154,3 +154,50 @@ def test_demo_replay_replays_another_tasks_demos_in_the_decoders_segment_lengths
     lengths = replay.transitions["next", "chunk_length"].flatten()
     assert int(lengths.max()) == 2  # the segments' length, not the decoder's L_max of 3
     validate(cfg)
+
+
+def test_windows_of_a_task_ending_at_success_end_at_their_first_success():
+    """PointMaze's episodes end at success: a demo window (or a hindsight copy) whose goal is
+    reached inside it ends there: terminated, its length, next state and features cut."""
+    from easrl.envs import relabel_reward_fn
+
+    T = 6
+    ag = torch.tensor([[float(t), 0.0] for t in range(1, T + 1)])  # x = 1 .. 6 after each step
+    demos = TensorDict(
+        {
+            "observation": torch.arange(T).float()[:, None].expand(T, 4).clone(),
+            "action": torch.arange(T).float()[:, None].expand(T, 2).clone(),
+            "achieved_goal": torch.cat([torch.zeros(1, 2), ag[:-1]]),
+            "desired_goal": torch.tensor([[3.0, 0.0]]).expand(T, 2).clone(),
+            "episode": torch.zeros(T, dtype=torch.long),
+            ("next", "observation"): torch.arange(1, T + 1).float()[:, None].expand(T, 4).clone(),
+            ("next", "achieved_goal"): ag,
+            ("next", "desired_goal"): torch.tensor([[3.0, 0.0]]).expand(T, 2).clone(),
+            ("next", "done"): (torch.arange(T) == T - 1)[:, None],
+            ("next", "terminated"): torch.zeros(T, 1, dtype=torch.bool),
+            ("next", "truncated"): (torch.arange(T) == T - 1)[:, None],
+        },
+        [T],
+    )
+    out = demo_transitions(
+        demos,
+        relabel_reward_fn("PointMaze-Medium"),
+        segment_lengths=[4],
+        max_length=5,
+        latent_dim=3,
+        windows_per_step=1,
+        her_k=0,
+        gamma=1.0,
+        reward_mode="sum",
+    )
+    first = out[0]  # steps 0..3 reach x = 1, 2, 3, 4: the goal x = 3 at step 2 (0.45 m radius)
+    assert int(first["next", "chunk_length"]) == 3
+    assert bool(first["next", "terminated"]) and bool(first["next", "done"])
+    assert not bool(first["next", "truncated"])
+    assert float(first["next", "reward"]) == 1.0  # one step within the radius, then it ends
+    assert float(first["next", "observation"][0]) == 3.0  # the state after step 2
+    assert float(first["macro_features"][-1]) == pytest.approx(3 / 5)  # its share of L_max
+    assert float(first["macro_features"][0]) == 0.0 + 1.0 + 2.0  # summed actions, steps 0-2
+    later = out[4]  # from step 4 on the goal is behind: no success, the demo's own flags
+    assert not bool(later["next", "terminated"]) and int(later["next", "chunk_length"]) == 2
+    assert bool(later["next", "truncated"]) and bool(later["next", "done"])
