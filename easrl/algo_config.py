@@ -204,6 +204,12 @@ class SACDemosConfig:
     bc_target: str = choice("window", BCTarget)
     """What a latent policy's decoded macro is cloned toward: ``window`` (the demo window's
     macro features) or ``steps`` (the demo's own actions over the steps the macro runs)."""
+    bc_fused: bool = False
+    """Behaviour cloning reads the actor loss's own policy pass (and, for ``steps`` with
+    critics reading precomputed macro features, its decode: one decoder call for the sampled
+    and the demo rows' deterministic latents) instead of running its own. The same loss up to
+    float rounding, fewer calls (``conf/algo/sac.yaml`` turns it on; ``False`` here so that
+    runs recorded before it resume as they ran; docs/throughput.md)."""
 
 
 @dataclass

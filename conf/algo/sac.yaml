@@ -26,3 +26,7 @@ critic:
   # the critics decode a latent only as deep as its macro runs (the same features and
   # gradients, fewer steps computed; null: always L_max steps; docs/throughput.md)
   decode_horizon: 16
+demos:
+  # behaviour cloning (when algo.demos.bc_weight > 0) reuses the actor loss's policy pass and
+  # decode instead of its own (the same loss, fewer calls; false: its own pass)
+  bc_fused: true

@@ -131,14 +131,50 @@ class QFilteredBC:
         out = self.loss._vmap_qnetworkN0(td, self.loss.qvalue_network_params)
         return out.get("state_action_value").min(0).values.reshape(-1)
 
-    def __call__(self, batch: TensorDictBase) -> tuple[Tensor, dict[str, float]]:
-        """``(weight * L_BC, stats)`` over ``batch``'s demo rows (zero without any)."""
+    def demo_rows(self, batch: TensorDictBase) -> Tensor | None:
+        """``[N]`` bool: ``batch``'s demo rows (``None`` when it has none)."""
         mask = batch.get(DEMO_KEY, None)
         if mask is None or not bool(mask.any()):
+            return None
+        return mask.reshape(-1)
+
+    @property
+    def decodes(self) -> bool:
+        """Whether the term needs the decoded steps of the policy's latents (``steps``)."""
+        return self.features is not None and self.target == "steps"
+
+    def decode(self, action: Tensor) -> tuple[Tensor, Tensor] | None:
+        """The policy's decoded ``(steps, running)`` where :attr:`decodes` (else ``None``)."""
+        if not self.decodes:
+            return None
+        return self.features.decoder.decode_with_mask(action, self.features.horizon)
+
+    def __call__(self, batch: TensorDictBase) -> tuple[Tensor, dict[str, float]]:
+        """``(weight * L_BC, stats)`` over ``batch``'s demo rows (zero without any), with
+        its own pass of the policy (and decode) over them."""
+        rows = self.demo_rows(batch)
+        if rows is None:
             return torch.zeros(()), {}
-        demo = batch[mask.reshape(-1)].exclude(DEMO_KEY)
+        demo = batch[rows].exclude(DEMO_KEY)
         fresh = demo.exclude(MACRO_FEATURES_KEY, "action")
         action = self.loss.actor_network.get_dist(fresh).deterministic_sample
+        return self.term(demo, action, self.decode(action))
+
+    def term(
+        self,
+        demo: TensorDictBase,
+        action: Tensor,
+        decoded: tuple[Tensor, Tensor] | None = None,
+    ) -> tuple[Tensor, dict[str, float]]:
+        """``(weight * L_BC, stats)`` for the demo rows ``demo`` given the policy's
+        deterministic ``action`` on them (with the gradient to the actor) and, where
+        :attr:`decodes`, its ``decoded`` ``(steps, running)``.
+
+        The actor loss calls this with its own pass's actions and decode
+        (``algo.demos.bc_fused``); :meth:`__call__` with a pass of its own.
+        """
+        demo = demo.exclude(DEMO_KEY)
+        fresh = demo.exclude(MACRO_FEATURES_KEY, "action")
         if self.features is None:
             mine, target = action, demo.get("action").to(action.dtype)
             error = (mine - target).pow(2).sum(-1)
@@ -147,7 +183,9 @@ class QFilteredBC:
             target = demo.get(MACRO_FEATURES_KEY).to(mine.dtype)
             error = (mine - target).pow(2).sum(-1)
         else:  # the demo's own actions over the steps the policy's macro runs
-            steps, running = self.features.decoder.decode_with_mask(action, self.features.horizon)
+            if decoded is None:
+                raise ValueError("behaviour cloning toward the demo's steps needs them decoded")
+            steps, running = decoded
             mine = summarise_macro(steps, running).to(action.dtype)  # for the Q-filter
             expert = demo.get(DEMO_ACTIONS_KEY).to(steps.dtype)
             running = running * demo.get(DEMO_VALID_KEY).to(steps.dtype)

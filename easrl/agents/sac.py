@@ -22,10 +22,12 @@ from tensordict import TensorDictBase
 from torch import nn
 from torchrl.data import LazyMemmapStorage, LazyTensorStorage, ReplayBuffer, TensorSpec
 from torchrl.data.replay_buffers.samplers import RandomSampler
+from torchrl.envs.utils import ExplorationType, set_exploration_type
 from torchrl.objectives import SACLoss, SoftUpdate, ValueEstimators
+from torchrl.objectives.sac import compute_rsample_log_prob
 
 from easrl.agents.demo_bc import QFilteredBC
-from easrl.agents.networks import MacroFeatures, make_actor, make_qvalue
+from easrl.agents.networks import MacroFeatures, make_actor, make_qvalue, summarise_macro
 from easrl.agents.prior_kl import configure_prior_kl, kl_parts
 from easrl.agents.smdp import use_smdp_discount
 from easrl.agents.sub_macro import MACRO_FEATURES_KEY
@@ -93,7 +95,8 @@ class SACAgent:
         total = losses["loss_qvalue"] + losses["loss_actor"] + losses["loss_alpha"]
         bc_stats: dict[str, float] = {}
         if self.bc is not None:  # Q-filtered behaviour cloning on the batch's demo rows
-            bc_loss, bc_stats = self.bc(batch)
+            fused = self.loss.behaviour_cloning is not None  # computed in the actor loss
+            bc_loss, bc_stats = self.loss.take_bc_result() if fused else self.bc(batch)
             total = total + bc_loss
         for opt in self.optimizers.values():
             opt.zero_grad(set_to_none=True)
@@ -204,9 +207,64 @@ class BoundedTargetSACLoss(SACLoss):
                 raise ValueError(f"value_bounds low {low} > high {high}")
         self.value_bounds = value_bounds
 
+    behaviour_cloning: QFilteredBC | None = None
+    """Set (by :func:`make_sac`, ``algo.demos.bc_fused``): the actor loss also computes this
+    behaviour-cloning term from its own policy pass; :meth:`take_bc_result` hands it over."""
+
     def actor_loss(self, tensordict: TensorDictBase):
         # the actor scores fresh latents: precomputed sub-macro features must not stand in
-        return super().actor_loss(tensordict.exclude(MACRO_FEATURES_KEY))
+        td = tensordict.exclude(MACRO_FEATURES_KEY)
+        bc = self.behaviour_cloning
+        if bc is None:
+            return super().actor_loss(td)
+        rows = bc.demo_rows(td)
+        if rows is None:
+            self._bc_result = (torch.zeros(()), {})
+            return super().actor_loss(td)
+        if bc.decodes and MACRO_FEATURES_KEY in self.qvalue_network.in_keys:
+            return self._actor_loss_decoding_once(tensordict, rows, bc)
+        loss, metadata = super().actor_loss(td)  # its policy pass leaves loc, scale in td
+        action = self.actor_network.build_dist_from_params(td[rows]).deterministic_sample
+        self._bc_result = bc.term(tensordict[rows], action, bc.decode(action))
+        return loss, metadata
+
+    def _actor_loss_decoding_once(
+        self, batch: TensorDictBase, rows: torch.Tensor, bc: QFilteredBC
+    ) -> tuple[torch.Tensor, dict[str, torch.Tensor]]:
+        """SAC's actor loss ``alpha * log pi(a|s) - min_i Q_i(s, a)``, ``a`` reparameterised,
+        with the critics reading ``a``'s macro features, decoded in one decoder call together
+        with the demo rows' deterministic latents for ``bc``'s term (which scores the demo
+        rows by ``batch``'s own macro features)."""
+        td = batch.exclude(MACRO_FEATURES_KEY)
+        weights = self._maybe_get_priority_weight(td)
+        with (
+            set_exploration_type(ExplorationType.RANDOM),
+            self.actor_network_params.to_module(self.actor_network, preserve_module_state=False),
+        ):
+            dist = self.actor_network.get_dist(td)
+            sampled, log_prob = compute_rsample_log_prob(dist)
+        deterministic = self.actor_network.build_dist_from_params(td[rows]).deterministic_sample
+        n = sampled.shape[0]
+        features = bc.features
+        steps, running = features.decoder.decode_with_mask(
+            torch.cat([sampled, deterministic.to(sampled.dtype)]), features.horizon
+        )
+        td_q = td.select(*self.qvalue_network.in_keys, strict=False)
+        td_q.set(self.tensor_keys.action, sampled)
+        td_q.set(MACRO_FEATURES_KEY, summarise_macro(steps[:n], running[:n]).to(sampled.dtype))
+        td_q = self._vmap_qnetworkN0(td_q, self._cached_detached_qvalue_params)
+        min_q = td_q.get(self.tensor_keys.state_action_value).min(0)[0].squeeze(-1)
+        loss = self._reduce_loss(self._alpha * log_prob - min_q, tensordict=td, weights=weights)
+        self._bc_result = bc.term(batch[rows], deterministic, (steps[n:], running[n:]))
+        return loss, {"log_prob": log_prob.detach()}
+
+    def take_bc_result(self) -> tuple[torch.Tensor, dict[str, float]]:
+        """The behaviour-cloning term and stats of the last :meth:`actor_loss` (once)."""
+        result = getattr(self, "_bc_result", None)
+        if result is None:
+            raise RuntimeError("no behaviour-cloning term: run the loss on a batch first")
+        self._bc_result = None
+        return result
 
     @property
     def _alpha(self) -> torch.Tensor:
@@ -393,4 +451,6 @@ def make_sac(
         bc = QFilteredBC(
             loss, cfg.demos.bc_weight, bool(cfg.demos.bc_q_filter), features, cfg.demos.bc_target
         )
+        if cfg.demos.bc_fused:
+            loss.behaviour_cloning = bc
     return SACAgent(actor, loss, optimizers, updater, buffer, cfg, prior, bc)

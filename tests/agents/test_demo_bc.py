@@ -217,3 +217,39 @@ def test_demo_windows_carry_the_demos_next_actions_and_replay_zero_fills_them_on
     batch = DemoReplay(out, fraction=0.5).sample(online, 8)
     assert batch[DEMO_ACTIONS_KEY].shape == (8, 3, 2)
     assert not batch[DEMO_VALID_KEY][:4].any() and batch[DEMO_VALID_KEY][4:, 0].all()
+
+
+def _bc_agents(latent: bool):
+    """The same agent twice: behaviour cloning in the actor loss's pass, and in its own."""
+    decoder = RawChunkDecoder(action_dim=2, chunk_length=3) if latent else None
+    spec = Bounded(-1.0, 1.0, shape=(decoder.latent_dim if latent else 2,))
+    demos = {"fraction": 0.5, "bc_weight": 1.0, "bc_target": "steps" if latent else "window"}
+    agents = []
+    for fused in (True, False):
+        torch.manual_seed(0)
+        cfg = sac_config(hidden=[8], demos={**demos, "bc_fused": fused})
+        extra = {"macro_decoder": decoder, "macro_only": True, "precomputed_features": True}
+        agents.append(make_sac({"observation": 3}, spec, cfg, **(extra if latent else {})))
+    batch = _batch(3, torch.rand(4, spec.shape[-1], generator=torch.Generator().manual_seed(2)))
+    if latent:
+        batch.set(MACRO_FEATURES_KEY, torch.randn(7, 3, generator=torch.Generator().manual_seed(3)))
+        batch.set(DEMO_ACTIONS_KEY, torch.randn(7, 3, 2, generator=torch.Generator().manual_seed(4)))
+        batch.set(DEMO_VALID_KEY, torch.ones(7, 3, dtype=torch.bool))
+    return agents, batch
+
+
+@pytest.mark.parametrize("latent", [False, True], ids=["primitive", "latent-steps"])
+def test_cloning_inside_the_actor_loss_pass_is_the_same_update(latent):
+    (fused, own), batch = _bc_agents(latent)
+    assert fused.loss.behaviour_cloning is fused.bc and own.loss.behaviour_cloning is None
+    stats = []
+    for agent in (fused, own):
+        torch.manual_seed(7)  # the actor loss's and the target's draws
+        stats.append(agent.update(batch.clone(), diagnostics=False))
+    assert stats[0].keys() == stats[1].keys() >= {"bc_loss", "bc_kept", "loss_actor"}
+    for key in stats[0]:
+        assert stats[0][key] == pytest.approx(stats[1][key], rel=1e-5, abs=1e-7), key
+    after = [torch.cat([p.reshape(-1) for p in a.actor.parameters()]) for a in (fused, own)]
+    assert torch.allclose(after[0], after[1], atol=1e-6)
+    online_only = batch[:3].exclude(DEMO_KEY)
+    assert "bc_loss" not in fused.update(online_only, diagnostics=False)
