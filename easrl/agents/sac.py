@@ -243,7 +243,7 @@ class BoundedTargetSACLoss(SACLoss):
         ):
             dist = self.actor_network.get_dist(td)
             sampled, log_prob = compute_rsample_log_prob(dist)
-        deterministic = self.actor_network.build_dist_from_params(td[rows]).deterministic_sample
+        deterministic = dist.deterministic_sample[rows]  # the policy mean on the demo rows
         n = sampled.shape[0]
         features = bc.features
         steps, running = features.decoder.decode_with_mask(
