@@ -17,6 +17,7 @@ Usage (options: the ``profile:`` block of ``conf/benchmark.yaml``):
 
 from __future__ import annotations
 
+import statistics
 import tempfile
 import time
 from collections.abc import Callable, Mapping
@@ -65,11 +66,62 @@ def _macro_features(agent: Any) -> Any:
     return found[0] if found else None
 
 
+Variant = tuple[Callable[[], None], Callable[[], None]]
+"""``(switch on, switch back)`` of one way to run the same update."""
+
+
+def _variants(agent: Any) -> dict[str, Variant]:
+    """The preset's update as configured and, where it applies, with every latent decoded
+    whole (``algo.critic.decode_horizon=null``) and with behaviour cloning in a pass of its own
+    (``algo.demos.bc_fused=false``): the same updates, switched on the built agent."""
+    noop = lambda: None  # noqa: E731
+    out: dict[str, Variant] = {"as configured": (noop, noop)}
+    features = _macro_features(agent)
+    if features is not None and features.horizon is not None:
+        horizon = features.horizon
+
+        def whole() -> None:
+            features.horizon = None
+
+        def cut() -> None:
+            features.horizon = horizon
+
+        out["whole decode"] = (whole, cut)
+    bc, loss = getattr(agent, "bc", None), getattr(agent, "loss", None)
+    if bc is not None and getattr(loss, "behaviour_cloning", None) is bc:
+
+        def own() -> None:
+            loss.behaviour_cloning = None
+
+        def fused() -> None:
+            loss.behaviour_cloning = bc
+
+        out["own-pass BC"] = (own, fused)
+    return out
+
+
+def _alternating(
+    update: Callable[[], None], variants: Mapping[str, Variant], updates: int, rounds: int
+) -> dict[str, float]:
+    """Median ms per update of each variant over ``rounds`` rounds of ``updates`` updates,
+    the variants taking turns within each round (so a load that drifts hits them alike)."""
+    times: dict[str, list[float]] = {name: [] for name in variants}
+    for _ in range(max(int(rounds), 1)):
+        for name, (on, back) in variants.items():
+            on()
+            try:
+                times[name].append(_ms_per_call(update, updates))
+            finally:
+                back()
+    return {name: statistics.median(values) for name, values in times.items()}
+
+
 def time_arm(
-    overrides: list[str], transitions: int, updates: int, profiled: bool
+    overrides: list[str], transitions: int, updates: int, profiled: bool, rounds: int = 1
 ) -> dict[str, Any]:
-    """Build the run of ``overrides``, fill its replay, time ``updates`` updates (and, with
-    ``profiled``, profile as many more); ms per update and per sampled batch, macro length."""
+    """Build the run of ``overrides``, fill its replay, time ``updates`` updates per round
+    (medians over ``rounds`` rounds, the variants of :func:`_variants` alternating) and, with
+    ``profiled``, profile as many more; ms per update and per sampled batch, macro length."""
     from torch.profiler import ProfilerActivity, profile
 
     from easrl.train.builders import make_run
@@ -94,23 +146,22 @@ def time_arm(
             run.agent.update(sample(), diagnostics=False)
 
         _ms_per_call(update, 2)  # warm-up: allocator, lazy init
+        variants = _variants(run.agent)
+        timed = _alternating(update, variants, updates, rounds)
         out: dict[str, Any] = {
-            "update_ms": _ms_per_call(update, updates),
+            "update_ms": timed.pop("as configured"),
             "sample_ms": _ms_per_call(sample, updates),
             "macro_length": macro,
             "replay": len(run.replay),
             "batch_size": batch_size,
             "profile": None,
-            "whole_decode_ms": None,
+            "whole_decode_ms": timed.get("whole decode"),
+            "own_pass_bc_ms": timed.get("own-pass BC"),
+            "rounds": rounds,
         }
         features = _macro_features(run.agent)
         if features is not None and features.horizon is not None:
-            horizon = features.horizon  # the same updates with every latent decoded whole
-            features.horizon = None
-            out["whole_decode_ms"] = _ms_per_call(update, updates)
-            features.horizon = horizon
-            out["update_ms"] = min(out["update_ms"], _ms_per_call(update, updates))
-            out["decode_horizon"] = horizon
+            out["decode_horizon"] = features.horizon
         if profiled:
             with profile(activities=[ProfilerActivity.CPU]) as prof:
                 for _ in range(updates):
@@ -126,8 +177,13 @@ def main(options: Mapping[str, Any], quick: bool = False) -> dict[str, float]:
 
     updates = 3 if quick else int(options["updates"])
     transitions = 300 if quick else int(options["replay"])
+    rounds = 1 if quick else int(options.get("rounds", 5))
     latent = time_arm(
-        [*preset_overrides(options), "action_space=latent"], transitions, updates, profiled=True
+        [*preset_overrides(options), "action_space=latent"],
+        transitions,
+        updates,
+        profiled=True,
+        rounds=rounds,
     )
     primitive_options = {**options, "experiment": options["primitive_experiment"]}
     primitive = time_arm(
@@ -135,6 +191,7 @@ def main(options: Mapping[str, Any], quick: bool = False) -> dict[str, float]:
         transitions,
         updates,
         False,
+        rounds=rounds,
     )
     print(
         f"latent preset: replay {latent['replay']} transitions, mean macro length "
@@ -150,9 +207,17 @@ def main(options: Mapping[str, Any], quick: bool = False) -> dict[str, float]:
         print(
             f"decode horizon {latent['decode_horizon']}: {latent['update_ms']:.1f} ms per update "
             f"against {latent['whole_decode_ms']:.1f} decoding every latent whole "
-            f"(algo.critic.decode_horizon=null; same run, same batches' sampler): "
+            f"(algo.critic.decode_horizon=null; same run, medians of {latent['rounds']} "
+            f"alternating rounds): "
             f"{latent['whole_decode_ms'] / max(latent['update_ms'], 1e-9):.2f}x"
         )
+    for arm, name in ((latent, "latent"), (primitive, "primitive")):
+        if arm.get("own_pass_bc_ms") is not None:
+            print(
+                f"{name} behaviour cloning inside the actor loss's pass (algo.demos.bc_fused): "
+                f"{arm['update_ms']:.1f} ms per update against {arm['own_pass_bc_ms']:.1f} with "
+                f"a pass of its own: {arm['own_pass_bc_ms'] / max(arm['update_ms'], 1e-9):.2f}x"
+            )
     ratio = latent["update_ms"] / max(primitive["update_ms"], 1e-9)
     print(
         f"profile ms per update: latent={latent['update_ms']:.1f} "

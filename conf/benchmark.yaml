@@ -63,7 +63,8 @@ profile:            # one SAC update of the preset under torch.profiler, against
   env: FetchPickAndPlace
   seed: 0
   replay: 2000           # transitions of random latents collected before timing
-  updates: 20            # updates timed (and profiled)
+  updates: 20            # updates timed per round (and profiled)
+  rounds: 5              # rounds of timing; the variants (whole decode, own-pass BC) alternate within each
   rows: 25               # operators shown, by self CPU time
   overrides: []          # more training overrides, e.g. "['action_space=primitive']" (quoted)
 

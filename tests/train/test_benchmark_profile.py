@@ -22,5 +22,6 @@ def test_an_arm_is_timed_on_a_filled_replay_and_profiled(tmp_path):
     assert out["replay"] >= 32 and out["batch_size"] == 16
     assert out["update_ms"] > 0 and out["sample_ms"] > 0
     assert out["macro_length"] == 4.0  # raw 4-step chunks
+    assert out["own_pass_bc_ms"] is None  # no behaviour cloning in this preset
     names = {event.key for event in out["profile"]}
     assert "aten::addmm" in names  # the critics' and actor's layers ran under the profiler
