@@ -84,7 +84,7 @@ def make_relabel(
     gamma, reward_mode = float(cfg.algo.gamma), cfg.action_space.reward_mode
     her = sub_macro = None
     if choices.her:
-        if not choices.fetch:
+        if not choices.goal_task:
             raise ValueError("her=true needs a goal-conditioned env (Fetch, PointMaze)")
         her = HindsightRelabeller(
             goal_reward_fn(cfg.env.name, cfg.env.sparse),
@@ -99,7 +99,7 @@ def make_relabel(
             samples=choices.sub_macro_samples,
             gamma=gamma,
             reward_mode=reward_mode,
-            reward_fn=goal_reward_fn(cfg.env.name, cfg.env.sparse) if choices.fetch else None,
+            reward_fn=goal_reward_fn(cfg.env.name, cfg.env.sparse) if choices.goal_task else None,
             generator=torch.Generator().manual_seed(seed + 2),
         )
     return ReplayRelabelling(her, sub_macro)

@@ -33,7 +33,7 @@ class RunChoices:
 
     Attributes:
         algo: ``"sac"`` or ``"ppo"``.
-        fetch: the task is a goal-conditioned gym task, Fetch or PointMaze (goal rewards
+        goal_task: the task is a goal-conditioned gym task, Fetch or PointMaze (goal rewards
             for HER, one evaluation env).
         has_decoder: the action space decodes latents (every kind but ``primitive``).
         policy_keys: the observation keys the policy reads (the goal too on
@@ -60,12 +60,12 @@ class RunChoices:
         >>> cw = TrainConfig(env=EnvConfig(name="ContinuousWorld-DownOnly",
         ...     goal_conditioned=False), algo=PPOConfig())
         >>> choices = RunChoices.resolve(cw)
-        >>> choices.algo, choices.fetch, choices.her, choices.eval_envs
+        >>> choices.algo, choices.goal_task, choices.her, choices.eval_envs
         ('ppo', False, False, 20)
     """
 
     algo: str
-    fetch: bool
+    goal_task: bool
     has_decoder: bool
     policy_keys: tuple[str, ...]
     her: bool
@@ -84,7 +84,7 @@ class RunChoices:
         """The choices of ``cfg`` (a :class:`~easrl.config.TrainConfig` or its OmegaConf form)."""
         algo, env = cfg.algo, cfg.env
         sac = algo.name == "sac"
-        fetch = is_goal_conditioned(env.name)
+        goal_task = is_goal_conditioned(env.name)
         has_decoder = cfg.action_space.kind != "primitive"
         critic = "latent"
         if sac and has_decoder:
@@ -94,13 +94,13 @@ class RunChoices:
                 position = is_fetch(env.name) if control is None else bool(control)
                 critic = "macro" if position else "latent"
         bounds = None
-        if sac and bool(algo.critic.clip_targets) and fetch:
+        if sac and bool(algo.critic.clip_targets) and goal_task:
             bounds = goal_value_bounds(env.name, float(algo.gamma), bool(env.sparse))
         samples = int(algo.critic.sub_macro_samples) if sac and critic == "macro" else 0
         demo_env = (algo.demos.env if sac else None) or env.demo_env
         return cls(
             algo=str(algo.name),
-            fetch=fetch,
+            goal_task=goal_task,
             has_decoder=has_decoder,
             policy_keys=tuple(GOAL_KEYS) if env.goal_conditioned else ("observation",),
             her=bool(env.goal_conditioned) if cfg.her is None else bool(cfg.her),
@@ -114,7 +114,7 @@ class RunChoices:
             and has_decoder
             and float(algo.demos.bc_weight) > 0.0
             and algo.demos.bc_target == "steps",
-            eval_envs=1 if fetch else int(cfg.eval_episodes),
+            eval_envs=1 if goal_task else int(cfg.eval_episodes),
             init_random_frames=int(algo.schedule.init_random_frames) if sac else 0,
         )
 

@@ -232,8 +232,9 @@ def _bc_agents(latent: bool):
         agents.append(make_sac({"observation": 3}, spec, cfg, **(extra if latent else {})))
     batch = _batch(3, torch.rand(4, spec.shape[-1], generator=torch.Generator().manual_seed(2)))
     if latent:
-        batch.set(MACRO_FEATURES_KEY, torch.randn(7, 3, generator=torch.Generator().manual_seed(3)))
-        batch.set(DEMO_ACTIONS_KEY, torch.randn(7, 3, 2, generator=torch.Generator().manual_seed(4)))
+        noise = torch.Generator().manual_seed(3)
+        batch.set(MACRO_FEATURES_KEY, torch.randn(7, 3, generator=noise))
+        batch.set(DEMO_ACTIONS_KEY, torch.randn(7, 3, 2, generator=noise))
         batch.set(DEMO_VALID_KEY, torch.ones(7, 3, dtype=torch.bool))
     return agents, batch
 

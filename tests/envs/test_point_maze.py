@@ -181,7 +181,7 @@ def test_configs_validate_with_her_and_resolve_goal_choices(name):
     validate(cfg)
     assert cfg.env.demo_env == name and cfg.env.position_control is False
     choices = RunChoices.resolve(cfg)
-    assert choices.her and choices.fetch and choices.eval_envs == 1
+    assert choices.her and choices.goal_task and choices.eval_envs == 1
     assert choices.policy_keys == ("observation", "desired_goal", "achieved_goal")
     assert choices.value_bounds == (0.0, 1.0)  # sparse, the episode ends at the goal
     reward = goal_reward_fn(name, sparse=True)
