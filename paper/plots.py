@@ -16,6 +16,7 @@ from typing import Any
 
 import numpy as np
 
+from paper.arms import ARM_COLUMN
 from paper.experiments.spec import ExperimentSpec
 from paper.runs import ResultSet, sort_key
 
@@ -78,14 +79,17 @@ def longest_budget_groups(
     """The groups to plot: of a setting run at several budgets, only its longest runs.
 
     A shorter run's curve is, in expectation, the start of the longer one's, so drawing
-    both only doubles the lines; the tables keep every budget.
+    both only doubles the lines; the tables keep every budget. The ``arm`` column, where
+    grouped by, plays no part in what a setting is here (an arm's name holds its budget):
+    every arm of the setting at its longest budget is kept.
     """
     if "total_env_steps" not in spec.group_by:
         return dict(groups)
     at = spec.group_by.index("total_env_steps")
+    skip = {at, *(i for i, k in enumerate(spec.group_by) if k == ARM_COLUMN)}
 
     def setting(key: tuple[str, ...]) -> tuple[str, ...]:
-        return key[:at] + key[at + 1 :]
+        return tuple(v for i, v in enumerate(key) if i not in skip)
 
     longest: dict[tuple[str, ...], float] = {}
     for key in groups:

@@ -1,6 +1,7 @@
 """The paper's results report, in three calls: :func:`collect` a sweep's run folders into an
 experiment's small result files, :func:`load_results` to read them back, and :func:`render`
-``docs/results.md`` from them.
+``docs/results.md`` from them; :func:`migrate` brings an experiment's collected ``runs.csv``
+to today's columns (the ``arm`` column backfilled for rows collected before it).
 
 The work is done in modules of one job each: :mod:`paper.runs` (run folders and result
 files), :mod:`paper.stats` (mean ± 95% t CI over seeds), :mod:`paper.experiments` (the
@@ -24,9 +25,9 @@ from pathlib import Path
 
 from paper.experiments import EXPERIMENTS, PAPER_SEEDS, spec_of
 from paper.render import load_results, render
-from paper.runs import collect_runs
+from paper.runs import collect_runs, migrate_results
 
-__all__ = ["EXPERIMENTS", "PAPER_SEEDS", "collect", "load_results", "render"]
+__all__ = ["EXPERIMENTS", "PAPER_SEEDS", "collect", "load_results", "migrate", "render"]
 
 
 def collect(
@@ -60,3 +61,20 @@ def collect(
         append=append,
         pin=spec.pinned,
     )
+
+
+def migrate(name: str, out_dir: str | os.PathLike = "paper/results") -> tuple[Path, int]:
+    """Rewrite experiment ``name``'s ``runs.csv`` under ``out_dir`` with a column for each of
+    its group keys, filled in for rows collected before the key existed (the ``arm`` of such
+    rows backfilled from their recorded settings, :func:`paper.runs.fill_arms`); curves and
+    meta are left as they are. Rendering reads old files the same way, so this only writes
+    down what the page already shows. Returns the file and how many arms it backfilled.
+
+    Raises:
+        ValueError: unknown experiment.
+        FileNotFoundError: the experiment has no collected ``runs.csv``.
+    """
+    spec = spec_of(name)
+    folder = Path(out_dir) / name
+    filled = migrate_results(folder, spec.group_by)
+    return folder / "runs.csv", filled

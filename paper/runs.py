@@ -35,6 +35,7 @@ import numpy as np
 from easrl.config import flat_algo_keys, upgrade_config
 from easrl.train.metrics import read_metrics
 from easrl.train.scalar_logs import read_scalar_log
+from paper.arms import ARM_COLUMN, arm_name, legacy_arm
 from paper.stats import early_late
 
 EVAL_METRICS = ("success_rate", "return_mean", "macro_length_mean")
@@ -110,10 +111,14 @@ class Run:
     history: list[dict[str, float]] = field(default_factory=list)
     train_curves: dict[str, list[tuple[float, float]]] = field(default_factory=dict)
     error: str | None = None
+    composed: dict[str, Any] = field(default_factory=dict)
+    """The config as Hydra composed it (``.hydra/config.yaml``, interpolations unresolved);
+    empty where the folder has none: :attr:`config` stands in (see :func:`run_arm`)."""
 
     def __post_init__(self) -> None:
         # runs written before the algo groups: today's layout and override spellings
         self.config = upgrade_config(self.config)
+        self.composed = upgrade_config(self.composed) if self.composed else {}
         algo = str(self.value("algo.name", "sac"))
         self.overrides = [upgrade_override(o, algo) for o in self.overrides]
 
@@ -192,8 +197,11 @@ def load_run(run_dir: str | os.PathLike) -> Run:
     metrics = read_metrics(path)
     config = metrics.get("config") or {}
     hydra_dir = run_dir / ".hydra"
-    if not config and (hydra_dir / "config.yaml").is_file():
-        config = _read_yaml(hydra_dir / "config.yaml") or {}
+    composed = {}
+    if (hydra_dir / "config.yaml").is_file():
+        composed = _read_yaml(hydra_dir / "config.yaml") or {}
+    if not config:
+        config = composed
     overrides = []
     if (hydra_dir / "overrides.yaml").is_file():
         overrides = [str(o) for o in (_read_yaml(hydra_dir / "overrides.yaml") or [])]
@@ -210,6 +218,7 @@ def load_run(run_dir: str | os.PathLike) -> Run:
         history=list(metrics.get("history") or []),
         train_curves={k: v for k, v in curves.items() if k.startswith("train/")},
         error=metrics.get("error"),
+        composed=composed,
     )
 
 
@@ -549,6 +558,7 @@ def collect_runs(
     if earlier:
         _refuse_duplicates(earlier.runs, rows[len(earlier.runs) :], out)
     out.mkdir(parents=True, exist_ok=True)
+    fill_arms(rows, keys)  # rows collected before the arm column: their recorded settings'
     for row in rows:  # rows collected before a group key existed: fill it in
         for k in keys:
             row[k] = group_value(row, k)
@@ -797,8 +807,84 @@ def _not_applicable(key: str, value_of: Callable[[str], str]) -> bool:
     return value_of(other) == value
 
 
+def _hash_defaults(algo: str) -> dict[str, Any]:
+    """:data:`GROUP_DEFAULTS` by config path (``algo.prior`` is ``algo.prior.kind``), for
+    the arm's config hash: a config made before a key existed hashes as one that sets the
+    key's value then (display-only values, ``"-"``, left out)."""
+    return {
+        config_key(COLUMN_SOURCES.get(k, k), algo): v for k, v in GROUP_DEFAULTS.items() if v != "-"
+    }
+
+
+def _hash_not_applicable(algo: str) -> dict[str, tuple[str, Any]]:
+    """:data:`NOT_APPLICABLE` by config path, for the arm's config hash."""
+    return {
+        config_key(k, algo): (config_key(other, algo), value)
+        for k, (other, value) in NOT_APPLICABLE.items()
+    }
+
+
+def run_arm(run: Run) -> str:
+    """The run's arm (:func:`paper.arms.arm_name`): the preset and the non-bookkeeping
+    overrides it was launched with, and the hash of its training config, read from
+    ``.hydra/config.yaml`` (``metrics.json``'s config where the folder has none), keys
+    made after the run filled in with :data:`GROUP_DEFAULTS`, keys that mean nothing for
+    it (:data:`NOT_APPLICABLE`) dropped.
+
+    Examples:
+        >>> a = Run(path="r", status="ok", config={"algo": {"name": "sac"}, "seed": 1},
+        ...         overrides=["experiment=fetch_push_her", "seed=1"])
+        >>> b = Run(path="s", status="ok", overrides=["experiment=fetch_push_her", "seed=2"],
+        ...         config={"algo": {"name": "sac", "demo_fraction": 0.0}, "seed": 2})
+        >>> run_arm(a) == run_arm(b), run_arm(a).split(" #")[0]
+        (True, 'fetch_push_her')
+    """
+    algo = str(run.value("algo.name", "sac"))
+    return arm_name(
+        run.overrides,
+        run.composed or run.config,
+        defaults=_hash_defaults(algo),
+        not_applicable=_hash_not_applicable(algo),
+    )
+
+
+DERIVED_COLUMNS: dict[str, Callable[[Run], str]] = {ARM_COLUMN: run_arm}
+"""Group columns computed from the whole run rather than read off one config key."""
+
+LEGACY_ARM_FIELDS = DECODER_FIELDS
+"""Recorded columns besides the group keys that a backfilled arm keeps apart (rows made
+with different decoders, per their build reports): :func:`fill_arms`."""
+
+
+def fill_arms(rows: Sequence[dict[str, str]], group_by: Sequence[str]) -> int:
+    """Backfill the ``arm`` column (where ``group_by`` has it) of rows collected before it
+    existed: :func:`paper.arms.legacy_arm` of the row's other group-key values (as
+    :func:`group_value` reads them, so rows the tables pooled share an arm) and its
+    :data:`LEGACY_ARM_FIELDS`. Changes ``rows`` in place; returns how many it filled.
+
+    Examples:
+        >>> rows = [{"env.name": "FetchPush"}, {"env.name": "FetchPush", "arm": "base #00"}]
+        >>> fill_arms(rows, ("env.name", "arm")), rows[0]["arm"].startswith("legacy #")
+        (1, True)
+    """
+    if ARM_COLUMN not in group_by:
+        return 0
+    keys = [k for k in group_by if k != ARM_COLUMN]
+    filled = 0
+    for row in rows:
+        if row.get(ARM_COLUMN):
+            continue
+        values = {k: group_value(row, k) for k in keys}
+        values.update({k: row.get(k, "") for k in LEGACY_ARM_FIELDS})
+        row[ARM_COLUMN] = legacy_arm(values)
+        filled += 1
+    return filled
+
+
 def _run_group_value(run: Run, key: str) -> str:
     """A run's value of group key ``key`` for ``runs.csv``."""
+    if key in DERIVED_COLUMNS:
+        return DERIVED_COLUMNS[key](run)
     if _not_applicable(key, lambda k: _fmt_value(run.value(k))):
         return "-"
     value = run.value(COLUMN_SOURCES.get(key, key), GROUP_DEFAULTS.get(key))
@@ -863,6 +949,44 @@ def load_result_set(folder: str | os.PathLike, group_by: Sequence[str]) -> Resul
     meta = json.loads(meta_file.read_text()) if meta_file.is_file() else {}
     curves = read_csv(curves_file) if curves_file.is_file() else []
     runs = read_csv(folder / "runs.csv")
+    fill_arms(runs, group_by)  # rows collected before the arm column, as migrate_results does
     rs = ResultSet(folder.name, meta, runs, curves, group_by=tuple(group_by))
     rs.add_curve_stats()
     return rs
+
+
+def migrate_results(folder: str | os.PathLike, group_by: Sequence[str]) -> int:
+    """Rewrite ``folder/runs.csv`` in today's layout: a column for every key of
+    ``group_by`` (after ``run``, in its order), each row's value filled in where it was
+    collected before the key existed (:func:`group_value`; the ``arm`` column by
+    :func:`fill_arms`), the other columns as they were. Reads and writes nothing else;
+    running it again changes nothing. Returns how many arms it backfilled.
+
+    Raises:
+        FileNotFoundError: ``folder`` holds no ``runs.csv``.
+
+    Examples:
+        >>> import tempfile
+        >>> out = Path(tempfile.mkdtemp())
+        >>> row = {"run": "0", "env.name": "x", "seed": "1"}
+        >>> write_csv(out / "runs.csv", ["run", "env.name", "seed"], [row])
+        >>> migrate_results(out, ("env.name", "arm")), migrate_results(out, ("env.name", "arm"))
+        (1, 0)
+        >>> (out / "runs.csv").read_text().splitlines()[0]
+        'run,env.name,arm,seed'
+    """
+    path = Path(folder) / "runs.csv"
+    if not path.is_file():
+        raise FileNotFoundError(f"{path} does not exist: collect the experiment's runs first")
+    with open(path, newline="") as f:
+        reader = csv.DictReader(f)
+        old_header = list(reader.fieldnames or [])
+        rows = list(reader)
+    keys = list(group_by)
+    header = ["run", *keys, *[c for c in old_header if c not in ("run", *keys)]]
+    filled = fill_arms(rows, keys)
+    for row in rows:
+        for k in keys:
+            row[k] = group_value(row, k)
+    write_csv(path, header, rows)
+    return filled

@@ -1,11 +1,13 @@
 # python paper/scripts/report.py render | collect EXPERIMENT RUN_FOLDER... [key=value ...]
+#                                | migrate EXPERIMENT
 defaults:
   - script
   - override hydra/job_logging: none
   - override hydra/hydra_logging: none
   - _self_
-action: null       # collect (run folders -> results/<experiment>/) or render (results/ -> docs/)
-experiment: null   # collect: the experiment (paper_search, paper_transfer, paper_beta, ...)
+action: null       # collect (run folders -> results/<experiment>/), render (results/ -> docs/)
+                   # or migrate (results/<experiment>/runs.csv -> today's columns, arm backfilled)
+experiment: null   # collect, migrate: the experiment (paper_search, paper_transfer, paper_beta, ...)
 runs: []           # collect: sweep folders (or single run folders) holding the runs
 command: null      # collect: the commands that made the runs (default: each sweep's multirun.yaml)
 note: ""           # collect: shown with the experiment's table (budget caveats, ...)
@@ -26,6 +28,7 @@ hydra:
       python paper/scripts/report.py render
       python paper/scripts/report.py collect paper_smdp multirun/paper_smdp/<date>
       python paper/scripts/report.py collect paper_fetch multirun/paper_fetch/<date> append=true
+      python paper/scripts/report.py migrate fetch_pick_and_place
       python paper/scripts/report.py action=collect experiment=paper_search \
           'runs=[multirun/paper_smdp/<date>,multirun/paper_search/<date>]' \
           'where={action_space.smdp: True}' "note='reduced budget, 2 shared cores'"

@@ -5,6 +5,7 @@
     python paper/scripts/report.py collect paper_search multirun/paper_smdp/<date> \\
         multirun/paper_search/<date> 'where={action_space.smdp: True}'
     python paper/scripts/report.py collect paper_fetch multirun/paper_fetch/<date> append=true
+    python paper/scripts/report.py migrate fetch_pick_and_place  # runs.csv -> today's columns
     python paper/scripts/report.py --help
 
 Options are Hydra overrides of paper/conf/report.yaml. See paper/runs.py for the file
@@ -22,9 +23,9 @@ from omegaconf import DictConfig, OmegaConf  # noqa: E402
 
 from paper.cli import UsageError, run_script  # noqa: E402
 from paper.experiments import EXPERIMENTS  # noqa: E402
-from paper.report import collect, render  # noqa: E402
+from paper.report import collect, migrate, render  # noqa: E402
 
-ACTIONS = ("collect", "render")
+ACTIONS = ("collect", "render", "migrate")
 
 
 def _as_list(value: object) -> list[str]:
@@ -39,8 +40,8 @@ def task(cfg: DictConfig) -> None:
     """Run ``cfg.action`` (see paper/conf/report.yaml)."""
     if cfg.action not in ACTIONS:
         raise UsageError(
-            f"action={cfg.action}: name the action, {' or '.join(ACTIONS)}, e.g. "
-            "python paper/scripts/report.py render"
+            f"action={cfg.action}: name the action, {', '.join(ACTIONS[:-1])} or "
+            f"{ACTIONS[-1]}, e.g. python paper/scripts/report.py render"
         )
     if cfg.action == "render":
         print(f"wrote {render(cfg.results, cfg.docs)}")
@@ -50,6 +51,13 @@ def task(cfg: DictConfig) -> None:
             f"experiment={cfg.experiment}: pick one of {', '.join(EXPERIMENTS)}, e.g. "
             "python paper/scripts/report.py collect paper_smdp multirun/<date>"
         )
+    if cfg.action == "migrate":
+        try:
+            path, filled = migrate(cfg.experiment, cfg.results)
+        except FileNotFoundError as err:
+            raise UsageError(str(err)) from None
+        print(f"wrote {path} ({filled} arms backfilled)")
+        return
     runs = _as_list(cfg.runs)
     if not runs:
         raise UsageError(

@@ -93,7 +93,7 @@ def test_collect_and_render_through_the_script(tmp_path, capsys):
 
 def test_bad_input_is_one_line_without_a_traceback(tmp_path):
     for args, says in (
-        (["rendr"], "action=rendr: name the action, collect or render"),
+        (["rendr"], "action=rendr: name the action, collect, render or migrate"),
         (["render", "docz=x"], "unknown option 'docz'"),
         (["collect", "paper_nope", "m/x"], "experiment=paper_nope: pick one of paper_search"),
         (["collect", "paper_smdp"], "collect needs the sweep folders"),
