@@ -35,6 +35,14 @@ Examples:
     "SAC+HER, demo replay (0.5 of each batch), Q-filtered BC on the demo's steps (weight 1)"
     >>> schedule_label("env_steps", "1.0", "1")
     '1 update per env step'
+
+Each group is also split by the ``arm`` column (:mod:`paper.arms`: the preset and overrides a
+run was launched with and its config hash), so runs that differ in any training key are never
+pooled; arms that share every named setting are told apart by their ``arm`` where shown. The
+write-up of issue 42 (:func:`equal_information`) gives, per task and arm, the final policy's
+success, the median env steps to 0.8 eval success, the mean eval success over the run and the
+train wall time, and each arm's paired per-seed differences from the primitive demos arm
+(SAC+HER with the pick-and-place demos in replay and Q-filtered BC, :data:`DEMOS_PRESETS`).
 """
 
 from __future__ import annotations
@@ -44,14 +52,16 @@ import math
 import os
 import statistics
 import textwrap
+from collections import Counter
 from collections.abc import Mapping, Sequence
 from pathlib import Path
 from typing import Any, NamedTuple
 
+from paper.arms import ARM_COLUMN, arm_overrides, arm_preset
 from paper.experiments.spec import ExperimentSpec
 from paper.experiments.wording import WORDS, stat, tag
 from paper.runs import ResultSet, floats, sort_key
-from paper.stats import CI, compare, first_reach, format_ci, mean_ci
+from paper.stats import CI, auc, compare, first_reach, format_ci, mean_ci
 from paper.tables import format_budget, markdown_table
 
 __all__ = [
@@ -65,7 +75,11 @@ __all__ = [
     "demo_fraction_label",
     "bc_weight_label",
     "schedule_label",
+    "arm_names",
     "baseline",
+    "demos_reference",
+    "equal_information",
+    "paired_differences",
     "tabulate",
     "judge",
     "plot_arms",
@@ -122,9 +136,9 @@ class Setting(NamedTuple):
     Examples:
         >>> key = Setting(
         ...     "FetchPush", "latent", "learned", "box", "env_steps", "1.0", "1", "0", "True", "1",
-        ...     "0.0", "0.0", "window", "2e5",
+        ...     "0.0", "0.0", "window", "2e5", "fetch_push_prior #0123abcd",
         ... )
-        >>> key.arm[-3:]
+        >>> key.recipe[-3:]
         ('0.0', '0.0', 'window')
         >>> key.label
         'EASRL-SAC + learned prior'
@@ -152,10 +166,13 @@ class Setting(NamedTuple):
     bc_weight: str
     bc_target: str
     budget: str
+    arm: str
+    """The ``arm`` column (:mod:`paper.arms`): the launch preset, overrides and config hash."""
 
     @property
-    def arm(self) -> tuple[str, ...]:
-        """What the arm is, whatever the task and budget."""
+    def recipe(self) -> tuple[str, ...]:
+        """What the arm does in the named settings, whatever the task and budget (the
+        values :func:`arm_label` names)."""
         return tuple(self)[1:13]
 
     @property
@@ -191,7 +208,7 @@ class Setting(NamedTuple):
     @property
     def label(self) -> str:
         """The arm's name (:func:`arm_label`)."""
-        return arm_label(*self.arm)
+        return arm_label(*self.recipe)
 
     @property
     def primitive(self) -> bool:
@@ -416,6 +433,26 @@ def _settings(rs: ResultSet) -> dict[Setting, list[dict[str, str]]]:
     return {Setting(*key): runs for key, runs in rs.groups().items()}
 
 
+def arm_names(keys: Sequence[Setting]) -> dict[Setting, str]:
+    """Each group's name in sentences and legends: its :attr:`Setting.label`, with its
+    ``arm`` in brackets where another group of the same task and budget has the same label
+    (arms that differ only in settings the label does not name).
+
+    Examples:
+        >>> a = Setting("FetchPush", "primitive", "none", "box", "env_steps", "1.0", "1", "0",
+        ...             "True", "-", "0.0", "0.0", "window", "200000", "fetch_push_her #0a")
+        >>> names = arm_names([a, a._replace(arm="fetch_push_her eval_every=1000 #1b")])
+        >>> names[a]
+        'SAC+HER [fetch_push_her #0a]'
+        >>> arm_names([a])[a]
+        'SAC+HER'
+    """
+    twins = Counter((k.env, k.budget, k.recipe) for k in set(keys))
+    return {
+        k: k.label + (f" [{k.arm}]" if twins[(k.env, k.budget, k.recipe)] > 1 else "") for k in keys
+    }
+
+
 def arm_order(key: Setting) -> tuple:
     """Where a group goes: the goal's task first, then by budget, the EASRL-SAC arms (no
     prior, standard, learned; the preset's KL, policy start, TD target, macro length, demo
@@ -447,6 +484,7 @@ def arm_order(key: Setting) -> tuple:
         key.bc_target,
         key.schedule != DEFAULT_SCHEDULE,
         key.schedule,
+        key.arm,
     )
 
 
@@ -486,11 +524,13 @@ def tabulate(spec: ExperimentSpec, rs: ResultSet) -> str:
     ]
     rows = []
     groups = _settings(rs)
+    names = arm_names(list(groups))
     for key in sorted(groups, key=arm_order):
         runs = groups[key]
         reached = [s for s in reach_steps(rs, runs, t) if s is not None]
         curves = [rs.curve(r["run"], "eval", "success_rate") for r in runs]
         best = [max(v for _, v in curve) for curve in curves if curve]
+        twin = f" [{key.arm}]" if names[key] != key.label else ""
         rows.append(
             [
                 key.env,
@@ -501,7 +541,8 @@ def tabulate(spec: ExperimentSpec, rs: ResultSet) -> str:
                     demo_fraction=key.demo_fraction,
                     bc_weight=key.bc_weight,
                     bc_target=key.bc_target,
-                ),
+                )
+                + twin,
                 _prior_label(key.prior, key.kl_space, key.prior_init, key.kl_in_target),
                 schedule_label(key.basis, key.ratio, key.actor_every),
                 key.budget,
@@ -514,7 +555,7 @@ def tabulate(spec: ExperimentSpec, rs: ResultSet) -> str:
                 format_ci(mean_ci(floats(runs, "env_steps")), 0),
             ]
         )
-    return markdown_table(header, rows)
+    return markdown_table(header, rows) + "\n\n" + equal_information(spec, rs)
 
 
 def baseline(groups: Groups, key: Setting) -> tuple[Setting, list[dict[str, str]]] | None:
@@ -543,8 +584,10 @@ def _latent_keys(groups: Groups) -> list[Setting]:
     return sorted((k for k in groups if not k.primitive), key=arm_order)
 
 
-def goal_verdict(groups: Groups, key: Setting) -> str:
-    """Whether the arm ``key`` met :data:`GOAL`, each of its three parts with its numbers."""
+def goal_verdict(groups: Groups, key: Setting, names: Mapping[Setting, str] | None = None) -> str:
+    """Whether the arm ``key`` met :data:`GOAL`, each of its three parts with its numbers
+    (arms named by ``names``, default :func:`arm_names` of ``groups``)."""
+    names = arm_names(list(groups)) if names is None else names
     task, success_at, budget, macro_at = GOAL
     runs = groups[key]
     success = mean_ci(floats(runs, "success_rate"))
@@ -557,7 +600,7 @@ def goal_verdict(groups: Groups, key: Setting) -> str:
     else:
         d = compare(floats(runs, "success_rate"), floats(base[1], "success_rate"))
         answer = {"higher": "yes", "lower": "no (lower)", "overlap": "no (95% CIs overlap)"}[d]
-        parts.append(f"above {base[0].label} {stat(base[1])}: {answer}")
+        parts.append(f"above {names[base[0]]} {stat(base[1])}: {answer}")
         met = met and d == "higher"
     macro, which = _macro_late(runs)
     long_enough = macro.n > 0 and macro.mean >= macro_at
@@ -570,16 +613,19 @@ def goal_verdict(groups: Groups, key: Setting) -> str:
     met = met and long_enough
     shorter = "" if key.budget_steps == budget else f" at {format_budget(key.budget)}"
     return (
-        f"Goal on {task} within {budget:,} env steps, {key.label}{shorter}: "
+        f"Goal on {task} within {budget:,} env steps, {names[key]}{shorter}: "
         f"{'**met**' if met else '**not met**'}: " + "; ".join(parts) + "."
     )
 
 
 def judge(spec: ExperimentSpec, rs: ResultSet) -> list[str]:
     """Each EASRL-SAC arm against SAC+HER of its task and budget (final eval success; the
-    paper expects EASRL higher), then, per EASRL-SAC arm on the :data:`GOAL`'s task within
-    its budget, whether the goal was met."""
+    paper expects EASRL higher), each EASRL-SAC arm against the primitive demos arm of its
+    task and budget paired over their shared seeds (:func:`paired_differences`, where both
+    were run), then, per EASRL-SAC arm on the :data:`GOAL`'s task within its budget,
+    whether the goal was met."""
     groups = _settings(rs)
+    names = arm_names(list(groups))
     out: list[str] = []
     for key in _latent_keys(groups):
         base = baseline(groups, key)
@@ -588,16 +634,301 @@ def judge(spec: ExperimentSpec, rs: ResultSet) -> list[str]:
         mine = groups[key]
         d = compare(floats(mine, "success_rate"), floats(base[1], "success_rate"))
         out.append(
-            f"{key.env} at {format_budget(key.budget)}: {key.label} final eval success "
-            f"{stat(mine)} is {WORDS[d]} {base[0].label} {stat(base[1])}: {tag(d, 'higher')}."
+            f"{key.env} at {format_budget(key.budget)}: {names[key]} final eval success "
+            f"{stat(mine)} is {WORDS[d]} {names[base[0]]} {stat(base[1])}: {tag(d, 'higher')}."
         )
+    out += _paired_verdicts(rs, groups, names, spec.threshold)
     task, _, budget, _ = GOAL
     goal_keys = [k for k in _latent_keys(groups) if k.env == task and k.budget_steps <= budget]
-    out += [goal_verdict(groups, k) for k in goal_keys]
+    out += [goal_verdict(groups, k, names) for k in goal_keys]
     if not goal_keys:
         out.append(
             f"Goal on {task} within {budget:,} env steps: not tested (no EASRL-SAC run on "
             f"{task} with a budget of at most {budget:,} env steps)."
+        )
+    return out
+
+
+DEMOS_PRESETS = {"FetchPickAndPlace": "fetch_pick_and_place_demos", "FetchPush": "fetch_push_demos"}
+"""The primitive demos arm's preset per task (SAC+HER, the 100 pick-and-place demos as half of
+every batch, their rewards recomputed with the task's, and Q-filtered BC toward their actions);
+on another task, ``fetch_pick_and_place_demos env=<task>``."""
+
+
+def _demos_command(task: str) -> str:
+    preset = DEMOS_PRESETS.get(task, f"fetch_pick_and_place_demos env={task}")
+    return f"python scripts/train.py -m experiment={preset}"
+
+
+def _is_primitive_demos(key: Setting) -> bool:
+    """Whether the group is a primitive demos arm: SAC+HER (no prior, SAC's TD target, the
+    preset's schedule) with demo replay and Q-filtered BC."""
+    return (
+        key.primitive
+        and key.prior in ("none", "-", "")
+        and key.demo_replay
+        and key.demo_share > 0
+        and key.bc_share > 0
+        and key.schedule == DEFAULT_SCHEDULE
+        and key.kl_in_target == DEFAULT_KL_IN_TARGET
+    )
+
+
+def _is_plain_preset(key: Setting) -> bool:
+    """Whether the arm was launched as a demos preset with no other override than its task."""
+    preset = arm_preset(key.arm)
+    if preset == DEMOS_PRESETS.get(key.env):
+        return not arm_overrides(key.arm)
+    return preset == DEMOS_PRESETS["FetchPickAndPlace"] and arm_overrides(key.arm) == [
+        f"env={key.env}"
+    ]
+
+
+def demos_reference(groups: Groups, env: str, budget: str) -> Setting | None:
+    """The primitive demos arm of task ``env`` at ``budget`` (:func:`_is_primitive_demos`;
+    ``None`` where none was run): of several, the one launched as its plain preset
+    (:data:`DEMOS_PRESETS`), then the one with the most seeds, then the first in the
+    table's order."""
+    found = [k for k in groups if (k.env, k.budget) == (env, budget) and _is_primitive_demos(k)]
+    if not found:
+        return None
+    return min(found, key=lambda k: (not _is_plain_preset(k), -len(groups[k]), arm_order(k)))
+
+
+class RunNumbers(NamedTuple):
+    """The write-up's four numbers of one run (:func:`run_numbers`)."""
+
+    final: float
+    """Success of the final policy over the final evaluation's episodes."""
+    reach: float | None
+    """Env steps of the first evaluation at or above the threshold (``None``: never)."""
+    mean_eval: float
+    """Mean eval success over the run's evaluations."""
+    wall_h: float
+    """Train wall time, hours."""
+
+
+def _number_of(row: Mapping[str, str], key: str) -> float:
+    try:
+        return float(row.get(key, ""))
+    except ValueError:
+        return math.nan
+
+
+def run_numbers(rs: ResultSet, row: Mapping[str, str], threshold: float) -> RunNumbers:
+    """The write-up's numbers of the run ``row`` of ``rs``."""
+    curve = rs.curve(row["run"], "eval", "success_rate")
+    return RunNumbers(
+        final=_number_of(row, "success_rate"),
+        reach=first_reach(curve, threshold),
+        mean_eval=auc(curve),
+        wall_h=_number_of(row, "train_wall_time_s") / 3600.0,
+    )
+
+
+def _per_seed(
+    rs: ResultSet, runs: Sequence[Mapping[str, str]], threshold: float
+) -> dict[str, list[RunNumbers]]:
+    out: dict[str, list[RunNumbers]] = {}
+    for row in runs:
+        out.setdefault(row.get("seed", ""), []).append(run_numbers(rs, row, threshold))
+    return out
+
+
+def _seed_value(numbers: Sequence[RunNumbers], field: str) -> float | None:
+    """A seed's value of ``field`` (the mean over its runs; ``None`` where one never reached)."""
+    values = [getattr(n, field) for n in numbers]
+    if any(v is None for v in values):
+        return None
+    return float(statistics.fmean(values))
+
+
+def _median_reach(reach: Sequence[float | None], budget: float) -> str:
+    """The median env steps to the threshold, runs that never reached it counted as never:
+    ``"> budget"`` where the median is one of those."""
+    got = sum(r is not None for r in reach)
+    tail = f" ({got}/{len(reach)} reached)"
+    if not got:
+        return "never" + tail
+    median = statistics.median([math.inf if r is None else r for r in reach])
+    return (f"{median:,.0f}" if math.isfinite(median) else f"> {budget:,.0f}") + tail
+
+
+class Paired(NamedTuple):
+    """An arm's paired per-seed differences from a reference arm (:func:`paired_differences`)."""
+
+    seeds: tuple[str, ...]
+    """The seeds both arms ran."""
+    final: CI
+    reach: CI
+    """Over the shared seeds at which both reached the threshold."""
+    mean_eval: CI
+    wall_h: CI
+
+
+def paired_differences(
+    rs: ResultSet,
+    runs: Sequence[Mapping[str, str]],
+    reference: Sequence[Mapping[str, str]],
+    threshold: float,
+) -> Paired:
+    """Per seed both ``runs`` and ``reference`` ran, this arm's number minus the reference's
+    (a seed run twice in an arm: the mean of its runs), mean ± 95% CI over those seeds.
+
+    Examples:
+        >>> rs = ResultSet("x", {}, [], [])
+        >>> mine = [{"run": "0", "seed": "1", "success_rate": "0.9", "train_wall_time_s": "7200"},
+        ...         {"run": "1", "seed": "2", "success_rate": "0.7", "train_wall_time_s": "3600"}]
+        >>> ref = [{"run": "2", "seed": "1", "success_rate": "0.5", "train_wall_time_s": "3600"},
+        ...        {"run": "3", "seed": "3", "success_rate": "0.1", "train_wall_time_s": "3600"}]
+        >>> d = paired_differences(rs, mine, ref, 0.8)
+        >>> d.seeds, round(d.final.mean, 2), d.final.n, d.wall_h.mean, d.reach.n
+        (('1',), 0.4, 1, 1.0, 0)
+    """
+    mine, theirs = _per_seed(rs, runs, threshold), _per_seed(rs, reference, threshold)
+    seeds = tuple(sorted(set(mine) & set(theirs), key=sort_key))
+
+    def diffs(field: str) -> CI:
+        values = []
+        for seed in seeds:
+            a, b = _seed_value(mine[seed], field), _seed_value(theirs[seed], field)
+            if a is not None and b is not None:
+                values.append(a - b)
+        return mean_ci(values)
+
+    return Paired(seeds, diffs("final"), diffs("reach"), diffs("mean_eval"), diffs("wall_h"))
+
+
+def _signed(ci: CI, digits: int = 2) -> str:
+    """A difference as ``+mean ± half (n=...)`` (``"–"`` without values)."""
+    if ci.n == 0:
+        return "–"
+    text = format_ci(ci, digits)
+    if ci.mean >= 0:
+        text = "+" + text
+    return text if ci.n < 2 else f"{text} (n={ci.n})"
+
+
+def _direction(ci: CI) -> str:
+    """``"higher"`` or ``"lower"`` where the paired 95% CI excludes 0, else ``"overlap"``."""
+    if ci.n < 2 or math.isnan(ci.half_width):
+        return "overlap"
+    if ci.low > 0:
+        return "higher"
+    return "lower" if ci.high < 0 else "overlap"
+
+
+def equal_information(spec: ExperimentSpec, rs: ResultSet) -> str:
+    """Issue 42's write-up, per task and budget: one row per arm (the ``arm`` column) with
+    the final policy's success over the final evaluation's episodes, the median env steps to
+    ``spec.threshold`` eval success, the mean eval success over the run and the train wall
+    time (mean ± 95% CI over seeds); then each arm's paired per-seed differences from the
+    primitive demos arm of that task and budget (:func:`demos_reference`), or where that
+    arm was not run, its command."""
+    t = spec.threshold
+    groups = _settings(rs)
+    keys = sorted(groups, key=arm_order)
+    header = [
+        "arm",
+        "setting",
+        "seeds",
+        "final-policy success",
+        f"median env steps to {t:g}",
+        "mean eval success over the run",
+        "train wall time (h)",
+    ]
+    paired_header = [
+        "arm",
+        "setting",
+        "shared seeds",
+        "Δ final-policy success",
+        f"Δ env steps to {t:g}",
+        "Δ mean eval success over the run",
+        "Δ train wall time (h)",
+    ]
+    lines = [
+        "**Per task and arm** (issue 42). An arm is the preset and overrides its runs were "
+        "launched with and a hash of their training config (`legacy`: collected before arms "
+        "were recorded, a hash of the settings recorded). Final-policy success over the final "
+        f"evaluation's episodes; median env steps to {t:g} eval success, a seed that never "
+        f"reached {t:g} counted as never; mean eval success over the run's evaluations; train "
+        "wall time; mean ± 95% CI over seeds. Paired: against the primitive demos arm "
+        "(SAC+HER with the pick-and-place demos in replay, their rewards the task's, and "
+        "Q-filtered BC), per seed both arms ran, the arm's number minus the primitive demos "
+        f"arm's, mean ± 95% CI over those seeds (env steps to {t:g}: the seeds at which both "
+        "reached it).",
+        "",
+    ]
+    for env, budget in dict.fromkeys((k.env, k.budget) for k in keys):
+        here = [k for k in keys if (k.env, k.budget) == (env, budget)]
+        rows = []
+        for key in here:
+            numbers = [run_numbers(rs, r, t) for r in groups[key]]
+            rows.append(
+                [
+                    f"`{key.arm}`",
+                    key.label,
+                    str(len(numbers)),
+                    format_ci(mean_ci([n.final for n in numbers])),
+                    _median_reach([n.reach for n in numbers], key.budget_steps),
+                    format_ci(mean_ci([n.mean_eval for n in numbers])),
+                    format_ci(mean_ci([n.wall_h for n in numbers])),
+                ]
+            )
+        lines += [f"*{env} at {format_budget(budget)}:*", "", markdown_table(header, rows), ""]
+        ref = demos_reference(groups, env, budget)
+        if ref is None:
+            lines += [
+                f"No primitive demos arm on {env} at {format_budget(budget)} yet "
+                f"(`{_demos_command(env)}`): no paired differences.",
+                "",
+            ]
+            continue
+        paired = []
+        for key in (k for k in here if k != ref):
+            d = paired_differences(rs, groups[key], groups[ref], t)
+            paired.append(
+                [
+                    f"`{key.arm}`",
+                    key.label,
+                    ", ".join(d.seeds) if d.seeds else "none",
+                    _signed(d.final),
+                    _signed(d.reach, 0),
+                    _signed(d.mean_eval),
+                    _signed(d.wall_h),
+                ]
+            )
+        if not paired:
+            lines += [f"The primitive demos arm `{ref.arm}` is the only arm here: no pairs.", ""]
+            continue
+        lines.append(f"Paired with the primitive demos arm `{ref.arm}` ({len(groups[ref])} seeds):")
+        lines += ["", markdown_table(paired_header, paired), ""]
+    return "\n".join(lines).rstrip()
+
+
+def _paired_verdicts(
+    rs: ResultSet, groups: Groups, names: Mapping[Setting, str], threshold: float
+) -> list[str]:
+    """Each EASRL-SAC arm's final-policy success against the primitive demos arm of its task
+    and budget, paired over their shared seeds (the paper expects EASRL higher)."""
+    out = []
+    for key in _latent_keys(groups):
+        ref = demos_reference(groups, key.env, key.budget)
+        if ref is None:
+            continue
+        d = paired_differences(rs, groups[key], groups[ref], threshold)
+        if not d.seeds:
+            continue
+        direction = _direction(d.final)
+        verdict = (
+            tag(direction, "higher")
+            if direction != "overlap"
+            else "**inconclusive** (the paired 95% CI includes 0)"
+        )
+        out.append(
+            f"{key.env} at {format_budget(key.budget)}: {names[key]} final-policy success "
+            f"minus that of the primitive demos arm ({names[ref]}), paired over seeds "
+            f"{', '.join(d.seeds)}: {_signed(d.final)}: {verdict}."
         )
     return out
 
@@ -636,8 +967,12 @@ def plot_arms(spec: ExperimentSpec, rs: ResultSet, path: str | os.PathLike) -> P
     from matplotlib.ticker import FuncFormatter
 
     envs = sorted({k.env for k in groups}, key=lambda env: (env != GOAL[0], env))
-    arms = [k.arm for k in sorted(groups, key=arm_order)]
-    arms = list(dict.fromkeys(arms))  # one colour per arm, the same on every task
+    names = arm_names(list(groups))
+
+    def colour_of(key: Setting) -> tuple:  # arms of one recipe share it; twins do not
+        return key.recipe if names[key] == key.label else (key.recipe, key.arm)
+
+    arms = list(dict.fromkeys(colour_of(k) for k in sorted(groups, key=arm_order)))
     palette = plt.get_cmap("tab10").colors
     panels_in = 3.2 * len(envs)
     fig, axes = plt.subplots(len(envs), 2, figsize=(8.4, panels_in), squeeze=False)
@@ -645,7 +980,7 @@ def plot_arms(spec: ExperimentSpec, rs: ResultSet, path: str | os.PathLike) -> P
     for row, env in enumerate(envs):
         for key in sorted((k for k in groups if k.env == env), key=arm_order):
             runs = groups[key]
-            round_, rank = divmod(arms.index(key.arm), len(palette))
+            round_, rank = divmod(arms.index(colour_of(key)), len(palette))
             color, style = palette[rank], LINE_STYLES[round_ % len(LINE_STYLES)]
             for ax, (source, metric, _, _) in zip(axes[row], PLOT_PANELS):
                 res = mean_curve([rs.curve(r["run"], source, metric) for r in runs])
@@ -654,7 +989,7 @@ def plot_arms(spec: ExperimentSpec, rs: ResultSet, path: str | os.PathLike) -> P
                 grid, mean, half = res
                 lw = 1.2 if key.primitive else 2.0
                 label = textwrap.fill(
-                    f"{env}: {key.label} (n={len(runs)})", LEGEND_CHARS, subsequent_indent="    "
+                    f"{env}: {names[key]} (n={len(runs)})", LEGEND_CHARS, subsequent_indent="    "
                 )
                 (line,) = ax.plot(grid, mean, color=color, lw=lw, ls=style)
                 labels.setdefault(label, line)
@@ -699,6 +1034,7 @@ SPEC = ExperimentSpec(
         "algo.bc_weight",
         "algo.bc_target",
         "total_env_steps",
+        ARM_COLUMN,
     ),
     finding="EASRL (RobotHand in the paper) learns the target tasks better than "
     "primitive-action RL; the paper's EASRL has no skill prior (the KL-to-prior term is "
