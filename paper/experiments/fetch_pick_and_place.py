@@ -39,10 +39,10 @@ Examples:
 Each group is also split by the ``arm`` column (:mod:`paper.arms`: the preset and overrides a
 run was launched with and its config hash), so runs that differ in any training key are never
 pooled; arms that share every named setting are told apart by their ``arm`` where shown. The
-write-up of issue 42 (:func:`equal_information`) gives, per task and arm, the final policy's
-success, the median env steps to 0.8 eval success, the mean eval success over the run and the
-train wall time, and each arm's paired per-seed differences from the primitive demos arm
-(SAC+HER with the pick-and-place demos in replay and Q-filtered BC, :data:`DEMOS_PRESETS`).
+equal-information write-up (:func:`equal_information`) gives, per task and arm, the final
+policy's success, the median env steps to 0.8 eval success, the mean eval success over the run
+and the train wall time, and each arm's paired per-seed differences from the primitive demos
+arm (SAC+HER with the pick-and-place demos in replay and Q-filtered BC, :data:`DEMOS_PRESETS`).
 """
 
 from __future__ import annotations
@@ -696,7 +696,14 @@ def demos_reference(groups: Groups, env: str, budget: str) -> Setting | None:
 
 
 class RunNumbers(NamedTuple):
-    """The write-up's four numbers of one run (:func:`run_numbers`)."""
+    """The write-up's four numbers of one run (:func:`run_numbers`).
+
+    Examples:
+        >>> rs = ResultSet("x", {}, [], [{"run": "0", "source": "eval", "metric": "success_rate",
+        ...                               "env_steps": "5000", "value": "0.9"}])
+        >>> run_numbers(rs, {"run": "0", "success_rate": "0.85", "train_wall_time_s": "1800"}, 0.8)
+        RunNumbers(final=0.85, reach=5000.0, mean_eval=0.9, wall_h=0.5)
+    """
 
     final: float
     """Success of the final policy over the final evaluation's episodes."""
@@ -755,7 +762,14 @@ def _median_reach(reach: Sequence[float | None], budget: float) -> str:
 
 
 class Paired(NamedTuple):
-    """An arm's paired per-seed differences from a reference arm (:func:`paired_differences`)."""
+    """An arm's paired per-seed differences from a reference arm (:func:`paired_differences`):
+    each a mean ± 95% CI over the seeds both arms ran.
+
+    Examples:
+        >>> d = Paired(("1", "2"), *[mean_ci([0.1, 0.3])] * 4)
+        >>> d.seeds, round(d.final.mean, 2), d.reach.n
+        (('1', '2'), 0.2, 2)
+    """
 
     seeds: tuple[str, ...]
     """The seeds both arms ran."""
@@ -819,12 +833,12 @@ def _direction(ci: CI) -> str:
 
 
 def equal_information(spec: ExperimentSpec, rs: ResultSet) -> str:
-    """Issue 42's write-up, per task and budget: one row per arm (the ``arm`` column) with
-    the final policy's success over the final evaluation's episodes, the median env steps to
-    ``spec.threshold`` eval success, the mean eval success over the run and the train wall
-    time (mean ± 95% CI over seeds); then each arm's paired per-seed differences from the
-    primitive demos arm of that task and budget (:func:`demos_reference`), or where that
-    arm was not run, its command."""
+    """The equal-information write-up, per task and budget: one row per arm (the ``arm``
+    column) with the final policy's success over the final evaluation's episodes, the median
+    env steps to ``spec.threshold`` eval success, the mean eval success over the run and the
+    train wall time (mean ± 95% CI over seeds); then each arm's paired per-seed differences
+    from the primitive demos arm of that task and budget (:func:`demos_reference`), or where
+    that arm was not run, its command."""
     t = spec.threshold
     groups = _settings(rs)
     keys = sorted(groups, key=arm_order)
@@ -847,12 +861,12 @@ def equal_information(spec: ExperimentSpec, rs: ResultSet) -> str:
         "Δ train wall time (h)",
     ]
     lines = [
-        "**Per task and arm** (issue 42). An arm is the preset and overrides its runs were "
-        "launched with and a hash of their training config (`legacy`: collected before arms "
-        "were recorded, a hash of the settings recorded). Final-policy success over the final "
-        f"evaluation's episodes; median env steps to {t:g} eval success, a seed that never "
-        f"reached {t:g} counted as never; mean eval success over the run's evaluations; train "
-        "wall time; mean ± 95% CI over seeds. Paired: against the primitive demos arm "
+        "**Per task and arm**, at equal information. An arm is the preset and overrides its "
+        "runs were launched with and a hash of their training config (`legacy`: collected "
+        "before arms were recorded, a hash of the settings recorded). Final-policy success over "
+        f"the final evaluation's episodes; median env steps to {t:g} eval success, a seed that "
+        f"never reached {t:g} counted as never; mean eval success over the run's evaluations; "
+        "train wall time; mean ± 95% CI over seeds. Paired: against the primitive demos arm "
         "(SAC+HER with the pick-and-place demos in replay, their rewards the task's, and "
         "Q-filtered BC), per seed both arms ran, the arm's number minus the primitive demos "
         f"arm's, mean ± 95% CI over those seeds (env steps to {t:g}: the seeds at which both "

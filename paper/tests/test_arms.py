@@ -1,4 +1,4 @@
-"""The ``arm`` column of experiment 9 (issue 42): what makes an arm, its backfill for rows
+"""The ``arm`` column of experiment 9: what makes an arm, its backfill for rows
 collected before it, and the write-up per task and arm with paired per-seed differences from
 the primitive demos arm. Fake run folders only (no training)."""
 
