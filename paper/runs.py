@@ -558,7 +558,7 @@ def collect_runs(
     if earlier:
         _refuse_duplicates(earlier.runs, rows[len(earlier.runs) :], out)
     out.mkdir(parents=True, exist_ok=True)
-    fill_arms(rows, keys)  # rows collected before the arm column: their recorded settings'
+    fill_arms(rows, keys)  # rows collected before the arm column get a legacy arm
     for row in rows:  # rows collected before a group key existed: fill it in
         for k in keys:
             row[k] = group_value(row, k)
