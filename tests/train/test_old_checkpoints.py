@@ -10,7 +10,7 @@ from easrl.train.builders import make_run
 from easrl.train.checkpointing import restore_run
 from easrl.train.loop import train
 
-NEWER_THAN_THE_FLAT_LAYOUT = {("critic", "decode_horizon")}
+NEWER_THAN_THE_FLAT_LAYOUT = {("critic", "decode_horizon"), ("demos", "bc_fused")}
 """Settings added after the groups: a flat-layout config has none of them (their defaults)."""
 
 
