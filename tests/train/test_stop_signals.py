@@ -20,6 +20,15 @@ from easrl.train.loop import train
 ROOT = Path(__file__).resolve().parents[2]
 
 
+@pytest.fixture(autouse=True)
+def _interactive_sigint():
+    """SIGINT as an interactive shell leaves it (Python's KeyboardInterrupt handler), also when
+    pytest was started in the background, where the shell sets it to SIG_IGN."""
+    before = signal.signal(signal.SIGINT, signal.default_int_handler)
+    yield
+    signal.signal(signal.SIGINT, before)
+
+
 def _cfg(checkpoint_every: int = 96) -> TrainConfig:
     """A tiny ContinuousWorld PPO run: 32 env steps per batch, 288 in all."""
     return tiny_ppo_config(
