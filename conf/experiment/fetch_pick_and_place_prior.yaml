@@ -1,7 +1,7 @@
 # @package _global_
 # The Fetch preset of EASRL-SAC: fetch_pick_and_place plus a learned skill prior, demo
-# replay and Q-filtered behaviour cloning, with (the latent action space's default) 2
-# gradient updates per decision, per macro action as SPiRL counts them. What each setting
+# replay and Q-filtered behaviour cloning, with 1 gradient update per decision (per macro
+# action, as SPiRL counts them; the latent action space's default is 2). What each setting
 # does is in its comment; what each one measured, and how runs from before a setting
 # reproduce: docs/prior.md ("The Fetch preset, setting by setting").
 #   python scripts/train.py experiment=fetch_pick_and_place_prior       # one run (learned prior)
@@ -21,6 +21,9 @@ algo:
     max_alpha: 1.0      # alpha capped at 1, a guard
   critic:
     kl_in_target: false # the TD target bootstraps min Q' alone: the KL regularises the policy only
+  schedule:
+    utd_ratio: 1        # 1 update per decision: the same final success as 2 at half the updates
+                        # (docs/prior.md; runs recorded with 2 carry algo.schedule.utd_ratio=2)
   demos:
     fraction: 0.5       # half of every SAC batch: windows cut from the base task's demos
     bc_weight: 1.0      # Q-filtered behaviour cloning on those demo rows, this weight

@@ -1060,5 +1060,5 @@ SPEC = ExperimentSpec(
     plot=plot_arms,
     threshold=0.8,
     # preset defaults that changed over the runs (the Fetch preset now replays and clones demos)
-    pinned=("algo.demo_fraction", "algo.bc_weight", "algo.bc_target"),
+    pinned=("algo.demo_fraction", "algo.bc_weight", "algo.bc_target", "algo.utd_ratio"),
 )
