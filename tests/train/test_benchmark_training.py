@@ -12,7 +12,7 @@ def test_the_latent_arm_is_the_fetch_preset_with_a_learned_prior_and_updates_per
     assert cfg.algo.prior.kind == "learned" and not cfg.algo.critic.kl_in_target
     assert cfg.action_space.min_macro_length == 3 and float(cfg.algo.demos.fraction) == 0.5
     assert float(cfg.algo.demos.bc_weight) == 1.0 and cfg.algo.demos.bc_target == "steps"
-    assert (cfg.algo.schedule.utd_basis, float(cfg.algo.schedule.utd_ratio)) == ("decisions", 2.0)
+    assert (cfg.algo.schedule.utd_basis, float(cfg.algo.schedule.utd_ratio)) == ("decisions", 1.0)
     assert cfg.total_env_steps == 200_000
 
 
