@@ -257,7 +257,7 @@ def test_device_cuda_without_a_gpu_is_one_line_naming_the_fix():
         (("algo.schedule.utd_ratio=4",), ("decisions", 4.0)),  # the algo keys still override
         (("experiment=paper_fetch",), ("env_steps", 1.0)),  # pinned: its results' schedule
         (("experiment=paper_search_sac",), ("env_steps", 1.0)),
-        (("experiment=fetch_pick_and_place_prior",), ("decisions", 2.0)),
+        (("experiment=fetch_pick_and_place_prior",), ("decisions", 1.0)),
         (
             (
                 "experiment=fetch_pick_and_place_prior",

@@ -403,9 +403,10 @@ def test_reading_logs_does_not_import_torch():
 
 
 def test_recorded_commands_pin_the_keys_whose_preset_default_changed(tmp_path):
-    """Experiment 9 pins demo replay and BC: a run that left them to the preset records its
-    own values, so its command reproduces it after the preset's default changed (the Fetch
-    preset now replays the demos). A key the command sets is not repeated."""
+    """Experiment 9 pins demo replay, BC and the update ratio: a run that left them to the
+    preset records its own values, so its command reproduces it after the preset's default
+    changed (the Fetch preset now replays the demos, at 1 update per decision). A key the
+    command sets is not repeated."""
     fetch = dict(env="FetchPickAndPlace", algo="sac", total=200_000, success=(0.2, 0.4))
     old = write_run(
         tmp_path / "runs" / "old",
@@ -424,10 +425,10 @@ def test_recorded_commands_pin_the_keys_whose_preset_default_changed(tmp_path):
     commands = json.loads((out / "meta.json").read_text())["commands"]
     assert sorted(commands) == [
         "python scripts/train.py experiment=fetch_pick_and_place_prior algo.demos.bc_weight=1.0 "
-        "algo.demos.fraction=0.5 algo.demos.bc_target=steps",
+        "algo.demos.fraction=0.5 algo.demos.bc_target=steps algo.schedule.utd_ratio=1.0",
         "python scripts/train.py experiment=fetch_pick_and_place_prior "
         f"seed={SEEDS[0]} algo.demos.fraction=0.0 algo.demos.bc_weight=0.0 "
-        "algo.demos.bc_target=window",
+        "algo.demos.bc_target=window algo.schedule.utd_ratio=1.0",
     ]
     task = ["experiment=fetch_pick_and_place_prior", "seed=1,2", "algo.bc_weight=0"]
     jobs = [dict(**fetch, seed=s, algo_extra={"demo_fraction": 0.5}) for s in (1, 2)]
@@ -435,5 +436,6 @@ def test_recorded_commands_pin_the_keys_whose_preset_default_changed(tmp_path):
     out = collect("fetch_pick_and_place", [sweep], tmp_path / "results2")
     assert json.loads((out / "meta.json").read_text())["commands"] == [
         "python scripts/train.py -m experiment=fetch_pick_and_place_prior seed=1,2 "
-        "algo.demos.bc_weight=0 algo.demos.fraction=0.5 algo.demos.bc_target=window"
+        "algo.demos.bc_weight=0 algo.demos.fraction=0.5 algo.demos.bc_target=window "
+        "algo.schedule.utd_ratio=1.0"
     ]
